@@ -1,0 +1,481 @@
+"""Smoothing kernels W(r, h) in two dimensions, each generated from one description.
+
+A kernel is described once, by its *shape* f(q) (a sympy expression in q = r/h,
+possibly a ``Piecewise``) and its dimensionless support R. Everything else is
+derived from that description, never written by hand:
+
+* the 2-D normalisation  sigma = 1 / (2 pi int_0^R f(q) q dq), so that
+  W(r, h) = sigma / h^2 * f(r/h) integrates to 1 over the plane;
+* W and dW/dr as exact sympy expressions;
+* fast vectorised numpy versions of f(q) and f'(q) (piecewise polynomials are
+  evaluated by Horner's rule on each interval, in a basis local to the interval,
+  so that the spline pieces do not lose digits to cancellation near the edge of
+  the support).
+
+The support is closed: f is evaluated for 0 <= q <= R, and is zero for q > R, so
+a kernel that does not vanish at q = R (allowed for user kernels) is treated as
+the paper's sums do (neighbours with r_ij <= H). Points on the boundary in exact
+arithmetic are recognised with a relative tolerance ``SUPPORT_RTOL``.
+
+sympy is imported only when a kernel is first built, so that importing this module
+stays cheap.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from tokenize import TokenError
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Callable
+
+import numpy as np
+
+#: Relative tolerance on the support radius: a point with r <= H (1 + SUPPORT_RTOL)
+#: is inside the closed support. Lattice distances that equal H in exact arithmetic
+#: differ from it by a few ulps after rounding; distances that are really outside
+#: are at least ~1e-3 H away for any lattice and k of practical interest.
+SUPPORT_RTOL = 1e-9
+
+
+class KernelError(ValueError):
+    """A kernel description is invalid or the kernel is not available."""
+
+
+@dataclass(frozen=True)
+class KernelSpec:
+    """The one description of a kernel: its shape f(q) and support R.
+
+    Parameters
+    ----------
+    name : str
+        Identifier used on the command line.
+    shape : str
+        sympy-parsable expression in ``q`` for the unnormalised shape f(q) on
+        0 <= q <= R (may be a ``Piecewise``).
+    support : str
+        Dimensionless support radius R (as text, so that "2" stays exact).
+    title, reference : str
+        Human-readable name and literature reference.
+    printed_norm : str or None
+        The normalisation as printed in the literature (text), checked against
+        the derived one in the tests.
+    available : bool
+        False for a kernel that is known by name only (see ``unavailable_reason``).
+    """
+
+    name: str
+    shape: str
+    support: str
+    title: str = ""
+    reference: str = ""
+    printed_norm: str | None = None
+    available: bool = True
+    unavailable_reason: str = ""
+
+
+_BUILTIN_SPECS: dict[str, KernelSpec] = {
+    spec.name: spec
+    for spec in [
+        KernelSpec(
+            name="monaghan",
+            shape="Piecewise((2/3 - q**2 + q**3/2, q < 1), ((2 - q)**3/6, True))",
+            support="2",
+            title="Monaghan cubic spline",
+            reference="Monaghan & Lattanzio 1985; Monaghan 1992, ARA&A 30, 543 (paper eq. 23)",
+            printed_norm="15/(7*pi)",
+        ),
+        KernelSpec(
+            name="morris",
+            shape=(
+                "Piecewise(((3 - q)**5 - 6*(2 - q)**5 + 15*(1 - q)**5, q < 1),"
+                " ((3 - q)**5 - 6*(2 - q)**5, q < 2), ((3 - q)**5, True))"
+            ),
+            support="3",
+            title="Morris quintic spline",
+            reference="Morris, Fox & Zhu 1997, J. Comput. Phys. 136, 214 (paper eq. 24)",
+            printed_norm="7/(478*pi)",
+        ),
+        KernelSpec(
+            name="wendland-c2",
+            shape="(1 - q/2)**4*(2*q + 1)",
+            support="2",
+            title="Wendland C2",
+            reference="Wendland 1995, Adv. Comput. Math. 4, 389; Dehnen & Aly 2012",
+            printed_norm="7/(4*pi)",
+        ),
+        KernelSpec(
+            name="wendland-c4",
+            shape="(1 - q/2)**6*(35*q**2/12 + 3*q + 1)",
+            support="2",
+            title="Wendland C4",
+            reference="Wendland 1995, Adv. Comput. Math. 4, 389; Dehnen & Aly 2012",
+            printed_norm="9/(4*pi)",
+        ),
+        KernelSpec(
+            name="composite",
+            shape="",
+            support="1",
+            title="Composite kernel (Potapov & Reshetnikova 2021)",
+            reference="Potapov & Reshetnikova 2021 (paper eqs. 22a, 22b)",
+            available=False,
+            unavailable_reason=(
+                "the composite kernel (paper eqs. 22a-22b, R = 1) is illegible in the "
+                "source and is not available; define it yourself with "
+                "--kernel-expr EXPR --support R"
+            ),
+        ),
+    ]
+}
+
+
+def builtin_names() -> list[str]:
+    """Names of the kernels c0tool knows, including ones that are not available."""
+    return list(_BUILTIN_SPECS)
+
+
+def builtin_spec(name: str) -> KernelSpec:
+    try:
+        return _BUILTIN_SPECS[name]
+    except KeyError:
+        raise KernelError(
+            f"unknown kernel {name!r}; choose one of {', '.join(_BUILTIN_SPECS)}"
+        ) from None
+
+
+@dataclass
+class _Piece:
+    """f on [lo, hi) as a polynomial in (q - lo): coefficients, highest power first."""
+
+    lo: float
+    hi: float
+    coeffs: np.ndarray
+
+
+def _horner_evaluator(pieces: list[_Piece], support: float) -> Callable[[np.ndarray], np.ndarray]:
+    """Vectorised evaluator of a piecewise polynomial on [0, support], zero beyond."""
+    edges = np.array([p.lo for p in pieces[1:]], dtype=float)
+    degree = max(len(p.coeffs) for p in pieces) - 1
+    table = np.zeros((len(pieces) + 1, degree + 1))  # last row: zero polynomial beyond R
+    for i, p in enumerate(pieces):
+        table[i, degree + 1 - len(p.coeffs):] = p.coeffs
+    origins = np.array([p.lo for p in pieces] + [0.0])
+    limit = support * (1.0 + SUPPORT_RTOL)
+
+    def evaluate(q):
+        q = np.asarray(q, dtype=float)
+        idx = np.searchsorted(edges, q, side="right")
+        idx = np.where(q > limit, len(pieces), idx)
+        u = np.minimum(q, support) - origins[idx]
+        c = table[idx]  # gathers one row of coefficients per point
+        out = c[..., 0].copy()
+        for j in range(1, degree + 1):
+            out *= u
+            out += c[..., j]
+        return out
+
+    return evaluate
+
+
+class Kernel:
+    """A 2-D smoothing kernel W(r, h) = sigma / h^2 f(r/h), support r <= R h.
+
+    Built from a :class:`KernelSpec`; see the module docstring for what is derived.
+    Units: r and h are lengths in the same unit; W has units 1/length^2 and dW/dr
+    1/length^3.
+    """
+
+    def __init__(self, spec: KernelSpec):
+        if not spec.available:
+            raise KernelError(spec.unavailable_reason)
+        self.spec = spec
+        self.name = spec.name
+        sp = _sympy()
+        self.q = sp.Symbol("q", nonnegative=True)
+        try:
+            self.R_exact = sp.nsimplify(sp.sympify(spec.support), rational=True)
+        except (sp.SympifyError, SyntaxError, TypeError, ValueError):
+            raise KernelError(f"support {spec.support!r} is not a number") from None
+        if not self.R_exact.is_number or not self.R_exact.is_real:
+            raise KernelError(f"support {spec.support!r} is not a real number")
+        R = float(self.R_exact)
+        if not math.isfinite(R) or R <= 0:
+            raise KernelError(f"support R must be a positive finite number, got {spec.support}")
+        self.R = R
+        self.shape = _parse_shape(spec.shape, self.q)
+        self.breakpoints = _breakpoints(self.shape, self.q, R)
+        _check_finite(self.shape, self.q, R, spec.shape)
+        self.sigma_exact = _normalisation(self.shape, self.q, self.R_exact, self.breakpoints)
+        self.sigma = float(self.sigma_exact)
+        self.f, self.df = self._numpy_functions()
+
+    # -- exact forms -----------------------------------------------------------------
+    @cached_property
+    def dshape(self):
+        """f'(q), exact."""
+        return _sympy().diff(self.shape, self.q)
+
+    def W_expr(self, r, h):
+        """W(r, h) = sigma/h^2 f(r/h) as a sympy expression (valid for r <= R h)."""
+        return self.sigma_exact / h**2 * self.shape.subs(self.q, r / h)
+
+    def dW_expr(self, r, h):
+        """dW/dr = sigma/h^3 f'(r/h) as a sympy expression (valid for r <= R h)."""
+        return self.sigma_exact / h**3 * self.dshape.subs(self.q, r / h)
+
+    def W_exact(self, q):
+        """sigma f(q) at an exact point q (so W(r, h) = W_exact(r/h) / h^2)."""
+        sp = _sympy()
+        q = sp.nsimplify(q)
+        if q > self.R_exact:
+            return sp.Integer(0)
+        return sp.nsimplify(self.sigma_exact) * self.shape.subs(self.q, q)
+
+    def dW_exact(self, q):
+        """sigma f'(q) at an exact point q (so dW/dr = dW_exact(r/h) / h^3)."""
+        sp = _sympy()
+        q = sp.nsimplify(q)
+        if q > self.R_exact:
+            return sp.Integer(0)
+        return self.sigma_exact * self.dshape.subs(self.q, q)
+
+    # -- fast numeric forms ----------------------------------------------------------
+    def W(self, r, h=1.0):
+        """W(r, h) in 1/length^2, vectorised over r."""
+        return self.sigma / h**2 * self.f(np.asarray(r, dtype=float) / h)
+
+    def dW(self, r, h=1.0):
+        """dW/dr in 1/length^3, vectorised over r (one-sided from inside at r = R h)."""
+        return self.sigma / h**3 * self.df(np.asarray(r, dtype=float) / h)
+
+    def formula(self) -> str:
+        """The normalised kernel as text: sigma/h^2 * f(q)."""
+        sp = _sympy()
+        return f"{sp.sstr(sp.nsimplify(self.sigma_exact))}/h**2 * ({sp.sstr(self.shape)}), q = r/h <= {sp.sstr(self.R_exact)}"
+
+    def normalisation_error(self) -> float:
+        """|2 pi int_0^R W(q) q dq - 1|, by adaptive quadrature of the numpy form."""
+        from scipy.integrate import quad
+
+        edges = [0.0] + [b for b in self.breakpoints if 0 < b < self.R] + [self.R]
+        total = 0.0
+        with warnings.catch_warnings():
+            # quad warns when it reaches round-off before its tolerance; the check
+            # below is what decides, so the warning must not reach the user
+            warnings.simplefilter("ignore")
+            for a, b in zip(edges[:-1], edges[1:]):
+                # one piece at a time, so that jumps at the edges (discontinuous user
+                # kernels) do not disturb the quadrature
+                val, _ = quad(lambda x: float(self.f(np.array(x))) * x, a, b, epsabs=1e-15, epsrel=1e-13, limit=200)
+                total += val
+        return abs(2 * math.pi * self.sigma * total - 1.0)
+
+    def _numpy_functions(self):
+        pieces = _polynomial_pieces(self.shape, self.q, self.R, self.breakpoints)
+        if pieces is not None:
+            dpieces = [_Piece(p.lo, p.hi, np.polyder(p.coeffs)) for p in pieces]
+            return _horner_evaluator(pieces, self.R), _horner_evaluator(dpieces, self.R)
+        return _lambdified(self.shape, self.q, self.R), _lambdified(self.dshape, self.q, self.R)
+
+    def __repr__(self) -> str:
+        return f"Kernel({self.name!r}, R={self.R:g})"
+
+
+# -- construction helpers ----------------------------------------------------------------
+
+def _sympy():
+    import sympy
+
+    return sympy
+
+
+def _parse_shape(text: str, q):
+    sp = _sympy()
+    from sympy.parsing.sympy_parser import (
+        convert_xor,
+        parse_expr,
+        standard_transformations,
+    )
+
+    if not text or not text.strip():
+        raise KernelError("kernel expression is empty")
+    local = {"q": q, "Piecewise": sp.Piecewise, "pi": sp.pi, "E": sp.E}
+    try:
+        expr = parse_expr(
+            text, local_dict=local, transformations=standard_transformations + (convert_xor,)
+        )
+    except (SyntaxError, TypeError, ValueError, AttributeError, sp.SympifyError, TokenError) as exc:
+        raise KernelError(f"kernel expression {text!r} is not valid syntax ({type(exc).__name__})") from None
+    except Exception as exc:  # parse_expr evaluates; any failure there is bad input
+        raise KernelError(f"kernel expression {text!r} could not be parsed: {exc}") from None
+    if not isinstance(expr, sp.Expr):
+        raise KernelError(f"kernel expression {text!r} is not an expression in q")
+    extra = sorted(str(s) for s in expr.free_symbols if s != q)
+    if extra:
+        raise KernelError(
+            f"kernel expression {text!r} is not a function of q alone (it contains {', '.join(extra)})"
+        )
+    if expr.has(sp.I) or expr.has(sp.zoo) or expr.has(sp.nan) or expr.has(sp.oo):
+        raise KernelError(f"kernel expression {text!r} is not real and finite")
+    return expr
+
+
+def _check_finite(expr, q, R: float, text: str) -> None:
+    """A kernel must be finite on the closed support (its self term W(0) included)."""
+    sp = _sympy()
+    fn = sp.lambdify(q, expr, "numpy")
+    grid = np.linspace(0.0, R, 4097)
+    with np.errstate(all="ignore"):
+        try:
+            vals = np.broadcast_to(np.asarray(fn(grid), dtype=complex), grid.shape)
+        except (TypeError, ValueError, ZeroDivisionError, OverflowError) as exc:
+            raise KernelError(f"kernel expression {text!r} cannot be evaluated on 0 <= q <= R ({exc})") from None
+    bad = ~np.isfinite(vals) | (np.abs(vals.imag) > 0)
+    if bad.any():
+        raise KernelError(
+            f"kernel expression {text!r} is not real and finite on 0 <= q <= {R:g} (at q = {grid[bad][0]:.6g})"
+        )
+
+
+def _breakpoints(expr, q, R: float) -> list[float]:
+    """Points in (0, R) where a Piecewise shape may switch pieces."""
+    sp = _sympy()
+    points = set()
+    for pw in expr.atoms(sp.Piecewise):
+        for _, cond in pw.args:
+            for rel in cond.atoms(sp.Rel) if not isinstance(cond, sp.Rel) else {cond}:
+                for side in (rel.lhs, rel.rhs):
+                    if side.is_number:
+                        v = float(side)
+                        if 0 < v < R:
+                            points.add(v)
+    return sorted(points)
+
+
+def _normalisation(expr, q, R, breakpoints):
+    """sigma = 1 / (2 pi int_0^R f q dq), exact where sympy can, else 30-digit quadrature."""
+    sp = _sympy()
+    integral = None
+    if _polynomial_pieces(expr, q, float(R), breakpoints) is not None:
+        integral = sp.nsimplify(sp.integrate(expr * q, (q, 0, R)))
+    if integral is None or integral.has(sp.Integral) or not integral.is_number:
+        import mpmath
+
+        mpmath.mp.dps = 30
+        fn = sp.lambdify(q, expr, "mpmath")
+        pts = [0] + list(breakpoints) + [float(R)]
+        try:
+            val, err = mpmath.quad(lambda x: fn(x) * x, pts, error=True)
+        except (ZeroDivisionError, ValueError, TypeError, OverflowError) as exc:
+            raise KernelError(f"kernel normalisation could not be computed ({type(exc).__name__})") from None
+        if not mpmath.isfinite(val) or err > 1e-12 * max(1, abs(val)):
+            raise KernelError("kernel normalisation integral does not converge on 0 <= q <= R")
+        if isinstance(val, mpmath.mpc):
+            if abs(val.imag) > 1e-20 * max(1, abs(val.real)):
+                raise KernelError("kernel expression is not real on 0 <= q <= R")
+            val = val.real
+        integral = sp.Float(val, 30)
+    value = complex(integral.evalf(30))
+    if abs(value.imag) > 1e-20 or not math.isfinite(value.real):
+        raise KernelError("kernel normalisation integral is not finite")
+    if value.real <= 0:
+        raise KernelError(
+            f"kernel normalisation integral 2 pi int_0^R f(q) q dq = {2 * math.pi * value.real:.6g} "
+            "is not positive: cannot normalise"
+        )
+    sigma = 1 / (2 * sp.pi * integral)
+    if not math.isfinite(float(sigma)) or float(sigma) <= 0:
+        raise KernelError("kernel normalisation is not finite and positive")
+    return sp.nsimplify(sigma) if integral.is_Rational else sigma
+
+
+def _polynomial_pieces(expr, q, R: float, breakpoints) -> list[_Piece] | None:
+    """The shape as polynomials on [b_i, b_{i+1}), or None if some piece is not polynomial."""
+    sp = _sympy()
+    edges = [0.0] + list(breakpoints) + [R]
+    pieces = []
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        mid = sp.nsimplify((lo + hi) / 2)
+        piece = _piece_at(expr, q, mid)
+        if piece is None or not piece.is_polynomial(q):
+            return None
+        u = sp.Symbol("u")
+        shifted = sp.Poly(sp.expand(piece.subs(q, u + sp.nsimplify(lo))), u)
+        coeffs = np.array([float(c) for c in shifted.all_coeffs()], dtype=float)
+        pieces.append(_Piece(lo, hi, coeffs))
+    return pieces
+
+
+def _piece_at(expr, q, point):
+    """The expression that a (possibly nested) Piecewise takes near q = point."""
+    sp = _sympy()
+
+    def resolve(e):
+        if isinstance(e, sp.Piecewise):
+            for val, cond in e.args:
+                c = cond.subs(q, point)
+                if c == sp.true:
+                    return resolve(val)
+                if c != sp.false:
+                    return None
+            return None
+        if e.has(sp.Piecewise):
+            new_args = []
+            for a in e.args:
+                r = resolve(a)
+                if r is None:
+                    return None
+                new_args.append(r)
+            return e.func(*new_args)
+        return e
+
+    return resolve(expr)
+
+
+def _lambdified(expr, q, R: float):
+    sp = _sympy()
+    fn = sp.lambdify(q, expr, "numpy")
+    limit = R * (1.0 + SUPPORT_RTOL)
+
+    def evaluate(x):
+        x = np.asarray(x, dtype=float)
+        with np.errstate(all="ignore"):
+            # branches of a Piecewise are all evaluated; only the one that applies is kept
+            val = np.broadcast_to(np.asarray(fn(np.minimum(x, R)), dtype=float), x.shape)
+        return np.where(x > limit, 0.0, val)
+
+    return evaluate
+
+
+# -- public constructors -------------------------------------------------------------------
+
+_CACHE: dict[tuple[str, str], Kernel] = {}
+
+
+def get_kernel(name: str) -> Kernel:
+    """The built-in kernel ``name`` (built once per process)."""
+    spec = builtin_spec(name)
+    return _cached(spec)
+
+
+def user_kernel(expression: str, support: float | str, name: str = "user") -> Kernel:
+    """A kernel from a user expression in q with support R, normalised in 2-D.
+
+    Example: ``user_kernel("(1-q)**4*(1+4*q)", 1)``.
+    """
+    try:
+        R = float(support)
+    except (TypeError, ValueError):
+        raise KernelError(f"support {support!r} is not a number") from None
+    if not math.isfinite(R) or R <= 0:
+        raise KernelError(f"support R must be a positive finite number, got {support}")
+    spec = KernelSpec(name=name, shape=expression, support=str(support), title=f"user: {expression}")
+    return _cached(spec)
+
+
+def _cached(spec: KernelSpec) -> Kernel:
+    key = (spec.shape, spec.support)
+    if key not in _CACHE or _CACHE[key].spec != spec:
+        _CACHE[key] = Kernel(spec)
+    return _CACHE[key]

@@ -1,0 +1,61 @@
+import json
+
+import pytest
+
+EPS_KEYS = {"kernel", "R", "k", "layer", "layers", "eps_0", "eps_half", "eps_mean", "eps_max",
+            "t_max", "eps_min", "positive_fraction"}
+
+
+def test_eps_json_has_exactly_the_contract_keys(run_cli):
+    code, out, err = run_cli("eps", "--kernel", "morris", "--json")
+    assert code == 0, err
+    obj = json.loads(out)
+    assert set(obj) == EPS_KEYS
+    assert obj["kernel"] == "morris" and obj["R"] == 3 and obj["layers"] == 20 and obj["layer"] == 10
+    assert round(obj["eps_0"], 6) == -0.000131
+    assert round(obj["eps_half"], 6) == 0.000094
+    assert round(obj["eps_mean"], 6) == -0.000043
+    assert obj["t_max"] == pytest.approx(0.5, abs=1e-9)
+
+
+def test_eps_with_user_kernel_and_table_output(run_cli):
+    code, out, err = run_cli("eps", "--kernel-expr", "(1-q)**4*(1+4*q)", "--support", "2", "--layer", "3")
+    assert code == 0, err
+    assert "eps_mean" in out and "\x1b[" not in out  # no colour codes when not a terminal
+
+
+def test_kernels_json(run_cli):
+    code, out, err = run_cli("kernels", "--json")
+    assert code == 0, err
+    rows = {r["name"]: r for r in json.loads(out)["kernels"]}
+    assert set(rows) == {"monaghan", "morris", "wendland-c2", "wendland-c4", "composite"}
+    assert rows["composite"]["available"] is False
+    for name in ("monaghan", "morris", "wendland-c2", "wendland-c4"):
+        assert rows[name]["normalisation_error"] < 1e-12
+
+
+@pytest.mark.parametrize(
+    "args, fragment",
+    [
+        (["eps", "--kernel", "composite"], "not available"),
+        (["eps", "--kernel", "nosuch"], "unknown kernel"),
+        (["eps", "--kernel", "morris", "--k", "abc"], "--k"),
+        (["eps", "--kernel", "morris", "--k", "-1"], "--k"),
+        (["eps", "--kernel", "morris", "--k", "nan"], "--k"),
+        (["eps", "--kernel", "morris", "--layer", "21"], "--layer"),
+        (["eps", "--kernel", "morris", "--layers", "0"], "--layers"),
+        (["eps", "--kernel", "morris", "--kernel-expr", "1-q", "--support", "1"], "mutually exclusive"),
+        (["eps", "--kernel-expr", "1-q"], "--support"),
+        (["eps", "--kernel-expr", "(1-q", "--support", "1"], "syntax"),
+        (["eps", "--kernel-expr", "1-q", "--support", "0"], "positive"),
+        (["eps", "--bogus"], "--bogus"),
+        (["eps"], "choose a kernel"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(run_cli, args, fragment):
+    code, out, err = run_cli(*args)
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("c0tool: error:")
+    assert fragment in lines[0]
+    assert "Traceback" not in err and out == ""
