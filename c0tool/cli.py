@@ -160,6 +160,134 @@ def eps_cmd(
     _console().print(table)
 
 
+@app.command("solve")
+def solve_cmd(
+    kernel: Optional[str] = KernelOpt,
+    kernel_expr: Optional[str] = KernelExprOpt,
+    support: Optional[float] = SupportOpt,
+    eps: Optional[float] = typer.Option(None, "--eps", help="Allowed compaction eps0 (default: the layer's maximal eps_rho, = eps_rho(T/2) at k = 1, as in Table 2)."),
+    k: float = typer.Option(1.0, "--k", help="Smoothing ratio k = h/d."),
+    alpha: float = typer.Option(0.1, "--alpha", help="Artificial viscosity coefficient alpha (31)."),
+    laplacian: str = typer.Option("seed", "--laplacian", help="seed: eq. 14 as printed (no factor 2); morris: with the factor 2."),
+    gamma: float = typer.Option(1.0, "--gamma", help="EOS exponent gamma (3); 1: the cut-off linear EOS (13)."),
+    U: float = typer.Option(1.0, "--U", help="Centre-line velocity U."),
+    layers: int = typer.Option(20, "--layers", help="Rows N in the half channel."),
+    d: float = typer.Option(1.0, "--d", help="Particle size d."),
+    p: Optional[float] = typer.Option(None, "--p", help="Driving force per unit mass p (9)."),
+    nu: Optional[float] = typer.Option(None, "--nu", help="Kinematic viscosity nu; then p = 2 nu U / B^2."),
+    layer: Optional[int] = typer.Option(None, "--layer", help="Solve for this layer only (default: every interior layer)."),
+    as_json: bool = JsonOpt,
+):
+    """The model sound speed c0 = kappa U from F_A = F_B (paper eq. 34): the SPH x-force in
+    the natural lattice A equals the one in the arrangement of maximal compaction B, whose
+    pressure field reacts to the allowed compaction eps0 through the EOS (13)/(3)."""
+    from .solve import Problem, solve
+
+    K = _kernel(kernel, kernel_expr, support)
+    for value, name in ((k, "--k"), (alpha, "--alpha"), (gamma, "--gamma"), (U, "--U"), (d, "--d")):
+        _finite(value, name)
+    if eps is not None:
+        _finite(eps, "--eps")
+    if laplacian not in ("seed", "morris"):
+        raise InputError(f"--laplacian must be seed or morris, got {laplacian!r}")
+    sol = solve(Problem(kernel=K, k=k, layers=layers, d=d, U=U, p=p, nu=nu, alpha=alpha, eps0=eps,
+                        gamma=gamma, laplacian=laplacian, layer=layer))
+    out = sol.as_dict()
+    if as_json:
+        _emit_json(out)
+        return
+    from rich.table import Table
+
+    con = _console()
+    con.print(f"[bold]c0 for {sol.kernel}[/bold] (R = {sol.R:g}, k = {sol.k:g}), layer {sol.layer}: {sol.layer_note}")
+    con.print(f"Equation (34), F_A - F_B = 0:\n  {sol.equation}")
+    t = Table(show_header=True)
+    t.add_column("parameter")
+    t.add_column("value", justify="right")
+    t.add_column("note")
+    rows = [
+        ("eps0", f"{sol.eps0:.6g}", sol.eps0_source), ("alpha", f"{sol.alpha:g}", "artificial viscosity (31)"),
+        ("U", f"{sol.U:g}", ""), ("N", f"{sol.layers}", "rows in the half channel"), ("d", f"{sol.d:g}", ""),
+        ("p", f"{sol.p:.6g}", sol.p_source), ("nu", f"{sol.nu:.6g}", ""), ("laplacian", sol.laplacian, ""),
+        ("gamma", f"{sol.gamma:g}", "EOS exponent"), ("t_B / T", f"{sol.t_B:.9f}", "arrangement B"),
+        ("a", f"{sol.a:.6e}", "reaction term a c0^2"), ("b", f"{sol.b:.6e}", "artificial viscosity b c0"),
+        ("c", f"{sol.c:.6e}", "external field + viscous imbalance"), ("branch", sol.branch, sol.quadratic),
+    ]
+    for r in rows:
+        t.add_row(*r)
+    con.print(t)
+    if sol.c0 is None:
+        con.print("No c0 > 0 is needed: the two arrangements are in balance (no imbalance).")
+    else:
+        con.print(f"c0 = {sol.c0:.6g}  (kappa = c0/U = {sol.kappa:.6g})")
+        con.print(f"CFL step dt = 0.25 h/(c0 + U) = {sol.dt_cfl:.6g}; {sol.dt_ratio_vs_10U:.3g} x the step of the c0 = 10 U rule")
+    for note in sol.notes:
+        con.print(f"note: {note}")
+
+
+@app.command("table")
+def table_cmd(
+    kernels: Optional[list[str]] = typer.Option(None, "--kernels", help="Kernels to list (default: all built-ins)."),
+    k: float = typer.Option(1.0, "--k", help="Smoothing ratio k = h/d."),
+    alpha: float = typer.Option(0.1, "--alpha", help="alpha at which kappa is evaluated."),
+    layers: int = typer.Option(20, "--layers", help="Rows N in the half channel."),
+    p: Optional[float] = typer.Option(None, "--p", help="Driving force per unit mass (default: Re = 100)."),
+    laplacian: str = typer.Option("seed", "--laplacian", help="seed or morris."),
+    md: bool = typer.Option(False, "--md", help="Print a Markdown table."),
+    as_json: bool = JsonOpt,
+):
+    """The paper's Table 2: eps0 = eps_rho(T/2) and c0 = kappa U for each kernel, kappa as a
+    closed form in alpha and Pi = p d / U^2 with numerical coefficients, and evaluated."""
+    from .kernels import builtin_names, builtin_spec, get_kernel
+    from .solve import Problem, Table2Row, kappa_closed_form
+
+    if md and as_json:
+        raise InputError("--md and --json are mutually exclusive")
+    _finite(k, "--k", positive=True)
+    _finite(alpha, "--alpha")
+    names = kernels or builtin_names()
+    rows = []
+    for name in names:
+        spec = builtin_spec(name)
+        if not spec.available:
+            rows.append(Table2Row(kernel=name, available=False, eps0=PAPER_TABLE2_EPS0.get(name),
+                                  eps0_source="published (paper Table 2), not computed",
+                                  note=spec.unavailable_reason))
+            continue
+        rows.append(kappa_closed_form(Problem(kernel=get_kernel(name), k=k, layers=layers, p=p, alpha=alpha,
+                                              laplacian=laplacian)))
+    if as_json:
+        from dataclasses import asdict
+
+        _emit_json({"table": [asdict(r) for r in rows]})
+        return
+    header = ["kernel", "eps0", "c0 = kappa U", "kappa", "branch"]
+    body = [[r.kernel, "-" if r.eps0 is None else f"{r.eps0:.5f}",
+             r.closed_form if r.available else "not available", "-" if r.kappa is None else f"{r.kappa:.6g}",
+             r.branch or "-"] for r in rows]
+    if md:
+        lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+        lines += ["| " + " | ".join(b) + " |" for b in body]
+        sys.stdout.write("\n".join(lines) + "\n")
+        return
+    from rich.table import Table
+
+    t = Table(title="Table 2: c0 = kappa U, Pi = p d / U^2")
+    for h in header:
+        t.add_column(h)
+    for b in body:
+        t.add_row(*b)
+    con = _console()
+    con.print(t)
+    for r in rows:
+        if r.available:
+            con.print(f"{r.kernel}: {r.note}")
+
+
+#: the eps0 column of the paper's Table 2 (only the composite kernel needs it: its formula is illegible)
+PAPER_TABLE2_EPS0 = {"composite": 0.05957}
+
+
 @app.callback(invoke_without_command=True)
 def _root(ctx: typer.Context, version: bool = typer.Option(False, "--version", help="Print the version and exit.", is_eager=True)):
     """c0tool: the model sound speed c0 that a chosen kernel, resolution and allowed

@@ -1,0 +1,354 @@
+"""The c0 equation F_A = F_B (34) and its stable solution c0 = kappa U (paper sec. 4).
+
+With F_A - F_B = c - b c0 - a c0^2 (see :mod:`c0tool.assembly`; a > 0 is the reaction of
+the equation of state in the arrangement of maximal compaction), the paper takes the
+positive root of a c0^2 = I(c0) = c - b c0. In general c0 is the smallest c0 > 0 with
+
+    a c0^2 = |c - b c0|,
+
+which is a root either of a c0^2 + b c0 - c = 0 (branch ``root``: the paper's case) or
+of a c0^2 - b c0 + c = 0 (branch ``magnitude``: the imbalance has the other sign and the
+allowed compaction must supply it with the opposite sign). When the imbalance is zero
+to round-off, no c0 > 0 is needed (branch ``none``).
+
+Units: U, c0 in length/time; d in length; p (driving force per unit mass) in
+length/time^2; nu in length^2/time; alpha, eps0, gamma dimensionless.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from fractions import Fraction
+
+from .assembly import Coefficients, coefficients, lattice_sums, neighbours
+from .compaction import Compaction
+from .kernels import Kernel
+from .lattice import SQRT3_2, interior_layers, row_reach, support_radius
+
+#: Reynolds number U B / nu used for p when neither p nor nu is given
+DEFAULT_REYNOLDS = 100.0
+#: the CFL number of dt = CFL h / (c0 + U)
+CFL = 0.25
+#: the layers searched one by one for k != 1 are at most this many
+MAX_LAYER_SEARCH = 400
+
+
+class SolveError(ValueError):
+    """The c0 equation cannot be set up or solved for this input (reason in the message)."""
+
+
+@dataclass(frozen=True)
+class Problem:
+    """Parameters of the c0 computation (see module docstring for units)."""
+
+    kernel: Kernel
+    k: float = 1.0
+    layers: int = 20
+    d: float = 1.0
+    U: float = 1.0
+    p: float | None = None
+    nu: float | None = None
+    alpha: float = 0.1
+    eps0: float | None = None
+    gamma: float = 1.0
+    laplacian: str = "seed"
+    layer: int | None = None
+
+
+@dataclass
+class LayerResult:
+    layer: int
+    t_B: float
+    eps0: float
+    a: float
+    b: float
+    c: float
+    branch: str
+    c0: float
+
+
+@dataclass
+class Solution:
+    kernel: str
+    R: float
+    k: float
+    eps0: float
+    eps0_source: str
+    alpha: float
+    U: float
+    layers: int
+    d: float
+    p: float
+    nu: float
+    p_source: str
+    laplacian: str
+    gamma: float
+    a: float
+    b: float
+    c: float
+    branch: str
+    c0: float | None
+    kappa: float | None
+    layer: int
+    layer_note: str
+    t_B: float
+    dt_cfl: float | None
+    dt_ratio_vs_10U: float | None
+    quadratic: str
+    equation: str
+    notes: list[str] = field(default_factory=list)
+    per_layer: list[LayerResult] = field(default_factory=list)
+
+    def as_dict(self) -> dict:
+        out = asdict(self)
+        out["per_layer"] = [asdict(x) for x in self.per_layer]
+        return out
+
+
+def driving_force(U: float, N: int, d: float, p: float | None, nu: float | None) -> tuple[float, float, str]:
+    """(p, nu, source) from (9): 2 mu U / B^2 = rho p, i.e. p = 2 nu U / B^2, B = N (sqrt 3/2) d."""
+    B = N * SQRT3_2 * d
+    if p is not None and nu is not None:
+        raise SolveError("give one of --p and --nu, not both")
+    if p is not None:
+        _positive(p, "--p")
+        return p, p * B * B / (2 * U), "given p"
+    if nu is not None:
+        _positive(nu, "--nu")
+        return 2 * nu * U / (B * B), nu, "p = 2 nu U / B^2 from the given nu"
+    nu = U * B / DEFAULT_REYNOLDS
+    return 2 * nu * U / (B * B), nu, f"default: nu = U B / {DEFAULT_REYNOLDS:g} (Re = {DEFAULT_REYNOLDS:g}), p = 2 nu U / B^2"
+
+
+def stable_quadratic_roots(a: float, b: float, c: float) -> list[float]:
+    """Real roots of a x^2 + b x + c = 0 without cancellation (a != 0).
+
+    q = -(b + sign(b) sqrt(b^2 - 4ac)) / 2; the roots are q / a and c / q.
+    """
+    disc = b * b - 4 * a * c
+    if disc < 0:
+        # b^2 - 4ac may be a few ulps negative for a double root
+        if disc > -4 * 2.2e-16 * max(b * b, abs(4 * a * c)):
+            disc = 0.0
+        else:
+            return []
+    sq = math.sqrt(disc)
+    q = -0.5 * (b + math.copysign(sq, b))
+    if q == 0.0:
+        return [0.0]
+    return sorted({q / a, c / q})
+
+
+def solve_c0(coef: Coefficients) -> tuple[str, float | None]:
+    """The smallest c0 > 0 with a c0^2 = |c - b c0|: (branch, c0)."""
+    a, b, c = coef.a, coef.b, coef.c
+    if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(c)):
+        raise SolveError("the c0 equation has non-finite coefficients")
+    if a <= 0:
+        raise SolveError(
+            "a = 0: W' vanishes at every neighbour of the compacted arrangement that carries the "
+            "pressure reaction (no row neighbour with dx != 0 inside the support), so no c0 balances it"
+        )
+    tiny = 1e-13 * coef.scale
+    if abs(c) <= tiny:
+        c = 0.0
+    if c == 0.0 and b == 0.0:
+        return "none", None
+    candidates = []
+    for branch, (bb, cc) in (("root", (b, -c)), ("magnitude", (-b, c))):
+        for x in stable_quadratic_roots(a, bb, cc):
+            if x > 0 and math.isfinite(x):
+                candidates.append((x, branch, bb, cc))
+    if not candidates:
+        return "none", None
+    x, branch, bb, cc = min(candidates)
+    resid = a * x * x + bb * x + cc
+    size = max(abs(a * x * x), abs(bb * x), abs(cc))
+    if abs(resid) > 1e-12 * size:
+        raise RuntimeError(f"c0 = {x!r} does not satisfy its equation: residual {resid:.3e} of {size:.3e}")
+    return branch, x
+
+
+def _positive(v: float, name: str) -> None:
+    if not math.isfinite(v) or v <= 0:
+        raise SolveError(f"{name} must be a positive finite number, got {v}")
+
+
+def _exact_time(t: float) -> float | Fraction:
+    """The arrangement time as an exact fraction where the search landed on 0 or 1/2."""
+    for frac in (Fraction(0), Fraction(1, 2)):
+        if abs(t - float(frac)) < 1e-11 or (frac == 0 and abs(t - 1.0) < 1e-11):
+            return frac
+    return t
+
+
+def solve_layer(P: Problem, n: int, p: float, compaction_stats=None) -> tuple[LayerResult, Coefficients, object]:
+    """The c0 equation for one layer: B at that layer's maximum of eps_rho over the period."""
+    K = P.kernel
+    stats = compaction_stats or Compaction(K, n, P.layers, P.k).stats()
+    t_B = _exact_time(stats.t_max)
+    eps0 = P.eps0 if P.eps0 is not None else stats.eps_max
+    if not (math.isfinite(eps0) and eps0 > 0):
+        if P.eps0 is None:
+            raise SolveError(
+                f"the maximal compaction of layer {n} is {eps0:.3e} <= 0 for this kernel and k; "
+                "give the allowed compaction with --eps"
+            )
+        raise SolveError(f"--eps must be a positive finite number, got {eps0}")
+    nA = neighbours(K, n, P.layers, P.k, Fraction(0))
+    nB = neighbours(K, n, P.layers, P.k, t_B)
+    if not nA:
+        raise SolveError(f"the support H = {support_radius(K.R, P.k):g} d holds no neighbour: increase k or R")
+    A, B = lattice_sums(K, P.k, nA), lattice_sums(K, P.k, nB)
+    coef = coefficients(A, B, eps0=eps0, gamma=P.gamma, alpha=P.alpha, U=P.U, N=P.layers, d=P.d,
+                        p=p, k=P.k, laplacian=P.laplacian)
+    branch, c0 = solve_c0(coef)
+    res = LayerResult(layer=n, t_B=float(t_B), eps0=eps0, a=coef.a, b=coef.b, c=coef.c, branch=branch, c0=c0)
+    return res, coef, (nA, nB, t_B)
+
+
+def solve(P: Problem, with_equation: bool = True) -> Solution:
+    """c0 for the problem: the largest over the layers concerned, with the layer that sets it."""
+    K = P.kernel
+    _positive(P.k, "--k")
+    _positive(P.U, "--U")
+    _positive(P.d, "--d")
+    if not (math.isfinite(P.alpha) and P.alpha >= 0):
+        raise SolveError(f"--alpha must be a finite number >= 0, got {P.alpha}")
+    if not (math.isfinite(P.gamma) and P.gamma > 0):
+        raise SolveError(f"--gamma must be a positive finite number, got {P.gamma}")
+    if P.laplacian not in ("seed", "morris"):
+        raise SolveError(f"--laplacian must be seed or morris, got {P.laplacian!r}")
+    if P.eps0 is not None and not (math.isfinite(P.eps0) and P.eps0 > 0):
+        raise SolveError(f"--eps must be a positive finite number, got {P.eps0}")
+    if not isinstance(P.layers, int) or P.layers < 1:
+        raise SolveError(f"--layers must be an integer >= 1, got {P.layers}")
+    p, nu, p_source = driving_force(P.U, P.layers, P.d, P.p, P.nu)
+    H = support_radius(K.R, P.k)
+    notes = [
+        "B carries the pressure field of (27): the external gradient plus c0^2 e(eps0) per d in x; "
+        "for R > 1 this linear reaction field is this tool's generalisation of the paper's R = 1 construction.",
+        f"Laplacian: {P.laplacian} ({'eq. 14 as printed, no factor 2' if P.laplacian == 'seed' else 'Morris-Fox-Zhu, factor 2'}).",
+        "Densities in B: rho_i = rho_j = rho0 (1 + eps0).",
+    ]
+    if P.layer is not None:
+        if not 0 <= P.layer <= P.layers:
+            raise SolveError(f"--layer must satisfy 0 <= n <= N = {P.layers}, got {P.layer}")
+        layers = [P.layer]
+        layer_note = "the layer asked for"
+    else:
+        interior = interior_layers(P.layers, H)
+        if not interior:
+            raise SolveError(
+                f"no interior layer: N = {P.layers} rows is narrower than the support "
+                f"({row_reach(H)} rows); increase --layers or choose --layer n (wall rows are then included)"
+            )
+        if P.k == 1.0:
+            # every interior layer has the same B (t = T/2) and the same sums (method.md sec. 4);
+            # the reference layer checks the claim that the maximum is at T/2
+            layers = [min(interior[-1], row_reach(H) + 2)]
+            layer_note = "k = 1: every interior layer gives the same c0 (B at t = T/2); computed on this layer"
+        else:
+            if len(interior) > MAX_LAYER_SEARCH:
+                raise SolveError(
+                    f"k != 1 needs a search of every interior layer; N = {P.layers} has {len(interior)} "
+                    f"(limit {MAX_LAYER_SEARCH}): choose one with --layer n"
+                )
+            layers = interior
+            layer_note = "k != 1: the largest c0 over the interior layers (each with its own B)"
+    results = []
+    best = None
+    for n in layers:
+        res, coef, arr = solve_layer(P, n, p)
+        results.append(res)
+        key = -math.inf if res.c0 is None else res.c0
+        if best is None or key > best[0]:
+            best = (key, res, coef, arr)
+    _, res, coef, (nA, nB, t_B) = best
+    if P.k == 1.0 and P.layer is None and abs(res.t_B - 0.5) > 1e-9:
+        notes.append(f"the maximum of eps_rho is not at T/2 (t/T = {res.t_B:.9f}) for this kernel: B is taken there")
+    eps_source = "given --eps" if P.eps0 is not None else "max of eps_rho over T for the layer (= eps_rho(T/2) at k = 1)"
+    c0 = res.c0
+    h = P.k * P.d
+    equation = _equation_text(P, nA, nB, t_B, coef) if with_equation else ""
+    return Solution(
+        kernel=K.name, R=K.R, k=P.k, eps0=res.eps0, eps0_source=eps_source, alpha=P.alpha, U=P.U,
+        layers=P.layers, d=P.d, p=p, nu=nu, p_source=p_source, laplacian=P.laplacian, gamma=P.gamma,
+        a=coef.a, b=coef.b, c=coef.c, branch=res.branch, c0=c0,
+        kappa=None if c0 is None else c0 / P.U, layer=res.layer, layer_note=layer_note, t_B=res.t_B,
+        dt_cfl=None if c0 is None else CFL * h / (c0 + P.U),
+        dt_ratio_vs_10U=None if c0 is None else (10 * P.U + P.U) / (c0 + P.U),
+        quadratic=("a c0^2 + b c0 - c = 0 (paper: a c0^2 = c - b c0)" if res.branch == "root" else
+                   "a c0^2 - b c0 + c = 0 (a c0^2 = b c0 - c: the imbalance has the other sign)"
+                   if res.branch == "magnitude" else "no imbalance: c = b = 0"),
+        equation=equation, notes=notes, per_layer=results,
+    )
+
+
+def _equation_text(P: Problem, nA, nB, t_B, coef: Coefficients) -> str:
+    """F_A - F_B = 0 as text: exact in W'(r) where B is exact, else with numbers."""
+    if isinstance(t_B, Fraction):
+        import sympy as sp
+
+        from .assembly import symbolic_imbalance
+
+        expr, sym, _ = symbolic_imbalance(nA, nB, k=P.k, laplacian=P.laplacian)
+        Wp = sym["W'"]
+        terms = sp.collect(expr, list(expr.atoms(Wp)), evaluate=False)
+        parts = [f"({sp.sstr(sp.factor(v))})*{sp.sstr(w)}" for w, v in sorted(terms.items(), key=lambda kv: sp.default_sort_key(kv[0]))]
+        return " + ".join(parts) + " = 0   [F_A - F_B, per unit mass; W'(r) = dW/dr at h = k d; e(eps0) = eps0 for gamma = 1]"
+    return (f"{coef.c:.12g} - ({coef.b:.12g})*c0 - ({coef.a:.12g})*c0**2 = 0   "
+            f"[F_A - F_B, per unit mass, B at t/T = {float(t_B):.12f}]")
+
+
+@dataclass
+class Table2Row:
+    """One row of the paper's Table 2: eps0 = eps_rho(T/2) and c0 = kappa U."""
+
+    kernel: str
+    available: bool
+    eps0: float | None
+    eps0_source: str
+    branch: str | None = None
+    A1: float | None = None
+    A2: float | None = None
+    closed_form: str = ""
+    kappa: float | None = None
+    c0_over_10U: float | None = None
+    note: str = ""
+
+
+def kappa_closed_form(P: Problem) -> Table2Row:
+    """kappa(alpha, Pi) with Pi = p d / U^2, the other parameters at their values.
+
+    From a kappa^2 + b kappa - c = 0 with b = alpha b1 U and c = Pi c1 U^2 / d (b1, c1
+    from the lattice sums): kappa = -+A1 alpha + sqrt(A1^2 alpha^2 + A2 Pi), with
+    A1 = b1 / (2a), A2 = |c1| / a; the sign is - for the branch ``root`` (c1 > 0) and +
+    for ``magnitude`` (c1 < 0).
+    """
+    K = P.kernel
+    H = support_radius(K.R, P.k)
+    interior = interior_layers(P.layers, H)
+    if not interior:
+        raise SolveError(f"no interior layer for N = {P.layers}")
+    n = min(interior[-1], row_reach(H) + 2) if P.layer is None else P.layer
+    stats = Compaction(K, n, P.layers, P.k).stats()
+    eps0 = stats.eps_half if P.eps0 is None else P.eps0
+    if not eps0 > 0:
+        raise SolveError(f"eps_rho(T/2) = {eps0:.3e} is not positive: give --eps")
+    unit = Problem(kernel=K, k=P.k, layers=P.layers, d=1.0, U=1.0, p=1.0, alpha=1.0, eps0=eps0,
+                   gamma=P.gamma, laplacian=P.laplacian)
+    res, coef, _ = solve_layer(unit, n, 1.0, compaction_stats=stats)
+    a, b1, c1 = coef.a, coef.b, coef.c
+    A1, A2 = b1 / (2 * a), abs(c1) / a
+    branch = "root" if c1 > 0 else "magnitude"
+    sign = "-" if branch == "root" else "+"
+    text = f"kappa = {sign}{A1:.5g} alpha + sqrt({A1 * A1:.5g} alpha^2 + {A2:.5g} Pi)"
+    p, _, _ = driving_force(P.U, P.layers, P.d, P.p, P.nu)
+    Pi = p * P.d / P.U**2
+    s = -1.0 if branch == "root" else 1.0
+    kappa = s * A1 * P.alpha + math.sqrt(A1 * A1 * P.alpha**2 + A2 * Pi)
+    return Table2Row(kernel=K.name, available=True, eps0=eps0, eps0_source="eps_rho(T/2), computed",
+                     branch=branch, A1=A1, A2=A2, closed_form=text, kappa=kappa,
+                     c0_over_10U=kappa / 10, note=f"Pi = p d/U^2 = {Pi:.6g}, alpha = {P.alpha:g}, N = {P.layers}, k = {P.k:g}")
