@@ -284,6 +284,33 @@ def table_cmd(
             con.print(f"{r.kernel}: {r.note}")
 
 
+@app.command("report")
+def report_cmd(
+    out: str = typer.Option("reports", "-o", "--out", help="Folder to write the report into."),
+    fmt: Optional[str] = typer.Option(None, "--format", help="md or html (default: both)."),
+    layers: int = typer.Option(20, "--layers", help="Rows N in the half channel."),
+):
+    """Write the report: Table 1 beside the paper (15), the period statistics and pressure
+    intervals (13), the paper's claims checked, the c0 equation (34), Table 2 and figures."""
+    from pathlib import Path
+
+    from .report import write_report
+
+    if fmt not in (None, "md", "html"):
+        raise InputError(f"--format must be md or html, got {fmt!r}")
+    if layers < 6:
+        raise InputError(f"--layers must be >= 6 for the report (interior layers of every kernel), got {layers}")
+    target = Path(out)
+    if target.exists() and not target.is_dir():
+        raise InputError(f"-o {out}: exists and is not a folder")
+    try:
+        files = write_report(target, formats=(fmt,) if fmt else ("md", "html"), layers=layers)
+    except OSError as exc:
+        raise InputError(f"-o {out}: cannot write the report ({exc.strerror or exc})") from None
+    for f in files:
+        sys.stdout.write(f"{f}\n")
+
+
 #: the eps0 column of the paper's Table 2 (only the composite kernel needs it: its formula is illegible)
 PAPER_TABLE2_EPS0 = {"composite": 0.05957}
 

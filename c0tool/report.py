@@ -1,0 +1,221 @@
+"""The default report: Table 1 beside the paper, the period statistics, the paper's claims
+checked, the c0 equation, Table 2 and figures, rendered by the Jinja templates.
+
+Data first (:func:`report_data`, pure), then figures and text into a temporary folder,
+then every file moved into place with os.replace: a failed run never leaves a report
+half overwritten.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import tempfile
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .compaction import Compaction
+from .kernels import builtin_names, builtin_spec, get_kernel, user_kernel
+from .lattice import interior_layers, support_radius
+from .solve import Problem, driving_force, kappa_closed_form, solve
+
+#: method.md sec. 3, Table 1 (k = 1, interior layer): eps(0), eps(T/2), mean
+PAPER_TABLE_1 = {
+    "composite": (-0.000740, 0.059568, 0.029873),
+    "monaghan": (-0.004120, 0.001984, -0.001275),
+    "morris": (-0.000131, 0.000094, -0.000043),
+}
+REPORT_KERNELS = ["monaghan", "morris", "wendland-c2", "wendland-c4"]
+
+
+def _templates_dir() -> Path:
+    here = Path(__file__).resolve().parent
+    for cand in (here / "templates", here.parent / "templates"):
+        if (cand / "report.md.j2").exists():
+            return cand
+    raise FileNotFoundError("report templates not found (templates/report.md.j2)")
+
+
+def report_data(layers: int = 20, alpha: float = 0.1, laplacian: str = "seed") -> dict:
+    """Every number of the report (pure: no files, no printing)."""
+    p, nu, p_source = driving_force(1.0, layers, 1.0, None, None)
+    layer = 5
+    table1, period = [], []
+    for name in ["composite"] + REPORT_KERNELS:
+        paper = PAPER_TABLE_1.get(name)
+        if not builtin_spec(name).available:
+            table1.append({"kernel": name + " (not available)", "eps_0": None, "eps_half": None,
+                           "eps_mean": None, "paper_0": _f6(paper[0]), "paper_half": _f6(paper[1]),
+                           "paper_mean": _f6(paper[2]), "diff_0": "-", "diff_half": "-", "diff_mean": "-"})
+            continue
+        st = Compaction(get_kernel(name), layer, layers, 1.0).stats()
+        row = {"kernel": name, "eps_0": st.eps_0, "eps_half": st.eps_half, "eps_mean": st.eps_mean}
+        for key, idx in (("0", 0), ("half", 1), ("mean", 2)):
+            if paper:
+                value = row["eps_" + key]
+                row["paper_" + key] = _f6(paper[idx])
+                row["diff_" + key] = f"{round((value - paper[idx]) * 1e6):+d}e-6"
+            else:
+                row["paper_" + key] = "-"
+                row["diff_" + key] = "-"
+        table1.append(row)
+        period.append({"kernel": name, "eps_max": st.eps_max, "t_max": st.t_max, "eps_min": st.eps_min,
+                       "t_min": st.t_min, "positive_fraction": st.positive_fraction})
+    claims = _claims(layers)
+    solves = []
+    for name in REPORT_KERNELS:
+        s = solve(Problem(get_kernel(name), layers=layers, alpha=alpha, laplacian=laplacian), with_equation=False)
+        solves.append({"kernel": name, "eps0": s.eps0, "a": s.a, "b": s.b, "c": s.c, "branch": s.branch,
+                       "kappa": s.kappa, "dt_ratio_vs_10U": s.dt_ratio_vs_10U})
+    table2 = []
+    for name in builtin_names():
+        if not builtin_spec(name).available:
+            table2.append({"kernel": name, "available": False, "eps0": 0.05957, "closed_form": "", "kappa": None})
+            continue
+        r = kappa_closed_form(Problem(get_kernel(name), layers=layers, alpha=alpha, laplacian=laplacian))
+        table2.append({"kernel": name, "available": True, "eps0": r.eps0, "closed_form": r.closed_form,
+                       "kappa": r.kappa})
+    r1_text, r1_latex = _r1_equation(laplacian)
+    return {
+        "version": __version__,
+        "p": {"layers": layers, "k": 1.0, "alpha": alpha, "p": p, "nu": nu, "p_source": p_source, "Pi": p,
+              "laplacian": laplacian, "gamma": 1.0,
+              "laplacian_note": "eq. 14 as printed, no factor 2" if laplacian == "seed" else "factor 2"},
+        "table1_layer": layer, "table1": table1, "period": period, "claims": claims, "solves": solves,
+        "table2": table2, "r1_text": r1_text, "r1_latex": r1_latex,
+        "options": f"layers = {layers}, alpha = {alpha}, laplacian = {laplacian}, U = 1, d = 1",
+    }
+
+
+def _f6(x: float) -> str:
+    return f"{x:.6f}"
+
+
+def _claims(layers: int) -> list[dict]:
+    out = []
+    for name in ("monaghan", "morris"):
+        K = get_kernel(name)
+        H = support_radius(K.R, 1.0)
+        means = {n: Compaction(K, n, layers, 1.0).mean() for n in interior_layers(layers, H)}
+        ref = means[max(2, min(means))]
+        differ = sorted(n for n, m in means.items() if abs(m - ref) > 1e-12)
+        out.append({
+            "claim": f"{name}: the mean over T is the same for every interior layer",
+            "verdict": "holds except at n = " + ", ".join(map(str, differ)) if differ else "holds",
+            "detail": (f"At n = 1 the row l = -2 moves with the particle (u_-1 = u_1), so it is not averaged: "
+                       f"mean {means[1]:.6f} there against {ref:.6f}." if 1 in differ else ""),
+        })
+    for name in ("monaghan", "morris"):
+        K = get_kernel(name)
+        t = [Compaction(K, n, layers, 1.0).stats().t_max for n in (0, 3, layers // 2)]
+        ok = all(abs(x - 0.5) < 1e-9 for x in t)
+        out.append({"claim": f"{name}, k = 1: the maximum of eps_rho is at T/2",
+                    "verdict": "holds" if ok else "does not hold",
+                    "detail": "t_max/T = " + ", ".join(f"{x:.9f}" for x in t) + " for n = 0, 3, N/2."})
+    K = get_kernel("morris")
+    t = [Compaction(K, n, 40, 1.2).stats().t_max for n in (0, 5, 8)]
+    out.append({"claim": "morris, k = 1.2 (h != d): the maximum is at T/2",
+                "verdict": "holds" if all(abs(x - 0.5) < 1e-9 for x in t) else "does not hold",
+                "detail": "t_max/T = " + ", ".join(f"{x:.6f}" for x in t) + " for n = 0, 5, 8 (N = 40): "
+                          "it moves and depends on the layer."})
+    return out
+
+
+def _r1_equation(laplacian: str) -> tuple[str, str]:
+    import sympy as sp
+
+    from .assembly import neighbours, symbolic_imbalance
+
+    K = user_kernel("1 - q**2", 1)  # any R = 1 kernel: W' stays symbolic
+    nA = neighbours(K, 5, 20, 1.0, Fraction(0))
+    nB = neighbours(K, 5, 20, 1.0, Fraction(1, 2))
+    expr, sym, _ = symbolic_imbalance(nA, nB, laplacian=laplacian)
+    Wp = sym["W'"]
+    terms = sp.collect(expr, list(expr.atoms(Wp)), evaluate=False)
+    ordered = sorted(terms.items(), key=lambda kv: sp.default_sort_key(kv[0]))
+    text = " + ".join(f"({sp.sstr(sp.factor(v))})*{sp.sstr(w)}" for w, v in ordered)
+    latex = " + ".join(f"\\left({sp.latex(sp.factor(v))}\\right) {sp.latex(w)}" for w, v in ordered)
+    return text, latex
+
+
+def _figures(data: dict, folder: Path, layers: int) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plt.rcParams.update({"svg.hashsalt": "c0tool", "figure.dpi": 100})
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
+    for ax, name in zip(axes.flat, REPORT_KERNELS):
+        K = get_kernel(name)
+        for n, style in ((0, "--"), (layers - int(math.ceil(K.R)), "-")):
+            c = Compaction(K, n, layers, 1.0)
+            M = max(2048, c.samples_needed())
+            tau = np.arange(M + 1) / M
+            ax.plot(tau, c.eps(tau), style, lw=1, label=f"n = {n}")
+            ax.axhline(c.mean(), color="gray", lw=0.8, ls=":")
+        c = Compaction(K, 5, layers, 1.0)
+        ax.plot([0, 0.5], [c.eps_direct(0.0), c.eps_direct(0.5)], "ko", ms=4, label="t = 0, T/2")
+        ax.set_title(name)
+        ax.set_ylabel("eps_rho")
+        ax.legend(fontsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("t / T")
+    fig.suptitle("Compaction eps_rho(t, n) over one period (k = 1); dotted: mean over T")
+    fig.tight_layout()
+    fig.savefig(folder / "eps_period.png", metadata={"Software": None})
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    eps_grid = np.geomspace(1e-5, 0.1, 25)
+    for name in REPORT_KERNELS:
+        K = get_kernel(name)
+        kap = [solve(Problem(K, layers=layers, eps0=float(e)), with_equation=False).kappa for e in eps_grid]
+        ax.loglog(eps_grid, kap, label=name)
+    ax.axhline(10.0, color="k", ls="--", lw=1, label="c0 = 10 U rule")
+    ax.set_xlabel("allowed compaction eps0")
+    ax.set_ylabel("kappa = c0 / U")
+    ax.set_title(f"c0 against the allowed compaction (k = 1, N = {layers}, alpha = 0.1, Re = 100)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(folder / "kappa_eps0.png", metadata={"Software": None})
+    plt.close(fig)
+
+
+def write_report(out_dir: Path, formats: tuple[str, ...] = ("md", "html"), layers: int = 20) -> list[Path]:
+    """Compute, render and atomically write the report into out_dir; returns the files."""
+    import jinja2
+
+    data = report_data(layers=layers)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    if not os.access(out_dir, os.W_OK):
+        raise PermissionError(f"cannot write to {out_dir}")
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(_templates_dir())), autoescape=False,
+                             undefined=jinja2.StrictUndefined, keep_trailing_newline=True)
+    staging = Path(tempfile.mkdtemp(prefix=".c0tool-report-", dir=out_dir))
+    try:
+        (staging / "figures").mkdir()
+        _figures(data, staging / "figures", layers)
+        names = []
+        for fmt in formats:
+            text = env.get_template(f"report.{fmt}.j2").render(**data)
+            (staging / f"report.{fmt}").write_text(text, encoding="utf-8")
+            names.append(f"report.{fmt}")
+        (staging / "report.json").write_text(json.dumps(data, indent=1, allow_nan=False) + "\n", encoding="utf-8")
+        names.append("report.json")
+        names += [f"figures/{f.name}" for f in sorted((staging / "figures").iterdir())]
+        (out_dir / "figures").mkdir(exist_ok=True)
+        written = []
+        for name in names:
+            os.replace(staging / name, out_dir / name)
+            written.append(out_dir / name)
+        return written
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+

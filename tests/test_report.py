@@ -1,0 +1,59 @@
+"""The default report: regenerated into a temporary folder, its numbers match the committed one."""
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from c0tool.report import write_report
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def _numbers(obj, path=""):
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            yield from _numbers(v, f"{path}/{k}")
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            yield from _numbers(v, f"{path}[{i}]")
+    elif isinstance(obj, (int, float)) and not isinstance(obj, bool):
+        yield path, obj
+
+
+@pytest.mark.slow
+def test_regenerated_report_matches_the_committed_one(tmp_path):
+    files = write_report(tmp_path)
+    assert {f.name for f in files} >= {"report.md", "report.html", "report.json", "eps_period.png", "kappa_eps0.png"}
+    new = json.loads((tmp_path / "report.json").read_text())
+    old = json.loads((REPO / "reports" / "report.json").read_text())
+    new_numbers, old_numbers = dict(_numbers(new)), dict(_numbers(old))
+    assert new_numbers.keys() == old_numbers.keys()
+    for key, value in new_numbers.items():
+        assert math.isclose(value, old_numbers[key], rel_tol=1e-9, abs_tol=1e-15), key
+    assert (tmp_path / "report.md").read_text() == (REPO / "reports" / "report.md").read_text().replace(
+        old["version"], new["version"])
+
+
+def test_report_does_not_touch_an_existing_report_when_it_fails(tmp_path, monkeypatch):
+    import c0tool.report as report
+
+    (tmp_path / "report.md").write_text("previous report\n")
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("figure failed")
+
+    monkeypatch.setattr(report, "report_data", lambda **kw: {"version": "x"})
+    monkeypatch.setattr(report, "_figures", broken)
+    with pytest.raises(RuntimeError):
+        report.write_report(tmp_path)
+    assert (tmp_path / "report.md").read_text() == "previous report\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["report.md"]  # no staging folder left
+
+
+def test_report_to_an_unwritable_path_is_a_clear_error(run_cli, tmp_path):
+    target = tmp_path / "file.txt"
+    target.write_text("x")
+    code, out, err = run_cli("report", "-o", str(target))
+    assert code == 2 and "-o" in err and len(err.strip().splitlines()) == 1
