@@ -293,11 +293,13 @@ def _equation_text(P: Problem, nA, nB, t_B, coef: Coefficients) -> str:
 
         from .assembly import symbolic_imbalance
 
-        expr, sym, _ = symbolic_imbalance(nA, nB, k=P.k, laplacian=P.laplacian)
+        e = None if P.gamma == 1 else sp.Symbol("e")  # e = ((1 + eps0)^gamma - 1)/gamma
+        expr, sym, _ = symbolic_imbalance(nA, nB, k=P.k, laplacian=P.laplacian, e=e)
         Wp = sym["W'"]
         terms = sp.collect(expr, list(expr.atoms(Wp)), evaluate=False)
         parts = [f"({sp.sstr(sp.factor(v))})*{sp.sstr(w)}" for w, v in sorted(terms.items(), key=lambda kv: sp.default_sort_key(kv[0]))]
-        return " + ".join(parts) + " = 0   [F_A - F_B, per unit mass; W'(r) = dW/dr at h = k d; e(eps0) = eps0 for gamma = 1]"
+        eos = "gamma = 1: the reaction is c0^2 eps0" if e is None else f"e = ((1 + eps0)^gamma - 1)/gamma, gamma = {P.gamma:g}"
+        return " + ".join(parts) + f" = 0   [F_A - F_B, per unit mass; W'(r) = dW/dr at h = k d; {eos}]"
     return (f"{coef.c:.12g} - ({coef.b:.12g})*c0 - ({coef.a:.12g})*c0**2 = 0   "
             f"[F_A - F_B, per unit mass, B at t/T = {float(t_B):.12f}]")
 

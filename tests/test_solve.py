@@ -229,3 +229,13 @@ def test_cli_solve_json(run_cli):
 def test_cli_solve_bad_input(run_cli, args, fragment):
     code, out, err = run_cli(*args)
     assert code == 2 and len(err.strip().splitlines()) == 1 and fragment in err
+
+
+def test_gamma_changes_the_reaction_and_the_printed_equation():
+    K = get_kernel("morris")
+    lin = solve(Problem(K, eps0=0.01))
+    g7 = solve(Problem(K, eps0=0.01, gamma=7.0))
+    e7 = (1.01**7 - 1) / 7
+    assert g7.a / lin.a == pytest.approx(e7 / 0.01, rel=1e-12)
+    assert "c0**2*e" in g7.equation and "gamma = 7" in g7.equation
+    assert "gamma = 1" in lin.equation
