@@ -49,7 +49,7 @@ def _brute_sums(K, n, N, k, tau):
         m = n + l
         freq = -(N * N - n * n) if abs(m) > N else -l * (2 * n + l)
         for j in range(-30, 31):
-            dx = (j + 0.5 * (l % 2) + freq * tau) % 61 - 30.5 if False else j + 0.5 * (l % 2) + (freq * tau) % 1
+            dx = j + 0.5 * (l % 2) + (freq * tau) % 1
             dy = l * SQRT3_2
             r = math.hypot(dx, dy)
             if r == 0 or r > H * (1 + 1e-9):
