@@ -146,11 +146,12 @@ def builtin_spec(name: str) -> KernelSpec:
 
 @dataclass
 class _Piece:
-    """f on [lo, hi) as a polynomial in (q - lo): coefficients, highest power first."""
+    """f on [lo, hi) as a polynomial in (q - origin): coefficients, highest power first."""
 
     lo: float
     hi: float
     coeffs: np.ndarray
+    origin: float
 
 
 def _horner_evaluator(pieces: list[_Piece], support: float) -> Callable[[np.ndarray], np.ndarray]:
@@ -160,7 +161,7 @@ def _horner_evaluator(pieces: list[_Piece], support: float) -> Callable[[np.ndar
     table = np.zeros((len(pieces) + 1, degree + 1))  # last row: zero polynomial beyond R
     for i, p in enumerate(pieces):
         table[i, degree + 1 - len(p.coeffs):] = p.coeffs
-    origins = np.array([p.lo for p in pieces] + [0.0])
+    origins = np.array([p.origin for p in pieces] + [0.0])
     limit = support * (1.0 + SUPPORT_RTOL)
 
     def evaluate(q):
@@ -274,7 +275,7 @@ class Kernel:
     def _numpy_functions(self):
         pieces = _polynomial_pieces(self.shape, self.q, self.R, self.breakpoints)
         if pieces is not None:
-            dpieces = [_Piece(p.lo, p.hi, np.polyder(p.coeffs)) for p in pieces]
+            dpieces = [_Piece(p.lo, p.hi, np.polyder(p.coeffs), p.origin) for p in pieces]
             return _horner_evaluator(pieces, self.R), _horner_evaluator(dpieces, self.R)
         return _lambdified(self.shape, self.q, self.R), _lambdified(self.dshape, self.q, self.R)
 
@@ -401,9 +402,12 @@ def _polynomial_pieces(expr, q, R: float, breakpoints) -> list[_Piece] | None:
         if piece is None or not piece.is_polynomial(q):
             return None
         u = sp.Symbol("u")
-        shifted = sp.Poly(sp.expand(piece.subs(q, u + sp.nsimplify(lo))), u)
-        coeffs = np.array([float(c) for c in shifted.all_coeffs()], dtype=float)
-        pieces.append(_Piece(lo, hi, coeffs))
+        # each half of the piece is expanded about its own end, so that a high-order zero
+        # at an edge (the support edge above all) keeps its relative accuracy there
+        for a, b, origin in ((lo, (lo + hi) / 2, lo), ((lo + hi) / 2, hi, hi)):
+            shifted = sp.Poly(sp.expand(piece.subs(q, u + sp.nsimplify(origin))), u)
+            coeffs = np.array([float(c) for c in shifted.all_coeffs()], dtype=float)
+            pieces.append(_Piece(a, b, coeffs, origin))
     return pieces
 
 

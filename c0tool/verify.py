@@ -136,29 +136,11 @@ def _kernel_info(kernel: str) -> dict:
 
 
 def kernel_w(kernel: str, r, h: float) -> np.ndarray:
-    """W(r, h) in 2-D, numpy, from method.md's formulas (independent of PySPH)."""
+    """W(r, h) in 2-D from c0tool's own kernel description (independent of PySPH)."""
+    from .kernels import get_kernel
+
     _kernel_info(kernel)
-    q = np.asarray(r, dtype=float) / h
-    w = np.zeros_like(q)
-    if kernel == "monaghan":
-        a = q <= 1.0
-        b = (q > 1.0) & (q <= 2.0)
-        w[a] = 2.0 / 3.0 - q[a] ** 2 + 0.5 * q[a] ** 3
-        w[b] = (2.0 - q[b]) ** 3 / 6.0
-        sigma = 15.0 / (7.0 * math.pi)
-    elif kernel == "morris":
-        s = q <= 3.0
-        w[s] = (3.0 - q[s]) ** 5
-        s = q <= 2.0
-        w[s] -= 6.0 * (2.0 - q[s]) ** 5
-        s = q <= 1.0
-        w[s] += 15.0 * (1.0 - q[s]) ** 5
-        sigma = 7.0 / (478.0 * math.pi)
-    else:  # wendland-c2
-        s = q <= 2.0
-        w[s] = (1.0 - 0.5 * q[s]) ** 4 * (2.0 * q[s] + 1.0)
-        sigma = 7.0 / (4.0 * math.pi)
-    return sigma / (h * h) * w
+    return get_kernel(kernel).W(r, h)
 
 
 # --------------------------------------------------------------------------- geometry
