@@ -210,3 +210,14 @@ def symbolic_imbalance(nbrs_A: list[Neighbour], nbrs_B: list[Neighbour], *, k=1,
     symbols = {"p": p, "d": d, "U": U, "N": N, "alpha": alpha, "c0": c0, "eps0": eps0, "W'": Wp}
     parts = {"S2_A": S2A, "SV_A": SVA, "SAV_A": SAVA, "S2_B": S2B, "SV_B": SVB, "SAV_B": SAVB}
     return sp.expand(FA - FB), symbols, parts
+
+
+def equation_text(expr, Wp) -> tuple[str, str]:
+    """F_A - F_B collected by W'(r), one factored coefficient per distance: (text, LaTeX)."""
+    import sympy as sp
+
+    terms = sp.collect(expr, list(expr.atoms(Wp)), evaluate=False)
+    ordered = sorted(terms.items(), key=lambda kv: sp.default_sort_key(kv[0]))
+    text = " + ".join(f"({sp.sstr(sp.factor(v))})*{sp.sstr(w)}" for w, v in ordered)
+    latex = " + ".join(f"\\left({sp.latex(sp.factor(v))}\\right) {sp.latex(w)}" for w, v in ordered)
+    return text, latex

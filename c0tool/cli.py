@@ -239,7 +239,7 @@ def table_cmd(
     """The paper's Table 2: eps0 = eps_rho(T/2) and c0 = kappa U for each kernel, kappa as a
     closed form in alpha and Pi = p d / U^2 with numerical coefficients, and evaluated."""
     from .kernels import builtin_names, builtin_spec, get_kernel
-    from .solve import Problem, Table2Row, kappa_closed_form
+    from .solve import PAPER_TABLE2_EPS0, Problem, Table2Row, kappa_closed_form
 
     if md and as_json:
         raise InputError("--md and --json are mutually exclusive")
@@ -309,10 +309,6 @@ def report_cmd(
         raise InputError(f"-o {out}: cannot write the report ({exc.strerror or exc})") from None
     for f in files:
         sys.stdout.write(f"{f}\n")
-
-
-#: the eps0 column of the paper's Table 2 (only the composite kernel needs it: its formula is illegible)
-PAPER_TABLE2_EPS0 = {"composite": 0.05957}
 
 
 @app.callback(invoke_without_command=True)

@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -320,7 +321,7 @@ class Compaction:
         if local.size == 0:
             local = np.array([int(np.argmax(v))])
         order = local[np.argsort(v[local])[::-1]][:candidates]
-        best_t, best_v = None, -math.inf
+        found = []
         step = 1.0 / M
         for i in order:
             a, b = tau[i] - step, tau[i] + step
@@ -334,11 +335,14 @@ class Compaction:
                     options={"xatol": 1e-13},
                 )
                 cand.append(float(res.x))
-            for t in cand:
-                val = sign * float(self.eps_direct(t))
-                if val > best_v:
-                    best_t, best_v = t, val
-        return float(np.mod(best_t, 1.0)), sign * best_v
+            found.extend((float(np.mod(t, 1.0)), sign * float(self.eps_direct(t))) for t in cand)
+        best_v = max(v for _, v in found)
+        # the lattice makes extrema come in mirror pairs (tau and 1 - tau about T/2) whose
+        # values differ only in the last bits: report the earliest of them, so that the
+        # time does not flip between twins with the rounding
+        tie = 2 * np.finfo(float).eps
+        best_t = min(t for t, v in found if v >= best_v - tie)
+        return best_t, sign * best_v
 
     def _positive_fraction(self, tau: np.ndarray, e: np.ndarray) -> float:
         """Fraction of the period with eps > 0: sign changes refined by root finding."""
@@ -360,3 +364,10 @@ class Compaction:
 def eps_rho(kernel: Kernel, tau, n: int, N: int = 20, k: float = 1.0) -> np.ndarray:
     """eps_rho(t, n) (15) at times tau = t/T for layer n of N, h = k d (vectorised over tau)."""
     return Compaction(kernel, n, N, k).eps(tau)
+
+
+@lru_cache(maxsize=512)
+def layer_stats(kernel: Kernel, n: int, N: int = 20, k: float = 1.0) -> CompactionStats:
+    """Compaction(kernel, n, N, k).stats(), computed once per process for each argument set
+    (a sweep over eps0, alpha or p reuses the layer's period search)."""
+    return Compaction(kernel, n, N, k).stats()

@@ -22,7 +22,7 @@ from . import __version__
 from .compaction import Compaction
 from .kernels import builtin_names, builtin_spec, get_kernel, user_kernel
 from .lattice import interior_layers, support_radius
-from .solve import Problem, driving_force, kappa_closed_form, solve
+from .solve import PAPER_TABLE2_EPS0, Problem, driving_force, kappa_closed_form, solve
 
 #: method.md sec. 3, Table 1 (k = 1, interior layer): eps(0), eps(T/2), mean
 PAPER_TABLE_1 = {
@@ -75,7 +75,8 @@ def report_data(layers: int = 20, alpha: float = 0.1, laplacian: str = "seed") -
     table2 = []
     for name in builtin_names():
         if not builtin_spec(name).available:
-            table2.append({"kernel": name, "available": False, "eps0": 0.05957, "closed_form": "", "kappa": None})
+            table2.append({"kernel": name, "available": False, "eps0": PAPER_TABLE2_EPS0[name], "closed_form": "",
+                           "kappa": None})
             continue
         r = kappa_closed_form(Problem(get_kernel(name), layers=layers, alpha=alpha, laplacian=laplacian))
         table2.append({"kernel": name, "available": True, "eps0": r.eps0, "closed_form": r.closed_form,
@@ -127,20 +128,13 @@ def _claims(layers: int) -> list[dict]:
 
 
 def _r1_equation(laplacian: str) -> tuple[str, str]:
-    import sympy as sp
-
-    from .assembly import neighbours, symbolic_imbalance
+    from .assembly import equation_text, neighbours, symbolic_imbalance
 
     K = user_kernel("1 - q**2", 1)  # any R = 1 kernel: W' stays symbolic
     nA = neighbours(K, 5, 20, 1.0, Fraction(0))
     nB = neighbours(K, 5, 20, 1.0, Fraction(1, 2))
     expr, sym, _ = symbolic_imbalance(nA, nB, laplacian=laplacian)
-    Wp = sym["W'"]
-    terms = sp.collect(expr, list(expr.atoms(Wp)), evaluate=False)
-    ordered = sorted(terms.items(), key=lambda kv: sp.default_sort_key(kv[0]))
-    text = " + ".join(f"({sp.sstr(sp.factor(v))})*{sp.sstr(w)}" for w, v in ordered)
-    latex = " + ".join(f"\\left({sp.latex(sp.factor(v))}\\right) {sp.latex(w)}" for w, v in ordered)
-    return text, latex
+    return equation_text(expr, sym["W'"])
 
 
 def _figures(data: dict, folder: Path, layers: int) -> None:

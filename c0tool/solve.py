@@ -22,7 +22,7 @@ from dataclasses import asdict, dataclass, field
 from fractions import Fraction
 
 from .assembly import Coefficients, coefficients, lattice_sums, neighbours
-from .compaction import Compaction
+from .compaction import layer_stats
 from .kernels import Kernel
 from .lattice import SQRT3_2, interior_layers, row_reach, support_radius
 
@@ -32,6 +32,9 @@ DEFAULT_REYNOLDS = 100.0
 CFL = 0.25
 #: the layers searched one by one for k != 1 are at most this many
 MAX_LAYER_SEARCH = 400
+#: the eps0 column of the paper's Table 2 where it cannot be computed (the composite
+#: kernel's formula is illegible)
+PAPER_TABLE2_EPS0 = {"composite": 0.05957}
 
 
 class SolveError(ValueError):
@@ -183,10 +186,16 @@ def _exact_time(t: float) -> float | Fraction:
     return t
 
 
+def reference_layer(interior: list[int], H: float) -> int:
+    """The layer that stands for all interior layers at k = 1: deep enough that no row of
+    its support is at rest with it (n >= 2 for R >= 2), and interior."""
+    return min(interior[-1], row_reach(H) + 2)
+
+
 def solve_layer(P: Problem, n: int, p: float, compaction_stats=None) -> tuple[LayerResult, Coefficients, object]:
     """The c0 equation for one layer: B at that layer's maximum of eps_rho over the period."""
     K = P.kernel
-    stats = compaction_stats or Compaction(K, n, P.layers, P.k).stats()
+    stats = compaction_stats or layer_stats(K, n, P.layers, float(P.k))
     t_B = _exact_time(stats.t_max)
     eps0 = P.eps0 if P.eps0 is not None else stats.eps_max
     if not (math.isfinite(eps0) and eps0 > 0):
@@ -247,7 +256,7 @@ def solve(P: Problem, with_equation: bool = True) -> Solution:
         if P.k == 1.0:
             # every interior layer has the same B (t = T/2) and the same sums (method.md sec. 4);
             # the reference layer checks the claim that the maximum is at T/2
-            layers = [min(interior[-1], row_reach(H) + 2)]
+            layers = [reference_layer(interior, H)]
             layer_note = "k = 1: every interior layer gives the same c0 (B at t = T/2); computed on this layer"
         else:
             if len(interior) > MAX_LAYER_SEARCH:
@@ -291,15 +300,13 @@ def _equation_text(P: Problem, nA, nB, t_B, coef: Coefficients) -> str:
     if isinstance(t_B, Fraction):
         import sympy as sp
 
-        from .assembly import symbolic_imbalance
+        from .assembly import equation_text, symbolic_imbalance
 
         e = None if P.gamma == 1 else sp.Symbol("e")  # e = ((1 + eps0)^gamma - 1)/gamma
         expr, sym, _ = symbolic_imbalance(nA, nB, k=P.k, laplacian=P.laplacian, e=e)
-        Wp = sym["W'"]
-        terms = sp.collect(expr, list(expr.atoms(Wp)), evaluate=False)
-        parts = [f"({sp.sstr(sp.factor(v))})*{sp.sstr(w)}" for w, v in sorted(terms.items(), key=lambda kv: sp.default_sort_key(kv[0]))]
+        text, _ = equation_text(expr, sym["W'"])
         eos = "gamma = 1: the reaction is c0^2 eps0" if e is None else f"e = ((1 + eps0)^gamma - 1)/gamma, gamma = {P.gamma:g}"
-        return " + ".join(parts) + f" = 0   [F_A - F_B, per unit mass; W'(r) = dW/dr at h = k d; {eos}]"
+        return text + f" = 0   [F_A - F_B, per unit mass; W'(r) = dW/dr at h = k d; {eos}]"
     return (f"{coef.c:.12g} - ({coef.b:.12g})*c0 - ({coef.a:.12g})*c0**2 = 0   "
             f"[F_A - F_B, per unit mass, B at t/T = {float(t_B):.12f}]")
 
@@ -334,8 +341,8 @@ def kappa_closed_form(P: Problem) -> Table2Row:
     interior = interior_layers(P.layers, H)
     if not interior:
         raise SolveError(f"no interior layer for N = {P.layers}")
-    n = min(interior[-1], row_reach(H) + 2) if P.layer is None else P.layer
-    stats = Compaction(K, n, P.layers, P.k).stats()
+    n = reference_layer(interior, H) if P.layer is None else P.layer
+    stats = layer_stats(K, n, P.layers, float(P.k))
     eps0 = stats.eps_half if P.eps0 is None else P.eps0
     if not eps0 > 0:
         raise SolveError(f"eps_rho(T/2) = {eps0:.3e} is not positive: give --eps")
