@@ -219,5 +219,8 @@ def equation_text(expr, Wp) -> tuple[str, str]:
     terms = sp.collect(expr, list(expr.atoms(Wp)), evaluate=False)
     ordered = sorted(terms.items(), key=lambda kv: sp.default_sort_key(kv[0]))
     text = " + ".join(f"({sp.sstr(sp.factor(v))})*{sp.sstr(w)}" for w, v in ordered)
-    latex = " + ".join(f"\\left({sp.latex(sp.factor(v))}\\right) {sp.latex(w)}" for w, v in ordered)
+    # eps0 is printed as the paper's epsilon_0 (sympy would write "eps_{0}")
+    names = {s: r"\varepsilon_{0}" for s in expr.free_symbols if s.name == "eps0"}
+    latex = " + ".join(f"\\left({sp.latex(sp.factor(v), symbol_names=names)}\\right) {sp.latex(w)}"
+                       for w, v in ordered)
     return text, latex

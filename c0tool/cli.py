@@ -71,14 +71,78 @@ def _emit_json(obj) -> None:
     sys.stdout.write(json.dumps(obj, indent=2, allow_nan=False) + "\n")
 
 
+class Settings:
+    """The global options (``c0tool --json --quiet COMMAND``), kept on the click context."""
+
+    def __init__(self, as_json: bool = False, quiet: bool = False):
+        self.json = as_json
+        self.quiet = quiet
+
+
+def _settings(ctx: typer.Context) -> Settings:
+    obj = ctx.find_root().obj
+    return obj if isinstance(obj, Settings) else Settings()
+
+
+def _wants_json(ctx: typer.Context, local: bool) -> bool:
+    return local or _settings(ctx).json
+
+
+def _interactive(ctx: typer.Context, as_json: bool = False) -> bool:
+    """Progress bars only for a person at a terminal: never with --json or --quiet, nor
+    when stdout or stderr is a pipe or file (CI logs stay free of control codes)."""
+    st = _settings(ctx)
+    return not (as_json or st.json or st.quiet) and sys.stdout.isatty() and sys.stderr.isatty()
+
+
+class _Steps:
+    """A rich progress bar on stderr over a known number of steps, or nothing at all."""
+
+    def __init__(self, show: bool, total: int, title: str):
+        self._bar = None
+        if show:
+            from rich.console import Console
+            from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+            self._bar = Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
+                                 TimeElapsedColumn(), console=Console(stderr=True), transient=True)
+            self._task = self._bar.add_task(title, total=total)
+        self._started = False
+
+    def __enter__(self):
+        if self._bar:
+            self._bar.start()
+        return self
+
+    def __exit__(self, *exc):
+        if self._bar:
+            self._bar.stop()
+        return False
+
+    def step(self, description: str | None = None) -> None:
+        """Mark the start of the next stage (the first call starts the count at 0)."""
+        if not self._bar:
+            return
+        if self._started:
+            self._bar.advance(self._task)
+        self._started = True
+        if description:
+            self._bar.update(self._task, description=description)
+
+    def advance(self, count: int = 1) -> None:
+        if self._bar:
+            self._bar.advance(self._task, count)
+
+
 # -- commands ------------------------------------------------------------------------------------
 
 @app.command("kernels")
-def kernels_cmd(as_json: bool = JsonOpt):
+def kernels_cmd(ctx: typer.Context, as_json: bool = JsonOpt):
     """List the kernels: name, support R, normalised formula W = sigma/h^2 f(q) (paper eqs. 22-24)
     and the check that W integrates to 1 over the plane."""
     from .kernels import KernelError, builtin_names, builtin_spec, get_kernel
 
+    as_json = _wants_json(ctx, as_json)
     rows = []
     for name in builtin_names():
         spec = builtin_spec(name)
@@ -112,6 +176,7 @@ def kernels_cmd(as_json: bool = JsonOpt):
 
 @app.command("eps")
 def eps_cmd(
+    ctx: typer.Context,
     kernel: Optional[str] = KernelOpt,
     kernel_expr: Optional[str] = KernelExprOpt,
     support: Optional[float] = SupportOpt,
@@ -125,6 +190,7 @@ def eps_cmd(
     with their times, and the fraction of the period with eps > 0 (pressure, eq. 13)."""
     from .compaction import Compaction
 
+    as_json = _wants_json(ctx, as_json)
     K = _kernel(kernel, kernel_expr, support)
     _finite(k, "--k", positive=True)
     if layers < 1:
@@ -162,6 +228,7 @@ def eps_cmd(
 
 @app.command("solve")
 def solve_cmd(
+    ctx: typer.Context,
     kernel: Optional[str] = KernelOpt,
     kernel_expr: Optional[str] = KernelExprOpt,
     support: Optional[float] = SupportOpt,
@@ -183,6 +250,7 @@ def solve_cmd(
     pressure field reacts to the allowed compaction eps0 through the EOS (13)/(3)."""
     from .solve import Problem, solve
 
+    as_json = _wants_json(ctx, as_json)
     K = _kernel(kernel, kernel_expr, support)
     for value, name in ((k, "--k"), (alpha, "--alpha"), (gamma, "--gamma"), (U, "--U"), (d, "--d")):
         _finite(value, name)
@@ -195,6 +263,9 @@ def solve_cmd(
     out = sol.as_dict()
     if as_json:
         _emit_json(out)
+        return
+    if _settings(ctx).quiet:  # just the answer, for shell scripts: c0=$(c0tool -q solve ...)
+        sys.stdout.write(("none" if sol.c0 is None else f"{sol.c0:.6g}") + "\n")
         return
     from rich.table import Table
 
@@ -227,6 +298,7 @@ def solve_cmd(
 
 @app.command("table")
 def table_cmd(
+    ctx: typer.Context,
     kernels: Optional[list[str]] = typer.Option(None, "--kernels", help="Kernels to list (default: all built-ins)."),
     k: float = typer.Option(1.0, "--k", help="Smoothing ratio k = h/d."),
     alpha: float = typer.Option(0.1, "--alpha", help="alpha at which kappa is evaluated."),
@@ -241,6 +313,7 @@ def table_cmd(
     from .kernels import builtin_names, builtin_spec, get_kernel
     from .solve import PAPER_TABLE2_EPS0, Problem, Table2Row, kappa_closed_form
 
+    as_json = _wants_json(ctx, as_json)
     if md and as_json:
         raise InputError("--md and --json are mutually exclusive")
     _finite(k, "--k", positive=True)
@@ -284,18 +357,111 @@ def table_cmd(
             con.print(f"{r.kernel}: {r.note}")
 
 
+def _output_path(out: str, option: str, suffixes: tuple[str, ...]):
+    """An output file the user named: its folder must exist and be writable, its suffix known."""
+    import os
+    from pathlib import Path
+
+    path = Path(out)
+    if path.suffix.lower() not in suffixes:
+        raise InputError(f"{option} {out}: the file name must end in " + " or ".join(suffixes))
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise InputError(f"{option} {out}: folder {folder} does not exist")
+    if path.is_dir():
+        raise InputError(f"{option} {out}: is a folder")
+    if not os.access(folder, os.W_OK):
+        raise InputError(f"{option} {out}: folder {folder} is not writable")
+    return path
+
+
+PLOT_KINDS = ("eps", "pressure", "kappa-eps0", "kappa-alpha")
+
+
+@app.command("plot")
+def plot_cmd(
+    ctx: typer.Context,
+    kind: str = typer.Option("eps", "--kind", help="eps: eps_rho(t, n) over T (15-19, Figure 4); pressure: P_i/(rho0 c0^2) by (13); kappa-eps0, kappa-alpha: c0/U from (34)."),
+    kernel: Optional[list[str]] = typer.Option(None, "--kernel", help="Built-in kernel (eps, pressure: one; kappa-*: any number, default all)."),
+    kernel_expr: Optional[str] = KernelExprOpt,
+    support: Optional[float] = SupportOpt,
+    layer: Optional[list[int]] = typer.Option(None, "--layer", help="Layer n to draw (repeat for several; default n = 0 and n = N - R)."),
+    layers: int = typer.Option(20, "--layers", help="Rows N in the half channel."),
+    k: float = typer.Option(1.0, "--k", help="Smoothing ratio k = h/d (eps and pressure)."),
+    alpha: float = typer.Option(0.1, "--alpha", help="alpha for kappa-eps0."),
+    eps: Optional[float] = typer.Option(None, "--eps", help="eps0 for kappa-alpha (default: each kernel's eps_rho(T/2))."),
+    out: str = typer.Option(..., "-o", "--out", help="Figure file, .png or .svg."),
+    as_json: bool = JsonOpt,
+):
+    """Draw a figure: eps_rho(t, n) over one period T = d N^2/U (15-19) like the paper's
+    Figure 4 (curves per layer, exact mean dotted, t = 0 and T/2 marked); the pressure
+    pulsation P_i/(rho0 c0^2) of the cut-off EOS (13); or kappa = c0/U from (34) against
+    eps0 or alpha with the 10 U rule (4)."""
+    from . import plots
+
+    as_json = _wants_json(ctx, as_json)
+    if kind not in PLOT_KINDS:
+        raise InputError(f"--kind must be one of {', '.join(PLOT_KINDS)}, got {kind!r}")
+    path = _output_path(out, "-o", plots.FORMATS)
+    _finite(k, "--k", positive=True)
+    _finite(alpha, "--alpha")
+    if eps is not None:
+        _finite(eps, "--eps")
+    if layers < 1:
+        raise InputError(f"--layers must be >= 1, got {layers}")
+    names = kernel or []
+    if kind in ("eps", "pressure"):
+        if len(names) > 1:
+            raise InputError(f"--kind {kind} draws one kernel; got --kernel {len(names)} times")
+        K = _kernel(names[0] if names else None, kernel_expr, support)
+        ns = layer or plots.default_layers(K, layers, k)
+        for n in ns:
+            if not 0 <= n <= layers:
+                raise InputError(f"--layer must satisfy 0 <= n <= N = {layers}, got {n}")
+        make = plots.eps_figure if kind == "eps" else plots.pressure_figure
+        with _Steps(_interactive(ctx, as_json), 1, f"plot {kind}") as bar:
+            bar.step(f"{kind}: {K.name}")
+            fig = make(K, ns, layers, k)
+        what = {"kernel": K.name, "layers_drawn": ns}
+    else:
+        if kernel_expr is not None or support is not None:
+            raise InputError(f"--kind {kind} draws built-in kernels; --kernel-expr is for eps and pressure")
+        if layer:
+            raise InputError(f"--layer goes with --kind eps or pressure, not {kind}")
+        Ks = [_kernel(n, None, None) for n in names] if names else plots.builtin_kernels()
+        count = len(Ks) * (25 if kind == "kappa-eps0" else 26)
+        with _Steps(_interactive(ctx, as_json), count, f"plot {kind}") as bar:
+            if kind == "kappa-eps0":
+                fig = plots.kappa_eps0_figure(Ks, layers, alpha, progress=bar.advance)
+            else:
+                fig = plots.kappa_alpha_figure(Ks, layers, eps, progress=bar.advance)
+        what = {"kernels": [K.name for K in Ks]}
+    try:
+        plots.save(fig, path)
+    except OSError as exc:
+        raise InputError(f"-o {out}: cannot write the figure ({exc.strerror or exc})") from None
+    if as_json:
+        _emit_json({"kind": kind, "file": str(path), "layers": layers, **what})
+    elif not _settings(ctx).quiet:
+        sys.stdout.write(f"{path}\n")
+
+
 @app.command("report")
 def report_cmd(
+    ctx: typer.Context,
     out: str = typer.Option("reports", "-o", "--out", help="Folder to write the report into."),
     fmt: Optional[str] = typer.Option(None, "--format", help="md or html (default: both)."),
     layers: int = typer.Option(20, "--layers", help="Rows N in the half channel."),
+    as_json: bool = JsonOpt,
 ):
     """Write the report: Table 1 beside the paper (15), the period statistics and pressure
-    intervals (13), the paper's claims checked, the c0 equation (34), Table 2 and figures."""
+    intervals (13), the paper's claims checked, the c0 equation (34), Table 2, the
+    consistency diagnostics of (12) and (14), and the figures."""
     from pathlib import Path
 
-    from .report import write_report
+    from .report import REPORT_STEPS, write_report
 
+    as_json = _wants_json(ctx, as_json)
     if fmt not in (None, "md", "html"):
         raise InputError(f"--format must be md or html, got {fmt!r}")
     if layers < 6:
@@ -304,17 +470,27 @@ def report_cmd(
     if target.exists() and not target.is_dir():
         raise InputError(f"-o {out}: exists and is not a folder")
     try:
-        files = write_report(target, formats=(fmt,) if fmt else ("md", "html"), layers=layers)
+        with _Steps(_interactive(ctx, as_json), REPORT_STEPS, "report") as bar:
+            files = write_report(target, formats=(fmt,) if fmt else ("md", "html"), layers=layers, step=bar.step)
     except OSError as exc:
         raise InputError(f"-o {out}: cannot write the report ({exc.strerror or exc})") from None
-    for f in files:
-        sys.stdout.write(f"{f}\n")
+    if as_json:
+        _emit_json({"folder": str(target), "files": [str(f) for f in files]})
+    elif not _settings(ctx).quiet:
+        for f in files:
+            sys.stdout.write(f"{f}\n")
 
 
 @app.callback(invoke_without_command=True)
-def _root(ctx: typer.Context, version: bool = typer.Option(False, "--version", help="Print the version and exit.", is_eager=True)):
+def _root(
+    ctx: typer.Context,
+    version: bool = typer.Option(False, "--version", help="Print the version and exit.", is_eager=True),
+    as_json: bool = typer.Option(False, "--json", help="Machine output for every command that has it (as each command's --json)."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bars, notes or lists of written files; errors still go to stderr."),
+):
     """c0tool: the model sound speed c0 that a chosen kernel, resolution and allowed
     compaction need (plane Poiseuille flow, triangular lattice)."""
+    ctx.obj = Settings(as_json=as_json, quiet=quiet)
     if version:
         sys.stdout.write(f"c0tool {__version__}\n")
         raise typer.Exit(0)

@@ -89,6 +89,7 @@ def report_data(layers: int = 20, alpha: float = 0.1, laplacian: str = "seed") -
               "laplacian_note": "eq. 14 as printed, no factor 2" if laplacian == "seed" else "factor 2"},
         "table1_layer": layer, "table1": table1, "period": period, "claims": claims, "solves": solves,
         "table2": table2, "r1_text": r1_text, "r1_latex": r1_latex,
+        "consistency": _consistency_rows(layers), "figures": FIGURES,
         "options": f"layers = {layers}, alpha = {alpha}, laplacian = {laplacian}, U = 1, d = 1",
     }
 
@@ -137,68 +138,120 @@ def _r1_equation(laplacian: str) -> tuple[str, str]:
     return equation_text(expr, sym["W'"])
 
 
-def _figures(data: dict, folder: Path, layers: int) -> None:
+#: the report's figures: file name -> (caption, function of (data, layers) -> Figure)
+FIGURES = {
+    "eps_period.png": "eps_rho(t, n) over one period for n = 0 and n = N - R (the paper's Figure 4)",
+    "pressure.png": "pressure pulsation P_i / (rho0 c0^2) by the cut-off EOS (13), Monaghan and Morris",
+    "kappa_eps0.png": "kappa = c0/U against the allowed compaction eps0, with the 10 U rule",
+    "kappa_alpha.png": "kappa = c0/U against the artificial viscosity alpha, with the 10 U rule",
+}
+
+
+def _figures(folder: Path, layers: int, alpha: float, step=None) -> None:
+    from . import plots
+
+    kernels = plots.builtin_kernels(REPORT_KERNELS)
+    made = {
+        "eps_period.png": lambda: plots.eps_grid_figure(kernels, layers),
+        "pressure.png": lambda: _pressure_pair(plots, layers),
+        "kappa_eps0.png": lambda: plots.kappa_eps0_figure(kernels, layers, alpha),
+        "kappa_alpha.png": lambda: plots.kappa_alpha_figure(kernels, layers),
+    }
+    for name, make in made.items():
+        if step:
+            step(f"figure {name}")
+        plots.save(make(), folder / name)
+
+
+def _pressure_pair(plots, layers: int):
+    plt = plots._pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    for ax, name in zip(axes, ("monaghan", "morris")):
+        K = get_kernel(name)
+        plots._eps_panel(ax, K, plots.default_layers(K, layers), layers, 1.0, pressure=True)
+        ax.set_xlabel("t / T")
+    fig.suptitle("P_i(t) / (rho0 c0^2) by (13): pressure only while eps_rho > 0")
+    fig.tight_layout()
+    return fig
+
+
+def _consistency_rows(layers: int) -> list[dict]:
+    from dataclasses import asdict
+
+    from .consistency import consistency
+
+    rows = []
+    for name in REPORT_KERNELS:
+        for tau, label in ((Fraction(0), "A (t = 0)"), (Fraction(1, 2), "B (t = T/2)")):
+            row = asdict(consistency(get_kernel(name), 1.0, tau, layers))
+            row["arrangement"] = label
+            rows.append(row)
+    return rows
+
+
+def _math_image(latex: str) -> str | None:
+    """The equation as a PNG data URI, drawn by matplotlib's mathtext (offline, no MathJax);
+    None when mathtext cannot parse it (the HTML then shows the plain text only)."""
+    import base64
+    import io
+
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib import mathtext
 
-    plt.rcParams.update({"svg.hashsalt": "c0tool", "figure.dpi": 100})
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
-    for ax, name in zip(axes.flat, REPORT_KERNELS):
-        K = get_kernel(name)
-        for n, style in ((0, "--"), (layers - int(math.ceil(K.R)), "-")):
-            c = Compaction(K, n, layers, 1.0)
-            M = max(2048, c.samples_needed())
-            tau = np.arange(M + 1) / M
-            ax.plot(tau, c.eps(tau), style, lw=1, label=f"n = {n}")
-            ax.axhline(c.mean(), color="gray", lw=0.8, ls=":")
-        c = Compaction(K, 5, layers, 1.0)
-        ax.plot([0, 0.5], [c.eps_direct(0.0), c.eps_direct(0.5)], "ko", ms=4, label="t = 0, T/2")
-        ax.set_title(name)
-        ax.set_ylabel("eps_rho")
-        ax.legend(fontsize=7)
-    for ax in axes[-1]:
-        ax.set_xlabel("t / T")
-    fig.suptitle("Compaction eps_rho(t, n) over one period (k = 1); dotted: mean over T")
-    fig.tight_layout()
-    fig.savefig(folder / "eps_period.png", metadata={"Software": None})
-    plt.close(fig)
-
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    eps_grid = np.geomspace(1e-5, 0.1, 25)
-    for name in REPORT_KERNELS:
-        K = get_kernel(name)
-        kap = [solve(Problem(K, layers=layers, eps0=float(e)), with_equation=False).kappa for e in eps_grid]
-        ax.loglog(eps_grid, kap, label=name)
-    ax.axhline(10.0, color="k", ls="--", lw=1, label="c0 = 10 U rule")
-    ax.set_xlabel("allowed compaction eps0")
-    ax.set_ylabel("kappa = c0 / U")
-    ax.set_title(f"c0 against the allowed compaction (k = 1, N = {layers}, alpha = 0.1, Re = 100)")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(folder / "kappa_eps0.png", metadata={"Software": None})
-    plt.close(fig)
+    buf = io.BytesIO()
+    try:
+        mathtext.math_to_image(f"${latex}$", buf, dpi=110, format="png")
+    except ValueError:
+        return None
+    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
 
 
-def write_report(out_dir: Path, formats: tuple[str, ...] = ("md", "html"), layers: int = 20) -> list[Path]:
-    """Compute, render and atomically write the report into out_dir; returns the files."""
+def _data_uri(path: Path) -> str:
+    import base64
+
+    return "data:image/png;base64," + base64.b64encode(path.read_bytes()).decode("ascii")
+
+
+#: progress steps of write_report (for a progress bar): the numbers, each figure, rendering
+REPORT_STEPS = 1 + len(FIGURES) + 1
+
+
+def write_report(out_dir: Path, formats: tuple[str, ...] = ("md", "html"), layers: int = 20,
+                 alpha: float = 0.1, step=None) -> list[Path]:
+    """Compute, render and atomically write the report into out_dir; returns the files.
+
+    ``step(description)`` is called before each of the REPORT_STEPS stages. Everything is
+    written into a staging folder inside out_dir first and moved into place with
+    os.replace only when all of it has been made, so a failed run leaves the previous
+    report as it was.
+    """
     import jinja2
 
-    data = report_data(layers=layers)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     if not os.access(out_dir, os.W_OK):
         raise PermissionError(f"cannot write to {out_dir}")
+    if step:
+        step("tables, claims and equations")
+    data = report_data(layers=layers, alpha=alpha)
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(_templates_dir())), autoescape=False,
                              undefined=jinja2.StrictUndefined, keep_trailing_newline=True)
     staging = Path(tempfile.mkdtemp(prefix=".c0tool-report-", dir=out_dir))
     try:
         (staging / "figures").mkdir()
-        _figures(data, staging / "figures", layers)
+        _figures(staging / "figures", layers, alpha, step)
+        if step:
+            step("rendering")
         names = []
         for fmt in formats:
-            text = env.get_template(f"report.{fmt}.j2").render(**data)
+            if fmt == "html":  # self-contained: figures and the equation inline, works offline
+                src = {name: _data_uri(staging / "figures" / name) for name in FIGURES}
+                extra = {"src": src, "r1_image": _math_image(data["r1_latex"] + " = 0")}
+            else:
+                extra = {"src": {name: f"figures/{name}" for name in FIGURES}}
+            text = env.get_template(f"report.{fmt}.j2").render(**data, **extra)
             (staging / f"report.{fmt}").write_text(text, encoding="utf-8")
             names.append(f"report.{fmt}")
         (staging / "report.json").write_text(json.dumps(data, indent=1, allow_nan=False) + "\n", encoding="utf-8")
@@ -212,4 +265,3 @@ def write_report(out_dir: Path, formats: tuple[str, ...] = ("md", "html"), layer
         return written
     finally:
         shutil.rmtree(staging, ignore_errors=True)
-
