@@ -37,7 +37,17 @@ SupportOpt = typer.Option(None, "--support", help="Support R of --kernel-expr (t
 JsonOpt = typer.Option(False, "--json", help="Print one JSON object instead of a table.")
 
 
-def _kernel(name: Optional[str], expr: Optional[str], support: Optional[float]):
+def _kernel(name: Optional[str], expr: Optional[str], support: Optional[float], option: str = "--kernel"):
+    """The kernel the options name; a bad one is an InputError that names its option."""
+    from .kernels import KernelError
+
+    try:
+        return _kernel_unchecked(name, expr, support)
+    except KernelError as exc:
+        raise InputError(f"{'--kernel-expr' if expr is not None else option}: {exc}") from None
+
+
+def _kernel_unchecked(name: Optional[str], expr: Optional[str], support: Optional[float]):
     from .kernels import get_kernel, user_kernel
 
     if name is not None and expr is not None:
@@ -321,6 +331,8 @@ def table_cmd(
     names = kernels or builtin_names()
     rows = []
     for name in names:
+        if name not in builtin_names():
+            _kernel(name, None, None, option="--kernels")  # raises, naming the option
         spec = builtin_spec(name)
         if not spec.available:
             rows.append(Table2Row(kernel=name, available=False, eps0=PAPER_TABLE2_EPS0.get(name),

@@ -59,3 +59,17 @@ def test_bad_input_is_one_line_and_exit_2(run_cli, args, fragment):
     assert len(lines) == 1 and lines[0].startswith("c0tool: error:")
     assert fragment in lines[0]
     assert "Traceback" not in err and out == ""
+
+
+@pytest.mark.parametrize("args, option", [
+    (["solve", "--kernel", "nosuch"], "--kernel:"),
+    (["table", "--kernels", "nosuch"], "--kernels:"),
+    (["eps", "--kernel-expr", "q**", "--support", "1"], "--kernel-expr:"),
+    (["eps", "--kernel", "composite"], "--kernel:"),
+    (["solve", "--kernel", "morris", "--eps", "abc"], "--eps"),
+    (["solve", "--kernel", "morris", "--p", "1", "--nu", "1"], "--p"),
+])
+def test_kernel_and_number_errors_name_their_option(run_cli, args, option):
+    code, out, err = run_cli(*args)
+    assert code == 2 and out == ""
+    assert len(err.strip().splitlines()) == 1 and option in err
