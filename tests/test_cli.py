@@ -73,3 +73,14 @@ def test_kernel_and_number_errors_name_their_option(run_cli, args, option):
     code, out, err = run_cli(*args)
     assert code == 2 and out == ""
     assert len(err.strip().splitlines()) == 1 and option in err
+
+
+def test_a_real_process_gives_the_same_answer_and_exit_codes(run_cli, run_cli_process):
+    args = ("solve", "--kernel", "morris", "--eps", "0.01", "--json")
+    code, out, err = run_cli_process(*args)
+    assert code == 0 and err == ""
+    assert json.loads(out) == json.loads(run_cli(*args)[1])
+    code, out, err = run_cli_process("solve", "--kernel", "nosuch")
+    assert code == 2 and out == "" and err.startswith("c0tool: error: --kernel:") and len(err.splitlines()) == 1
+    code, out, err = run_cli_process("--version")
+    assert code == 0 and out.startswith("c0tool ")
