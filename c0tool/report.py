@@ -89,7 +89,8 @@ def report_data(layers: int = 20, alpha: float = 0.1, laplacian: str = "seed") -
               "laplacian_note": "eq. 14 as printed, no factor 2" if laplacian == "seed" else "factor 2"},
         "table1_layer": layer, "table1": table1, "period": period, "claims": claims, "solves": solves,
         "table2": table2, "r1_text": r1_text, "r1_latex": r1_latex,
-        "consistency": _consistency_rows(layers), "figures": FIGURES,
+        "consistency": (cons := _consistency_rows(layers)), "consistency_summary": _consistency_summary(cons),
+        "figures": FIGURES,
         "options": f"layers = {layers}, alpha = {alpha}, laplacian = {laplacian}, U = 1, d = 1",
     }
 
@@ -187,6 +188,16 @@ def _consistency_rows(layers: int) -> list[dict]:
             row["arrangement"] = label
             rows.append(row)
     return rows
+
+
+def _consistency_summary(rows: list[dict]) -> dict:
+    """The extremes of the consistency table, so the report's prose follows its numbers."""
+    grads = [(r[key], r["kernel"], r["arrangement"], key[-1]) for r in rows for key in ("grad_x", "grad_y")]
+    worst = min(grads, key=lambda g: -abs(g[0] - 1))
+    seed = [r["lap_y_seed"] for r in rows]
+    return {"lap_seed_min": min(seed), "lap_seed_max": max(seed),
+            "grad_min": min(g[0] for g in grads), "grad_max": max(g[0] for g in grads),
+            "grad_worst": {"value": worst[0], "kernel": worst[1], "arrangement": worst[2], "direction": worst[3]}}
 
 
 def _math_image(latex: str) -> str | None:
