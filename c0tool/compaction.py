@@ -369,5 +369,25 @@ def eps_rho(kernel: Kernel, tau, n: int, N: int = 20, k: float = 1.0) -> np.ndar
 @lru_cache(maxsize=512)
 def layer_stats(kernel: Kernel, n: int, N: int = 20, k: float = 1.0) -> CompactionStats:
     """Compaction(kernel, n, N, k).stats(), computed once per process for each argument set
-    (a sweep over eps0, alpha or p reuses the layer's period search)."""
-    return Compaction(kernel, n, N, k).stats()
+    (a sweep over eps0, alpha or p reuses the layer's period search), and kept in the
+    on-disk cache (:mod:`c0tool.cache`) for kernels with a numeric fingerprint."""
+    from . import cache
+
+    inputs = None
+    if kernel.fingerprint is not None:
+        inputs = {"kernel": kernel.fingerprint, "n": n, "N": N, "k": float(k).hex()}
+        data = cache.load("stats", inputs, libraries=_STATS_LIBRARIES)
+        if data is not None:
+            try:
+                return CompactionStats(**{f: (int if f == "samples" else float)(data[f]) for f in _STATS_FIELDS})
+            except (KeyError, TypeError, ValueError):
+                pass  # malformed: recompute and overwrite
+    st = Compaction(kernel, n, N, k).stats()
+    if inputs is not None:
+        cache.store("stats", inputs, {f: getattr(st, f) for f in _STATS_FIELDS}, libraries=_STATS_LIBRARIES)
+    return st
+
+
+#: the libraries whose versions can change the period statistics (part of their cache key)
+_STATS_LIBRARIES = ("numpy", "scipy")
+_STATS_FIELDS = tuple(CompactionStats.__dataclass_fields__)

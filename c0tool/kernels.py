@@ -18,11 +18,17 @@ the paper's sums do (neighbours with r_ij <= H). Points on the boundary in exact
 arithmetic are recognised with a relative tolerance ``SUPPORT_RTOL``.
 
 sympy is imported only when a kernel is first built, so that importing this module
-stays cheap.
+stays cheap. The numeric description of a piecewise polynomial kernel (R, sigma, the
+breakpoints, the coefficients of every piece, the formula text) is kept in the on-disk
+cache of :mod:`c0tool.cache`, keyed by the shape, the support and the code and library
+versions; a kernel loaded from there builds its exact (sympy) forms only when they are
+asked for, from the same description.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import warnings
 from tokenize import TokenError
@@ -187,29 +193,92 @@ class Kernel:
     1/length^3.
     """
 
-    def __init__(self, spec: KernelSpec):
+    def __init__(self, spec: KernelSpec, use_cache: bool = True):
         if not spec.available:
             raise KernelError(spec.unavailable_reason)
         self.spec = spec
         self.name = spec.name
+        self._sym: dict | None = None
+        data = _load_numeric(spec) if use_cache else None
+        if data is None:
+            data = self._derive()
+            if use_cache and data["pieces"] is not None:
+                from . import cache
+
+                cache.store("kernel", _cache_inputs(spec), data, libraries=_KERNEL_LIBRARIES)
+        self._adopt(data)
+
+    def _derive(self) -> dict:
+        """Everything numeric from the description, with sympy (the cold path)."""
+        spec = self.spec
         sp = _sympy()
-        self.q = sp.Symbol("q", nonnegative=True)
+        q = sp.Symbol("q", nonnegative=True)
         try:
-            self.R_exact = sp.nsimplify(sp.sympify(spec.support), rational=True)
+            R_exact = sp.nsimplify(sp.sympify(spec.support), rational=True)
         except (sp.SympifyError, SyntaxError, TypeError, ValueError):
             raise KernelError(f"support {spec.support!r} is not a number") from None
-        if not self.R_exact.is_number or not self.R_exact.is_real:
+        if not R_exact.is_number or not R_exact.is_real:
             raise KernelError(f"support {spec.support!r} is not a real number")
-        R = float(self.R_exact)
+        R = float(R_exact)
         if not math.isfinite(R) or R <= 0:
             raise KernelError(f"support R must be a positive finite number, got {spec.support}")
-        self.R = R
-        self.shape = _parse_shape(spec.shape, self.q)
-        self.breakpoints = _breakpoints(self.shape, self.q, R)
-        _check_finite(self.shape, self.q, R, spec.shape)
-        self.sigma_exact = _normalisation(self.shape, self.q, self.R_exact, self.breakpoints)
-        self.sigma = float(self.sigma_exact)
-        self.f, self.df = self._numpy_functions()
+        shape = _parse_shape(spec.shape, q)
+        breakpoints = _breakpoints(shape, q, R)
+        _check_finite(shape, q, R, spec.shape)
+        sigma_exact = _normalisation(shape, q, R_exact, breakpoints)
+        self._sym = {"q": q, "R_exact": R_exact, "shape": shape, "sigma_exact": sigma_exact}
+        pieces = _polynomial_pieces(shape, q, R, breakpoints)
+        return {
+            "R": R,
+            "breakpoints": breakpoints,
+            "sigma": float(sigma_exact),
+            "pieces": None if pieces is None else [[p.lo, p.hi, [float(c) for c in p.coeffs], p.origin] for p in pieces],
+            # the formula of a non-polynomial kernel is made on demand (it is not cached)
+            "formula": None if pieces is None else self._formula_text(),
+        }
+
+    def _adopt(self, data: dict) -> None:
+        """Set the numeric attributes from a derived or cached description."""
+        self.R = float(data["R"])
+        self.breakpoints = [float(b) for b in data["breakpoints"]]
+        self.sigma = float(data["sigma"])
+        self._formula = data["formula"]
+        if data["pieces"] is not None:
+            pieces = [_Piece(float(lo), float(hi), np.array(c, dtype=float), float(o)) for lo, hi, c, o in data["pieces"]]
+            dpieces = [_Piece(p.lo, p.hi, np.polyder(p.coeffs), p.origin) for p in pieces]
+            self.f, self.df = _horner_evaluator(pieces, self.R), _horner_evaluator(dpieces, self.R)
+            # identifies the numeric kernel in the keys of results cached from it
+            self.fingerprint = hashlib.sha256(
+                json.dumps([self.spec.shape, self.spec.support, data], sort_keys=True).encode()).hexdigest()
+        else:
+            self.f, self.df = _lambdified(self.shape, self.q, self.R), _lambdified(self.dshape, self.q, self.R)
+            self.fingerprint = None
+
+    def _symbolic(self) -> dict:
+        """q, R_exact, shape, sigma_exact: rebuilt from the description (sympy) on first use
+        after a kernel was loaded from the cache; the description was checked when cached."""
+        if self._sym is None:
+            self._derive()
+        return self._sym
+
+    @property
+    def q(self):
+        return self._symbolic()["q"]
+
+    @property
+    def R_exact(self):
+        """R, exact (sympy)."""
+        return self._symbolic()["R_exact"]
+
+    @property
+    def shape(self):
+        """f(q), exact (sympy)."""
+        return self._symbolic()["shape"]
+
+    @property
+    def sigma_exact(self):
+        """sigma = 1 / (2 pi int_0^R f q dq), exact where sympy can integrate (sympy)."""
+        return self._symbolic()["sigma_exact"]
 
     # -- exact forms -----------------------------------------------------------------
     @cached_property
@@ -252,6 +321,11 @@ class Kernel:
 
     def formula(self) -> str:
         """The normalised kernel as text: sigma/h^2 * f(q)."""
+        if self._formula is None:
+            self._formula = self._formula_text()
+        return self._formula
+
+    def _formula_text(self) -> str:
         sp = _sympy()
         return f"{sp.sstr(sp.nsimplify(self.sigma_exact))}/h**2 * ({sp.sstr(self.shape)}), q = r/h <= {sp.sstr(self.R_exact)}"
 
@@ -272,18 +346,36 @@ class Kernel:
                 total += val
         return abs(2 * math.pi * self.sigma * total - 1.0)
 
-    def _numpy_functions(self):
-        pieces = _polynomial_pieces(self.shape, self.q, self.R, self.breakpoints)
-        if pieces is not None:
-            dpieces = [_Piece(p.lo, p.hi, np.polyder(p.coeffs), p.origin) for p in pieces]
-            return _horner_evaluator(pieces, self.R), _horner_evaluator(dpieces, self.R)
-        return _lambdified(self.shape, self.q, self.R), _lambdified(self.dshape, self.q, self.R)
-
     def __repr__(self) -> str:
         return f"Kernel({self.name!r}, R={self.R:g})"
 
 
 # -- construction helpers ----------------------------------------------------------------
+
+#: the libraries whose versions can change a derived kernel (part of its cache key)
+_KERNEL_LIBRARIES = ("sympy", "numpy")
+
+
+def _cache_inputs(spec: KernelSpec) -> dict:
+    """What a kernel's numeric description depends on besides code and library versions."""
+    return {"shape": spec.shape, "support": spec.support}
+
+
+def _load_numeric(spec: KernelSpec) -> dict | None:
+    """The cached numeric description of a kernel, or None (then it is derived)."""
+    from . import cache
+
+    data = cache.load("kernel", _cache_inputs(spec), libraries=_KERNEL_LIBRARIES)
+    if data is None:
+        return None
+    try:  # a well-formed entry has exactly these fields
+        if not (isinstance(data["pieces"], list) and isinstance(data["formula"], str)
+                and isinstance(data["breakpoints"], list) and float(data["R"]) > 0 and float(data["sigma"]) > 0):
+            return None
+    except (KeyError, TypeError, ValueError):
+        return None
+    return data
+
 
 def _sympy():
     import sympy

@@ -21,6 +21,8 @@ import math
 from dataclasses import asdict, dataclass, field
 from fractions import Fraction
 
+import numpy as np
+
 from .assembly import Coefficients, coefficients, lattice_sums, neighbours
 from .compaction import layer_stats
 from .kernels import Kernel
@@ -124,53 +126,92 @@ def driving_force(U: float, N: int, d: float, p: float | None, nu: float | None)
     return 2 * nu * U / (B * B), nu, f"default: nu = U B / {DEFAULT_REYNOLDS:g} (Re = {DEFAULT_REYNOLDS:g}), p = 2 nu U / B^2"
 
 
-def stable_quadratic_roots(a: float, b: float, c: float) -> list[float]:
-    """Real roots of a x^2 + b x + c = 0 without cancellation (a != 0).
+#: branch codes of :func:`solve_c0_many` (index into this tuple)
+BRANCHES = ("none", "root", "magnitude")
 
-    q = -(b + sign(b) sqrt(b^2 - 4ac)) / 2; the roots are q / a and c / q.
+
+def quadratic_roots(a, b, c) -> tuple[np.ndarray, np.ndarray]:
+    """Real roots (lo, hi) of a x^2 + b x + c = 0 elementwise, without cancellation (a != 0).
+
+    q = -(b + sign(b) sqrt(b^2 - 4ac)) / 2; the roots are q / a and c / q (both 0 where
+    q = 0). A discriminant a few ulps below zero is a double root; where b^2 - 4ac < 0
+    beyond that, both roots are NaN.
     """
+    a, b, c = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (a, b, c)))
     disc = b * b - 4 * a * c
-    if disc < 0:
-        # b^2 - 4ac may be a few ulps negative for a double root
-        if disc > -4 * 2.2e-16 * max(b * b, abs(4 * a * c)):
-            disc = 0.0
-        else:
-            return []
-    sq = math.sqrt(disc)
-    q = -0.5 * (b + math.copysign(sq, b))
-    if q == 0.0:
-        return [0.0]
-    return sorted({q / a, c / q})
+    double = (disc < 0) & (disc > -4 * 2.2e-16 * np.maximum(b * b, np.abs(4 * a * c)))
+    disc = np.where(double, 0.0, disc)
+    real = disc >= 0
+    sq = np.sqrt(np.where(real, disc, 0.0))
+    q = -0.5 * (b + np.copysign(sq, b))
+    zero = q == 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r1 = np.where(zero, 0.0, q / a)
+        r2 = np.where(zero, 0.0, c / np.where(zero, 1.0, q))
+    r1 = np.where(real, r1, np.nan)
+    r2 = np.where(real, r2, np.nan)
+    return np.fmin(r1, r2), np.fmax(r1, r2)
 
 
-def solve_c0(coef: Coefficients) -> tuple[str, float | None]:
-    """The smallest c0 > 0 with a c0^2 = |c - b c0|: (branch, c0)."""
-    a, b, c = coef.a, coef.b, coef.c
-    if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(c)):
+def stable_quadratic_roots(a: float, b: float, c: float) -> list[float]:
+    """Real roots of a x^2 + b x + c = 0 without cancellation (a != 0), ascending, distinct
+    (the scalar form of :func:`quadratic_roots`)."""
+    lo, hi = quadratic_roots(a, b, c)
+    if math.isnan(lo):
+        return []
+    return sorted({float(lo), float(hi)})
+
+
+def solve_c0_many(a, b, c, scale) -> tuple[np.ndarray, np.ndarray]:
+    """The smallest c0 > 0 with a c0^2 = |c - b c0|, elementwise: (branch codes, c0).
+
+    The branch code indexes :data:`BRANCHES`: 1 ``root`` (a c0^2 + b c0 - c = 0, the
+    paper's case), 2 ``magnitude`` (a c0^2 - b c0 + c = 0), 0 ``none`` (no c0 > 0 is
+    needed; c0 is NaN there). |c| <= 1e-13 scale counts as c = 0 (scale: the largest term
+    that went into c). Where both branches give the same root, ``magnitude`` is reported.
+    Every root is substituted back; a residual above 1e-12 of the terms is an internal
+    error (RuntimeError). Bad coefficients (non-finite, or a <= 0 anywhere) raise SolveError.
+    """
+    a, b, c, scale = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (a, b, c, scale)))
+    if not (np.isfinite(a).all() and np.isfinite(b).all() and np.isfinite(c).all()):
         raise SolveError("the c0 equation has non-finite coefficients")
-    if a <= 0:
+    if (a <= 0).any():
         raise SolveError(
             "a = 0: W' vanishes at every neighbour of the compacted arrangement that carries the "
             "pressure reaction (no row neighbour with dx != 0 inside the support), so no c0 balances it"
         )
-    tiny = 1e-13 * coef.scale
-    if abs(c) <= tiny:
-        c = 0.0
-    if c == 0.0 and b == 0.0:
-        return "none", None
-    candidates = []
-    for branch, (bb, cc) in (("root", (b, -c)), ("magnitude", (-b, c))):
-        for x in stable_quadratic_roots(a, bb, cc):
-            if x > 0 and math.isfinite(x):
-                candidates.append((x, branch, bb, cc))
-    if not candidates:
-        return "none", None
-    x, branch, bb, cc = min(candidates)
-    resid = a * x * x + bb * x + cc
-    size = max(abs(a * x * x), abs(bb * x), abs(cc))
-    if abs(resid) > 1e-12 * size:
-        raise RuntimeError(f"c0 = {x!r} does not satisfy its equation: residual {resid:.3e} of {size:.3e}")
-    return branch, x
+    c = np.where(np.abs(c) <= 1e-13 * scale, 0.0, c)
+    best = np.full(a.shape, np.inf)
+    code = np.zeros(a.shape, dtype=np.int8)
+    bb_best = np.zeros(a.shape)
+    cc_best = np.zeros(a.shape)
+    # magnitude first, and only a strictly smaller root replaces: ties go to magnitude
+    for branch, bb, cc in ((2, -b, c), (1, b, -c)):
+        for x in quadratic_roots(a, bb, cc):
+            take = (x > 0) & np.isfinite(x) & (x < best)
+            best = np.where(take, x, best)
+            code = np.where(take, np.int8(branch), code)
+            bb_best = np.where(take, bb, bb_best)
+            cc_best = np.where(take, cc, cc_best)
+    code = np.where((c == 0.0) & (b == 0.0), np.int8(0), code)
+    found = code != 0
+    x = np.where(found, best, np.nan)
+    xs = np.where(found, best, 0.0)
+    resid = a * xs * xs + bb_best * xs + cc_best
+    size = np.maximum(np.maximum(np.abs(a * xs * xs), np.abs(bb_best * xs)), np.abs(cc_best))
+    bad = found & (np.abs(resid) > 1e-12 * size)
+    if bad.any():
+        i = np.flatnonzero(bad)[0]
+        raise RuntimeError(f"c0 = {x.flat[i]!r} does not satisfy its equation: "
+                           f"residual {resid.flat[i]:.3e} of {size.flat[i]:.3e}")
+    return code, x
+
+
+def solve_c0(coef: Coefficients) -> tuple[str, float | None]:
+    """The smallest c0 > 0 with a c0^2 = |c - b c0|: (branch, c0); see :func:`solve_c0_many`."""
+    code, x = solve_c0_many(coef.a, coef.b, coef.c, coef.scale)
+    branch = BRANCHES[int(code)]
+    return branch, (None if branch == "none" else float(x))
 
 
 def _positive(v: float, name: str) -> None:
@@ -298,17 +339,41 @@ def solve(P: Problem, with_equation: bool = True) -> Solution:
 def _equation_text(P: Problem, nA, nB, t_B, coef: Coefficients) -> str:
     """F_A - F_B = 0 as text: exact in W'(r) where B is exact, else with numbers."""
     if isinstance(t_B, Fraction):
-        import sympy as sp
-
-        from .assembly import equation_text, symbolic_imbalance
-
-        e = None if P.gamma == 1 else sp.Symbol("e")  # e = ((1 + eps0)^gamma - 1)/gamma
-        expr, sym, _ = symbolic_imbalance(nA, nB, k=P.k, laplacian=P.laplacian, e=e)
-        text, _ = equation_text(expr, sym["W'"])
-        eos = "gamma = 1: the reaction is c0^2 eps0" if e is None else f"e = ((1 + eps0)^gamma - 1)/gamma, gamma = {P.gamma:g}"
+        eos = ("gamma = 1: the reaction is c0^2 eps0" if P.gamma == 1
+               else f"e = ((1 + eps0)^gamma - 1)/gamma, gamma = {P.gamma:g}")
+        text = exact_equation_text(nA, nB, P.k, P.laplacian, P.gamma == 1)
         return text + f" = 0   [F_A - F_B, per unit mass; W'(r) = dW/dr at h = k d; {eos}]"
     return (f"{coef.c:.12g} - ({coef.b:.12g})*c0 - ({coef.a:.12g})*c0**2 = 0   "
             f"[F_A - F_B, per unit mass, B at t/T = {float(t_B):.12f}]")
+
+
+def exact_equation_text(nA, nB, k: float, laplacian: str, linear_eos: bool, use_cache: bool = True) -> str:
+    """F_A - F_B collected by W'(r) (sympy, :func:`c0tool.assembly.symbolic_imbalance`), from the
+    on-disk cache when the same arrangements were assembled before.
+
+    The key is the exact data of every neighbour (row, frequency, dx and r^2 as fractions)
+    in A and B, k, the Laplacian and whether the EOS reaction is linear (gamma = 1).
+    """
+    from . import cache
+
+    def exact(nbrs):
+        return sorted([b.row, b.freq, str(b.dx_exact), str(b.r2_exact)] for b in nbrs)
+
+    inputs = {"A": exact(nA), "B": exact(nB), "k": repr(float(k)), "laplacian": laplacian, "linear_eos": linear_eos}
+    if use_cache:
+        hit = cache.load("equation", inputs, libraries=("sympy",))
+        if hit is not None and isinstance(hit.get("text"), str):
+            return hit["text"]
+    import sympy as sp
+
+    from .assembly import equation_text, symbolic_imbalance
+
+    e = None if linear_eos else sp.Symbol("e")  # e = ((1 + eps0)^gamma - 1)/gamma
+    expr, sym, _ = symbolic_imbalance(nA, nB, k=k, laplacian=laplacian, e=e)
+    text, _ = equation_text(expr, sym["W'"])
+    if use_cache:
+        cache.store("equation", inputs, {"text": text}, libraries=("sympy",))
+    return text
 
 
 @dataclass

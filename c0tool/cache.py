@@ -1,0 +1,150 @@
+"""A small on-disk cache of results that are costly to derive and cheap to store.
+
+What is cached (each entry is one JSON file):
+
+* ``kernel``: a kernel's numeric description (support R, sigma, breakpoints, the
+  piecewise polynomial coefficients of f(q), the formula text), so that a warm start
+  does not need sympy to rebuild it from the shape;
+* ``stats``: the period statistics of eps_rho for one layer (kernel, n, N, k), so that a
+  warm ``solve`` does not need the period search (nor scipy);
+* ``equation``: the text of F_A - F_B = 0 assembled symbolically from the two
+  arrangements (sympy).
+
+Every entry is keyed by a SHA-256 hash of everything it depends on: the inputs (named
+by the caller), the c0tool version, this file's ``FORMAT_VERSION``, a hash of the
+source of the core modules that compute the cached values, and the versions of the
+libraries that compute them. An entry whose stored key differs from the one asked
+for, whose checksum does not match its payload, or that cannot be read or parsed is
+treated as missing: the caller rebuilds it and overwrites it. Writes go to a temporary
+file in the cache folder and are moved into place with ``os.replace``, so a reader
+never sees half a file. Any failure to read or write the cache (no home folder, a
+read-only disk) silently falls back to computing: the cache is never a reason to fail.
+
+Location: ``$C0TOOL_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/c0tool``, else
+``~/.cache/c0tool``. ``C0TOOL_CACHE=off`` disables it. Clearing it means deleting the
+folder; nothing else refers to it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from functools import lru_cache
+from pathlib import Path
+
+from . import __version__
+
+#: bumped whenever the layout of an entry changes
+FORMAT_VERSION = 1
+#: the core modules whose source decides the cached values (their hash is in every key)
+_CORE_MODULES = ("kernels.py", "lattice.py", "compaction.py", "assembly.py", "cache.py")
+
+
+def cache_dir() -> Path | None:
+    """The cache folder (not created here), or None when caching is switched off."""
+    if os.environ.get("C0TOOL_CACHE", "").strip().lower() in ("off", "0", "no", "false"):
+        return None
+    explicit = os.environ.get("C0TOOL_CACHE_DIR")
+    if explicit:
+        return Path(explicit)
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    if xdg and os.path.isabs(xdg):  # the XDG spec ignores relative paths
+        return Path(xdg) / "c0tool"
+    try:
+        return Path.home() / ".cache" / "c0tool"
+    except (RuntimeError, KeyError, OSError):  # no home folder: no cache
+        return None
+
+
+@lru_cache(maxsize=1)
+def code_hash() -> str:
+    """SHA-256 of the source of the core modules (a code change invalidates every entry)."""
+    h = hashlib.sha256()
+    here = Path(__file__).resolve().parent
+    for name in _CORE_MODULES:
+        try:
+            h.update(name.encode() + b"\0" + (here / name).read_bytes() + b"\0")
+        except OSError:  # source not shipped: fall back on the version alone
+            h.update(name.encode() + b"\0?\0")
+    return h.hexdigest()
+
+
+@lru_cache(maxsize=None)
+def library_version(dist: str) -> str:
+    """Installed version of a distribution, read from its metadata without importing it."""
+    try:
+        from importlib.metadata import PackageNotFoundError, version
+    except ImportError:  # pragma: no cover - Python >= 3.8 has it
+        return "?"
+    try:
+        return version(dist)
+    except PackageNotFoundError:
+        return "?"
+
+
+def _canonical(obj) -> bytes:
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=True).encode()
+
+
+def full_key(kind: str, parts: dict, libraries: tuple[str, ...] = ()) -> dict:
+    """The complete key of an entry: the caller's inputs plus code, format and library versions."""
+    key = {
+        "kind": kind,
+        "format": FORMAT_VERSION,
+        "c0tool": __version__,
+        "code": code_hash(),
+        "libraries": {lib: library_version(lib) for lib in libraries},
+        "inputs": parts,
+    }
+    # as it reads back from JSON (tuples become lists), so that a stored key compares equal
+    return json.loads(_canonical(key))
+
+
+def _path(kind: str, key: dict) -> tuple[Path | None, str]:
+    digest = hashlib.sha256(_canonical(key)).hexdigest()
+    folder = cache_dir()
+    return (None if folder is None else folder / f"{kind}-{digest[:40]}.json"), digest
+
+
+def load(kind: str, parts: dict, libraries: tuple[str, ...] = ()) -> dict | None:
+    """The payload stored under this key, or None if missing, stale, corrupt or unreadable."""
+    key = full_key(kind, parts, libraries)
+    path, digest = _path(kind, key)
+    if path is None:
+        return None
+    try:
+        entry = json.loads(path.read_bytes())
+        payload = entry["payload"]
+        if (entry.get("format") != FORMAT_VERSION or entry.get("digest") != digest or entry.get("key") != key
+                or entry.get("checksum") != hashlib.sha256(_canonical(payload)).hexdigest()):
+            return None
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return None
+    return payload if isinstance(payload, dict) else None
+
+
+def store(kind: str, parts: dict, payload: dict, libraries: tuple[str, ...] = ()) -> bool:
+    """Write an entry atomically; False (and nothing else) if the cache cannot be written."""
+    key = full_key(kind, parts, libraries)
+    path, digest = _path(kind, key)
+    if path is None:
+        return False
+    entry = {"format": FORMAT_VERSION, "digest": digest, "key": key, "payload": payload,
+             "checksum": hashlib.sha256(_canonical(payload)).hexdigest()}
+    tmp = None
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{kind}-", suffix=".tmp", dir=path.parent)
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(_canonical(entry))
+        os.replace(tmp, path)
+        return True
+    except (OSError, ValueError, TypeError):
+        if tmp is not None:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+        return False
