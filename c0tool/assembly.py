@@ -139,16 +139,18 @@ class Coefficients:
     scale: float  # the size of the largest term in c, for round-off judgements
 
 
-def eos_reaction(eps0: float, gamma: float) -> float:
-    """e(eps0) = ((1 + eps0)^gamma - 1) / gamma (= eps0 for gamma = 1), without cancellation."""
+def eos_reaction(eps0, gamma: float):
+    """e(eps0) = ((1 + eps0)^gamma - 1) / gamma (= eps0 for gamma = 1), without cancellation;
+    eps0 a number or a numpy array."""
     if gamma == 1:
         return eps0
+    if isinstance(eps0, np.ndarray):
+        return np.expm1(gamma * np.log1p(eps0)) / gamma
     return math.expm1(gamma * math.log1p(eps0)) / gamma
 
 
-def coefficients(A: LatticeSums, B: LatticeSums, *, eps0: float, gamma: float, alpha: float,
-                 U: float, N: int, d: float, p: float, k: float, laplacian: str) -> Coefficients:
-    """a, b, c of the c0 equation from the lattice sums (computed with d = 1)."""
+def _coefficient_terms(A: LatticeSums, B: LatticeSums, *, eps0, gamma, alpha, U, N, d, p, k, laplacian):
+    """a, b and the four terms of c (numbers or numpy arrays that broadcast together)."""
     L = LAPLACIAN_FACTOR[laplacian]
     e = eos_reaction(eps0, gamma)
     # the sums were computed with d = 1; W' scales as 1/d^3, so S2 ~ 1/d^2, SV, SAV ~ 1/d^4
@@ -159,8 +161,41 @@ def coefficients(A: LatticeSums, B: LatticeSums, *, eps0: float, gamma: float, a
     a = -e * S2B / (d * (1 + eps0))
     b = alpha * h * (U / N**2) * (SAVA - SAVB)
     terms = [-p * S2A, -L * p * dy2 / 2 * SVA, p * S2B / (1 + eps0), L * p * dy2 / 2 * SVB / (1 + eps0)]
+    return a, b, terms
+
+
+def coefficients(A: LatticeSums, B: LatticeSums, *, eps0: float, gamma: float, alpha: float,
+                 U: float, N: int, d: float, p: float, k: float, laplacian: str) -> Coefficients:
+    """a, b, c of the c0 equation from the lattice sums (computed with d = 1)."""
+    a, b, terms = _coefficient_terms(A, B, eps0=eps0, gamma=gamma, alpha=alpha, U=U, N=N, d=d, p=p, k=k,
+                                     laplacian=laplacian)
     c = math.fsum(terms)
     return Coefficients(a=a, b=b, c=c, A=A, B=B, scale=max(abs(t) for t in terms))
+
+
+def coefficients_many(A: LatticeSums, B: LatticeSums, *, eps0, gamma: float, alpha, U, N: int, d, p,
+                      k: float, laplacian: str):
+    """(a, b, c, scale) of :func:`coefficients` for arrays of eps0, alpha, U, d, p that
+    broadcast together (one arrangement pair A, B: one kernel, k, N and layer).
+
+    The same terms as the scalar form; c is their sum with Neumaier's compensation
+    (the scalar form takes math.fsum), so that the cancellation between the A and B
+    terms costs no more digits than there.
+    """
+    eps0, alpha, U, d, p = (np.asarray(x, dtype=float) for x in (eps0, alpha, U, d, p))
+    a, b, terms = _coefficient_terms(A, B, eps0=eps0, gamma=gamma, alpha=alpha, U=U, N=N, d=d, p=p, k=k,
+                                     laplacian=laplacian)
+    terms = np.broadcast_arrays(*terms)
+    total = terms[0].copy()
+    comp = np.zeros(total.shape)
+    for t in terms[1:]:
+        s = total + t
+        comp += np.where(np.abs(total) >= np.abs(t), (total - s) + t, (t - s) + total)
+        total = s
+    scale = np.abs(terms[0])
+    for t in terms[1:]:
+        scale = np.maximum(scale, np.abs(t))
+    return a, b, total + comp, scale
 
 
 # -- exact form ------------------------------------------------------------------------------

@@ -165,10 +165,15 @@ def stable_quadratic_roots(a: float, b: float, c: float) -> list[float]:
 def solve_c0_many(a, b, c, scale) -> tuple[np.ndarray, np.ndarray]:
     """The smallest c0 > 0 with a c0^2 = |c - b c0|, elementwise: (branch codes, c0).
 
-    The branch code indexes :data:`BRANCHES`: 1 ``root`` (a c0^2 + b c0 - c = 0, the
-    paper's case), 2 ``magnitude`` (a c0^2 - b c0 + c = 0), 0 ``none`` (no c0 > 0 is
-    needed; c0 is NaN there). |c| <= 1e-13 scale counts as c = 0 (scale: the largest term
-    that went into c). Where both branches give the same root, ``magnitude`` is reported.
+    The branch code indexes :data:`BRANCHES`. The sign of the imbalance decides it
+    (a > 0): for c > 0, g(c0) = a c0^2 - |c - b c0| first vanishes where c - b c0 >= 0, at
+    the positive root of a c0^2 + b c0 - c = 0 (code 1, ``root``: the paper's case; the
+    product of the roots is -c/a < 0, so there is exactly one); for c < 0 at the positive
+    root of a c0^2 - b c0 + c = 0 (code 2, ``magnitude``); for c = 0 at c0 = |b|/a
+    (``magnitude`` for b > 0, ``root`` for b < 0), and for c = b = 0 no c0 > 0 is needed
+    (code 0, ``none``; c0 is NaN there). |c| <= 1e-13 scale counts as c = 0 (scale: the
+    largest term that went into c). Deciding by the sign, not by comparing the two
+    branches' roots, matters where b^2 >> a |c|: both roots are then c/b to round-off.
     Every root is substituted back; a residual above 1e-12 of the terms is an internal
     error (RuntimeError). Bad coefficients (non-finite, or a <= 0 anywhere) raise SolveError.
     """
@@ -181,25 +186,16 @@ def solve_c0_many(a, b, c, scale) -> tuple[np.ndarray, np.ndarray]:
             "pressure reaction (no row neighbour with dx != 0 inside the support), so no c0 balances it"
         )
     c = np.where(np.abs(c) <= 1e-13 * scale, 0.0, c)
-    best = np.full(a.shape, np.inf)
-    code = np.zeros(a.shape, dtype=np.int8)
-    bb_best = np.zeros(a.shape)
-    cc_best = np.zeros(a.shape)
-    # magnitude first, and only a strictly smaller root replaces: ties go to magnitude
-    for branch, bb, cc in ((2, -b, c), (1, b, -c)):
-        for x in quadratic_roots(a, bb, cc):
-            take = (x > 0) & np.isfinite(x) & (x < best)
-            best = np.where(take, x, best)
-            code = np.where(take, np.int8(branch), code)
-            bb_best = np.where(take, bb, bb_best)
-            cc_best = np.where(take, cc, cc_best)
-    code = np.where((c == 0.0) & (b == 0.0), np.int8(0), code)
+    code = np.where(c > 0, 1, np.where(c < 0, 2, np.where(b > 0, 2, np.where(b < 0, 1, 0)))).astype(np.int8)
+    sign = np.where(code == 2, -1.0, 1.0)
+    bb, cc = sign * b, -sign * c  # root: a x^2 + b x - c; magnitude: a x^2 - b x + c
+    _, hi = quadratic_roots(a, bb, cc)  # the product of the roots is <= 0: the positive one is hi
     found = code != 0
-    x = np.where(found, best, np.nan)
-    xs = np.where(found, best, 0.0)
-    resid = a * xs * xs + bb_best * xs + cc_best
-    size = np.maximum(np.maximum(np.abs(a * xs * xs), np.abs(bb_best * xs)), np.abs(cc_best))
-    bad = found & (np.abs(resid) > 1e-12 * size)
+    x = np.where(found, hi, np.nan)
+    xs = np.where(found, hi, 0.0)
+    resid = a * xs * xs + bb * xs + cc
+    size = np.maximum(np.maximum(np.abs(a * xs * xs), np.abs(bb * xs)), np.abs(cc))
+    bad = found & ~((np.abs(resid) <= 1e-12 * size) & (xs > 0))
     if bad.any():
         i = np.flatnonzero(bad)[0]
         raise RuntimeError(f"c0 = {x.flat[i]!r} does not satisfy its equation: "
@@ -233,11 +229,25 @@ def reference_layer(interior: list[int], H: float) -> int:
     return min(interior[-1], row_reach(H) + 2)
 
 
+def arrangements(K: Kernel, n: int, N: int, k: float, compaction_stats=None):
+    """Layer n's two arrangements: (stats, t_B, neighbours in A, in B, sums in A, in B).
+
+    A is the natural lattice (t = 0), B the layer's maximum of eps_rho over the period,
+    at the exact time 0 or T/2 where the search landed there.
+    """
+    stats = compaction_stats or layer_stats(K, n, N, float(k))
+    t_B = _exact_time(stats.t_max)
+    nA = neighbours(K, n, N, k, Fraction(0))
+    nB = neighbours(K, n, N, k, t_B)
+    if not nA:
+        raise SolveError(f"the support H = {support_radius(K.R, k):g} d holds no neighbour: increase k or R")
+    return stats, t_B, nA, nB, lattice_sums(K, k, nA), lattice_sums(K, k, nB)
+
+
 def solve_layer(P: Problem, n: int, p: float, compaction_stats=None) -> tuple[LayerResult, Coefficients, object]:
     """The c0 equation for one layer: B at that layer's maximum of eps_rho over the period."""
     K = P.kernel
     stats = compaction_stats or layer_stats(K, n, P.layers, float(P.k))
-    t_B = _exact_time(stats.t_max)
     eps0 = P.eps0 if P.eps0 is not None else stats.eps_max
     if not (math.isfinite(eps0) and eps0 > 0):
         if P.eps0 is None:
@@ -246,16 +256,38 @@ def solve_layer(P: Problem, n: int, p: float, compaction_stats=None) -> tuple[La
                 "give the allowed compaction with --eps"
             )
         raise SolveError(f"--eps must be a positive finite number, got {eps0}")
-    nA = neighbours(K, n, P.layers, P.k, Fraction(0))
-    nB = neighbours(K, n, P.layers, P.k, t_B)
-    if not nA:
-        raise SolveError(f"the support H = {support_radius(K.R, P.k):g} d holds no neighbour: increase k or R")
-    A, B = lattice_sums(K, P.k, nA), lattice_sums(K, P.k, nB)
+    _, t_B, nA, nB, A, B = arrangements(K, n, P.layers, P.k, stats)
     coef = coefficients(A, B, eps0=eps0, gamma=P.gamma, alpha=P.alpha, U=P.U, N=P.layers, d=P.d,
                         p=p, k=P.k, laplacian=P.laplacian)
     branch, c0 = solve_c0(coef)
     res = LayerResult(layer=n, t_B=float(t_B), eps0=eps0, a=coef.a, b=coef.b, c=coef.c, branch=branch, c0=c0)
     return res, coef, (nA, nB, t_B)
+
+
+def layers_to_solve(K: Kernel, k: float, N: int, layer: int | None = None) -> tuple[list[int], str]:
+    """The layers whose c0 is computed (the largest counts) and why: (layers, note)."""
+    if layer is not None:
+        if not 0 <= layer <= N:
+            raise SolveError(f"--layer must satisfy 0 <= n <= N = {N}, got {layer}")
+        return [layer], "the layer asked for"
+    H = support_radius(K.R, k)
+    interior = interior_layers(N, H)
+    if not interior:
+        raise SolveError(
+            f"no interior layer: N = {N} rows is narrower than the support "
+            f"({row_reach(H)} rows); increase --layers or choose --layer n (wall rows are then included)"
+        )
+    if k == 1.0:
+        # every interior layer has the same B (t = T/2) and the same sums (method.md sec. 4);
+        # the reference layer checks the claim that the maximum is at T/2
+        return ([reference_layer(interior, H)],
+                "k = 1: every interior layer gives the same c0 (B at t = T/2); computed on this layer")
+    if len(interior) > MAX_LAYER_SEARCH:
+        raise SolveError(
+            f"k != 1 needs a search of every interior layer; N = {N} has {len(interior)} "
+            f"(limit {MAX_LAYER_SEARCH}): choose one with --layer n"
+        )
+    return interior, "k != 1: the largest c0 over the interior layers (each with its own B)"
 
 
 def solve(P: Problem, with_equation: bool = True) -> Solution:
@@ -282,31 +314,7 @@ def solve(P: Problem, with_equation: bool = True) -> Solution:
         f"Laplacian: {P.laplacian} ({'eq. 14 as printed, no factor 2' if P.laplacian == 'seed' else 'Morris-Fox-Zhu, factor 2'}).",
         "Densities in B: rho_i = rho_j = rho0 (1 + eps0).",
     ]
-    if P.layer is not None:
-        if not 0 <= P.layer <= P.layers:
-            raise SolveError(f"--layer must satisfy 0 <= n <= N = {P.layers}, got {P.layer}")
-        layers = [P.layer]
-        layer_note = "the layer asked for"
-    else:
-        interior = interior_layers(P.layers, H)
-        if not interior:
-            raise SolveError(
-                f"no interior layer: N = {P.layers} rows is narrower than the support "
-                f"({row_reach(H)} rows); increase --layers or choose --layer n (wall rows are then included)"
-            )
-        if P.k == 1.0:
-            # every interior layer has the same B (t = T/2) and the same sums (method.md sec. 4);
-            # the reference layer checks the claim that the maximum is at T/2
-            layers = [reference_layer(interior, H)]
-            layer_note = "k = 1: every interior layer gives the same c0 (B at t = T/2); computed on this layer"
-        else:
-            if len(interior) > MAX_LAYER_SEARCH:
-                raise SolveError(
-                    f"k != 1 needs a search of every interior layer; N = {P.layers} has {len(interior)} "
-                    f"(limit {MAX_LAYER_SEARCH}): choose one with --layer n"
-                )
-            layers = interior
-            layer_note = "k != 1: the largest c0 over the interior layers (each with its own B)"
+    layers, layer_note = layers_to_solve(K, P.k, P.layers, P.layer)
     results = []
     best = None
     for n in layers:
@@ -374,6 +382,106 @@ def exact_equation_text(nA, nB, k: float, laplacian: str, linear_eos: bool, use_
     if use_cache:
         cache.store("equation", inputs, {"text": text}, libraries=("sympy",))
     return text
+
+
+# -- vectorised parameter sweep ----------------------------------------------------------------
+
+@dataclass(frozen=True)
+class SweepLayer:
+    """The lattice sums of one layer's arrangements A and B, shared by every eps0, alpha, p."""
+
+    N: int
+    layer: int
+    t_B: float
+    A: object  # LatticeSums
+    B: object  # LatticeSums
+
+
+def sweep_sums(kernel: Kernel, N_values, k: float = 1.0) -> list[list[SweepLayer]]:
+    """For each N, the layers that :func:`solve` would search, with their sums (the costly,
+    parameter-independent part of a sweep: the period search and the neighbour sums)."""
+    out = []
+    for N in N_values:
+        N = int(N)
+        if N < 1:
+            raise SolveError(f"--layers must be an integer >= 1, got {N}")
+        layers, _ = layers_to_solve(kernel, k, N)
+        group = []
+        for n in layers:
+            _, t_B, _, _, A, B = arrangements(kernel, n, N, k)
+            group.append(SweepLayer(N=N, layer=n, t_B=float(t_B), A=A, B=B))
+        out.append(group)
+    return out
+
+
+@dataclass
+class Sweep:
+    """kappa = c0 / U on the grid eps0 x alpha x Pi x N (axes in that order).
+
+    ``kappa`` is NaN where no c0 > 0 is needed (branch ``none``); ``branch`` holds codes
+    into :data:`BRANCHES`; ``layer`` the layer that sets c0 at each point.
+    """
+
+    eps0: np.ndarray
+    alpha: np.ndarray
+    Pi: np.ndarray
+    N: np.ndarray
+    kappa: np.ndarray
+    branch: np.ndarray
+    layer: np.ndarray
+
+
+def sweep_kappa(kernel: Kernel, eps0, alpha, Pi, N, *, k: float = 1.0, gamma: float = 1.0,
+                laplacian: str = "seed", sums: list[list[SweepLayer]] | None = None) -> Sweep:
+    """kappa = c0 / U for every point of the grid eps0 x alpha x Pi x N, Pi = p d / U^2.
+
+    With d = U = 1 (kappa depends on d, U and p only through Pi), a, b, c depend on the
+    grid as a = a1 e(eps0)/(1 + eps0), b = alpha b1, c = Pi (c1 + c2/(1 + eps0)), where
+    a1, b1, c1, c2 come from the lattice sums of the layer, fixed by the kernel, k and N.
+    So the sums are computed once per N and layer (:func:`sweep_sums`, or pass them in)
+    and the coefficients and roots for a whole (eps0, alpha, Pi) block at once with
+    numpy (:func:`c0tool.assembly.coefficients_many`, :func:`solve_c0_many`); for k != 1
+    the largest c0 over the interior layers is kept, as :func:`solve` does.
+    The result agrees with :func:`solve` point by point (tests: to 1e-12 relative).
+    """
+    from .assembly import coefficients_many
+
+    eps0, alpha, Pi = (np.atleast_1d(np.asarray(x, dtype=float)) for x in (eps0, alpha, Pi))
+    N = np.atleast_1d(np.asarray(N, dtype=int))
+    for arr, name, lo in ((eps0, "eps0", 0.0), (Pi, "p d/U^2", 0.0)):
+        if not (np.isfinite(arr).all() and (arr > lo).all()):
+            raise SolveError(f"{name} must be positive finite numbers")
+    if not (np.isfinite(alpha).all() and (alpha >= 0).all()):
+        raise SolveError("alpha must be finite numbers >= 0")
+    if not (math.isfinite(gamma) and gamma > 0):
+        raise SolveError(f"--gamma must be a positive finite number, got {gamma}")
+    if laplacian not in ("seed", "morris"):
+        raise SolveError(f"--laplacian must be seed or morris, got {laplacian!r}")
+    if sums is None:
+        sums = sweep_sums(kernel, N, k)
+    shape = (eps0.size, alpha.size, Pi.size)
+    kappa = np.empty(shape + (N.size,))
+    branch = np.empty(shape + (N.size,), dtype=np.int8)
+    layer = np.empty(shape + (N.size,), dtype=int)
+    e3, a3, p3 = eps0[:, None, None], alpha[None, :, None], Pi[None, None, :]
+    for j, group in enumerate(sums):
+        best = np.full(shape, -np.inf)
+        best_code = np.zeros(shape, dtype=np.int8)
+        best_layer = np.zeros(shape, dtype=int)
+        for i, sl in enumerate(group):
+            a, b, c, scale = coefficients_many(sl.A, sl.B, eps0=e3, gamma=gamma, alpha=a3, U=1.0, N=sl.N,
+                                               d=1.0, p=p3, k=k, laplacian=laplacian)
+            code, x = solve_c0_many(a, b, c, scale)
+            key = np.where(code == 0, -np.inf, x)
+            # as in solve: the first layer is taken, a later one only if strictly larger
+            take = (key > best) if i else np.ones(shape, dtype=bool)
+            best = np.where(take, key, best)
+            best_code = np.where(take, code, best_code)
+            best_layer = np.where(take, sl.layer, best_layer)
+        kappa[..., j] = np.where(best_code == 0, np.nan, best)
+        branch[..., j] = best_code
+        layer[..., j] = best_layer
+    return Sweep(eps0=eps0, alpha=alpha, Pi=Pi, N=N, kappa=kappa, branch=branch, layer=layer)
 
 
 @dataclass
