@@ -28,9 +28,11 @@ folder; nothing else refers to it.
 from __future__ import annotations
 
 import hashlib
+import importlib.util
 import json
 import os
 import tempfile
+from contextlib import contextmanager
 from functools import lru_cache
 from pathlib import Path
 
@@ -42,9 +44,23 @@ FORMAT_VERSION = 1
 _CORE_MODULES = ("kernels.py", "lattice.py", "compaction.py", "assembly.py", "cache.py")
 
 
+_switched_off = 0
+
+
+@contextmanager
+def disabled():
+    """Within this block the cache is neither read nor written (for cold measurements)."""
+    global _switched_off
+    _switched_off += 1
+    try:
+        yield
+    finally:
+        _switched_off -= 1
+
+
 def cache_dir() -> Path | None:
     """The cache folder (not created here), or None when caching is switched off."""
-    if os.environ.get("C0TOOL_CACHE", "").strip().lower() in ("off", "0", "no", "false"):
+    if _switched_off or os.environ.get("C0TOOL_CACHE", "").strip().lower() in ("off", "0", "no", "false"):
         return None
     explicit = os.environ.get("C0TOOL_CACHE_DIR")
     if explicit:
@@ -72,16 +88,24 @@ def code_hash() -> str:
 
 
 @lru_cache(maxsize=None)
-def library_version(dist: str) -> str:
-    """Installed version of a distribution, read from its metadata without importing it."""
+def library_version(name: str) -> str:
+    """What identifies the installed library ``name`` (a top-level package), cheaply.
+
+    The location, size and modification time of its ``__init__.py``, which an upgrade or
+    reinstall changes, found without importing it (sympy and scipy cost a quarter of a
+    second). The same whether or not the library is imported yet, so that a key made
+    before a cold build equals the one made after it. (Reading the package metadata
+    with importlib.metadata instead costs some 10-30 ms at every start.)
+    """
     try:
-        from importlib.metadata import PackageNotFoundError, version
-    except ImportError:  # pragma: no cover - Python >= 3.8 has it
-        return "?"
-    try:
-        return version(dist)
-    except PackageNotFoundError:
-        return "?"
+        spec = importlib.util.find_spec(name)
+        origin = spec.origin if spec is not None else None
+        if not origin:
+            return "absent"
+        st = os.stat(origin)
+        return f"{origin}:{st.st_size}:{st.st_mtime_ns}"
+    except (ImportError, ValueError, OSError):
+        return "unknown"
 
 
 def _canonical(obj) -> bytes:

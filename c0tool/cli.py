@@ -284,6 +284,73 @@ def table_cmd(
             con.print(f"{r.kernel}: {r.note}")
 
 
+@app.command("bench")
+def bench_cmd(
+    kernels: Optional[list[str]] = typer.Option(None, "--kernels", help="Built-in kernels to measure (default: all available)."),
+    startup: bool = typer.Option(True, "--startup/--no-startup", help="Also time the start-up of solve --json (subprocesses)."),
+    as_json: bool = JsonOpt,
+):
+    """The tool's speed and accuracy: eps_max and eps_mean against a 30-digit reference as
+    the sampling changes (time against error), one numeric solve and the symbolic assembly,
+    a vectorised sweep of 10^5 (eps0, alpha, p d/U^2, N) points, eps_rho over 10^4 times and
+    the start-up of solve --json. Times are also given as ratios to a baseline measured in
+    the same run (one numpy kernel evaluation over 10^4 points; python -c "import numpy")."""
+    from . import bench
+    from .kernels import builtin_spec
+
+    names = kernels or list(bench.BUILTIN_KERNELS)
+    for name in names:
+        if not builtin_spec(name).available:
+            raise InputError(f"--kernels: {name} is not available")
+    result = bench.run(names, with_startup=startup)
+    if as_json:
+        _emit_json(result)
+        return
+    from rich.table import Table
+
+    con = _console()
+    for acc in result["accuracy"]:
+        unit = result["unit"][acc["kernel"]]
+        ref = acc["reference"]
+        t = Table(title=(f"{acc['kernel']}, k = {acc['k']:g}, layer {acc['layer']} of N = {acc['N']}: "
+                         f"eps_max = {ref['eps_max']} at t/T = {ref['t_max']}, eps_mean = {ref['eps_mean']} "
+                         f"({ref['digits']}-digit reference)"))
+        for col in ("quantity", "samples", "time [ms]", "time / unit", "|error|"):
+            t.add_column(col, justify="right")
+        for r in acc["max"]:
+            t.add_row(f"max, {r['samples_per_cycle']}/cycle, sampled", str(r["samples"]),
+                      f"{r['seconds_sampled'] * 1e3:.3f}", f"{r['seconds_sampled'] / unit:.1f}", f"{r['error_sampled']:.1e}")
+            t.add_row(f"max, {r['samples_per_cycle']}/cycle, refined", str(r["samples"]),
+                      f"{r['seconds_refined'] * 1e3:.3f}", f"{r['seconds_refined'] / unit:.1f}", f"{r['error_refined']:.1e}")
+        for r in acc["mean"]:
+            t.add_row(f"mean, {r['method']}", "-" if r["samples"] is None else str(r["samples"]),
+                      f"{r['seconds'] * 1e3:.3f}", f"{r['seconds'] / unit:.1f}", f"{r['error']:.1e}")
+        con.print(t)
+    t = Table(title="solve (numeric path, N = 20) and the symbolic assembly of F_A - F_B")
+    for col in ("kernel", "solve cold [s]", "solve warm [ms]", "symbolic_imbalance [s]", "equation text [s]", "text cached [ms]"):
+        t.add_column(col, justify="right")
+    for r in result["solve"]:
+        t.add_row(r["kernel"], f"{r['solve_numeric_cold_s']:.3f}", f"{r['solve_numeric_warm_s'] * 1e3:.2f}",
+                  f"{r['symbolic_imbalance_s']:.3f}", f"{r['equation_text_s']:.3f}", f"{r['equation_text_cached_s'] * 1e3:.2f}")
+    con.print(t)
+    t = Table(title="sweep of kappa = c0/U over eps0 x alpha x p d/U^2 x N (target: 10^5 points < 0.5 s)")
+    for col in ("kernel", "points", "sums cold [s]", "sums cached [s]", "roots [s]", "total warm [s]", "points/s"):
+        t.add_column(col, justify="right")
+    for r in result["sweep"]:
+        t.add_row(r["kernel"], str(r["points"]), f"{r['sums_cold_s']:.3f}", f"{r['sums_from_cache_s']:.4f}",
+                  f"{r['roots_s']:.4f}", f"{r['total_warm_s']:.4f}", f"{r['points_per_s']:.3g}")
+    con.print(t)
+    e = result["eps_rho"]
+    con.print(f"eps_rho over {e['points']} times ({e['kernel']}, layer {e['layer']} of {e['N']}): "
+              f"{e['ratio_eps_to_kernel']:.1f} x one kernel evaluation over as many points (target <= 20); "
+              f"direct sums {e['ratio_direct_to_kernel']:.1f} x; max |fast - direct| = {e['max_abs_difference_fast_vs_direct']:.1e}")
+    s = result["startup"]
+    if s is not None:
+        con.print(f"start-up: {s['command']}: median {s['solve_json_s']:.3f} s = {s['ratio']:.2f} x "
+                  f"python -c \"import numpy\" ({s['import_numpy_s']:.3f} s), median of {s['runs']}, warm cache "
+                  f"(target <= {s['target_ratio']:g})")
+
+
 @app.command("report")
 def report_cmd(
     out: str = typer.Option("reports", "-o", "--out", help="Folder to write the report into."),

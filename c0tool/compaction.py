@@ -284,9 +284,24 @@ class Compaction:
         total = self.static_sum + sum(self._sum_of[r.l].mean() for r in self.moving)
         return self.scale * total - 1.0
 
-    def samples_needed(self) -> int:
-        """Samples for a period search: SAMPLES_PER_CYCLE per cycle of the fastest row."""
-        return max(1024, SAMPLES_PER_CYCLE * self.max_freq)
+    def samples_needed(self, samples_per_cycle: int = SAMPLES_PER_CYCLE, min_samples: int = 1024) -> int:
+        """Samples for a period search: samples_per_cycle per cycle of the fastest row
+        (at least min_samples)."""
+        return max(min_samples, samples_per_cycle * self.max_freq)
+
+    def maximum(self, samples: int, refine: bool = True) -> tuple[float, float]:
+        """(t_max, eps_max) over the period from ``samples`` equally spaced times, refined
+        as in :meth:`stats` (or the best sample itself with refine=False); for measuring
+        how the search converges with the sampling."""
+        if not self.moving:
+            e0 = float(self.eps_direct(0.0))
+            return 0.0, e0
+        tau = np.arange(samples) / samples
+        e = self.eps(tau)
+        if not refine:
+            i = int(np.argmax(e))
+            return float(tau[i]), float(e[i])
+        return self._refine_extremum(tau, e, +1)
 
     def stats(self) -> CompactionStats:
         """eps at 0 and T/2, exact mean, max and min over the period with their times,

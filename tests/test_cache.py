@@ -191,3 +191,13 @@ def test_warm_solve_json_imports_no_sympy_or_scipy(cache_dir):
     assert warm.returncode == 0, warm.stderr
     assert warm.stderr.strip().splitlines()[-1] == "IMPORTED:"
     assert json.loads(warm.stdout) == json.loads(cold.stdout)
+
+
+def test_library_identity_does_not_depend_on_whether_it_is_imported():
+    """A key made before a cold build (sympy not yet imported) must equal the one made
+    after it (sympy imported), or a cache entry would never be found again."""
+    code = ("from c0tool import cache; a = cache.library_version('sympy'); cache.library_version.cache_clear(); "
+            "import sympy; b = cache.library_version('sympy'); print(a == b, a != 'absent')")
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=60)
+    assert out.stdout.split() == ["True", "True"], out.stderr
