@@ -9,17 +9,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import timeit
 
-import numpy as np
-
-from c0tool.compaction import Compaction
+from c0tool.bench import eps_throughput
 from c0tool.kernels import get_kernel
-
-
-def best_of(fn, repeat: int) -> float:
-    number = 10
-    return min(timeit.repeat(fn, number=number, repeat=repeat)) / number
 
 
 def main() -> None:
@@ -30,24 +22,8 @@ def main() -> None:
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
 
-    K = get_kernel("morris")
-    c = Compaction(K, args.layer, 20, 1.0)
-    rng = np.random.default_rng(0)
-    tau = rng.random(args.points)
-    q = rng.random(args.points) * K.R
-    c.eps(tau)  # fits the row interpolants once (set-up, not part of the timing)
-    t_kernel = best_of(lambda: K.f(q), args.repeat)
-    t_eps = best_of(lambda: c.eps(tau), args.repeat)
-    t_direct = best_of(lambda: c.eps_direct(tau), args.repeat)
-    result = {
-        "points": args.points,
-        "kernel_eval_s": t_kernel,
-        "eps_rho_s": t_eps,
-        "eps_rho_direct_s": t_direct,
-        "ratio_eps_to_kernel": t_eps / t_kernel,
-        "ratio_direct_to_kernel": t_direct / t_kernel,
-        "max_abs_difference_fast_vs_direct": float(np.max(np.abs(c.eps(tau) - c.eps_direct(tau)))),
-    }
+    result = eps_throughput(get_kernel("morris"), points=args.points, n=args.layer, repeat=args.repeat)
+    t_kernel, t_eps, t_direct = result["kernel_eval_s"], result["eps_rho_s"], result["eps_rho_direct_s"]
     if args.json:
         print(json.dumps(result, indent=2))
     else:
