@@ -22,7 +22,6 @@ independently of the double-precision paths:
 
 from __future__ import annotations
 
-import math
 import os
 import statistics
 import subprocess
@@ -177,6 +176,14 @@ class _Reference:
         return (a + b) / 2
 
 
+def _time_error(t: float, t_ref) -> float:
+    """|t - t_ref| on the circle tau mod 1, up to the mirror tau -> 1 - tau: eps_rho is
+    even in tau (every row sum g_l is even in its shift), so maxima come in twins and
+    the tool reports the earlier one."""
+    d = [abs(float(t) - float(x)) % 1.0 for x in (t_ref, 1 - t_ref)]
+    return min(min(x, 1.0 - x) for x in d)
+
+
 def _reference_layer_for(K: Kernel, N: int, k: float) -> int:
     return min(N - row_reach(support_radius(K.R, k)), row_reach(support_radius(K.R, k)) + 2)
 
@@ -217,7 +224,7 @@ def eps_accuracy(K: Kernel, *, k: float = 1.0, N: int = 20, n: int | None = None
             "error_sampled": err(e_raw, ref_max),
             "seconds_refined": best_time(lambda: c.maximum(samples), repeat),
             "error_refined": err(e_ref, ref_max),
-            "t_error_refined": float(abs(min(abs(ref.mp.mpf(t_ref) - ref_t), 1 - abs(ref.mp.mpf(t_ref) - ref_t)))),
+            "t_error_refined": _time_error(t_ref, ref_t),
         })
     rows_mean = []
     for M in mean_samples:
@@ -241,7 +248,9 @@ def eps_accuracy(K: Kernel, *, k: float = 1.0, N: int = 20, n: int | None = None
 
 def solve_timing(K: Kernel, *, N: int = 20, repeat: int = 3) -> dict:
     """Seconds of one numeric ``solve`` (cold: period search included, no cache; warm:
-    the layer statistics known) and of the symbolic assembly of F_A - F_B."""
+    the layer statistics known) and of the symbolic assembly of F_A - F_B (sympy: the
+    sums and F_A - F_B, then the text collected by W'(r); first calls after clearing
+    sympy's cache) and of the same text from the disk cache."""
     from .assembly import equation_text, symbolic_imbalance
     from .solve import Problem, arrangements, exact_equation_text, layers_to_solve, solve
 
@@ -258,14 +267,16 @@ def solve_timing(K: Kernel, *, N: int = 20, repeat: int = 3) -> dict:
     t_warm = best_time(lambda: solve(P, with_equation=False), repeat)
     (n,), _ = layers_to_solve(K, 1.0, N)
     _, _, nA, nB, _, _ = arrangements(K, n, N, 1.0)
-    holder = {}
+    # sympy remembers results (its cache): time the first call after clearing it
+    from sympy.core.cache import clear_cache
 
-    def assemble():
-        holder["expr"] = symbolic_imbalance(nA, nB)
-
-    t_sym = best_time(assemble, repeat, min_total=0.0)
-    expr, sym, _ = holder["expr"]
-    t_text = best_time(lambda: equation_text(expr, sym["W'"]), repeat, min_total=0.0)
+    clear_cache()
+    t0 = time.perf_counter()
+    expr, sym, _ = symbolic_imbalance(nA, nB)
+    t_sym = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    equation_text(expr, sym["W'"])
+    t_text = time.perf_counter() - t0
     exact_equation_text(nA, nB, 1.0, "seed", True)  # fills the cache
     t_text_cached = best_time(lambda: exact_equation_text(nA, nB, 1.0, "seed", True), repeat)
     return {"kernel": K.name, "N": N, "layer": n,

@@ -315,19 +315,20 @@ def bench_cmd(
         t = Table(title=(f"{acc['kernel']}, k = {acc['k']:g}, layer {acc['layer']} of N = {acc['N']}: "
                          f"eps_max = {ref['eps_max']} at t/T = {ref['t_max']}, eps_mean = {ref['eps_mean']} "
                          f"({ref['digits']}-digit reference)"))
-        for col in ("quantity", "samples", "time [ms]", "time / unit", "|error|"):
+        for col in ("quantity", "samples", "time [ms]", "time / unit", "|error|", "|t error| / T"):
             t.add_column(col, justify="right")
         for r in acc["max"]:
             t.add_row(f"max, {r['samples_per_cycle']}/cycle, sampled", str(r["samples"]),
-                      f"{r['seconds_sampled'] * 1e3:.3f}", f"{r['seconds_sampled'] / unit:.1f}", f"{r['error_sampled']:.1e}")
+                      f"{r['seconds_sampled'] * 1e3:.3f}", f"{r['seconds_sampled'] / unit:.1f}", f"{r['error_sampled']:.1e}", "")
             t.add_row(f"max, {r['samples_per_cycle']}/cycle, refined", str(r["samples"]),
-                      f"{r['seconds_refined'] * 1e3:.3f}", f"{r['seconds_refined'] / unit:.1f}", f"{r['error_refined']:.1e}")
+                      f"{r['seconds_refined'] * 1e3:.3f}", f"{r['seconds_refined'] / unit:.1f}", f"{r['error_refined']:.1e}",
+                      f"{r['t_error_refined']:.1e}")
         for r in acc["mean"]:
             t.add_row(f"mean, {r['method']}", "-" if r["samples"] is None else str(r["samples"]),
-                      f"{r['seconds'] * 1e3:.3f}", f"{r['seconds'] / unit:.1f}", f"{r['error']:.1e}")
+                      f"{r['seconds'] * 1e3:.3f}", f"{r['seconds'] / unit:.1f}", f"{r['error']:.1e}", "")
         con.print(t)
     t = Table(title="solve (numeric path, N = 20) and the symbolic assembly of F_A - F_B")
-    for col in ("kernel", "solve cold [s]", "solve warm [ms]", "symbolic_imbalance [s]", "equation text [s]", "text cached [ms]"):
+    for col in ("kernel", "solve cold [s]", "solve warm [ms]", "symbolic sums [s]", "equation text [s]", "text cached [ms]"):
         t.add_column(col, justify="right")
     for r in result["solve"]:
         t.add_row(r["kernel"], f"{r['solve_numeric_cold_s']:.3f}", f"{r['solve_numeric_warm_s'] * 1e3:.2f}",

@@ -307,7 +307,6 @@ def solve(P: Problem, with_equation: bool = True) -> Solution:
     if not isinstance(P.layers, int) or P.layers < 1:
         raise SolveError(f"--layers must be an integer >= 1, got {P.layers}")
     p, nu, p_source = driving_force(P.U, P.layers, P.d, P.p, P.nu)
-    H = support_radius(K.R, P.k)
     notes = [
         "B carries the pressure field of (27): the external gradient plus c0^2 e(eps0) per d in x; "
         "for R > 1 this linear reaction field is this tool's generalisation of the paper's R = 1 construction.",
