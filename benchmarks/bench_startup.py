@@ -46,6 +46,8 @@ def main() -> None:
     print(f"start-up, {st['command']} (warm cache, median of {st['runs']}):")
     print(f"  python -c 'import numpy': {st['import_numpy_s']:.3f} s   (baseline 1.0)")
     print(f"  c0tool solve --json:      {st['solve_json_s']:.3f} s   ratio {st['ratio']:.2f}  (target <= 3)")
+    print(f"  (python -c 'import numpy, typer': {st['import_numpy_typer_s']:.3f} s, "
+          f"ratio {st['import_numpy_typer_s'] / st['import_numpy_s']:.2f})")
     print(f"sweep of kappa, {args.kernel}, {sw['points']} points "
           f"({sw['grid']['eps0']} eps0 x {sw['grid']['alpha']} alpha x {sw['grid']['Pi']} p d/U^2 x {sw['grid']['N']} N):")
     print(f"  one sweep, sums from the disk cache + roots: {one_sweep:.4f} s  (target < 0.5 s)")

@@ -369,14 +369,18 @@ def startup(runs: int = 5, python: str | None = None, bytecode: bool = True) -> 
 
     tool = [python, "-m", "c0tool", *STARTUP_COMMAND]
     numpy_cmd = [python, "-c", "import numpy"]
+    # for the record: the floor that the command line library sets (typer parses options)
+    floor_cmd = [python, "-c", "import numpy, typer"]
     wall(tool)  # warm-up: fills the cache
-    base, times = [], []
-    for _ in range(runs):  # interleaved, so that a busy spell hits both
+    base, times, floor = [], [], []
+    for _ in range(runs):  # interleaved, so that a busy spell hits all three
         base.append(wall(numpy_cmd))
         times.append(wall(tool))
+        floor.append(wall(floor_cmd))
     b, t = statistics.median(base), statistics.median(times)
     return {"command": "c0tool " + " ".join(STARTUP_COMMAND), "runs": runs, "import_numpy_s": b,
             "solve_json_s": t, "ratio": t / b, "target_ratio": 3.0,
+            "import_numpy_typer_s": statistics.median(floor),
             "bytecode": bytecode or not os.environ.get("PYTHONDONTWRITEBYTECODE"),
             "cache_dir": str(cache.cache_dir()) if cache.cache_dir() else None}
 

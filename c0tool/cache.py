@@ -134,7 +134,10 @@ def _path(kind: str, key: dict) -> tuple[Path | None, str]:
 
 def load(kind: str, parts: dict, libraries: tuple[str, ...] = ()) -> dict | None:
     """The payload stored under this key, or None if missing, stale, corrupt or unreadable."""
-    key = full_key(kind, parts, libraries)
+    try:
+        key = full_key(kind, parts, libraries)
+    except (TypeError, ValueError):  # inputs that JSON cannot hold are not cached
+        return None
     path, digest = _path(kind, key)
     if path is None:
         return None
@@ -151,7 +154,10 @@ def load(kind: str, parts: dict, libraries: tuple[str, ...] = ()) -> dict | None
 
 def store(kind: str, parts: dict, payload: dict, libraries: tuple[str, ...] = ()) -> bool:
     """Write an entry atomically; False (and nothing else) if the cache cannot be written."""
-    key = full_key(kind, parts, libraries)
+    try:
+        key = full_key(kind, parts, libraries)
+    except (TypeError, ValueError):
+        return False
     path, digest = _path(kind, key)
     if path is None:
         return False

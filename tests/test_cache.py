@@ -201,3 +201,10 @@ def test_library_identity_does_not_depend_on_whether_it_is_imported():
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=60)
     assert out.stdout.split() == ["True", "True"], out.stderr
+
+
+def test_inputs_json_cannot_hold_are_not_cached(cache_dir):
+    assert cache.store("stats", {"n": np.int64(3)}, {"x": 1.0}) is False
+    assert cache.load("stats", {"n": np.int64(3)}) is None
+    assert not cache_dir.exists()
+    assert cache.store("stats", {"n": 3}, {"x": 1.0}) and cache.load("stats", {"n": 3}) == {"x": 1.0}
