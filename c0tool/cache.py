@@ -41,7 +41,7 @@ from . import __version__
 #: bumped whenever the layout of an entry changes
 FORMAT_VERSION = 1
 #: the core modules whose source decides the cached values (their hash is in every key)
-_CORE_MODULES = ("kernels.py", "lattice.py", "compaction.py", "assembly.py", "cache.py")
+_CORE_MODULES = ("kernels.py", "lattice.py", "compaction.py", "assembly.py", "solve.py", "cache.py")
 
 
 _switched_off = 0

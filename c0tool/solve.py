@@ -8,8 +8,12 @@ positive root of a c0^2 = I(c0) = c - b c0. In general c0 is the smallest c0 > 0
 
 which is a root either of a c0^2 + b c0 - c = 0 (branch ``root``: the paper's case) or
 of a c0^2 - b c0 + c = 0 (branch ``magnitude``: the imbalance has the other sign and the
-allowed compaction must supply it with the opposite sign). When the imbalance is zero
-to round-off, no c0 > 0 is needed (branch ``none``).
+allowed compaction must supply it with the opposite sign). The sign of c decides which
+(c > 0: ``root``, c < 0: ``magnitude``, see :func:`solve_c0_many`). When the imbalance
+is zero to round-off, no c0 > 0 is needed (branch ``none``).
+
+:func:`sweep_kappa` evaluates kappa = c0/U on a whole grid of eps0, alpha, p d/U^2 and N
+at once, with the same coefficients and the same root rule.
 
 Units: U, c0 in length/time; d in length; p (driving force per unit mass) in
 length/time^2; nu in length^2/time; alpha, eps0, gamma dimensionless.
