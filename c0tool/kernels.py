@@ -190,7 +190,9 @@ class Kernel:
 
     Built from a :class:`KernelSpec`; see the module docstring for what is derived.
     Units: r and h are lengths in the same unit; W has units 1/length^2 and dW/dr
-    1/length^3.
+    1/length^3. With use_cache (default) the numeric description of a piecewise
+    polynomial kernel is read from, or written to, the on-disk cache; ``fingerprint``
+    then identifies it in the keys of results cached from it (None otherwise).
     """
 
     def __init__(self, spec: KernelSpec, use_cache: bool = True):
