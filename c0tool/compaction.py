@@ -284,9 +284,24 @@ class Compaction:
         total = self.static_sum + sum(self._sum_of[r.l].mean() for r in self.moving)
         return self.scale * total - 1.0
 
-    def samples_needed(self) -> int:
-        """Samples for a period search: SAMPLES_PER_CYCLE per cycle of the fastest row."""
-        return max(1024, SAMPLES_PER_CYCLE * self.max_freq)
+    def samples_needed(self, samples_per_cycle: int = SAMPLES_PER_CYCLE, min_samples: int = 1024) -> int:
+        """Samples for a period search: samples_per_cycle per cycle of the fastest row
+        (at least min_samples)."""
+        return max(min_samples, samples_per_cycle * self.max_freq)
+
+    def maximum(self, samples: int, refine: bool = True) -> tuple[float, float]:
+        """(t_max, eps_max) over the period from ``samples`` equally spaced times, refined
+        as in :meth:`stats` (or the best sample itself with refine=False); for measuring
+        how the search converges with the sampling."""
+        if not self.moving:
+            e0 = float(self.eps_direct(0.0))
+            return 0.0, e0
+        tau = np.arange(samples) / samples
+        e = self.eps(tau)
+        if not refine:
+            i = int(np.argmax(e))
+            return float(tau[i]), float(e[i])
+        return self._refine_extremum(tau, e, +1)
 
     def stats(self) -> CompactionStats:
         """eps at 0 and T/2, exact mean, max and min over the period with their times,
@@ -369,5 +384,25 @@ def eps_rho(kernel: Kernel, tau, n: int, N: int = 20, k: float = 1.0) -> np.ndar
 @lru_cache(maxsize=512)
 def layer_stats(kernel: Kernel, n: int, N: int = 20, k: float = 1.0) -> CompactionStats:
     """Compaction(kernel, n, N, k).stats(), computed once per process for each argument set
-    (a sweep over eps0, alpha or p reuses the layer's period search)."""
-    return Compaction(kernel, n, N, k).stats()
+    (a sweep over eps0, alpha or p reuses the layer's period search), and kept in the
+    on-disk cache (:mod:`c0tool.cache`) for kernels with a numeric fingerprint."""
+    from . import cache
+
+    inputs = None
+    if kernel.fingerprint is not None:
+        inputs = {"kernel": kernel.fingerprint, "n": n, "N": N, "k": float(k).hex()}
+        data = cache.load("stats", inputs, libraries=_STATS_LIBRARIES)
+        if data is not None:
+            try:
+                return CompactionStats(**{f: (int if f == "samples" else float)(data[f]) for f in _STATS_FIELDS})
+            except (KeyError, TypeError, ValueError):
+                pass  # malformed: recompute and overwrite
+    st = Compaction(kernel, n, N, k).stats()
+    if inputs is not None:
+        cache.store("stats", inputs, {f: getattr(st, f) for f in _STATS_FIELDS}, libraries=_STATS_LIBRARIES)
+    return st
+
+
+#: the libraries whose versions can change the period statistics (part of their cache key)
+_STATS_LIBRARIES = ("numpy", "scipy")
+_STATS_FIELDS = tuple(CompactionStats.__dataclass_fields__)

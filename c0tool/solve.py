@@ -8,8 +8,12 @@ positive root of a c0^2 = I(c0) = c - b c0. In general c0 is the smallest c0 > 0
 
 which is a root either of a c0^2 + b c0 - c = 0 (branch ``root``: the paper's case) or
 of a c0^2 - b c0 + c = 0 (branch ``magnitude``: the imbalance has the other sign and the
-allowed compaction must supply it with the opposite sign). When the imbalance is zero
-to round-off, no c0 > 0 is needed (branch ``none``).
+allowed compaction must supply it with the opposite sign). The sign of c decides which
+(c > 0: ``root``, c < 0: ``magnitude``, see :func:`solve_c0_many`). When the imbalance
+is zero to round-off, no c0 > 0 is needed (branch ``none``).
+
+:func:`sweep_kappa` evaluates kappa = c0/U on a whole grid of eps0, alpha, p d/U^2 and N
+at once, with the same coefficients and the same root rule.
 
 Units: U, c0 in length/time; d in length; p (driving force per unit mass) in
 length/time^2; nu in length^2/time; alpha, eps0, gamma dimensionless.
@@ -20,6 +24,8 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field
 from fractions import Fraction
+
+import numpy as np
 
 from .assembly import Coefficients, coefficients, lattice_sums, neighbours
 from .compaction import layer_stats
@@ -124,53 +130,88 @@ def driving_force(U: float, N: int, d: float, p: float | None, nu: float | None)
     return 2 * nu * U / (B * B), nu, f"default: nu = U B / {DEFAULT_REYNOLDS:g} (Re = {DEFAULT_REYNOLDS:g}), p = 2 nu U / B^2"
 
 
-def stable_quadratic_roots(a: float, b: float, c: float) -> list[float]:
-    """Real roots of a x^2 + b x + c = 0 without cancellation (a != 0).
+#: branch codes of :func:`solve_c0_many` (index into this tuple)
+BRANCHES = ("none", "root", "magnitude")
 
-    q = -(b + sign(b) sqrt(b^2 - 4ac)) / 2; the roots are q / a and c / q.
+
+def quadratic_roots(a, b, c) -> tuple[np.ndarray, np.ndarray]:
+    """Real roots (lo, hi) of a x^2 + b x + c = 0 elementwise, without cancellation (a != 0).
+
+    q = -(b + sign(b) sqrt(b^2 - 4ac)) / 2; the roots are q / a and c / q (both 0 where
+    q = 0). A discriminant a few ulps below zero is a double root; where b^2 - 4ac < 0
+    beyond that, both roots are NaN.
     """
+    a, b, c = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (a, b, c)))
     disc = b * b - 4 * a * c
-    if disc < 0:
-        # b^2 - 4ac may be a few ulps negative for a double root
-        if disc > -4 * 2.2e-16 * max(b * b, abs(4 * a * c)):
-            disc = 0.0
-        else:
-            return []
-    sq = math.sqrt(disc)
-    q = -0.5 * (b + math.copysign(sq, b))
-    if q == 0.0:
-        return [0.0]
-    return sorted({q / a, c / q})
+    double = (disc < 0) & (disc > -4 * 2.2e-16 * np.maximum(b * b, np.abs(4 * a * c)))
+    disc = np.where(double, 0.0, disc)
+    real = disc >= 0
+    sq = np.sqrt(np.where(real, disc, 0.0))
+    q = -0.5 * (b + np.copysign(sq, b))
+    zero = q == 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r1 = np.where(zero, 0.0, q / a)
+        r2 = np.where(zero, 0.0, c / np.where(zero, 1.0, q))
+    r1 = np.where(real, r1, np.nan)
+    r2 = np.where(real, r2, np.nan)
+    return np.fmin(r1, r2), np.fmax(r1, r2)
 
 
-def solve_c0(coef: Coefficients) -> tuple[str, float | None]:
-    """The smallest c0 > 0 with a c0^2 = |c - b c0|: (branch, c0)."""
-    a, b, c = coef.a, coef.b, coef.c
-    if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(c)):
+def stable_quadratic_roots(a: float, b: float, c: float) -> list[float]:
+    """Real roots of a x^2 + b x + c = 0 without cancellation (a != 0), ascending, distinct
+    (the scalar form of :func:`quadratic_roots`)."""
+    lo, hi = quadratic_roots(a, b, c)
+    if math.isnan(lo):
+        return []
+    return sorted({float(lo), float(hi)})
+
+
+def solve_c0_many(a, b, c, scale) -> tuple[np.ndarray, np.ndarray]:
+    """The smallest c0 > 0 with a c0^2 = |c - b c0|, elementwise: (branch codes, c0).
+
+    The branch code indexes :data:`BRANCHES`. The sign of the imbalance decides it
+    (a > 0): for c > 0, g(c0) = a c0^2 - |c - b c0| first vanishes where c - b c0 >= 0, at
+    the positive root of a c0^2 + b c0 - c = 0 (code 1, ``root``: the paper's case; the
+    product of the roots is -c/a < 0, so there is exactly one); for c < 0 at the positive
+    root of a c0^2 - b c0 + c = 0 (code 2, ``magnitude``); for c = 0 at c0 = |b|/a
+    (``magnitude`` for b > 0, ``root`` for b < 0), and for c = b = 0 no c0 > 0 is needed
+    (code 0, ``none``; c0 is NaN there). |c| <= 1e-13 scale counts as c = 0 (scale: the
+    largest term that went into c). Deciding by the sign, not by comparing the two
+    branches' roots, matters where b^2 >> a |c|: both roots are then c/b to round-off.
+    Every root is substituted back; a residual above 1e-12 of the terms is an internal
+    error (RuntimeError). Bad coefficients (non-finite, or a <= 0 anywhere) raise SolveError.
+    """
+    a, b, c, scale = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (a, b, c, scale)))
+    if not (np.isfinite(a).all() and np.isfinite(b).all() and np.isfinite(c).all()):
         raise SolveError("the c0 equation has non-finite coefficients")
-    if a <= 0:
+    if (a <= 0).any():
         raise SolveError(
             "a = 0: W' vanishes at every neighbour of the compacted arrangement that carries the "
             "pressure reaction (no row neighbour with dx != 0 inside the support), so no c0 balances it"
         )
-    tiny = 1e-13 * coef.scale
-    if abs(c) <= tiny:
-        c = 0.0
-    if c == 0.0 and b == 0.0:
-        return "none", None
-    candidates = []
-    for branch, (bb, cc) in (("root", (b, -c)), ("magnitude", (-b, c))):
-        for x in stable_quadratic_roots(a, bb, cc):
-            if x > 0 and math.isfinite(x):
-                candidates.append((x, branch, bb, cc))
-    if not candidates:
-        return "none", None
-    x, branch, bb, cc = min(candidates)
-    resid = a * x * x + bb * x + cc
-    size = max(abs(a * x * x), abs(bb * x), abs(cc))
-    if abs(resid) > 1e-12 * size:
-        raise RuntimeError(f"c0 = {x!r} does not satisfy its equation: residual {resid:.3e} of {size:.3e}")
-    return branch, x
+    c = np.where(np.abs(c) <= 1e-13 * scale, 0.0, c)
+    code = np.where(c > 0, 1, np.where(c < 0, 2, np.where(b > 0, 2, np.where(b < 0, 1, 0)))).astype(np.int8)
+    sign = np.where(code == 2, -1.0, 1.0)
+    bb, cc = sign * b, -sign * c  # root: a x^2 + b x - c; magnitude: a x^2 - b x + c
+    _, hi = quadratic_roots(a, bb, cc)  # the product of the roots is <= 0: the positive one is hi
+    found = code != 0
+    x = np.where(found, hi, np.nan)
+    xs = np.where(found, hi, 0.0)
+    resid = a * xs * xs + bb * xs + cc
+    size = np.maximum(np.maximum(np.abs(a * xs * xs), np.abs(bb * xs)), np.abs(cc))
+    bad = found & ~((np.abs(resid) <= 1e-12 * size) & (xs > 0))
+    if bad.any():
+        i = np.flatnonzero(bad)[0]
+        raise RuntimeError(f"c0 = {x.flat[i]!r} does not satisfy its equation: "
+                           f"residual {resid.flat[i]:.3e} of {size.flat[i]:.3e}")
+    return code, x
+
+
+def solve_c0(coef: Coefficients) -> tuple[str, float | None]:
+    """The smallest c0 > 0 with a c0^2 = |c - b c0|: (branch, c0); see :func:`solve_c0_many`."""
+    code, x = solve_c0_many(coef.a, coef.b, coef.c, coef.scale)
+    branch = BRANCHES[int(code)]
+    return branch, (None if branch == "none" else float(x))
 
 
 def _positive(v: float, name: str) -> None:
@@ -192,11 +233,25 @@ def reference_layer(interior: list[int], H: float) -> int:
     return min(interior[-1], row_reach(H) + 2)
 
 
+def arrangements(K: Kernel, n: int, N: int, k: float, compaction_stats=None):
+    """Layer n's two arrangements: (stats, t_B, neighbours in A, in B, sums in A, in B).
+
+    A is the natural lattice (t = 0), B the layer's maximum of eps_rho over the period,
+    at the exact time 0 or T/2 where the search landed there.
+    """
+    stats = compaction_stats or layer_stats(K, n, N, float(k))
+    t_B = _exact_time(stats.t_max)
+    nA = neighbours(K, n, N, k, Fraction(0))
+    nB = neighbours(K, n, N, k, t_B)
+    if not nA:
+        raise SolveError(f"the support H = {support_radius(K.R, k):g} d holds no neighbour: increase k or R")
+    return stats, t_B, nA, nB, lattice_sums(K, k, nA), lattice_sums(K, k, nB)
+
+
 def solve_layer(P: Problem, n: int, p: float, compaction_stats=None) -> tuple[LayerResult, Coefficients, object]:
     """The c0 equation for one layer: B at that layer's maximum of eps_rho over the period."""
     K = P.kernel
     stats = compaction_stats or layer_stats(K, n, P.layers, float(P.k))
-    t_B = _exact_time(stats.t_max)
     eps0 = P.eps0 if P.eps0 is not None else stats.eps_max
     if not (math.isfinite(eps0) and eps0 > 0):
         if P.eps0 is None:
@@ -205,16 +260,38 @@ def solve_layer(P: Problem, n: int, p: float, compaction_stats=None) -> tuple[La
                 "give the allowed compaction with --eps"
             )
         raise SolveError(f"--eps must be a positive finite number, got {eps0}")
-    nA = neighbours(K, n, P.layers, P.k, Fraction(0))
-    nB = neighbours(K, n, P.layers, P.k, t_B)
-    if not nA:
-        raise SolveError(f"the support H = {support_radius(K.R, P.k):g} d holds no neighbour: increase k or R")
-    A, B = lattice_sums(K, P.k, nA), lattice_sums(K, P.k, nB)
+    _, t_B, nA, nB, A, B = arrangements(K, n, P.layers, P.k, stats)
     coef = coefficients(A, B, eps0=eps0, gamma=P.gamma, alpha=P.alpha, U=P.U, N=P.layers, d=P.d,
                         p=p, k=P.k, laplacian=P.laplacian)
     branch, c0 = solve_c0(coef)
     res = LayerResult(layer=n, t_B=float(t_B), eps0=eps0, a=coef.a, b=coef.b, c=coef.c, branch=branch, c0=c0)
     return res, coef, (nA, nB, t_B)
+
+
+def layers_to_solve(K: Kernel, k: float, N: int, layer: int | None = None) -> tuple[list[int], str]:
+    """The layers whose c0 is computed (the largest counts) and why: (layers, note)."""
+    if layer is not None:
+        if not 0 <= layer <= N:
+            raise SolveError(f"--layer must satisfy 0 <= n <= N = {N}, got {layer}")
+        return [layer], "the layer asked for"
+    H = support_radius(K.R, k)
+    interior = interior_layers(N, H)
+    if not interior:
+        raise SolveError(
+            f"no interior layer: N = {N} rows is narrower than the support "
+            f"({row_reach(H)} rows); increase --layers or choose --layer n (wall rows are then included)"
+        )
+    if k == 1.0:
+        # every interior layer has the same B (t = T/2) and the same sums (method.md sec. 4);
+        # the reference layer checks the claim that the maximum is at T/2
+        return ([reference_layer(interior, H)],
+                "k = 1: every interior layer gives the same c0 (B at t = T/2); computed on this layer")
+    if len(interior) > MAX_LAYER_SEARCH:
+        raise SolveError(
+            f"k != 1 needs a search of every interior layer; N = {N} has {len(interior)} "
+            f"(limit {MAX_LAYER_SEARCH}): choose one with --layer n"
+        )
+    return interior, "k != 1: the largest c0 over the interior layers (each with its own B)"
 
 
 def solve(P: Problem, with_equation: bool = True) -> Solution:
@@ -234,38 +311,13 @@ def solve(P: Problem, with_equation: bool = True) -> Solution:
     if not isinstance(P.layers, int) or P.layers < 1:
         raise SolveError(f"--layers must be an integer >= 1, got {P.layers}")
     p, nu, p_source = driving_force(P.U, P.layers, P.d, P.p, P.nu)
-    H = support_radius(K.R, P.k)
     notes = [
         "B carries the pressure field of (27): the external gradient plus c0^2 e(eps0) per d in x; "
         "for R > 1 this linear reaction field is this tool's generalisation of the paper's R = 1 construction.",
         f"Laplacian: {P.laplacian} ({'eq. 14 as printed, no factor 2' if P.laplacian == 'seed' else 'Morris-Fox-Zhu, factor 2'}).",
         "Densities in B: rho_i = rho_j = rho0 (1 + eps0).",
     ]
-    if P.layer is not None:
-        if not 0 <= P.layer <= P.layers:
-            raise SolveError(f"--layer must satisfy 0 <= n <= N = {P.layers}, got {P.layer}")
-        layers = [P.layer]
-        layer_note = "the layer asked for"
-    else:
-        interior = interior_layers(P.layers, H)
-        if not interior:
-            raise SolveError(
-                f"no interior layer: N = {P.layers} rows is narrower than the support "
-                f"({row_reach(H)} rows); increase --layers or choose --layer n (wall rows are then included)"
-            )
-        if P.k == 1.0:
-            # every interior layer has the same B (t = T/2) and the same sums (method.md sec. 4);
-            # the reference layer checks the claim that the maximum is at T/2
-            layers = [reference_layer(interior, H)]
-            layer_note = "k = 1: every interior layer gives the same c0 (B at t = T/2); computed on this layer"
-        else:
-            if len(interior) > MAX_LAYER_SEARCH:
-                raise SolveError(
-                    f"k != 1 needs a search of every interior layer; N = {P.layers} has {len(interior)} "
-                    f"(limit {MAX_LAYER_SEARCH}): choose one with --layer n"
-                )
-            layers = interior
-            layer_note = "k != 1: the largest c0 over the interior layers (each with its own B)"
+    layers, layer_note = layers_to_solve(K, P.k, P.layers, P.layer)
     results = []
     best = None
     for n in layers:
@@ -298,17 +350,141 @@ def solve(P: Problem, with_equation: bool = True) -> Solution:
 def _equation_text(P: Problem, nA, nB, t_B, coef: Coefficients) -> str:
     """F_A - F_B = 0 as text: exact in W'(r) where B is exact, else with numbers."""
     if isinstance(t_B, Fraction):
-        import sympy as sp
-
-        from .assembly import equation_text, symbolic_imbalance
-
-        e = None if P.gamma == 1 else sp.Symbol("e")  # e = ((1 + eps0)^gamma - 1)/gamma
-        expr, sym, _ = symbolic_imbalance(nA, nB, k=P.k, laplacian=P.laplacian, e=e)
-        text, _ = equation_text(expr, sym["W'"])
-        eos = "gamma = 1: the reaction is c0^2 eps0" if e is None else f"e = ((1 + eps0)^gamma - 1)/gamma, gamma = {P.gamma:g}"
+        eos = ("gamma = 1: the reaction is c0^2 eps0" if P.gamma == 1
+               else f"e = ((1 + eps0)^gamma - 1)/gamma, gamma = {P.gamma:g}")
+        text = exact_equation_text(nA, nB, P.k, P.laplacian, P.gamma == 1)
         return text + f" = 0   [F_A - F_B, per unit mass; W'(r) = dW/dr at h = k d; {eos}]"
     return (f"{coef.c:.12g} - ({coef.b:.12g})*c0 - ({coef.a:.12g})*c0**2 = 0   "
             f"[F_A - F_B, per unit mass, B at t/T = {float(t_B):.12f}]")
+
+
+def exact_equation_text(nA, nB, k: float, laplacian: str, linear_eos: bool, use_cache: bool = True) -> str:
+    """F_A - F_B collected by W'(r) (sympy, :func:`c0tool.assembly.symbolic_imbalance`), from the
+    on-disk cache when the same arrangements were assembled before.
+
+    The key is the exact data of every neighbour (row, frequency, dx and r^2 as fractions)
+    in A and B, k, the Laplacian and whether the EOS reaction is linear (gamma = 1).
+    """
+    from . import cache
+
+    def exact(nbrs):
+        return sorted([b.row, b.freq, str(b.dx_exact), str(b.r2_exact)] for b in nbrs)
+
+    inputs = {"A": exact(nA), "B": exact(nB), "k": repr(float(k)), "laplacian": laplacian, "linear_eos": linear_eos}
+    if use_cache:
+        hit = cache.load("equation", inputs, libraries=("sympy",))
+        if hit is not None and isinstance(hit.get("text"), str):
+            return hit["text"]
+    import sympy as sp
+
+    from .assembly import equation_text, symbolic_imbalance
+
+    e = None if linear_eos else sp.Symbol("e")  # e = ((1 + eps0)^gamma - 1)/gamma
+    expr, sym, _ = symbolic_imbalance(nA, nB, k=k, laplacian=laplacian, e=e)
+    text, _ = equation_text(expr, sym["W'"])
+    if use_cache:
+        cache.store("equation", inputs, {"text": text}, libraries=("sympy",))
+    return text
+
+
+# -- vectorised parameter sweep ----------------------------------------------------------------
+
+@dataclass(frozen=True)
+class SweepLayer:
+    """The lattice sums of one layer's arrangements A and B, shared by every eps0, alpha, p."""
+
+    N: int
+    layer: int
+    t_B: float
+    A: object  # LatticeSums
+    B: object  # LatticeSums
+
+
+def sweep_sums(kernel: Kernel, N_values, k: float = 1.0) -> list[list[SweepLayer]]:
+    """For each N, the layers that :func:`solve` would search, with their sums (the costly,
+    parameter-independent part of a sweep: the period search and the neighbour sums)."""
+    out = []
+    for N in N_values:
+        N = int(N)
+        if N < 1:
+            raise SolveError(f"--layers must be an integer >= 1, got {N}")
+        layers, _ = layers_to_solve(kernel, k, N)
+        group = []
+        for n in layers:
+            _, t_B, _, _, A, B = arrangements(kernel, n, N, k)
+            group.append(SweepLayer(N=N, layer=n, t_B=float(t_B), A=A, B=B))
+        out.append(group)
+    return out
+
+
+@dataclass
+class Sweep:
+    """kappa = c0 / U on the grid eps0 x alpha x Pi x N (axes in that order).
+
+    ``kappa`` is NaN where no c0 > 0 is needed (branch ``none``); ``branch`` holds codes
+    into :data:`BRANCHES`; ``layer`` the layer that sets c0 at each point.
+    """
+
+    eps0: np.ndarray
+    alpha: np.ndarray
+    Pi: np.ndarray
+    N: np.ndarray
+    kappa: np.ndarray
+    branch: np.ndarray
+    layer: np.ndarray
+
+
+def sweep_kappa(kernel: Kernel, eps0, alpha, Pi, N, *, k: float = 1.0, gamma: float = 1.0,
+                laplacian: str = "seed", sums: list[list[SweepLayer]] | None = None) -> Sweep:
+    """kappa = c0 / U for every point of the grid eps0 x alpha x Pi x N, Pi = p d / U^2.
+
+    With d = U = 1 (kappa depends on d, U and p only through Pi), a, b, c depend on the
+    grid as a = a1 e(eps0)/(1 + eps0), b = alpha b1, c = Pi (c1 + c2/(1 + eps0)), where
+    a1, b1, c1, c2 come from the lattice sums of the layer, fixed by the kernel, k and N.
+    So the sums are computed once per N and layer (:func:`sweep_sums`, or pass them in)
+    and the coefficients and roots for a whole (eps0, alpha, Pi) block at once with
+    numpy (:func:`c0tool.assembly.coefficients_many`, :func:`solve_c0_many`); for k != 1
+    the largest c0 over the interior layers is kept, as :func:`solve` does.
+    The result agrees with :func:`solve` point by point (tests: to 1e-12 relative).
+    """
+    from .assembly import coefficients_many
+
+    eps0, alpha, Pi = (np.atleast_1d(np.asarray(x, dtype=float)) for x in (eps0, alpha, Pi))
+    N = np.atleast_1d(np.asarray(N, dtype=int))
+    for arr, name, lo in ((eps0, "eps0", 0.0), (Pi, "p d/U^2", 0.0)):
+        if not (np.isfinite(arr).all() and (arr > lo).all()):
+            raise SolveError(f"{name} must be positive finite numbers")
+    if not (np.isfinite(alpha).all() and (alpha >= 0).all()):
+        raise SolveError("alpha must be finite numbers >= 0")
+    if not (math.isfinite(gamma) and gamma > 0):
+        raise SolveError(f"--gamma must be a positive finite number, got {gamma}")
+    if laplacian not in ("seed", "morris"):
+        raise SolveError(f"--laplacian must be seed or morris, got {laplacian!r}")
+    if sums is None:
+        sums = sweep_sums(kernel, N, k)
+    shape = (eps0.size, alpha.size, Pi.size)
+    kappa = np.empty(shape + (N.size,))
+    branch = np.empty(shape + (N.size,), dtype=np.int8)
+    layer = np.empty(shape + (N.size,), dtype=int)
+    e3, a3, p3 = eps0[:, None, None], alpha[None, :, None], Pi[None, None, :]
+    for j, group in enumerate(sums):
+        best = np.full(shape, -np.inf)
+        best_code = np.zeros(shape, dtype=np.int8)
+        best_layer = np.zeros(shape, dtype=int)
+        for i, sl in enumerate(group):
+            a, b, c, scale = coefficients_many(sl.A, sl.B, eps0=e3, gamma=gamma, alpha=a3, U=1.0, N=sl.N,
+                                               d=1.0, p=p3, k=k, laplacian=laplacian)
+            code, x = solve_c0_many(a, b, c, scale)
+            key = np.where(code == 0, -np.inf, x)
+            # as in solve: the first layer is taken, a later one only if strictly larger
+            take = (key > best) if i else np.ones(shape, dtype=bool)
+            best = np.where(take, key, best)
+            best_code = np.where(take, code, best_code)
+            best_layer = np.where(take, sl.layer, best_layer)
+        kappa[..., j] = np.where(best_code == 0, np.nan, best)
+        branch[..., j] = best_code
+        layer[..., j] = best_layer
+    return Sweep(eps0=eps0, alpha=alpha, Pi=Pi, N=N, kappa=kappa, branch=branch, layer=layer)
 
 
 @dataclass
