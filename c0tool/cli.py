@@ -284,6 +284,147 @@ def table_cmd(
             con.print(f"{r.kernel}: {r.note}")
 
 
+@app.command("verify")
+def verify_cmd(
+    kernels: Optional[list[str]] = typer.Option(None, "--kernel", help="monaghan, morris or wendland-c2 (PySPH CubicSpline, QuinticSpline, WendlandQuintic); with --sweep it may be repeated."),
+    eps: Optional[float] = typer.Option(None, "--eps", help="Allowed compaction eps0 (default: the layer's maximal eps_rho (15), = eps_rho(T/2) at k = 1)."),
+    layers: int = typer.Option(8, "--layers", help="Rows N in the half channel, B = N sqrt(3)/2 d (the fluid rows are |l| <= N - 1, row N is the wall)."),
+    c0: Optional[float] = typer.Option(None, "--c0", help="Run with this c0 (units of U)."),
+    c0_rule: Optional[str] = typer.Option(None, "--c0-rule", help="tool: the tool's c0 from (34) (default); 10U: the rule of thumb (4)."),
+    time: Optional[float] = typer.Option(None, "--time", help="Length of the measurement window (default: one full period T = d N^2 / U (19))."),
+    re: float = typer.Option(10.0, "--re", help="Reynolds number U B / nu; p = 2 nu U / B^2 (9)."),
+    alpha: float = typer.Option(0.1, "--alpha", help="Artificial viscosity coefficient alpha (31)."),
+    k: float = typer.Option(1.0, "--k", help="Smoothing ratio k = h/d."),
+    do_sweep: bool = typer.Option(False, "--sweep", help="Run c0 = 0.5, 1, 2 x the tool's c0 and 10 U; write the table, the plot and the results file."),
+    out: str = typer.Option("reports/verify", "--out", help="Folder for the --sweep results: verify.json and verify_sweep.png."),
+    build_dir: Optional[str] = typer.Option(None, "--build-dir", help="Folder for PySPH's generated and compiled code, reused by later runs (default: a temporary folder, removed)."),
+    as_json: bool = JsonOpt,
+):
+    """Check the predicted c0 in PySPH: the paper's channel (plane Poiseuille flow (7), (9),
+    triangular lattice, h = k d, fixed wall rows), summation density (11), the cut-off
+    linear EOS (13), Monaghan's artificial viscosity (31) and the Morris viscous term.
+    The fluid starts on (7) and runs until steady; then over one period T (19) it measures
+    max and mean |rho/rho0 - 1| (15) of the interior particles, the velocity error against
+    (7), the steps and the wall time, and says whether max(rho/rho0 - 1) stayed within
+    eps0. Needs the optional extra: pip install 'c0tool\\[verify]'."""
+    from pathlib import Path
+
+    from . import verify as V
+
+    if c0 is not None and c0_rule is not None:
+        raise InputError("--c0 and --c0-rule are mutually exclusive")
+    if not V.pysph_available():
+        raise InputError(V.UNAVAILABLE_MESSAGE)
+    names = kernels or []
+    if not names:
+        raise InputError(f"choose a kernel with --kernel NAME ({', '.join(V.KERNELS)})")
+    for name in names:
+        if name not in V.KERNELS:
+            raise InputError(f"--kernel {name}: not available for the PySPH run; choose one of {', '.join(V.KERNELS)}")
+    if len(set(names)) != len(names):
+        raise InputError("--kernel: a kernel is given twice")
+    if c0_rule is not None and c0_rule not in ("tool", "10U"):
+        raise InputError(f"--c0-rule must be tool or 10U, got {c0_rule!r}")
+    for value, name in ((re, "--re"), (k, "--k")):
+        _finite(value, name, positive=True)
+    _finite(alpha, "--alpha")
+    if alpha < 0:
+        raise InputError(f"--alpha must be >= 0, got {alpha}")
+    for value, name in ((eps, "--eps"), (c0, "--c0"), (time, "--time")):
+        if value is not None:
+            _finite(value, name, positive=True)
+    if layers < 2:
+        raise InputError(f"--layers must be >= 2, got {layers}")
+    if build_dir is not None and Path(build_dir).exists() and not Path(build_dir).is_dir():
+        raise InputError(f"--build-dir {build_dir}: exists and is not a folder")
+    common = dict(eps0=eps, N=layers, re=re, alpha=alpha, k=k, window=time, build_dir=build_dir)
+    if not do_sweep:
+        if len(names) != 1:
+            raise InputError("--kernel: give one kernel (several only with --sweep)")
+        res = V.verify_case(names[0], c0=c0, c0_rule=c0_rule or "tool", **common)
+        if as_json:
+            _emit_json(V._jsonable(res))
+            return
+        _print_verify_case(res)
+        return
+    if c0 is not None or c0_rule is not None:
+        raise InputError("--sweep chooses c0 itself: drop --c0 / --c0-rule")
+    target = Path(out)
+    if target.exists() and not target.is_dir():
+        raise InputError(f"--out {out}: exists and is not a folder")
+    command = ["c0tool verify --sweep"] + [f"--kernel {n}" for n in names] + [
+        f"--layers {layers}", f"--re {re:g}", f"--alpha {alpha:g}", f"--k {k:g}"]
+    if eps is not None:
+        command.append(f"--eps {eps!r}")
+    if time is not None:
+        command.append(f"--time {time!r}")
+    command.append(f"--out {out}")
+    sweeps = [V.sweep(name, **common) for name in names]
+    doc = V.results_document(sweeps, " ".join(command))
+    try:
+        json_path, png_path = V.save_sweep(doc, target)
+    except OSError as exc:
+        raise InputError(f"--out {out}: cannot write the results ({exc.strerror or exc})") from None
+    if as_json:
+        _emit_json({**doc, "files": [json_path, png_path]})
+        return
+    con = _console()
+    for sw in doc["sweeps"]:
+        _print_sweep(con, sw)
+    sys.stdout.write(f"{json_path}\n{png_path}\n")
+
+
+def _print_verify_case(res: dict) -> None:
+    from rich.table import Table
+
+    con = _console()
+    pb, m, tool = res["problem"], res["measured"], res["tool"]
+    con.print(f"[bold]PySPH check of c0 for {res['kernel']}[/bold]: c0 = {res['c0']:.6g} U ({res['c0_source']})")
+    con.print(f"problem: N = {pb['N']}, k = {pb['k']:g}, alpha = {pb['alpha']:g}, Re = {pb['Re']:g} "
+              f"(nu = {pb['nu']:.6g}, p = {pb['p']:.6g}), Laplacian {pb['laplacian']}; "
+              f"tool's c0 = {tool['c0']:.6g} U for eps0 = {res['eps0']:.6g}" if tool["c0"] else
+              f"problem: N = {pb['N']}; the tool needs no c0 > 0")
+    con.print(f"window: t = {pb['window'][0]:.6g} .. {pb['window'][1]:.6g} (T = {pb['T']:.6g}), dt = {pb['dt']:.4g}")
+    t = Table(show_header=True)
+    t.add_column("measured")
+    t.add_column("value", justify="right")
+    t.add_column("meaning")
+    for key, fmt, meaning in [
+        ("compaction_max", ".6f", "max |rho/rho0 - 1|, interior particles, over the window"),
+        ("compaction_mean", ".6f", "mean |rho/rho0 - 1|"),
+        ("eps_max", ".6f", "max (rho/rho0 - 1): compared with eps0"),
+        ("eps_min", ".6f", "min (rho/rho0 - 1)"),
+        ("u_err_l2", ".4f", "velocity error against (7), relative L2 of the window mean"),
+        ("flow_rate_ratio", ".4f", "flow rate / that of (7)"),
+        ("steps", "d", "time steps"),
+        ("run_time_s", ".3g", "wall time of the time stepping, s"),
+        ("compile_time_s", ".3g", "PySPH code generation and build, s"),
+    ]:
+        v = m[key]
+        t.add_row(key, "n/a" if v is None else format(v, fmt), meaning)
+    t.add_row("kinematic eps max", f"{tool['kinematic']['eps_max']:.6f}", "eps_rho over T for the ideal lattice motion (15)")
+    con.print(t)
+    con.print(res["verdict"])
+    for note in res["notes"]:
+        con.print(f"note: {note}")
+
+
+def _print_sweep(con, sw: dict) -> None:
+    from rich.table import Table
+
+    pb = sw["problem"]
+    t = Table(title=f"{sw['kernel']}: N = {pb['N']}, k = {pb['k']:g}, alpha = {pb['alpha']:g}, Re = {pb['Re']:g}, "
+                    f"eps0 = {sw['eps0']:.4g}, tool's c0 = {sw['tool']['c0']:.4g} U")
+    for col in ("c0", "c0/U", "max |eps|", "mean |eps|", "max eps / eps0", "u error", "steps", "time / 10 U"):
+        t.add_column(col, justify="right")
+    for r in sw["rows"]:
+        t.add_row(r["label"], f"{r['c0_over_U']:.4g}", f"{r['compaction_max']:.5f}", f"{r['compaction_mean']:.5f}",
+                  f"{r['eps_max_over_eps0']:.3g}", f"{r['u_err_l2']:.4f}", f"{r['steps']}", f"{r['time_vs_10U']:.3g}")
+    con.print(t)
+    if sw["verdict"]:
+        con.print(sw["verdict"])
+
+
 @app.command("report")
 def report_cmd(
     out: str = typer.Option("reports", "-o", "--out", help="Folder to write the report into."),

@@ -2,7 +2,8 @@
 
 Plane Poiseuille flow on the paper's triangular lattice (see ``shared/method.md``):
 rows ``y = l dy`` with ``dy = sqrt(3)/2 d``, x positions ``(j + (l mod 2)/2) d``,
-fluid rows ``|l| <= N`` (half width ``B = N dy``), fixed wall rows beyond, periodic
+half width ``B = N dy``: fluid rows ``|l| <= N - 1``, fixed wall rows ``|l| >= N``
+(row N lies on the wall, where (7) gives u = 0; see :func:`build_particles`), periodic
 in x over a whole number of ``d``. The run measures the compaction
 ``eps = rho/rho0 - 1`` of the interior fluid particles over (at least) one full
 period ``T = d N^2 / U`` and the error of the velocity profile against
@@ -22,7 +23,10 @@ The SPH model (PySPH class names in brackets):
   agree to first order in the compaction;
 * viscous term of Morris, Fox & Zhu (1997),
   ``4 nu m (x.grad W) v_ij / ((rho_i + rho_j)(r^2 + 0.01 h^2))`` [``LaminarViscosity``];
-* walls: fixed (no stepper, ``u = 0``), density by summation and the same EOS;
+* walls: fixed (no stepper, ``u = 0``), density by summation and the same EOS; the
+  first wall row is row N, at y = +-B, which is where the zero-velocity wall rows put
+  the no-slip line of the SPH flow (measured: the fitted wall of the window-mean
+  profile lies within a few hundredths of a row of it);
 * time integration: kick-drift-kick velocity Verlet with one force evaluation per
   step [``C0KDKIntegrator`` / ``C0KDKStep``, defined here], so that the density in
   the particle arrays after a step is the summation over the positions at the end
@@ -33,7 +37,10 @@ The SPH model (PySPH class names in brackets):
 Default physics (documented in the result): ``nu = U B / Re`` with ``Re = 10`` and
 ``p = 2 nu U / B^2`` (9), so that the exact profile is steady; the fluid starts on
 that profile; the measurement window is ``[t_settle, t_settle + T]`` with
-``t_settle = max(0.1 T, 2 B / c0)`` (two acoustic crossings of the half channel).
+``t_settle = max(0.1 T, 2 B / c0, 3 tau)``: two acoustic crossings of the half channel
+and three decay times ``tau = 4 B^2 / (pi^2 nu)`` of the slowest viscous mode, so that
+the SPH flow has relaxed (to within e^-3 of its start) from the exact profile to its
+own steady state before the measurement starts.
 
 PySPH is optional: this module imports without it, and the functions that need it
 raise :class:`VerifyUnavailable`. PySPH generates and compiles Cython code for the
@@ -68,6 +75,13 @@ __all__ = [
     "summation_density",
     "lattice_density",
     "run_case",
+    "SWEEP_FACTORS",
+    "tool_c0",
+    "verify_case",
+    "sweep",
+    "save_sweep",
+    "plot_sweep",
+    "load_results",
 ]
 
 UNAVAILABLE_MESSAGE = "PySPH is not installed: pip install 'c0tool[verify]'"
@@ -163,7 +177,8 @@ class Particles:
     L: float
     n_reach: int  # wall rows that can lie inside a fluid particle's support
     n_wall: int  # wall rows on each side (2 n_reach by default)
-    interior_rows: int  # fluid rows |l| <= interior_rows hold no wall particle in support
+    interior_rows: int  # layers |l| <= interior_rows: support reaches no row beyond row N
+    first_wall: int  # the wall rows are |l| >= first_wall (N, or N + 1 for wall_at_B=False)
     x_fluid: np.ndarray = field(repr=False)
     y_fluid: np.ndarray = field(repr=False)
     row_fluid: np.ndarray = field(repr=False)
@@ -174,7 +189,7 @@ class Particles:
 
     @property
     def interior(self) -> np.ndarray:
-        """Mask of the interior fluid particles (no wall particle in the support)."""
+        """Mask of the interior fluid particles (their support reaches at most row N)."""
         return np.abs(self.row_fluid) <= self.interior_rows
 
 
@@ -198,8 +213,18 @@ def build_particles(
     n_wall: int | None = None,
     ncols: int | None = None,
     start: str = "parabola",
+    wall_at_B: bool = True,
 ) -> Particles:
-    """The paper's channel: triangular lattice, fluid rows |l| <= N, wall rows beyond.
+    """The paper's channel: triangular lattice, fluid rows inside, fixed wall rows outside.
+
+    Walls (``wall_at_B=True``, the default): the rows ``|l| >= N`` are fixed wall
+    particles, the fluid rows are ``|l| <= N - 1``. Row N sits on the wall y = B,
+    where (7) gives u = 0, and the paper's kinematics (16) hold it at rest, so it is
+    a wall row. With zero-velocity wall particles the SPH flow puts its no-slip line
+    on the first wall row: this layout puts it at y = +-B. ``wall_at_B=False`` is the
+    literal reading "fluid rows |l| <= N, wall rows beyond", whose first wall row is
+    at (N + 1) dy: its flow is that of a channel one row wider (measured u_max about
+    (1 + 1/N)^2 U, 27 % high at N = 8), kept only to show that.
 
     ``n_reach`` is the number of wall rows that a fluid particle's support (radius
     H = R k d, closed) can reach, with one row of margin for motion in y:
@@ -210,10 +235,16 @@ def build_particles(
     d-periodic, so the periodic images reproduce the infinite lattice exactly for
     any whole ``ncols`` and for any shift of whole rows. ``start`` is
     ``'parabola'`` (u = U (1 - y^2/B^2) in the fluid) or ``'rest'``.
+
+    Interior layers are those of :func:`c0tool.lattice.is_interior`, ``|l| +
+    row_reach(H/d) <= N``: the support reaches no row beyond the wall row N, which
+    is at rest as in the tool's compaction function.
     """
+    from .lattice import row_reach
+
     N = int(N)
-    if N < 1:
-        raise ValueError("N must be >= 1")
+    if N < 2:
+        raise ValueError("N must be >= 2")
     if not (k > 0 and d > 0 and rho0 > 0 and kernel_support_R > 0):
         raise ValueError("k, d, rho0 and R must be positive")
     if start not in ("parabola", "rest"):
@@ -230,16 +261,17 @@ def build_particles(
     ncols = min_cols if ncols is None else int(ncols)
     if ncols < min_cols:
         raise ValueError(f"ncols = {ncols} < {min_cols} = ceil(2H/d) + 1")
-    # interior: the gap in y to the first wall row (N + 1) exceeds H
-    interior_rows = N + 1 - int(math.floor(H / dy * (1.0 + _TOL))) - 1
-    xf, yf, rf = _rows(range(-N, N + 1), ncols, d, dy)
-    wall_ls = list(range(-N - n_wall, -N)) + list(range(N + 1, N + n_wall + 1))
+    interior_rows = N - row_reach(kernel_support_R * k)
+    first_wall = N if wall_at_B else N + 1
+    xf, yf, rf = _rows(range(-first_wall + 1, first_wall), ncols, d, dy)
+    wall_ls = (list(range(-first_wall - n_wall + 1, -first_wall + 1))
+               + list(range(first_wall, first_wall + n_wall)))
     xw, yw, rw = _rows(wall_ls, ncols, d, dy)
     uf = U * (1.0 - (yf / B) ** 2) if start == "parabola" else np.zeros_like(yf)
     return Particles(
         N=N, k=k, d=d, rho0=rho0, U=U, R=kernel_support_R, h=h, H=H, dy=dy, B=B,
         m=math.sqrt(3.0) / 2.0 * d * d * rho0, ncols=ncols, L=ncols * d,
-        n_reach=n_reach, n_wall=n_wall, interior_rows=interior_rows,
+        n_reach=n_reach, n_wall=n_wall, interior_rows=interior_rows, first_wall=first_wall,
         x_fluid=xf, y_fluid=yf, row_fluid=rf, u_fluid=uf, x_wall=xw, y_wall=yw, row_wall=rw,
     )
 
@@ -409,7 +441,7 @@ def _setup(parts: Particles, kernel: str, c0, alpha, nu, p, cutoff, build_dir_ro
     for i, group in enumerate(equations):
         group.name = f"C0Group_{i}"
     kern = getattr(pk, info["pysph_class"])(dim=2)
-    span = (parts.N + parts.n_wall + 2) * parts.dy
+    span = (parts.first_wall + parts.n_wall + 2) * parts.dy
     domain = DomainManager(xmin=0.0, xmax=parts.L, ymin=-span, ymax=span, periodic_in_x=True)
     particles = [fluid, wall]
     nnps = LinkedListNNPS(dim=2, particles=particles, radius_scale=kern.radius_scale,
@@ -459,10 +491,12 @@ def run_case(
     nu: float | None = None,
     re: float = 10.0,
     t_settle: float | None = None,
+    window: float | None = None,
     cutoff: bool = True,
     start: str = "parabola",
     n_wall: int | None = None,
     ncols: int | None = None,
+    wall_at_B: bool = True,
     build_dir: str | os.PathLike | None = None,
     return_state: bool = False,
 ) -> dict:
@@ -471,8 +505,8 @@ def run_case(
     Viscosity and driving force: if neither is given, ``nu = U B / re`` and
     ``p = 2 nu U / B^2`` (9); if one is given the other follows from (9); if both
     are given they are used as they are (the reference profile stays
-    ``U (1 - y^2/B^2)``). ``t_settle`` defaults to ``max(0.1 T, 2 B / c0)`` and
-    ``t_end`` to ``t_settle + T``; the measurement window is ``[t_settle, t_end]``
+    ``U (1 - y^2/B^2)``). ``t_settle`` defaults to ``max(0.1 T, 2 B / c0, 3 tau)`` and
+    ``t_end`` to ``t_settle + window`` (default ``window = T``); the measurement window is ``[t_settle, t_end]``
     (every step in it is a sample). ``max_steps`` caps the run (the result says
     so with ``truncated``). Compaction is measured on the interior fluid particles
     (no wall particle in the support for any shift of the rows); the velocity
@@ -485,7 +519,7 @@ def run_case(
     if not (c0 > 0 and U > 0):
         raise ValueError("c0 and U must be positive")
     parts = build_particles(N, k, d, rho0, U, info["R"], n_wall=n_wall, ncols=ncols,
-                            start=start)
+                            start=start, wall_at_B=wall_at_B)
     B, h = parts.B, parts.h
     if nu is None and p is None:
         if not re > 0:
@@ -504,10 +538,13 @@ def run_case(
     if not nu > 0:
         raise ValueError("nu must be positive")
     T = d * parts.N**2 / U
+    tau_visc = 4.0 * B * B / (math.pi**2 * nu)
     if t_settle is None:
-        t_settle = max(0.1 * T, 2.0 * B / c0)
+        t_settle = max(0.1 * T, 2.0 * B / c0, 3.0 * tau_visc)
     if t_end is None:
-        t_end = t_settle + T
+        if window is not None and not window > 0:
+            raise ValueError("window must be positive")
+        t_end = t_settle + (T if window is None else window)
     if not t_end > 0:
         raise ValueError("t_end must be positive")
     dt_cfl = 0.25 * h / (c0 + U)
@@ -536,7 +573,7 @@ def run_case(
             xs, ys = np.concatenate([xf, xw]), np.concatenate([yf, yw])
             df = summation_density(xf, yf, xs, ys, parts.m, kernel, h, parts.L)
             dw = summation_density(xw, yw, xs, ys, parts.m, kernel, h, parts.L)
-            inner = np.abs(parts.row_wall) <= parts.N + parts.n_reach
+            inner = np.abs(parts.row_wall) < parts.first_wall + parts.n_reach
             return (float(np.max(np.abs(rf - df))), float(np.max(np.abs(rw - dw)[inner])), rf)
 
         t_r0 = time.perf_counter()
@@ -577,6 +614,11 @@ def run_case(
             acc["n"] += 1
             u_sum += u_f
             y_sum += y_f
+            # flow rate against (7), at the first and the last sample: has the flow settled?
+            q_now = float(np.sum(u_f) / np.sum(ue_y(y_f)))
+            if acc["n"] == 1:
+                acc["q_first"] = q_now
+            acc["q_last"] = q_now
         check1_f, check1_w, _ = density_check() if stable else (float("nan"),) * 3
         xf1, yf1, uf1, vf1, rhof1 = _real(fluid, "x", "y", "u", "v", "rho")
         xw1, yw1, uw1, vw1 = _real(wall, "x", "y", "u", "v")
@@ -623,6 +665,7 @@ def run_case(
         "u_err_l2": l2,
         "u_err_max": mx,
         "flow_rate_ratio": q,
+        "flow_rate_drift": (acc["q_last"] - acc["q_first"]) if ns and stable else float("nan"),
         "u_err_l2_interior": l2_int,
         "u_err_max_interior": mx_int,
         "profile_fit": fit,
@@ -653,9 +696,10 @@ def run_case(
             "beta": 0.0, "nu": nu, "p": p, "Re": U * B / nu, "physics": physics,
             "h": h, "H": parts.H, "B": B, "dy": parts.dy, "m": parts.m,
             "ncols": parts.ncols, "L": parts.L, "n_wall": parts.n_wall,
+            "wall_at_B": bool(wall_at_B), "first_wall_row": parts.first_wall,
             "n_reach": parts.n_reach, "interior_rows": parts.interior_rows,
             "n_fluid": nf, "n_wall_particles": parts.x_wall.size, "n_interior": n_int,
-            "T": T, "t_settle": t_settle, "t_end": t_end, "window": (t_settle, t_end),
+            "T": T, "tau_visc": tau_visc, "t_settle": t_settle, "t_end": t_end, "window": (t_settle, t_end),
             "dt": dt, "dt_cfl": dt_cfl, "dt_visc": dt_visc, "max_steps": max_steps,
             "eos": "P = c0^2 (rho - rho0)" + (", P = 0 for rho < rho0" if cutoff else ""),
             "cutoff": bool(cutoff), "start": start,
@@ -670,3 +714,385 @@ def run_case(
                                      "row": parts.row_fluid.copy()},
                            "wall": {"x": xw1, "y": yw1, "u": uw1, "v": vw1}}
     return result
+
+
+# --------------------------------------------------------------------------- verification
+#: multiples of the tool's c0 run by :func:`sweep` (the rule of thumb 10 U is added)
+SWEEP_FACTORS = (0.5, 1.0, 2.0)
+#: the rule of thumb (4): c0 = 10 U_max
+RULE_OF_THUMB = 10.0
+#: the schema tag of the results file
+RESULTS_FORMAT = "c0tool-verify/1"
+#: the Laplacian of the tool's c0 that matches the engine's viscous term: PySPH's
+#: LaminarViscosity is the Morris-Fox-Zhu form, which has the factor 2
+ENGINE_LAPLACIAN = "morris"
+
+
+def _problem(kernel: str, N: int, re: float, k: float, d: float, U: float):
+    """(nu, p, B) of the verification problem: nu = U B / Re, p = 2 nu U / B^2 (9)."""
+    from .solve import driving_force
+
+    if not (isinstance(N, int) and N >= 2):
+        raise ValueError(f"--layers must be an integer >= 2, got {N}")
+    if not (math.isfinite(re) and re > 0):
+        raise ValueError(f"--re must be a positive finite number, got {re}")
+    B = N * math.sqrt(3.0) / 2.0 * d
+    nu = U * B / re
+    p, nu, _ = driving_force(U, N, d, None, nu)  # the tool's own (9)
+    return nu, p, B
+
+
+def tool_c0(kernel: str, N: int, *, nu: float, k: float = 1.0, d: float = 1.0, U: float = 1.0,
+            alpha: float = 0.1, eps0: float | None = None,
+            laplacian: str = ENGINE_LAPLACIAN) -> dict:
+    """The tool's c0 for the verification problem (c0tool.solve.solve, eq. 34), with the
+    kinematic compaction function of its layer (eq. 15) for reference. Pure; no PySPH."""
+    from .compaction import layer_stats
+    from .kernels import get_kernel
+    from .solve import Problem, solve
+
+    _kernel_info(kernel)
+    K = get_kernel(kernel)
+    sol = solve(Problem(kernel=K, k=k, layers=N, d=d, U=U, nu=nu, alpha=alpha, eps0=eps0,
+                        laplacian=laplacian), with_equation=False)
+    st = layer_stats(K, sol.layer, N, float(k))
+    return {
+        "c0": sol.c0, "kappa": sol.kappa, "eps0": sol.eps0, "eps0_source": sol.eps0_source,
+        "branch": sol.branch, "layer": sol.layer, "t_B": sol.t_B, "laplacian": sol.laplacian,
+        "N": N, "k": k, "alpha": alpha, "U": U, "d": d, "p": sol.p, "nu": sol.nu,
+        "kinematic": {"layer": sol.layer, "eps_0": st.eps_0, "eps_max": st.eps_max,
+                      "eps_min": st.eps_min, "eps_mean": st.eps_mean,
+                      "what": "eps_rho(t, n) of the tool's layer over T (15): the ideal lattice"
+                              " motion (16), i.e. what an incompressible (c0 -> inf) flow gives"},
+    }
+
+
+def _verdict(eps_max: float, eps0: float, c0_label: str) -> tuple[bool, str]:
+    within = bool(eps_max <= eps0)
+    ratio = eps_max / eps0
+    if within:
+        text = (f"with {c0_label} the measured compaction stayed within eps0: "
+                f"max(rho/rho0 - 1) = {eps_max:.3g} <= eps0 = {eps0:.3g} ({ratio:.2f} eps0)")
+    else:
+        text = (f"with {c0_label} the measured compaction did NOT stay within eps0: "
+                f"max(rho/rho0 - 1) = {eps_max:.3g} > eps0 = {eps0:.3g} ({ratio:.2f} eps0)")
+    return within, text
+
+
+def verify_case(
+    kernel: str,
+    *,
+    c0: float | None = None,
+    c0_rule: str = "tool",
+    eps0: float | None = None,
+    N: int = 8,
+    re: float = 10.0,
+    alpha: float = 0.1,
+    k: float = 1.0,
+    window: float | None = None,
+    laplacian: str = ENGINE_LAPLACIAN,
+    build_dir: str | os.PathLike | None = None,
+    _tool: dict | None = None,
+) -> dict:
+    """One verification run: the tool's c0 for the problem, the PySPH run with the chosen
+    c0 (``c0`` as given, else ``c0_rule`` 'tool' or '10U'), and the measured compaction
+    against eps0. Units d = U = rho0 = 1.
+
+    The SPH problem and the tool's problem are the same: N rows (B = N sqrt(3)/2 d),
+    nu = U B / re, p = 2 nu U / B^2 (9), alpha, k, and the Morris Laplacian (the
+    engine's viscous term). The verdict compares the largest measured compaction
+    max(rho/rho0 - 1) of the interior particles over the window with eps0 (the allowed
+    compaction is a bound on compression: with the cut-off EOS (13) rho < rho0 carries
+    no pressure, and the undisturbed lattice itself has rho/rho0 - 1 = eps(0) < 0).
+    """
+    if c0_rule not in ("tool", "10U"):
+        raise ValueError(f"--c0-rule must be tool or 10U, got {c0_rule!r}")
+    if c0 is not None and not (math.isfinite(c0) and c0 > 0):
+        raise ValueError(f"--c0 must be a positive finite number, got {c0}")
+    if not (math.isfinite(alpha) and alpha >= 0):
+        raise ValueError(f"--alpha must be a finite number >= 0, got {alpha}")
+    if window is not None and not (math.isfinite(window) and window > 0):
+        raise ValueError(f"--time must be a positive finite number, got {window}")
+    U, d = 1.0, 1.0
+    nu, p, B = _problem(kernel, N, re, k, d, U)
+    tool = _tool or tool_c0(kernel, N, nu=nu, k=k, d=d, U=U, alpha=alpha, eps0=eps0,
+                            laplacian=laplacian)
+    if c0 is not None:
+        c0_used, source = float(c0), "given --c0"
+    elif c0_rule == "10U":
+        c0_used, source = RULE_OF_THUMB * U, "rule of thumb c0 = 10 U (4)"
+    else:
+        if tool["c0"] is None:
+            raise ValueError("the tool needs no c0 > 0 for this problem (no imbalance): give --c0")
+        c0_used, source = tool["c0"], "the tool's c0 (34)"
+    res = run_case(kernel, c0_used, N=N, k=k, d=d, U=U, alpha=alpha, nu=nu, p=p,
+                   window=window, build_dir=build_dir)
+    e0 = tool["eps0"]
+    label = f"c0 = {c0_used:.4g} U"
+    if tool["c0"]:
+        label += f" ({c0_used / tool['c0']:.3g} x the tool's c0)"
+    within, verdict = _verdict(res["eps_max"], e0, label)
+    par = res["params"]
+    window_len = par["t_end"] - par["t_settle"]
+    notes = []
+    if window_len < par["T"] * (1 - 1e-9):
+        notes.append(f"the window {window_len:.4g} is shorter than one period T = {par['T']:.4g}:"
+                     " the compaction is not sampled over a whole period")
+    if res["truncated"] or not res["stable"]:
+        notes.append("the run did not complete (truncated or unstable): the numbers are partial")
+    return {
+        "kernel": kernel,
+        "c0": c0_used,
+        "c0_source": source,
+        "c0_over_U": c0_used / U,
+        "c0_over_tool": (c0_used / tool["c0"]) if tool["c0"] else None,
+        "eps0": e0,
+        "within_eps0": within,
+        "verdict": verdict,
+        "problem": {"N": N, "k": k, "alpha": alpha, "Re": re, "nu": nu, "p": p, "B": B,
+                    "U": U, "d": d, "rho0": 1.0, "laplacian": laplacian,
+                    "T": par["T"], "window": par["window"], "t_settle": par["t_settle"],
+                    "dt": par["dt"]},
+        "tool": tool,
+        "measured": {
+            "compaction_max": res["compaction_max"], "compaction_mean": res["compaction_mean"],
+            "eps_max": res["eps_max"], "eps_min": res["eps_min"], "eps_mean": res["eps_mean"],
+            "u_err_l2": res["u_err_l2"], "u_err_max": res["u_err_max"],
+            "flow_rate_ratio": res["flow_rate_ratio"], "flow_rate_drift": res["flow_rate_drift"],
+            "B_eff_over_B": (res["profile_fit"]["B_eff"] / B) if res["profile_fit"] else None,
+            "steps": res["steps"], "run_time_s": res["run_time_s"],
+            "compile_time_s": res["compile_time_s"], "wall_time_s": res["wall_time_s"],
+        },
+        "definitions": {
+            "compaction_max": "max over the window and the interior particles of |rho/rho0 - 1|",
+            "compaction_mean": "mean over the window and the interior particles of |rho/rho0 - 1|",
+            "eps_max": "max of rho/rho0 - 1 (signed): compared with eps0",
+            "u_err_l2": "||u_mean - u_(7)||_2 / ||u_(7)||_2 over all fluid particles, u_mean the"
+                        " window-mean velocity, u_(7) = U (1 - y^2/B^2)",
+            "u_err_max": "max |u_mean - u_(7)| / U",
+            "flow_rate_drift": "sum u / sum u_(7) at the last minus at the first sample of the window",
+            "run_time_s": "wall time of the time-stepping loop (with the per-step measurement);"
+                          " compile_time_s is PySPH's code generation and build",
+        },
+        "notes": notes,
+        "run": _jsonable({k: v for k, v in res.items() if k != "state"}),
+    }
+
+
+def sweep(
+    kernel: str,
+    *,
+    factors=SWEEP_FACTORS,
+    eps0: float | None = None,
+    N: int = 8,
+    re: float = 10.0,
+    alpha: float = 0.1,
+    k: float = 1.0,
+    window: float | None = None,
+    laplacian: str = ENGINE_LAPLACIAN,
+    build_dir: str | os.PathLike | None = None,
+) -> dict:
+    """The same case for c0 = f x the tool's c0 (f in ``factors``) and c0 = 10 U.
+
+    Cost is reported as steps and as the time-stepping wall time, both also as ratios
+    to the 10 U run of the same sweep (measured in the same process, one after the
+    other; the machine is shared, so only the ratios are comparable between sweeps).
+    """
+    U, d = 1.0, 1.0
+    nu, _, _ = _problem(kernel, N, re, k, d, U)
+    tool = tool_c0(kernel, N, nu=nu, k=k, d=d, U=U, alpha=alpha, eps0=eps0, laplacian=laplacian)
+    if tool["c0"] is None:
+        raise ValueError("the tool needs no c0 > 0 for this problem (no imbalance): nothing to sweep")
+    common = dict(eps0=eps0, N=N, re=re, alpha=alpha, k=k, window=window, laplacian=laplacian,
+                  build_dir=build_dir, _tool=tool)
+    cases = []
+    with _shared_build(build_dir) as bd:
+        common["build_dir"] = bd
+        baseline = verify_case(kernel, c0_rule="10U", **common)
+        baseline["label"] = "10 U"
+        for f in factors:
+            case = verify_case(kernel, c0=float(f) * tool["c0"], **common)
+            case["label"] = f"{f:g} x tool"
+            cases.append(case)
+    cases.append(baseline)
+    b_steps = baseline["measured"]["steps"]
+    b_time = baseline["measured"]["run_time_s"]
+    rows = []
+    for c in cases:
+        m = c["measured"]
+        rows.append({
+            "label": c["label"], "c0": c["c0"], "c0_over_U": c["c0_over_U"],
+            "c0_over_tool": c["c0_over_tool"],
+            "compaction_max": m["compaction_max"], "compaction_mean": m["compaction_mean"],
+            "eps_max": m["eps_max"], "eps_max_over_eps0": m["eps_max"] / c["eps0"],
+            "within_eps0": c["within_eps0"], "u_err_l2": m["u_err_l2"],
+            "u_err_max": m["u_err_max"], "flow_rate_ratio": m["flow_rate_ratio"],
+            "steps": m["steps"], "steps_vs_10U": m["steps"] / b_steps,
+            "run_time_s": m["run_time_s"], "time_vs_10U": m["run_time_s"] / b_time,
+        })
+    at_tool = next(c for c in cases if c["c0_over_tool"] is not None
+                   and abs(c["c0_over_tool"] - 1.0) < 1e-12) if 1.0 in [float(f) for f in factors] else None
+    return {
+        "kernel": kernel,
+        "problem": cases[0]["problem"],
+        "tool": tool,
+        "eps0": tool["eps0"],
+        "rows": rows,
+        "verdict": at_tool["verdict"] if at_tool else None,
+        "within_eps0": at_tool["within_eps0"] if at_tool else None,
+        "definitions": cases[0]["definitions"],
+        "cases": cases,
+    }
+
+
+@contextlib.contextmanager
+def _shared_build(build_dir):
+    """One PySPH build directory for the runs of a sweep (one compile, not four)."""
+    if build_dir is not None:
+        yield build_dir
+        return
+    tmp = tempfile.mkdtemp(prefix="c0tool-pysph-sweep-")
+    try:
+        yield tmp
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _jsonable(obj):
+    """obj with tuples as lists, numpy scalars as Python numbers and NaN/inf as None."""
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        x = float(obj)
+        return x if math.isfinite(x) else None
+    return obj
+
+
+# --------------------------------------------------------------------------- results files
+def results_document(sweeps: list[dict], command: str) -> dict:
+    """The results file's content: the sweeps with the command that made them."""
+    import datetime
+
+    try:
+        import pysph
+
+        version = getattr(pysph, "__version__", "unknown")
+    except ImportError:  # pragma: no cover - a sweep needs PySPH
+        version = None
+    return _jsonable({
+        "format": RESULTS_FORMAT,
+        "command": command,
+        "created_utc": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        "pysph_version": version,
+        "sweeps": sweeps,
+    })
+
+
+def _atomic_write_bytes(path, data: bytes) -> None:
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=folder)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def plot_sweep(doc: dict) -> bytes:
+    """PNG of compaction and velocity error against cost (steps, loop wall time) per kernel."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(10, 7.5))
+    axes = fig.subplots(2, 2)
+    for sw in doc["sweeps"]:
+        rows = sorted(sw["rows"], key=lambda r: r["steps"])
+        for j, (cost, xlabel) in enumerate((("steps", "time steps"),
+                                            ("time_vs_10U", "loop wall time / that of 10 U"))):
+            xs = [r[cost] for r in rows]
+            for i, (key, ylabel) in enumerate((("eps_max", "max(rho/rho0 - 1), interior"),
+                                               ("u_err_l2", "velocity error vs (7), rel. L2"))):
+                ax = axes[i][j]
+                ys = [r[key] for r in rows]
+                (line,) = ax.plot(xs, ys, "o-", label=sw["kernel"])
+                for x, y, r in zip(xs, ys, rows):
+                    ax.annotate(r["label"], (x, y), textcoords="offset points", xytext=(4, 4),
+                                fontsize=7)
+                if key == "eps_max":
+                    ax.axhline(sw["eps0"], color=line.get_color(), ls="--", lw=0.8,
+                               label=f"eps0 ({sw['kernel']})")
+                ax.set_xscale("log")
+                ax.set_yscale("log")
+                ax.set_xlabel(xlabel)
+                ax.set_ylabel(ylabel)
+                ax.grid(True, which="both", alpha=0.3)
+    axes[0][0].legend(fontsize=8)
+    fig.suptitle("PySPH Poiseuille channel: compaction and velocity error against cost")
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    return buf.getvalue()
+
+
+def save_sweep(doc: dict, out_dir) -> tuple[str, str]:
+    """Write ``verify.json`` and ``verify_sweep.png`` into out_dir (each atomically)."""
+    import json
+
+    json_path = os.path.join(os.fspath(out_dir), "verify.json")
+    png_path = os.path.join(os.fspath(out_dir), "verify_sweep.png")
+    text = json.dumps(_jsonable(doc), indent=1, allow_nan=False) + "\n"
+    png = plot_sweep(doc)
+    _atomic_write_bytes(png_path, png)
+    _atomic_write_bytes(json_path, text.encode("utf-8"))
+    return json_path, png_path
+
+
+def load_results(path) -> dict | None:
+    """The cached sweep results for the report: None if the file is absent.
+
+    Raises ValueError (naming the file) if it is not a results file of this format.
+    """
+    import json
+
+    path = os.fspath(path)
+    try:
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
+    except FileNotFoundError:
+        return None
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
+    if not isinstance(doc, dict) or doc.get("format") != RESULTS_FORMAT:
+        raise ValueError(f"{path}: not a c0tool verify results file (format {RESULTS_FORMAT!r})")
+    sweeps = doc.get("sweeps")
+    if not isinstance(sweeps, list) or not sweeps:
+        raise ValueError(f"{path}: no sweeps in the results file")
+    need = ("kernel", "eps0", "rows", "problem", "tool")
+    row_need = ("label", "c0", "compaction_max", "compaction_mean", "eps_max", "u_err_l2",
+                "steps", "run_time_s", "within_eps0")
+    for i, sw in enumerate(sweeps):
+        if not isinstance(sw, dict) or any(k not in sw for k in need):
+            raise ValueError(f"{path}: sweep {i} lacks one of {', '.join(need)}")
+        if not isinstance(sw["rows"], list) or not sw["rows"]:
+            raise ValueError(f"{path}: sweep {i} has no rows")
+        for r in sw["rows"]:
+            if not isinstance(r, dict) or any(k not in r for k in row_need):
+                raise ValueError(f"{path}: a row of sweep {i} lacks one of {', '.join(row_need)}")
+    return doc

@@ -1,20 +1,25 @@
-"""Tests of c0tool.verify: the PySPH set-up of the Poiseuille channel.
+"""Tests of c0tool.verify: the PySPH set-up of the Poiseuille channel and `c0tool verify`.
 
-The short runs (N = 4, a few hundred steps) share one PySPH build directory, so the
-run-time compile (~12-20 s per kernel) happens once for the module.
+The short runs (N = 4 or 8, a few thousand steps at most) share one PySPH build
+directory, so the run-time compile (~12-20 s per kernel) happens once for the module.
+Tests that need PySPH are skipped without it; the geometry, the results file and the
+"not installed" message are tested in any environment.
 """
 
+import json
 import math
+import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-pytest.importorskip("pysph")
-
-from c0tool import verify  # noqa: E402
+from c0tool import verify
 
 SQ3 = math.sqrt(3.0)
+ROOT = Path(__file__).resolve().parent.parent
+needs_pysph = pytest.mark.skipif(not verify.pysph_available(), reason="PySPH not installed")
 
 
 # ------------------------------------------------------------------ no PySPH needed
@@ -27,10 +32,103 @@ def test_unavailable_message(monkeypatch):
     assert isinstance(info.value, RuntimeError)
 
 
+# a fresh interpreter in which PySPH cannot be imported (a meta-path finder refuses it,
+# whether or not it is installed), running the real console entry point
+_NO_PYSPH = """
+import sys
+class Refuse:
+    def find_spec(self, name, path=None, target=None):
+        if name == "pysph" or name.startswith("pysph."):
+            raise ModuleNotFoundError("No module named " + repr(name), name=name)
+        return None
+sys.meta_path.insert(0, Refuse())
+from c0tool.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_verify_without_pysph_exits_2_with_install_hint():
+    for args in (["verify", "--kernel", "monaghan"], ["verify", "--sweep", "--kernel", "morris"]):
+        proc = subprocess.run([sys.executable, "-c", _NO_PYSPH, *args], cwd=ROOT,
+                              capture_output=True, text=True, timeout=120,
+                              env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
+        assert proc.returncode == 2, proc.stderr
+        assert proc.stdout == ""
+        lines = proc.stderr.strip().splitlines()
+        assert len(lines) == 1
+        assert "pip install 'c0tool[verify]'" in lines[0]
+
+
+def test_verify_option_errors_exit_2(capsys):
+    from c0tool.cli import main
+
+    # mutually exclusive before anything else, with or without PySPH
+    assert main(["verify", "--kernel", "monaghan", "--c0", "3", "--c0-rule", "10U"]) == 2
+    assert "--c0 and --c0-rule are mutually exclusive" in capsys.readouterr().err
+    if verify.pysph_available():
+        for args, msg in [
+            (["--kernel", "composite"], "--kernel composite"),
+            (["--kernel", "monaghan", "--c0-rule", "20U"], "--c0-rule"),
+            (["--kernel", "monaghan", "--c0", "-1"], "--c0"),
+            (["--kernel", "monaghan", "--layers", "1"], "--layers"),
+            (["--kernel", "monaghan", "--kernel", "morris"], "one kernel"),
+            (["--sweep", "--kernel", "monaghan", "--c0", "2"], "--sweep"),
+            ([], "--kernel"),
+        ]:
+            assert main(["verify", *args]) == 2, args
+            err = capsys.readouterr().err
+            assert msg in err and len(err.strip().splitlines()) == 1, (args, err)
+
+
+def test_verify_help_cites_equations():
+    proc = subprocess.run([sys.executable, "-m", "c0tool", "verify", "--help"], cwd=ROOT,
+                          capture_output=True, text=True, timeout=120,
+                          env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin", "COLUMNS": "200"})
+    assert proc.returncode == 0
+    for eq in ("(7)", "(13)", "(15)", "(19)", "(31)", "--sweep", "c0tool[verify]"):
+        assert eq in proc.stdout, eq
+
+
+def test_load_results_absent_corrupt_wrong(tmp_path):
+    assert verify.load_results(tmp_path / "none.json") is None
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    with pytest.raises(ValueError, match="not valid JSON"):
+        verify.load_results(bad)
+    bad.write_text(json.dumps({"format": "something else"}))
+    with pytest.raises(ValueError, match="not a c0tool verify results file"):
+        verify.load_results(bad)
+    bad.write_text(json.dumps({"format": verify.RESULTS_FORMAT, "sweeps": [{"kernel": "x"}]}))
+    with pytest.raises(ValueError, match="lacks"):
+        verify.load_results(bad)
+
+
+def test_committed_results_load_and_render():
+    """The committed sweep is a valid results file and the report partial renders it."""
+    import jinja2
+
+    doc = verify.load_results(ROOT / "reports" / "verify" / "verify.json")
+    assert doc is not None
+    assert doc["command"].startswith("c0tool verify --sweep")
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(ROOT / "templates")))
+    text = env.get_template("_verify.md.j2").render(verify=doc, verify_plot="verify/verify_sweep.png")
+    for sw in doc["sweeps"]:
+        assert sw["kernel"] in text
+        for r in sw["rows"]:
+            assert f"{r['compaction_max']:.5f}" in text
+        assert ("stayed within eps0" in text) or ("did NOT stay within eps0" in text)
+    assert "verify/verify_sweep.png" in text
+    assert doc["command"] in text
+    # and without results the partial says so instead of failing
+    assert "No verification results" in env.get_template("_verify.md.j2").render(verify=None)
+
+
+@needs_pysph
 def test_available():
     assert verify.pysph_available() is True
 
 
+@needs_pysph
 @pytest.mark.parametrize("name", sorted(verify.KERNELS))
 def test_kernel_mapping_matches_pysph(name):
     from pysph.base import kernels as pk
@@ -66,19 +164,28 @@ def test_geometry(name, k):
     # fewest columns: ceil(2H/d) + 1, a whole number of d
     assert pt.ncols == math.ceil(2 * pt.H / d - 1e-9) + 1
     assert pt.L == pytest.approx(pt.ncols * d)
-    # fluid rows |l| <= N with the lattice positions, walls beyond, cover the support
-    assert set(np.unique(pt.row_fluid)) == set(range(-N, N + 1))
+    # fluid rows |l| <= N - 1 with the lattice positions; row N (on y = B, where (7)
+    # gives u = 0) and beyond are wall rows, enough to cover the support
+    assert set(np.unique(pt.row_fluid)) == set(range(-N + 1, N))
+    assert set(np.unique(np.abs(pt.row_wall))) == set(range(N, N + pt.n_wall))
     np.testing.assert_allclose(pt.y_fluid, pt.row_fluid * dy)
     j = np.round(pt.x_fluid / d - (pt.row_fluid % 2) / 2)
     np.testing.assert_allclose(pt.x_fluid, (j + (pt.row_fluid % 2) / 2) * d, atol=1e-12)
-    assert np.all(np.abs(pt.row_wall) > N)
+    assert np.all(np.abs(pt.row_wall) >= N) and pt.first_wall == N
     assert pt.n_reach * dy > pt.H
-    assert (np.abs(pt.row_wall).max() - N) == pt.n_wall == 2 * pt.n_reach
+    assert (np.abs(pt.row_wall).max() - N + 1) == pt.n_wall == 2 * pt.n_reach
     # parabola start
     np.testing.assert_allclose(pt.u_fluid, U * (1 - (pt.y_fluid / pt.B) ** 2))
-    # interior rows: the gap to the first wall row exceeds H, and only those
+    # interior rows: the support reaches row N (the wall row at rest, as in the
+    # tool's compaction function) but no row beyond, and only those
     li = pt.interior_rows
     assert (N + 1 - li) * dy > pt.H >= (N - li) * dy
+    from c0tool.lattice import interior_layers
+
+    assert li == max(interior_layers(N, R * k))
+    # the literal reading: fluid rows up to N, first wall row N + 1
+    old = verify.build_particles(N, k, d, rho0, U, R, wall_at_B=False)
+    assert set(np.unique(old.row_fluid)) == set(range(-N, N + 1)) and old.first_wall == N + 1
 
 
 @pytest.mark.parametrize("name", sorted(verify.KERNELS))
@@ -120,6 +227,8 @@ def test_lattice_density_table1():
 # ------------------------------------------------------------------ short PySPH runs
 @pytest.fixture(scope="module")
 def build_dir(tmp_path_factory):
+    if not verify.pysph_available():
+        pytest.skip("PySPH not installed")
     return tmp_path_factory.mktemp("pysph-build")
 
 
@@ -131,7 +240,7 @@ def from_rest(build_dir):
 
 @pytest.fixture(scope="module")
 def sheared(build_dir):
-    return verify.run_case("monaghan", 10.0, N=4, t_end=4.0, max_steps=400,
+    return verify.run_case("monaghan", 10.0, N=4, t_end=4.0, t_settle=1.0, max_steps=400,
                            build_dir=build_dir, return_state=True)
 
 
@@ -154,7 +263,8 @@ def test_density_reported_is_summation(from_rest, sheared):
     L = pt.L
     moved = (st["x"] - pt.x_fluid) % L
     assert np.allclose(moved[st["row"] == 0], (0.98 * t) % L, atol=0.05 * t)
-    assert np.all(np.abs(st["u"][np.abs(st["row"]) == 4]) < 0.5)
+    # the last fluid row (3 of N = 4) starts at U (1 - 9/16) and stays near it
+    assert np.all(np.abs(st["u"][np.abs(st["row"]) == 3] - 7 / 16) < 0.05)
 
 
 def test_mass(from_rest):
@@ -197,6 +307,76 @@ def test_sheared_run_sane(sheared):
     p = sheared["params"]
     assert p["dt"] <= min(0.25 * p["h"] / (p["c0"] + p["U"]), 0.125 * p["h"] ** 2 / p["nu"])
     assert sheared["kernel_mapping"]["pysph_class"] == "CubicSpline"
+
+
+def test_wall_row_is_the_no_slip_line(build_dir):
+    """The bug this layout fixes: with the fluid rows up to N and the first wall row at
+    N + 1, the SPH flow is that of a channel one row wider (u too fast by ~(1 + 1/N)^2).
+    With row N as the first wall row the fitted no-slip line is at y = +-B."""
+    kw = dict(N=8, window=16.0, build_dir=build_dir)
+    new = verify.run_case("monaghan", 1.0, **kw)
+    old = verify.run_case("monaghan", 1.0, wall_at_B=False, **kw)
+    assert new["params"]["t_settle"] >= 3 * new["params"]["tau_visc"]
+    assert abs(new["profile_fit"]["B_eff_over_dy"] - 8.0) < 0.1
+    assert abs(old["profile_fit"]["B_eff_over_dy"] - 9.0) < 0.1
+    assert new["u_err_l2"] < 0.03 < 0.2 < old["u_err_l2"]
+    assert abs(new["flow_rate_drift"]) < 0.01
+
+
+def test_cli_verify_tiny_run(build_dir, capsys):
+    from c0tool.cli import main
+
+    rc = main(["verify", "--kernel", "monaghan", "--layers", "4", "--c0-rule", "10U",
+               "--build-dir", str(build_dir), "--json"])
+    out = capsys.readouterr()
+    assert rc == 0, out.err
+    res = json.loads(out.out)
+    assert res["c0"] == 10.0 and res["c0_source"].startswith("rule of thumb")
+    pb, m = res["problem"], res["measured"]
+    assert pb["N"] == 4 and pb["Re"] == 10 and pb["alpha"] == 0.1 and pb["laplacian"] == "morris"
+    # the tool's c0 was computed for the same problem (same N, nu, p, alpha, k)
+    tool = res["tool"]
+    assert (tool["N"], tool["alpha"], tool["k"]) == (4, 0.1, 1.0)
+    assert tool["nu"] == pytest.approx(pb["nu"], rel=1e-15)
+    assert tool["p"] == pytest.approx(pb["p"], rel=1e-15)
+    assert pb["window"][1] - pb["window"][0] == pytest.approx(pb["T"])
+    assert m["steps"] > 0 and 0 < m["compaction_mean"] <= m["compaction_max"] < 0.05
+    assert res["within_eps0"] == (m["eps_max"] <= res["eps0"])
+    assert ("did NOT stay" in res["verdict"]) != res["within_eps0"]
+    # the table form says the same thing in words
+    assert main(["verify", "--kernel", "monaghan", "--layers", "4", "--c0", "2", "--time", "4",
+                 "--build-dir", str(build_dir)]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "measured compaction" in text and "eps0" in text
+    assert "shorter than one period" in text
+
+
+def test_cli_sweep_tiny(build_dir, tmp_path, capsys):
+    from c0tool.cli import main
+
+    out_dir = tmp_path / "v"
+    rc = main(["verify", "--sweep", "--kernel", "monaghan", "--layers", "4", "--time", "4",
+               "--out", str(out_dir), "--build-dir", str(build_dir)])
+    out = capsys.readouterr()
+    assert rc == 0, out.err
+    assert out.out.strip().splitlines()[-2:] == [str(out_dir / "verify.json"),
+                                                 str(out_dir / "verify_sweep.png")]
+    assert (out_dir / "verify_sweep.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert sorted(p.name for p in out_dir.iterdir()) == ["verify.json", "verify_sweep.png"]
+    doc = verify.load_results(out_dir / "verify.json")
+    assert doc["command"] == ("c0tool verify --sweep --kernel monaghan --layers 4 --re 10"
+                              f" --alpha 0.1 --k 1 --time 4.0 --out {out_dir}")
+    (sw,) = doc["sweeps"]
+    labels = [r["label"] for r in sw["rows"]]
+    assert labels == ["0.5 x tool", "1 x tool", "2 x tool", "10 U"]
+    tool_c0 = sw["tool"]["c0"]
+    for r, f in zip(sw["rows"][:3], (0.5, 1.0, 2.0)):
+        assert r["c0"] == pytest.approx(f * tool_c0, rel=1e-12)
+    assert sw["rows"][3]["c0"] == 10.0 and sw["rows"][3]["time_vs_10U"] == 1.0
+    # a larger c0 needs a shorter step (CFL), 10 U the shortest
+    dts = [c["problem"]["dt"] for c in sw["cases"]]
+    assert dts[0] >= dts[1] >= dts[2] > dts[3]
+    assert sw["rows"][3]["steps"] == max(r["steps"] for r in sw["rows"])
 
 
 @pytest.mark.slow
