@@ -74,6 +74,7 @@ __all__ = [
     "build_particles",
     "summation_density",
     "lattice_density",
+    "lattice_viscous_factor",
     "run_case",
     "SWEEP_FACTORS",
     "tool_c0",
@@ -312,6 +313,45 @@ def lattice_density(kernel: str, k: float = 1.0, d: float = 1.0, rho0: float = 1
     return float(m * kernel_w(kernel, r, k * d).sum())
 
 
+def lattice_viscous_factor(kernel: str, k: float = 1.0, n_shift: int = 512) -> float:
+    """How much of the exact viscous force the engine's viscous term gives on the lattice.
+
+    The Morris term of :class:`LaminarViscosity`, ``sum_j 4 m (x_ij . grad W_ij) (u_i -
+    u_j) / ((rho_i + rho_j)(r^2 + 0.01 h^2))``, applied to ``u = y^2`` at a particle of
+    the infinite lattice with every density the lattice density, divided by the exact
+    ``d2u/dy2 = 2``. Each row l != 0 is averaged over its shift in x over one d
+    (``n_shift`` points, midpoint rule), since the rows slide past each other in the
+    flow. A factor f < 1 makes the SPH steady flow faster than (7) by about 1/f - 1.
+    Numpy only (no PySPH).
+    """
+    from .kernels import get_kernel
+
+    info = _kernel_info(kernel)
+    K = get_kernel(kernel)
+    d, h = 1.0, float(k)
+    H = info["R"] * h
+    dy = math.sqrt(3.0) / 2.0 * d
+    rho = lattice_density(kernel, k, d, 1.0)
+    m = math.sqrt(3.0) / 2.0 * d * d
+    nl = int(math.floor(H / dy)) + 1
+    js = np.arange(-int(math.ceil(H / d)) - 2, int(math.ceil(H / d)) + 3)
+    total = 0.0
+    for l in range(-nl, nl + 1):
+        if l == 0:
+            shifts = np.array([0.0])
+        else:
+            shifts = (np.arange(n_shift) + 0.5) / n_shift * d
+        x = (js[None, :] + (l % 2) / 2.0) * d + shifts[:, None]
+        y = l * dy
+        r = np.hypot(x, y)
+        inside = (r > 0) & (r <= H * (1 + _TOL))
+        rr = np.where(inside, r, 1.0)
+        xdw = np.where(inside, rr * K.dW(rr, h), 0.0)  # x_ij . grad W = r W'(r)
+        term = 4.0 * m * xdw * (0.0 - y * y) / ((2.0 * rho) * (rr * rr + 0.01 * h * h))
+        total += float(term.sum(axis=1).mean())
+    return total / 2.0
+
+
 # --------------------------------------------------------------------------- PySPH
 @functools.lru_cache(maxsize=1)
 def _pysph_classes():
@@ -505,13 +545,15 @@ def run_case(
     Viscosity and driving force: if neither is given, ``nu = U B / re`` and
     ``p = 2 nu U / B^2`` (9); if one is given the other follows from (9); if both
     are given they are used as they are (the reference profile stays
-    ``U (1 - y^2/B^2)``). ``t_settle`` defaults to ``max(0.1 T, 2 B / c0, 3 tau)`` and
-    ``t_end`` to ``t_settle + window`` (default ``window = T``); the measurement window is ``[t_settle, t_end]``
-    (every step in it is a sample). ``max_steps`` caps the run (the result says
-    so with ``truncated``). Compaction is measured on the interior fluid particles
-    (no wall particle in the support for any shift of the rows); the velocity
-    error on all fluid particles, from the velocity averaged over the window.
-    Raises :class:`VerifyUnavailable` without PySPH.
+    ``U (1 - y^2/B^2)``). ``t_settle`` defaults to ``max(0.1 T, 2 B / c0, 3 tau)``
+    and ``t_end`` to ``t_settle + window`` (default ``window = T``); the measurement
+    window is ``[t_settle, t_end]`` (every step in it is a sample). ``max_steps`` caps
+    the run (the result says so with ``truncated``). Compaction is measured on the
+    interior fluid particles (support reaching no row beyond the wall row N, for any
+    shift of the rows); the velocity error on all fluid particles, from the velocity
+    averaged over the window. ``wall_at_B=False`` gives the old layout (first wall
+    row N + 1, see :func:`build_particles`). Raises :class:`VerifyUnavailable` without
+    PySPH.
     """
     t_wall0 = time.perf_counter()
     pysph = _require_pysph()
@@ -874,6 +916,7 @@ def verify_case(
             "run_time_s": "wall time of the time-stepping loop (with the per-step measurement);"
                           " compile_time_s is PySPH's code generation and build",
         },
+        "viscous_lattice_factor": lattice_viscous_factor(kernel, k),
         "notes": notes,
         "run": _jsonable({k: v for k, v in res.items() if k != "state"}),
     }
@@ -927,6 +970,8 @@ def sweep(
             "eps_max": m["eps_max"], "eps_max_over_eps0": m["eps_max"] / c["eps0"],
             "within_eps0": c["within_eps0"], "u_err_l2": m["u_err_l2"],
             "u_err_max": m["u_err_max"], "flow_rate_ratio": m["flow_rate_ratio"],
+            "flow_rate_drift": m["flow_rate_drift"],
+            "dt": c["problem"]["dt"], "t_settle": c["problem"]["t_settle"],
             "steps": m["steps"], "steps_vs_10U": m["steps"] / b_steps,
             "run_time_s": m["run_time_s"], "time_vs_10U": m["run_time_s"] / b_time,
         })
@@ -940,6 +985,7 @@ def sweep(
         "rows": rows,
         "verdict": at_tool["verdict"] if at_tool else None,
         "within_eps0": at_tool["within_eps0"] if at_tool else None,
+        "viscous_lattice_factor": cases[0]["viscous_lattice_factor"],
         "definitions": cases[0]["definitions"],
         "cases": cases,
     }
@@ -1017,11 +1063,12 @@ def plot_sweep(doc: dict) -> bytes:
 
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
+    from matplotlib.ticker import NullFormatter
 
     fig = Figure(figsize=(10, 7.5))
     axes = fig.subplots(2, 2)
     for sw in doc["sweeps"]:
-        rows = sorted(sw["rows"], key=lambda r: r["steps"])
+        rows = sorted(sw["rows"], key=lambda r: r["c0"])  # the line runs in the order of c0
         for j, (cost, xlabel) in enumerate((("steps", "time steps"),
                                             ("time_vs_10U", "loop wall time / that of 10 U"))):
             xs = [r[cost] for r in rows]
@@ -1036,13 +1083,17 @@ def plot_sweep(doc: dict) -> bytes:
                 if key == "eps_max":
                     ax.axhline(sw["eps0"], color=line.get_color(), ls="--", lw=0.8,
                                label=f"eps0 ({sw['kernel']})")
-                ax.set_xscale("log")
-                ax.set_yscale("log")
+                if key == "eps_max":  # eps0 differs by orders of magnitude between kernels
+                    ax.set_yscale("log")
+                    ax.yaxis.set_minor_formatter(NullFormatter())
                 ax.set_xlabel(xlabel)
                 ax.set_ylabel(ylabel)
                 ax.grid(True, which="both", alpha=0.3)
+    for ax in axes.flat:  # from zero, with room for the labels on the right
+        ax.set_xlim(0, ax.get_xlim()[1] * 1.1)
     axes[0][0].legend(fontsize=8)
-    fig.suptitle("PySPH Poiseuille channel: compaction and velocity error against cost")
+    fig.suptitle("PySPH Poiseuille channel: compaction and velocity error against cost\n"
+                 "(points: c0 = 0.5, 1, 2 x the tool's c0 and 10 U; dashed: eps0)", fontsize=10)
     fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)

@@ -224,6 +224,24 @@ def test_lattice_density_table1():
     assert verify.lattice_density("morris") - 1 == pytest.approx(-0.000131, abs=5e-7)
 
 
+def test_lattice_viscous_factor():
+    """The lattice sum of the Morris term tends to its continuum value for a wide kernel,
+    and is well below 1 for Wendland C2 at h = d (its velocity error in the sweep)."""
+    from scipy.integrate import quad
+
+    from c0tool.kernels import get_kernel
+
+    for name, k in (("morris", 3.0), ("monaghan", 3.0)):
+        K, R = get_kernel(name), verify.KERNELS[name]["R"]
+        h = k
+        # continuum: sum -> int dA / (m / rho); u = y^2, angular mean of y^2 = r^2 / 2
+        cont, _ = quad(lambda r: -np.pi * K.dW(r, h) * r**4 / (r * r + 0.01 * h * h), 0, R * h)
+        assert verify.lattice_viscous_factor(name, k) == pytest.approx(cont, rel=2e-3)
+        assert 0.98 < cont < 1.0  # the 0.01 h^2 regularisation takes about 1 %
+    assert verify.lattice_viscous_factor("wendland-c2") < 0.93
+    assert verify.lattice_viscous_factor("monaghan") > 0.99
+
+
 # ------------------------------------------------------------------ short PySPH runs
 @pytest.fixture(scope="module")
 def build_dir(tmp_path_factory):
@@ -386,3 +404,36 @@ def test_one_period_monaghan(build_dir):
     assert res["params"]["t_end"] >= res["params"]["T"]
     assert res["density_check"]["fluid_end"] < 1e-12
     assert res["compaction_max"] < 0.02
+
+
+@pytest.mark.slow
+def test_sweep_monaghan_n8(build_dir):
+    sw = verify.sweep("monaghan", N=8, build_dir=build_dir)
+    rows = {r["label"]: r for r in sw["rows"]}
+    assert list(rows) == ["0.5 x tool", "1 x tool", "2 x tool", "10 U"]
+    tool = sw["tool"]
+    assert tool["N"] == 8 and tool["laplacian"] == "morris" and tool["alpha"] == 0.1
+    assert sw["problem"]["nu"] == pytest.approx(tool["nu"], rel=1e-15)
+    for r in rows.values():
+        assert r["within_eps0"] == (r["eps_max"] <= sw["eps0"])
+        assert r["u_err_l2"] < 0.07  # steady profile close to (7) for every c0
+        assert abs(r["flow_rate_drift"]) < 0.01  # and settled before the window
+    # the stiffest EOS compresses least and costs most steps
+    assert rows["10 U"]["eps_max"] == min(r["eps_max"] for r in rows.values())
+    assert rows["10 U"]["steps"] == max(r["steps"] for r in rows.values())
+    # the artificial viscosity alpha c0 h slows the flow at 10 U (flow rate below (7))
+    assert rows["10 U"]["flow_rate_ratio"] < 1.0 < rows["1 x tool"]["flow_rate_ratio"]
+    assert sw["verdict"] == next(c["verdict"] for c in sw["cases"] if c["label"] == "1 x tool")
+
+
+@pytest.mark.slow
+def test_morris_tool_c0_profile(build_dir):
+    res = verify.verify_case("morris", N=8, build_dir=build_dir)
+    assert res["c0"] == pytest.approx(res["tool"]["c0"], rel=1e-15)
+    run = res["run"]
+    assert run["stable"] and not run["truncated"]
+    # the wide kernel (3 h) puts the fitted no-slip line ~0.1 row beyond B at N = 8
+    # (measured 8.10 rows, velocity error 3.8 %); the old layout was a whole row off
+    assert abs(run["profile_fit"]["B_eff_over_dy"] - 8.0) < 0.15
+    assert res["measured"]["u_err_l2"] < 0.05
+    assert run["density_check"]["fluid_end"] < 1e-12
