@@ -46,8 +46,14 @@ PySPH is optional: this module imports without it, and the functions that need i
 raise :class:`VerifyUnavailable`. PySPH generates and compiles Cython code for the
 equations at run time; the build goes to a temporary directory that is removed
 afterwards (or to ``build_dir`` if given, which the caller owns and may reuse to
-skip the ~20 s compile of later runs). Nothing is printed and no other file is
-written.
+skip the ~20 s compile of later runs). :func:`run_case`, :func:`verify_case` and
+:func:`sweep` return dicts; they print nothing and write no other file.
+
+Above the engine: :func:`tool_c0` (the tool's c0 for the same problem, eq. 34),
+:func:`verify_case` (one run and the plain statement about eps0), :func:`sweep`
+(c0 = 0.5, 1, 2 x the tool's c0 and 10 U), :func:`save_sweep` (the only writer: the
+results file ``verify.json`` and the plot ``verify_sweep.png``, each atomically) and
+:func:`load_results` (the cached file, for the report).
 """
 
 from __future__ import annotations
@@ -975,8 +981,8 @@ def sweep(
             "steps": m["steps"], "steps_vs_10U": m["steps"] / b_steps,
             "run_time_s": m["run_time_s"], "time_vs_10U": m["run_time_s"] / b_time,
         })
-    at_tool = next(c for c in cases if c["c0_over_tool"] is not None
-                   and abs(c["c0_over_tool"] - 1.0) < 1e-12) if 1.0 in [float(f) for f in factors] else None
+    # the plain statement is the one for the tool's own c0 (factor 1), if it was run
+    at_tool = next((c for c in cases if c["label"] == "1 x tool"), None)
     return {
         "kernel": kernel,
         "problem": cases[0]["problem"],
@@ -1050,6 +1056,9 @@ def _atomic_write_bytes(path, data: bytes) -> None:
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
+        umask = os.umask(0)  # mkstemp makes the file 0600; give it the usual mode
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(OSError):
