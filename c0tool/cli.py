@@ -680,11 +680,13 @@ def report_cmd(
     out: str = typer.Option("reports", "-o", "--out", help="Folder to write the report into."),
     fmt: Optional[str] = typer.Option(None, "--format", help="md or html (default: both)."),
     layers: int = typer.Option(20, "--layers", help="Rows N in the half channel."),
+    verify_results: Optional[str] = typer.Option(None, "--verify-results", help="Results of c0tool verify --sweep to include (default: DIR/verify/verify.json, if present)."),
     as_json: bool = JsonOpt,
 ):
     """Write the report: Table 1 beside the paper (15), the period statistics and pressure
     intervals (13), the paper's claims checked, the c0 equation (34), Table 2, the
-    consistency diagnostics of (12) and (14), and the figures."""
+    consistency diagnostics of (12) and (14), the figures, and the PySPH check of c0
+    when c0tool verify --sweep results are present."""
     from pathlib import Path
 
     from .report import REPORT_STEPS, write_report
@@ -697,9 +699,21 @@ def report_cmd(
     target = Path(out)
     if target.exists() and not target.is_dir():
         raise InputError(f"-o {out}: exists and is not a folder")
+    verify_path = None
+    if verify_results is not None:
+        verify_path = Path(verify_results)
+        if not verify_path.is_file():
+            raise InputError(f"--verify-results {verify_results}: no such file")
+        try:
+            from .report import verify_section
+
+            verify_section(verify_path)
+        except ValueError as exc:
+            raise InputError(f"--verify-results: {exc}") from None
     try:
         with _Steps(_interactive(ctx, as_json), REPORT_STEPS, "report") as bar:
-            files = write_report(target, formats=(fmt,) if fmt else ("md", "html"), layers=layers, step=bar.step)
+            files = write_report(target, formats=(fmt,) if fmt else ("md", "html"), layers=layers, step=bar.step,
+                                 verify_results=verify_path)
     except OSError as exc:
         raise InputError(f"-o {out}: cannot write the report ({exc.strerror or exc})") from None
     if as_json:

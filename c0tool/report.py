@@ -229,10 +229,27 @@ def _data_uri(path: Path) -> str:
 REPORT_STEPS = 1 + len(FIGURES) + 1
 
 
+def verify_section(path: Path) -> dict | None:
+    """The PySPH sweep results of ``c0tool verify --sweep`` for the report, without the
+    per-run details (None when the file is absent; ValueError when it is not a results
+    file). Reading them needs no PySPH."""
+    from .verify import load_results
+
+    doc = load_results(path)
+    if doc is None:
+        return None
+    doc = dict(doc)
+    doc["sweeps"] = [{k: v for k, v in sw.items() if k not in ("cases", "definitions")} for sw in doc["sweeps"]]
+    doc["source"] = str(path)
+    return doc
+
+
 def write_report(out_dir: Path, formats: tuple[str, ...] = ("md", "html"), layers: int = 20,
-                 alpha: float = 0.1, step=None) -> list[Path]:
+                 alpha: float = 0.1, step=None, verify_results: Path | None = None) -> list[Path]:
     """Compute, render and atomically write the report into out_dir; returns the files.
 
+    ``verify_results`` is the results file of ``c0tool verify --sweep`` (default
+    out_dir/verify/verify.json); when it exists the report shows the PySPH check.
     ``step(description)`` is called before each of the REPORT_STEPS stages. Everything is
     written into a staging folder inside out_dir first and moved into place with
     os.replace only when all of it has been made, so a failed run leaves the previous
@@ -247,21 +264,30 @@ def write_report(out_dir: Path, formats: tuple[str, ...] = ("md", "html"), layer
     if step:
         step("tables, claims and equations")
     data = report_data(layers=layers, alpha=alpha)
+    verify_path = Path(verify_results) if verify_results is not None else out_dir / "verify" / "verify.json"
+    data["verify"] = verify_section(verify_path)
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(_templates_dir())), autoescape=False,
                              undefined=jinja2.StrictUndefined, keep_trailing_newline=True)
     staging = Path(tempfile.mkdtemp(prefix=".c0tool-report-", dir=out_dir))
     try:
         (staging / "figures").mkdir()
         _figures(staging / "figures", layers, alpha, step)
+        figures = dict(FIGURES)
+        if data["verify"] is not None:
+            from .verify import plot_sweep
+
+            (staging / "figures" / "verify_sweep.png").write_bytes(plot_sweep(data["verify"]))
+            figures["verify_sweep.png"] = "PySPH: compaction and velocity error against cost"
         if step:
             step("rendering")
         names = []
         for fmt in formats:
             if fmt == "html":  # self-contained: figures and the equation inline, works offline
-                src = {name: _data_uri(staging / "figures" / name) for name in FIGURES}
+                src = {name: _data_uri(staging / "figures" / name) for name in figures}
                 extra = {"src": src, "r1_image": _math_image(data["r1_latex"] + " = 0")}
             else:
-                extra = {"src": {name: f"figures/{name}" for name in FIGURES}}
+                extra = {"src": {name: f"figures/{name}" for name in figures}}
+            extra["verify_plot"] = extra["src"].get("verify_sweep.png", "")
             text = env.get_template(f"report.{fmt}.j2").render(**data, **extra)
             (staging / f"report.{fmt}").write_text(text, encoding="utf-8")
             names.append(f"report.{fmt}")

@@ -1111,7 +1111,7 @@ def plot_sweep(doc: dict) -> bytes:
                  "(points: c0 = 0.5, 1, 2 x the tool's c0 and 10 U; dashed: eps0)", fontsize=10)
     fig.tight_layout()
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
+    fig.savefig(buf, format="png", dpi=110, metadata={"Software": None})  # same data, same bytes
     return buf.getvalue()
 
 

@@ -24,8 +24,9 @@ def _numbers(obj, path=""):
 
 @pytest.mark.slow
 def test_regenerated_report_matches_the_committed_one(tmp_path):
-    files = write_report(tmp_path)
-    assert {f.name for f in files} >= {"report.md", "report.html", "report.json", "eps_period.png", "kappa_eps0.png"}
+    files = write_report(tmp_path, verify_results=REPO / "reports" / "verify" / "verify.json")
+    assert {f.name for f in files} >= {"report.md", "report.html", "report.json", "eps_period.png", "kappa_eps0.png",
+                                      "pressure.png", "kappa_alpha.png", "verify_sweep.png"}
     new = json.loads((tmp_path / "report.json").read_text())
     old = json.loads((REPO / "reports" / "report.json").read_text())
     new_numbers, old_numbers = dict(_numbers(new)), dict(_numbers(old))
@@ -57,3 +58,18 @@ def test_report_to_an_unwritable_path_is_a_clear_error(run_cli, tmp_path):
     target.write_text("x")
     code, out, err = run_cli("report", "-o", str(target))
     assert code == 2 and "-o" in err and len(err.strip().splitlines()) == 1
+
+
+def test_report_without_verify_results_says_how_to_make_them(tmp_path):
+    write_report(tmp_path, formats=("md",), verify_results=tmp_path / "none.json")
+    text = (tmp_path / "report.md").read_text()
+    assert "No verification results: run `c0tool verify --sweep" in text
+    assert not (tmp_path / "figures" / "verify_sweep.png").exists()
+
+
+def test_a_corrupt_verify_results_file_is_a_clear_error(run_cli, tmp_path):
+    bad = tmp_path / "verify.json"
+    bad.write_text("{not json")
+    code, out, err = run_cli("report", "-o", str(tmp_path / "r"), "--verify-results", str(bad))
+    assert code == 2 and "--verify-results" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "r").exists()
