@@ -329,6 +329,14 @@ def solve(P: Problem, with_equation: bool = True) -> Solution:
     _, res, coef, (nA, nB, t_B) = best
     if P.k == 1.0 and P.layer is None and abs(res.t_B - 0.5) > 1e-9:
         notes.append(f"the maximum of eps_rho is not at T/2 (t/T = {res.t_B:.9f}) for this kernel: B is taken there")
+    if res.t_B == 0.0:
+        # the method compares two arrangements; here they are one and the same
+        notes.append(
+            f"the maximum of eps_rho over T for layer {res.layer} is at t = 0: arrangement B is the natural lattice A "
+            "itself, so F_A - F_B comes only from the density factor 1/(1 + eps0)"
+            + ("; with the factor-2 Laplacian the natural lattice is in exact force balance (its second moments are "
+               "isotropic), so the method asks no c0 > 0 here" if res.branch == "none" else "")
+        )
     eps_source = "given --eps" if P.eps0 is not None else "max of eps_rho over T for the layer (= eps_rho(T/2) at k = 1)"
     c0 = res.c0
     h = P.k * P.d

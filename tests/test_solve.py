@@ -239,3 +239,16 @@ def test_gamma_changes_the_reaction_and_the_printed_equation():
     assert g7.a / lin.a == pytest.approx(e7 / 0.01, rel=1e-12)
     assert "c0**2*e" in g7.equation and "gamma = 7" in g7.equation
     assert "gamma = 1" in lin.equation
+
+
+def test_when_b_is_the_natural_lattice_the_balance_is_exact_with_the_factor_2_laplacian():
+    # Monaghan at k = 1.3: the natural lattice is the most compact arrangement (max at t = 0),
+    # so B = A; with L = 2 the isotropic second moments make F_A = 0 exactly: no c0 is needed.
+    from c0tool.kernels import get_kernel
+    from c0tool.solve import Problem, solve
+
+    sol = solve(Problem(get_kernel("monaghan"), k=1.3, layers=8, nu=1.0, laplacian="morris"), with_equation=False)
+    assert sol.t_B == 0.0 and sol.branch == "none" and sol.c0 is None and sol.c == 0.0
+    assert any("B is the natural lattice A itself" in n for n in sol.notes)
+    seed = solve(Problem(get_kernel("monaghan"), k=1.3, layers=8, nu=1.0, laplacian="seed"), with_equation=False)
+    assert seed.c != 0.0 and seed.c0 is not None and seed.c0 > 0
