@@ -510,7 +510,7 @@ def plot_cmd(
         if layer:
             raise InputError(f"--layer goes with --kind eps or pressure, not {kind}")
         Ks = [_kernel(n, None, None) for n in names] if names else plots.builtin_kernels()
-        count = len(Ks) * (25 if kind == "kappa-eps0" else 26)
+        count = len(Ks)
         with _Steps(_interactive(ctx, as_json), count, f"plot {kind}") as bar:
             if kind == "kappa-eps0":
                 fig = plots.kappa_eps0_figure(Ks, layers, alpha, progress=bar.advance)

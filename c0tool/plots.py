@@ -19,7 +19,7 @@ import numpy as np
 from .compaction import Compaction
 from .kernels import Kernel, get_kernel
 from .lattice import support_radius
-from .solve import DEFAULT_REYNOLDS, Problem, solve
+from .solve import DEFAULT_REYNOLDS
 
 #: samples over one period for a curve: enough for the fastest row, capped for drawing
 PLOT_MIN_SAMPLES = 2048
@@ -114,51 +114,72 @@ def pressure_figure(kernel: Kernel, ns: Optional[list[int]] = None, N: int = 20,
     return fig
 
 
-def kappa_eps0_figure(kernels: list[Kernel], N: int = 20, alpha: float = 0.1,
-                      eps_grid: Optional[np.ndarray] = None, progress: Progress = None):
-    """kappa = c0/U from (34) against the allowed compaction eps0, with the 10 U rule (4)."""
+def _kappa_figure(kernels: list[Kernel], x: np.ndarray, kappa_of, xlabel: str, title: str, logx: bool,
+                  progress: Progress):
+    """kappa(x) per kernel on log axes, with the 10 U rule (4) as a reference line."""
     plt = _pyplot()
-    eps_grid = np.geomspace(1e-5, 0.1, 25) if eps_grid is None else np.asarray(eps_grid, dtype=float)
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for K in kernels:
-        kap = []
-        for e in eps_grid:
-            kap.append(solve(Problem(K, layers=N, alpha=alpha, eps0=float(e)), with_equation=False).kappa)
-            if progress:
-                progress(1)
-        ax.loglog(eps_grid, [np.nan if x is None else x for x in kap], label=K.name)
+        ax.plot(x, kappa_of(K), label=K.name)  # NaN where no c0 > 0 is needed: a gap
+        if progress:
+            progress(1)
+    ax.set_yscale("log")
+    if logx:
+        ax.set_xscale("log")
     ax.axhline(10.0, color="k", ls="--", lw=1, label="c0 = 10 U rule (4)")
-    ax.set_xlabel("allowed compaction eps0")
+    ax.set_xlabel(xlabel)
     ax.set_ylabel("kappa = c0 / U")
-    ax.set_title(f"c0 against the allowed compaction (k = 1, N = {N}, alpha = {alpha:g}, Re = {DEFAULT_REYNOLDS:g})",
-                 fontsize=10)
+    ax.set_title(title, fontsize=10)
     ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
+
+
+def _default_Pi(N: int) -> float:
+    """Pi = p d / U^2 of the default problem (Re = U B / nu = DEFAULT_REYNOLDS, d = U = 1)."""
+    from .solve import driving_force
+
+    return driving_force(1.0, N, 1.0, None, None)[0]
+
+
+def kappa_eps0_figure(kernels: list[Kernel], N: int = 20, alpha: float = 0.1,
+                      eps_grid: Optional[np.ndarray] = None, progress: Progress = None):
+    """kappa = c0/U from (34) against the allowed compaction eps0, with the 10 U rule (4).
+    One vectorised sweep per kernel (:func:`c0tool.solve.sweep_kappa`)."""
+    from .solve import sweep_kappa
+
+    eps_grid = np.geomspace(1e-5, 0.1, 25) if eps_grid is None else np.asarray(eps_grid, dtype=float)
+    Pi = _default_Pi(N)
+    return _kappa_figure(
+        kernels, eps_grid, lambda K: sweep_kappa(K, eps_grid, [alpha], [Pi], [N]).kappa[:, 0, 0, 0],
+        "allowed compaction eps0",
+        f"c0 against the allowed compaction (k = 1, N = {N}, alpha = {alpha:g}, Re = {DEFAULT_REYNOLDS:g})",
+        logx=True, progress=progress)
 
 
 def kappa_alpha_figure(kernels: list[Kernel], N: int = 20, eps0: Optional[float] = None,
                        alpha_grid: Optional[np.ndarray] = None, progress: Progress = None):
     """kappa = c0/U from (34) against the artificial viscosity alpha (31), at eps0 (default:
-    each kernel's eps_rho(T/2), as in Table 2), with the 10 U rule (4)."""
-    plt = _pyplot()
+    each kernel's maximal eps_rho over T, = eps_rho(T/2) at k = 1 as in Table 2), with the
+    10 U rule (4). One vectorised sweep per kernel."""
+    from .compaction import layer_stats
+    from .solve import reference_layer, sweep_kappa
+    from .lattice import interior_layers
+
     alpha_grid = np.linspace(0.0, 0.25, 26) if alpha_grid is None else np.asarray(alpha_grid, dtype=float)
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    for K in kernels:
-        kap = []
-        for a in alpha_grid:
-            kap.append(solve(Problem(K, layers=N, alpha=float(a), eps0=eps0), with_equation=False).kappa)
-            if progress:
-                progress(1)
-        ax.semilogy(alpha_grid, [np.nan if x is None else x for x in kap], label=K.name)
-    ax.axhline(10.0, color="k", ls="--", lw=1, label="c0 = 10 U rule (4)")
-    ax.set_xlabel("artificial viscosity alpha")
-    ax.set_ylabel("kappa = c0 / U")
+    Pi = _default_Pi(N)
+
+    def kappa_of(K):
+        e = eps0
+        if e is None:
+            H = support_radius(K.R, 1.0)
+            e = layer_stats(K, reference_layer(interior_layers(N, H), H), N, 1.0).eps_max
+        return sweep_kappa(K, [e], alpha_grid, [Pi], [N]).kappa[0, :, 0, 0]
+
     which = "eps0 = eps_rho(T/2) of each kernel" if eps0 is None else f"eps0 = {eps0:g}"
-    ax.set_title(f"c0 against alpha (k = 1, N = {N}, {which}, Re = {DEFAULT_REYNOLDS:g})", fontsize=10)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    return fig
+    return _kappa_figure(kernels, alpha_grid, kappa_of, "artificial viscosity alpha",
+                         f"c0 against alpha (k = 1, N = {N}, {which}, Re = {DEFAULT_REYNOLDS:g})",
+                         logx=False, progress=progress)
 
 
 def builtin_kernels(names: Optional[list[str]] = None) -> list[Kernel]:
