@@ -204,7 +204,7 @@ class Kernel:
         if not math.isfinite(R) or R <= 0:
             raise KernelError(f"support R must be a positive finite number, got {spec.support}")
         self.R = R
-        self.shape = _parse_shape(spec.shape, self.q)
+        self.shape = _rescaled(_parse_shape(spec.shape, self.q), self.q, R, spec.shape)
         self.breakpoints = _breakpoints(self.shape, self.q, R)
         _check_finite(self.shape, self.q, R, spec.shape)
         self.sigma_exact = _normalisation(self.shape, self.q, self.R_exact, self.breakpoints)
@@ -231,7 +231,7 @@ class Kernel:
         q = sp.nsimplify(q)
         if q > self.R_exact:
             return sp.Integer(0)
-        return sp.nsimplify(self.sigma_exact) * self.shape.subs(self.q, q)
+        return _tidy(self.sigma_exact) * self.shape.subs(self.q, q)
 
     def dW_exact(self, q):
         """sigma f'(q) at an exact point q (so dW/dr = dW_exact(r/h) / h^3)."""
@@ -253,7 +253,7 @@ class Kernel:
     def formula(self) -> str:
         """The normalised kernel as text: sigma/h^2 * f(q)."""
         sp = _sympy()
-        return f"{sp.sstr(sp.nsimplify(self.sigma_exact))}/h**2 * ({sp.sstr(self.shape)}), q = r/h <= {sp.sstr(self.R_exact)}"
+        return f"{sp.sstr(_tidy(self.sigma_exact))}/h**2 * ({sp.sstr(self.shape)}), q = r/h <= {sp.sstr(self.R_exact)}"
 
     def normalisation_error(self) -> float:
         """|2 pi int_0^R W(q) q dq - 1|, by adaptive quadrature of the numpy form."""
@@ -275,7 +275,9 @@ class Kernel:
     def _numpy_functions(self):
         pieces = _polynomial_pieces(self.shape, self.q, self.R, self.breakpoints)
         if pieces is not None:
-            dpieces = [_Piece(p.lo, p.hi, np.polyder(p.coeffs), p.origin) for p in pieces]
+            # np.polyder of a constant is empty: keep the zero polynomial (step kernels)
+            dpieces = [_Piece(p.lo, p.hi, np.polyder(p.coeffs) if len(p.coeffs) > 1 else np.zeros(1), p.origin)
+                       for p in pieces]
             return _horner_evaluator(pieces, self.R), _horner_evaluator(dpieces, self.R)
         return _lambdified(self.shape, self.q, self.R), _lambdified(self.dshape, self.q, self.R)
 
@@ -322,6 +324,61 @@ def _parse_shape(text: str, q):
     return expr
 
 
+def _tidy(x):
+    """nsimplify(x) where it keeps the value (to 1e-14), else x itself.
+
+    nsimplify works to an absolute tolerance, so it turns a tiny number (a shape given as
+    1e-150*(...), or the sigma of one given as 1e150*(...)) into 0.
+    """
+    sp = _sympy()
+    y = sp.nsimplify(x)
+    try:
+        fx, fy = complex(x.evalf(20)), complex(y.evalf(20))
+    except (TypeError, ValueError):
+        return x
+    if fx == 0 or (fy != 0 and abs(fy / fx - 1) < 1e-14):
+        return y
+    return x
+
+
+#: a shape whose largest value is beyond 10^(+-SHAPE_EXPONENT_LIMIT) is rescaled by a power
+#: of 10 before anything is computed from it (the normalisation makes the scale irrelevant)
+SHAPE_EXPONENT_LIMIT = 30
+
+
+def _rescaled(expr, q, R: float, text: str):
+    """The shape divided by an exact power of 10 when its size is extreme.
+
+    1e150*(2-q)**4 and 1e-150*(2-q)**4 are the same kernel once normalised, but their
+    values overflow or underflow double precision (1e400 is inf, the self term of 1e-320
+    is subnormal). The size is measured in mpmath, which has no exponent range limit.
+    """
+    sp = _sympy()
+    import mpmath
+
+    fn = sp.lambdify(q, expr, "mpmath")
+    size = mpmath.mpf(0)
+    with mpmath.workdps(20):
+        for x in mpmath.linspace(0, R, 65):
+            try:
+                v = abs(fn(x))
+            except (ZeroDivisionError, ValueError, TypeError, OverflowError):
+                continue  # judged by _check_finite
+            if mpmath.isfinite(v) and v > size:
+                size = v
+    if size == 0:
+        return expr
+    exponent = int(mpmath.floor(mpmath.log10(size)))
+    if abs(exponent) <= SHAPE_EXPONENT_LIMIT:
+        return expr
+    # decimal literals made exact first, so that 1e-150 * 10^150 is exactly 1
+    exact = sp.nsimplify(expr, rational=True)
+    coeff, rest = exact.as_coeff_Mul()
+    if coeff != 0 and abs(exponent - float(mpmath.log10(abs(mpmath.mpf(coeff))))) <= SHAPE_EXPONENT_LIMIT:
+        return rest  # c * g(q): the kernel of g, the very same shape as without the factor
+    return sp.piecewise_fold(exact * sp.Rational(10) ** (-exponent))  # into the branches
+
+
 def _check_finite(expr, q, R: float, text: str) -> None:
     """A kernel must be finite on the closed support (its self term W(0) included)."""
     sp = _sympy()
@@ -359,7 +416,7 @@ def _normalisation(expr, q, R, breakpoints):
     sp = _sympy()
     integral = None
     if _polynomial_pieces(expr, q, float(R), breakpoints) is not None:
-        integral = sp.nsimplify(sp.integrate(expr * q, (q, 0, R)))
+        integral = _tidy(sp.integrate(expr * q, (q, 0, R)))
     if integral is None or integral.has(sp.Integral) or not integral.is_number:
         import mpmath
 
@@ -388,7 +445,7 @@ def _normalisation(expr, q, R, breakpoints):
     sigma = 1 / (2 * sp.pi * integral)
     if not math.isfinite(float(sigma)) or float(sigma) <= 0:
         raise KernelError("kernel normalisation is not finite and positive")
-    return sp.nsimplify(sigma) if integral.is_Rational else sigma
+    return _tidy(sigma) if integral.is_Rational else sigma
 
 
 def _polynomial_pieces(expr, q, R: float, breakpoints) -> list[_Piece] | None:
