@@ -121,10 +121,26 @@ def lattice_sums(kernel: Kernel, k: float, nbrs: list[Neighbour]) -> LatticeSums
     w2 = np.array([float(g[1]) for g in groups.values()])
     wv = np.array([float(g[2]) for g in groups.values()])
     wav = np.array([float(g[3]) for g in groups.values()])
-    dW = kernel.sigma / k**3 * kernel.df(r / k)
+    if not kernel.polynomial and all(isinstance(key, Fraction) for key in groups):
+        # a lambdified shape has only absolute accuracy: where W' vanishes at a lattice
+        # distance (sin(2 pi q^2) at q^2 = 1, 3, 4, 7, ...) the double sum would be round-off
+        # whose sign then decides the branch; the exact distances give the exact zeros
+        dW = kernel.sigma / k**3 * np.array([_exact_df(kernel, key, k) for key in groups])
+    else:
+        dW = kernel.sigma / k**3 * kernel.df(r / k)
     return LatticeSums(
         S2=math.fsum(w2 * dW / r), SV=math.fsum(wv * dW / r), SAV=math.fsum(wav * dW / r**3), count=len(nbrs)
     )
+
+
+def _exact_df(kernel: Kernel, r2: Fraction, k: float) -> float:
+    """f'(r/k) at the exact distance r = sqrt(r2) (units of d), by sympy to 30 digits;
+    one-sided from inside at the support edge, as the numeric form."""
+    import sympy as sp
+
+    q = sp.sqrt(sp.Rational(r2.numerator, r2.denominator)) / sp.Rational(k)
+    q = sp.Min(q, kernel.R_exact)
+    return float(sp.re(kernel.dshape.subs(kernel.q, q).evalf(30)))
 
 
 @dataclass(frozen=True)

@@ -46,6 +46,8 @@ _CHUNK = 1 << 15
 SAMPLES_PER_CYCLE = 64
 #: at most this many samples in a period search; beyond it the layer is refused
 MAX_SAMPLES = 1 << 24
+#: shifts this close (units of d) to a jump of a row sum are evaluated by direct summation
+JUMP_BAND = 1e-7
 
 
 class RowSum:
@@ -120,7 +122,32 @@ class RowSum:
             self._cheb = _PiecewiseChebyshev.fit(self.direct, self._crossings_s())
         if self._cheb is False:
             return self.direct(s)
-        return self._cheb(np.mod(np.asarray(s, dtype=float), 1.0))
+        s = np.mod(np.asarray(s, dtype=float), 1.0)
+        out = self._cheb(s)
+        jumps = self.jump_shifts()
+        if jumps.size:
+            # at a jump a particle sits on the closed edge r = H (or on a breakpoint where the
+            # kernel jumps): the pieces give one-sided limits there, the sum the value itself
+            dist = np.abs(s[..., None] - jumps)
+            near = np.min(np.minimum(dist, 1.0 - dist), axis=-1) <= JUMP_BAND
+            if near.any():
+                out = np.array(out, dtype=float)
+                out[near] = self.direct(s[near])
+        return out
+
+    def jump_shifts(self) -> np.ndarray:
+        """Shifts in [0, 1) where g jumps: a particle on an edge where the kernel is not
+        continuous (the support edge of a kernel with f(R) != 0, or a jump between pieces)."""
+        if getattr(self, "_jumps", None) is None:
+            cuts = self._crossings_s()[:-1]  # 1 is 0 again
+            value = self.direct(cuts)
+            right = self.direct(cuts + 2 * JUMP_BAND)
+            left = self.direct(np.mod(cuts - 2 * JUMP_BAND, 1.0))
+            scale = max(1.0, float(np.max(np.abs(value), initial=0.0)))
+            # a continuous g moves by |g'| 2 JUMP_BAND off the cut; a jump moves by f at the edge
+            tol = 1e-5 * scale
+            self._jumps = cuts[(np.abs(right - value) > tol) | (np.abs(left - value) > tol)]
+        return self._jumps
 
     def _crossings_s(self) -> np.ndarray:
         """Shifts in [0, 1] at which some particle of the row crosses a kernel edge."""
@@ -306,10 +333,32 @@ class Compaction:
         e = self.eps(tau)
         tmax, emax = self._refine_extremum(tau, e, +1)
         tmin, emin = self._refine_extremum(tau, e, -1)
+        jt = self.jump_times()
+        if jt.size:
+            # a kernel that jumps (f(R) != 0, or between pieces) gives eps an isolated value
+            # at the instants a particle sits on the jump; no sampling finds those
+            ej = self.eps_direct(jt)
+            tie = 2 * np.finfo(float).eps
+            if ej.max() > emax + tie:
+                emax = float(ej.max())
+                tmax = float(jt[ej >= emax - tie].min())
+            if ej.min() < emin - tie:
+                emin = float(ej.min())
+                tmin = float(jt[ej <= emin + tie].min())
         return CompactionStats(
             eps_0=e0, eps_half=ehalf, eps_mean=mean, eps_max=emax, t_max=tmax,
             eps_min=emin, t_min=tmin, positive_fraction=float(self._positive_fraction(tau, e)), samples=M,
         )
+
+    def jump_times(self) -> np.ndarray:
+        """Times tau in [0, 1) at which some moving row sits at a jump of its row sum."""
+        out = [np.zeros(0)]
+        for r in self.moving:
+            J = self._sum_of[r.l].jump_shifts()
+            if J.size:
+                # freq * tau = J (mod 1): |freq| instants per jump
+                out.append(np.mod((J[:, None] + np.arange(abs(r.freq))) / r.freq, 1.0).ravel())
+        return np.unique(np.concatenate(out))
 
     def _refine_extremum(self, tau: np.ndarray, e: np.ndarray, sign: int, candidates: int = 16):
         """Global max (sign=+1) or min (sign=-1) over the period, refined to ~1e-12 in tau."""
@@ -356,8 +405,16 @@ class Compaction:
         for i in np.nonzero(pos != nxt)[0]:
             a = tau[i]
             b = a + step
+            fa, fb = float(self.eps_direct(a)), float(self.eps_direct(b))
+            if (fa > 0) == (fb > 0):
+                # the fast and the direct sums straddle 0 differently (|eps| at round-off, or a
+                # jump of eps exactly on a sample): the direct values decide
+                total += step if fa > 0 else 0.0
+                continue
+            if fa * fb > 0 or not (math.isfinite(fa) and math.isfinite(fb)):
+                continue  # pragma: no cover - excluded above
             root = brentq(lambda t: float(self.eps_direct(t)), a, b, xtol=1e-15)
-            total += (root - a) if pos[i] else (b - root)
+            total += (root - a) if fa > 0 else (b - root)
         return min(max(total, 0.0), 1.0)
 
 

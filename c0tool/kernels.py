@@ -274,6 +274,9 @@ class Kernel:
 
     def _numpy_functions(self):
         pieces = _polynomial_pieces(self.shape, self.q, self.R, self.breakpoints)
+        #: True when f, f' are evaluated by Horner's rule on polynomial pieces (accurate to a
+        #: few ulps of their own size); False for lambdified shapes (accurate only absolutely)
+        self.polynomial = pieces is not None
         if pieces is not None:
             # np.polyder of a constant is empty: keep the zero polynomial (step kernels)
             dpieces = [_Piece(p.lo, p.hi, np.polyder(p.coeffs) if len(p.coeffs) > 1 else np.zeros(1), p.origin)

@@ -150,8 +150,9 @@ def solve_c0(coef: Coefficients) -> tuple[str, float | None]:
         raise SolveError("the c0 equation has non-finite coefficients")
     if a <= 0:
         raise SolveError(
-            "a = 0: W' vanishes at every neighbour of the compacted arrangement that carries the "
-            "pressure reaction (no row neighbour with dx != 0 inside the support), so no c0 balances it"
+            "a = 0: W' vanishes at every neighbour of the compacted arrangement B that carries the "
+            "pressure reaction (those with dx != 0 inside the support; there may be none), so no c0 "
+            "balances it"
         )
     tiny = 1e-13 * coef.scale
     if abs(c) <= tiny:
