@@ -327,7 +327,8 @@ class Compaction:
         if M > MAX_SAMPLES:
             raise ValueError(
                 f"layer n = {self.n} of N = {self.N} has a row moving {self.max_freq} cells per "
-                f"period; searching it needs {M} samples (limit {MAX_SAMPLES})"
+                f"period; searching it needs {M} samples (limit {MAX_SAMPLES}): choose a layer nearer "
+                "the centre line (--layer n with smaller n) or fewer --layers"
             )
         tau = np.arange(M) / M
         e = self.eps(tau)

@@ -53,9 +53,22 @@ class Row:
     freq: int
 
 
+#: the support H = R k (units of d) must lie in this range: below it the self term
+#: sigma / k^2 overflows (and no neighbour is left long before), above it a particle has
+#: more than ~pi 2500 neighbours per arrangement and the row sums run out of memory and time
+SUPPORT_RANGE = (1e-3, 50.0)
+
+
 def support_radius(R: float, k: float) -> float:
     """H / d = R k: the kernel support in units of the particle size (h = k d)."""
-    return R * k
+    H = R * k
+    lo, hi = SUPPORT_RANGE
+    if not lo <= H <= hi:
+        raise ValueError(
+            f"the kernel support H = R k = {H:.3g} d is outside {lo:g} d <= H <= {hi:g} d: "
+            f"choose --k between {lo / R:.3g} and {hi / R:.3g} (R = {R:g})"
+        )
+    return H
 
 
 def row_reach(H: float) -> int:
@@ -88,9 +101,15 @@ def is_interior(n: int, N: int, H: float) -> bool:
     return n + row_reach(H) <= N
 
 
+def interior_range(N: int, H: float) -> range:
+    """Layers 0 <= n <= N whose support holds no wall particle, n <= N - row_reach(H),
+    as a range (N may be huge: nothing is built per layer)."""
+    return range(0, max(N - row_reach(H) + 1, 0))
+
+
 def interior_layers(N: int, H: float) -> list[int]:
     """Layers 0 <= n <= N whose support holds no wall particle."""
-    return [n for n in range(N + 1) if is_interior(n, N, H)]
+    return list(interior_range(N, H))
 
 
 def period(N: int, d: float = 1.0, U: float = 1.0) -> float:

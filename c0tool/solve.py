@@ -24,7 +24,7 @@ from fractions import Fraction
 from .assembly import Coefficients, coefficients, lattice_sums, neighbours
 from .compaction import layer_stats
 from .kernels import Kernel
-from .lattice import SQRT3_2, interior_layers, row_reach, support_radius
+from .lattice import SQRT3_2, interior_range, row_reach, support_radius
 
 #: Reynolds number U B / nu used for p when neither p nor nu is given
 DEFAULT_REYNOLDS = 100.0
@@ -165,7 +165,9 @@ def solve_c0(coef: Coefficients) -> tuple[str, float | None]:
             if x > 0 and math.isfinite(x):
                 candidates.append((x, branch, bb, cc))
     if not candidates:
-        return "none", None
+        # with a > 0 and (b, c) != 0 one branch always has a positive root: it was lost to
+        # overflow or underflow, which is no reason to say that no c0 is needed
+        raise SolveError(_RANGE_MESSAGE)
     x, branch, bb, cc = min(candidates)
     resid = a * x * x + bb * x + cc
     size = max(abs(a * x * x), abs(bb * x), abs(cc))
@@ -193,6 +195,12 @@ def reference_layer(interior: list[int], H: float) -> int:
     return min(interior[-1], row_reach(H) + 2)
 
 
+_RANGE_MESSAGE = (
+    "the coefficients of the c0 equation overflow or underflow double precision for these "
+    "parameters: choose units that keep --U, --d, --p/--nu, --eps and --gamma nearer 1"
+)
+
+
 def solve_layer(P: Problem, n: int, p: float, compaction_stats=None) -> tuple[LayerResult, Coefficients, object]:
     """The c0 equation for one layer: B at that layer's maximum of eps_rho over the period."""
     K = P.kernel
@@ -211,8 +219,13 @@ def solve_layer(P: Problem, n: int, p: float, compaction_stats=None) -> tuple[La
     if not nA:
         raise SolveError(f"the support H = {support_radius(K.R, P.k):g} d holds no neighbour: increase k or R")
     A, B = lattice_sums(K, P.k, nA), lattice_sums(K, P.k, nB)
-    coef = coefficients(A, B, eps0=eps0, gamma=P.gamma, alpha=P.alpha, U=P.U, N=P.layers, d=P.d,
-                        p=p, k=P.k, laplacian=P.laplacian)
+    try:
+        coef = coefficients(A, B, eps0=eps0, gamma=P.gamma, alpha=P.alpha, U=P.U, N=P.layers, d=P.d,
+                            p=p, k=P.k, laplacian=P.laplacian)
+        if not all(math.isfinite(x) for x in (coef.a, coef.b, coef.c)):
+            raise OverflowError
+    except (OverflowError, ZeroDivisionError, ValueError):  # ValueError: fsum of inf - inf
+        raise SolveError(_RANGE_MESSAGE) from None
     branch, c0 = solve_c0(coef)
     res = LayerResult(layer=n, t_B=float(t_B), eps0=eps0, a=coef.a, b=coef.b, c=coef.c, branch=branch, c0=c0)
     return res, coef, (nA, nB, t_B)
@@ -234,7 +247,12 @@ def solve(P: Problem, with_equation: bool = True) -> Solution:
         raise SolveError(f"--eps must be a positive finite number, got {P.eps0}")
     if not isinstance(P.layers, int) or P.layers < 1:
         raise SolveError(f"--layers must be an integer >= 1, got {P.layers}")
-    p, nu, p_source = driving_force(P.U, P.layers, P.d, P.p, P.nu)
+    try:
+        p, nu, p_source = driving_force(P.U, P.layers, P.d, P.p, P.nu)
+    except (ZeroDivisionError, OverflowError):
+        raise SolveError(_RANGE_MESSAGE) from None
+    if not (math.isfinite(p) and math.isfinite(nu) and p > 0 and nu > 0):
+        raise SolveError(f"p = {p:.3g}, nu = {nu:.3g} from (9) are out of range: {_RANGE_MESSAGE.split(': ')[-1]}")
     H = support_radius(K.R, P.k)
     notes = [
         "B carries the pressure field of (27): the external gradient plus c0^2 e(eps0) per d in x; "
@@ -248,7 +266,7 @@ def solve(P: Problem, with_equation: bool = True) -> Solution:
         layers = [P.layer]
         layer_note = "the layer asked for"
     else:
-        interior = interior_layers(P.layers, H)
+        interior = interior_range(P.layers, H)
         if not interior:
             raise SolveError(
                 f"no interior layer: N = {P.layers} rows is narrower than the support "
@@ -282,7 +300,7 @@ def solve(P: Problem, with_equation: bool = True) -> Solution:
     c0 = res.c0
     h = P.k * P.d
     equation = _equation_text(P, nA, nB, t_B, coef) if with_equation else ""
-    return Solution(
+    sol = Solution(
         kernel=K.name, R=K.R, k=P.k, eps0=res.eps0, eps0_source=eps_source, alpha=P.alpha, U=P.U,
         layers=P.layers, d=P.d, p=p, nu=nu, p_source=p_source, laplacian=P.laplacian, gamma=P.gamma,
         a=coef.a, b=coef.b, c=coef.c, branch=res.branch, c0=c0,
@@ -294,6 +312,10 @@ def solve(P: Problem, with_equation: bool = True) -> Solution:
                    if res.branch == "magnitude" else "no imbalance: c = b = 0"),
         equation=equation, notes=notes, per_layer=results,
     )
+    numbers = [v for v in vars(sol).values() if isinstance(v, float)]
+    if not all(math.isfinite(v) for v in numbers) or (sol.c0 is not None and not sol.c0 > 0):
+        raise SolveError(_RANGE_MESSAGE)  # never print inf, nan or a c0 <= 0
+    return sol
 
 
 def _equation_text(P: Problem, nA, nB, t_B, coef: Coefficients) -> str:
@@ -339,7 +361,7 @@ def kappa_closed_form(P: Problem) -> Table2Row:
     """
     K = P.kernel
     H = support_radius(K.R, P.k)
-    interior = interior_layers(P.layers, H)
+    interior = interior_range(P.layers, H)
     if not interior:
         raise SolveError(f"no interior layer for N = {P.layers}")
     n = reference_layer(interior, H) if P.layer is None else P.layer
@@ -355,10 +377,17 @@ def kappa_closed_form(P: Problem) -> Table2Row:
     branch = "root" if c1 > 0 else "magnitude"
     sign = "-" if branch == "root" else "+"
     text = f"kappa = {sign}{A1:.5g} alpha + sqrt({A1 * A1:.5g} alpha^2 + {A2:.5g} Pi)"
-    p, _, _ = driving_force(P.U, P.layers, P.d, P.p, P.nu)
-    Pi = p * P.d / P.U**2
-    s = -1.0 if branch == "root" else 1.0
-    kappa = s * A1 * P.alpha + math.sqrt(A1 * A1 * P.alpha**2 + A2 * Pi)
+    try:
+        p, _, _ = driving_force(P.U, P.layers, P.d, P.p, P.nu)
+        Pi = p * P.d / P.U**2
+        t = (-1.0 if branch == "root" else 1.0) * A1 * P.alpha
+        sq = math.sqrt(t * t + A2 * Pi)
+        # t + sq without cancellation when t < 0 (small p d / U^2)
+        kappa = t + sq if t >= 0 else A2 * Pi / (sq - t)
+    except (OverflowError, ZeroDivisionError):
+        raise SolveError(_RANGE_MESSAGE) from None
+    if not all(math.isfinite(x) for x in (A1, A2, Pi, kappa)) or not kappa > 0:
+        raise SolveError(_RANGE_MESSAGE)
     return Table2Row(kernel=K.name, available=True, eps0=eps0, eps0_source="eps_rho(T/2), computed",
                      branch=branch, A1=A1, A2=A2, closed_form=text, kappa=kappa,
                      c0_over_10U=kappa / 10, note=f"Pi = p d/U^2 = {Pi:.6g}, alpha = {P.alpha:g}, N = {P.layers}, k = {P.k:g}")
