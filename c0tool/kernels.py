@@ -204,12 +204,21 @@ class Kernel:
         if not math.isfinite(R) or R <= 0:
             raise KernelError(f"support R must be a positive finite number, got {spec.support}")
         self.R = R
-        self.shape = _rescaled(_parse_shape(spec.shape, self.q), self.q, R, spec.shape)
-        self.breakpoints = _breakpoints(self.shape, self.q, R)
-        _check_finite(self.shape, self.q, R, spec.shape)
-        self.sigma_exact = _normalisation(self.shape, self.q, self.R_exact, self.breakpoints)
-        self.sigma = float(self.sigma_exact)
-        self.f, self.df = self._numpy_functions()
+        self.shape = _parse_shape(spec.shape, self.q)
+        try:
+            self.shape = _rescaled(self.shape, self.q, R, spec.shape)
+            self.breakpoints = _breakpoints(self.shape, self.q, R)
+            _check_finite(self.shape, self.q, R, spec.shape)
+            self.sigma_exact = _normalisation(self.shape, self.q, self.R_exact, self.breakpoints)
+            self.sigma = float(self.sigma_exact)
+            self.f, self.df = self._numpy_functions()
+        except (NameError, NotImplementedError, TypeError, AttributeError, RecursionError,
+                OverflowError, ZeroDivisionError) as exc:
+            # sympy, lambdify or mpmath could not handle the shape (or its derivative): the
+            # formula is the cause, so it is bad input, not the tool's fault
+            raise KernelError(
+                f"kernel expression {spec.shape!r} cannot be used ({type(exc).__name__}: {exc})"
+            ) from None
 
     # -- exact forms -----------------------------------------------------------------
     @cached_property
@@ -296,6 +305,73 @@ def _sympy():
     return sympy
 
 
+#: functions a kernel expression may call (parse_expr evaluates the text, so it gets only
+#: names from this list; each has a numpy and an mpmath form and a derivative that has too)
+SHAPE_FUNCTIONS = frozenset({
+    "Piecewise", "exp", "log", "sqrt", "cbrt", "sin", "cos", "tan", "sinh", "cosh", "tanh",
+    "asin", "acos", "atan", "erf", "Abs", "Min", "Max",
+})
+SHAPE_NAMES = frozenset({"q", "pi", "E", "True", "False"})
+#: a constant exponent above this (or a power tower in an exponent) is refused: sympy would
+#: try to expand (1 - q)**(10**9) or evaluate 10**10**10 and never come back
+MAX_EXPONENT = 64
+MAX_SHAPE_TEXT = 2000
+
+
+def _check_shape_text(text: str) -> None:
+    """Refuse, before sympy evaluates anything, a kernel text that is not a plain formula in q.
+
+    The text is parsed by Python's ``ast`` only: names must be q, pi, E or a function of
+    SHAPE_FUNCTIONS, no attribute access, subscripts, lambdas or strings, and exponents must be
+    small constants or expressions without powers of constants (no 10**10**10).
+    """
+    import ast
+
+    if len(text) > MAX_SHAPE_TEXT:
+        raise KernelError(f"kernel expression is too long ({len(text)} characters, limit {MAX_SHAPE_TEXT})")
+    try:
+        tree = ast.parse(text.strip(), mode="eval")
+    except (SyntaxError, ValueError, MemoryError, RecursionError):
+        raise KernelError(f"kernel expression {text!r} is not valid syntax") from None
+    allowed_ops = (ast.Add, ast.Sub, ast.Mult, ast.Div, ast.Pow, ast.BitXor, ast.BitAnd, ast.BitOr,
+                   ast.USub, ast.UAdd, ast.Invert, ast.Lt, ast.LtE, ast.Gt, ast.GtE)
+
+    def bad(why: str):
+        return KernelError(f"kernel expression {text!r}: {why}")
+
+    def exponent_ok(node) -> bool:
+        for sub in ast.walk(node):
+            if isinstance(sub, ast.BinOp) and isinstance(sub.op, (ast.Pow, ast.BitXor)):
+                return False
+            if isinstance(sub, ast.Constant) and isinstance(sub.value, (int, float)) and abs(sub.value) > MAX_EXPONENT:
+                return False
+        return True
+
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Expression, ast.Load, ast.Tuple)) or isinstance(node, allowed_ops):
+            pass
+        elif isinstance(node, (ast.BinOp, ast.UnaryOp, ast.Compare)):
+            ops = node.ops if isinstance(node, ast.Compare) else [node.op]
+            if not all(isinstance(o, allowed_ops) for o in ops):
+                raise bad(f"operator {type(ops[0]).__name__} is not allowed")
+            if isinstance(node, ast.BinOp) and isinstance(node.op, (ast.Pow, ast.BitXor)) and not exponent_ok(node.right):
+                raise bad(f"exponents must be constants of at most {MAX_EXPONENT} in size, without powers")
+        elif isinstance(node, ast.Constant):
+            if not isinstance(node.value, (int, float)):  # bool is an int: Piecewise's True
+                raise bad("only numbers are allowed as constants")
+        elif isinstance(node, ast.Name):
+            if node.id not in SHAPE_NAMES and node.id not in SHAPE_FUNCTIONS:
+                raise KernelError(
+                    f"kernel expression {text!r} is not a function of q alone (it contains {node.id}; "
+                    f"names allowed: q, pi, E and the functions {', '.join(sorted(SHAPE_FUNCTIONS))})"
+                )
+        elif isinstance(node, ast.Call):
+            if not isinstance(node.func, ast.Name) or node.func.id not in SHAPE_FUNCTIONS or node.keywords:
+                raise bad("only calls of " + ", ".join(sorted(SHAPE_FUNCTIONS)) + " are allowed")
+        else:
+            raise bad(f"{type(node).__name__} is not allowed in a formula")
+
+
 def _parse_shape(text: str, q):
     sp = _sympy()
     from sympy.parsing.sympy_parser import (
@@ -306,6 +382,7 @@ def _parse_shape(text: str, q):
 
     if not text or not text.strip():
         raise KernelError("kernel expression is empty")
+    _check_shape_text(text)
     local = {"q": q, "Piecewise": sp.Piecewise, "pi": sp.pi, "E": sp.E}
     try:
         expr = parse_expr(
