@@ -449,7 +449,9 @@ def _rescaled(expr, q, R: float, text: str):
     if size == 0:
         return expr
     exponent = int(mpmath.floor(mpmath.log10(size)))
-    if abs(exponent) <= SHAPE_EXPONENT_LIMIT:
+    if abs(exponent) <= SHAPE_EXPONENT_LIMIT or abs(exponent) > 4000:
+        # beyond 10^4000 no factor brings the shape into range (exp(q**64) on [0, 2]), and
+        # 10**(-10**19) would not even be built: _check_finite refuses the shape
         return expr
     # decimal literals made exact first, so that 1e-150 * 10^150 is exactly 1
     exact = sp.nsimplify(expr, rational=True)
