@@ -459,7 +459,8 @@ def test_oscillating_kernel_positive_fraction_is_settled():
     assert st["eps_max"] >= grid.max() - 1e-12
 
 
-@pytest.mark.parametrize("factor", ["1e150", "1e-150", "1e300", "1e-320", "1e400", "1e-400"])
+@pytest.mark.parametrize("factor", ["1e150", "1e-400",
+                                    *(pytest.param(f, marks=pytest.mark.slow) for f in ("1e-150", "1e300", "1e-320", "1e400"))])
 def test_scale_of_the_kernel_is_irrelevant(factor):
     base = "(2 - q)**4*(1 + 2*q)"
     ref = Ref(base, 2)
