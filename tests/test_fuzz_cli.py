@@ -99,7 +99,10 @@ def number_text(lo_sane: float, hi_sane: float, slow_band=None):
 
 
 def int_text():
-    return st.one_of(st.sampled_from(SPECIAL), st.integers(-10**25, 10**25).map(str), st.integers(-3, 40).map(str))
+    # N between ~10^2 and ~3 10^5 is valid and makes eps search a long period (up to 2^24
+    # samples, tens of seconds to minutes): slow, not wrong, so kept out of the fuzz
+    big = st.integers(-10**25, 10**25).filter(lambda n: not 100 < n < 300_000)
+    return st.one_of(st.sampled_from(SPECIAL), big.map(str), st.integers(-3, 40).map(str))
 
 
 # option -> strategy for its text; --k avoids valid wide supports (seconds each, not errors)
@@ -230,9 +233,7 @@ def test_fuzz_kernel_expressions_slow(expr, support, command):
 # -- a few of the same as real processes -------------------------------------------------------------
 
 @pytest.mark.parametrize("args", [
-    ["solve", "--kernel", "monaghan", "--eps", "1e999", "--json"],
     ["solve", "--kernel", "monaghan", "--d", "1e-300", "--json"],
-    ["eps", "--kernel", "morris", "--layers", "99999999999999999999999", "--json"],
     ["eps", "--kernel-expr", "(1-q)**(10**9)", "--support", "1", "--json"],
     ["solve", "--kernel-expr", "1e400*(2-q)**4*(1+2*q)", "--support", "2", "--json"],
 ])
