@@ -31,9 +31,10 @@ import hashlib
 import json
 import math
 import warnings
-from tokenize import TokenError
+from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import cached_property
+from tokenize import TokenError
 from typing import Callable
 
 import numpy as np
@@ -43,6 +44,17 @@ import numpy as np
 #: differ from it by a few ulps after rounding; distances that are really outside
 #: are at least ~1e-3 H away for any lattice and k of practical interest.
 SUPPORT_RTOL = 1e-9
+
+
+@contextmanager
+def _shape_errors(spec: KernelSpec):
+    """sympy, lambdify or mpmath could not handle the shape (or its derivative): the
+    formula is the cause, so it is bad input (KernelError), not the tool's fault."""
+    try:
+        yield
+    except (NameError, NotImplementedError, TypeError, AttributeError, RecursionError,
+            OverflowError, ZeroDivisionError) as exc:
+        raise KernelError(f"kernel expression {spec.shape!r} cannot be used ({type(exc).__name__}: {exc})") from None
 
 
 class KernelError(ValueError):
@@ -225,19 +237,22 @@ class Kernel:
         if not math.isfinite(R) or R <= 0:
             raise KernelError(f"support R must be a positive finite number, got {spec.support}")
         shape = _parse_shape(spec.shape, q)
-        breakpoints = _breakpoints(shape, q, R)
-        _check_finite(shape, q, R, spec.shape)
-        sigma_exact = _normalisation(shape, q, R_exact, breakpoints)
-        self._sym = {"q": q, "R_exact": R_exact, "shape": shape, "sigma_exact": sigma_exact}
-        pieces = _polynomial_pieces(shape, q, R, breakpoints)
-        return {
-            "R": R,
-            "breakpoints": breakpoints,
-            "sigma": float(sigma_exact),
-            "pieces": None if pieces is None else [[p.lo, p.hi, [float(c) for c in p.coeffs], p.origin] for p in pieces],
-            # the formula of a non-polynomial kernel is made on demand (it is not cached)
-            "formula": None if pieces is None else self._formula_text(),
-        }
+        with _shape_errors(spec):
+            shape = _rescaled(shape, q, R, spec.shape)
+            breakpoints = _breakpoints(shape, q, R)
+            _check_finite(shape, q, R, spec.shape)
+            sigma_exact = _normalisation(shape, q, R_exact, breakpoints)
+            self._sym = {"q": q, "R_exact": R_exact, "shape": shape, "sigma_exact": sigma_exact}
+            pieces = _polynomial_pieces(shape, q, R, breakpoints)
+            return {
+                "R": R,
+                "breakpoints": breakpoints,
+                "sigma": float(sigma_exact),
+                "pieces": None if pieces is None else [[p.lo, p.hi, [float(c) for c in p.coeffs], p.origin]
+                                                       for p in pieces],
+                # the formula of a non-polynomial kernel is made on demand (it is not cached)
+                "formula": None if pieces is None else self._formula_text(),
+            }
 
     def _adopt(self, data: dict) -> None:
         """Set the numeric attributes from a derived or cached description."""
@@ -245,15 +260,21 @@ class Kernel:
         self.breakpoints = [float(b) for b in data["breakpoints"]]
         self.sigma = float(data["sigma"])
         self._formula = data["formula"]
+        #: True when f, f' are evaluated by Horner's rule on polynomial pieces (accurate to a
+        #: few ulps of their own size); False for lambdified shapes (accurate only absolutely)
+        self.polynomial = data["pieces"] is not None
         if data["pieces"] is not None:
             pieces = [_Piece(float(lo), float(hi), np.array(c, dtype=float), float(o)) for lo, hi, c, o in data["pieces"]]
-            dpieces = [_Piece(p.lo, p.hi, np.polyder(p.coeffs), p.origin) for p in pieces]
+            # np.polyder of a constant is empty: keep the zero polynomial (step kernels)
+            dpieces = [_Piece(p.lo, p.hi, np.polyder(p.coeffs) if len(p.coeffs) > 1 else np.zeros(1), p.origin)
+                       for p in pieces]
             self.f, self.df = _horner_evaluator(pieces, self.R), _horner_evaluator(dpieces, self.R)
             # identifies the numeric kernel in the keys of results cached from it
             self.fingerprint = hashlib.sha256(
                 json.dumps([self.spec.shape, self.spec.support, data], sort_keys=True).encode()).hexdigest()
         else:
-            self.f, self.df = _lambdified(self.shape, self.q, self.R), _lambdified(self.dshape, self.q, self.R)
+            with _shape_errors(self.spec):
+                self.f, self.df = _lambdified(self.shape, self.q, self.R), _lambdified(self.dshape, self.q, self.R)
             self.fingerprint = None
 
     def _symbolic(self) -> dict:
@@ -302,7 +323,7 @@ class Kernel:
         q = sp.nsimplify(q)
         if q > self.R_exact:
             return sp.Integer(0)
-        return sp.nsimplify(self.sigma_exact) * self.shape.subs(self.q, q)
+        return _tidy(self.sigma_exact) * self.shape.subs(self.q, q)
 
     def dW_exact(self, q):
         """sigma f'(q) at an exact point q (so dW/dr = dW_exact(r/h) / h^3)."""
@@ -329,7 +350,7 @@ class Kernel:
 
     def _formula_text(self) -> str:
         sp = _sympy()
-        return f"{sp.sstr(sp.nsimplify(self.sigma_exact))}/h**2 * ({sp.sstr(self.shape)}), q = r/h <= {sp.sstr(self.R_exact)}"
+        return f"{sp.sstr(_tidy(self.sigma_exact))}/h**2 * ({sp.sstr(self.shape)}), q = r/h <= {sp.sstr(self.R_exact)}"
 
     def normalisation_error(self) -> float:
         """|2 pi int_0^R W(q) q dq - 1|, by adaptive quadrature of the numpy form."""
@@ -385,6 +406,73 @@ def _sympy():
     return sympy
 
 
+#: functions a kernel expression may call (parse_expr evaluates the text, so it gets only
+#: names from this list; each has a numpy and an mpmath form and a derivative that has too)
+SHAPE_FUNCTIONS = frozenset({
+    "Piecewise", "exp", "log", "sqrt", "cbrt", "sin", "cos", "tan", "sinh", "cosh", "tanh",
+    "asin", "acos", "atan", "erf", "Abs", "Min", "Max",
+})
+SHAPE_NAMES = frozenset({"q", "pi", "E", "True", "False"})
+#: a constant exponent above this (or a power tower in an exponent) is refused: sympy would
+#: try to expand (1 - q)**(10**9) or evaluate 10**10**10 and never come back
+MAX_EXPONENT = 64
+MAX_SHAPE_TEXT = 2000
+
+
+def _check_shape_text(text: str) -> None:
+    """Refuse, before sympy evaluates anything, a kernel text that is not a plain formula in q.
+
+    The text is parsed by Python's ``ast`` only: names must be q, pi, E or a function of
+    SHAPE_FUNCTIONS, no attribute access, subscripts, lambdas or strings, and exponents must be
+    small constants or expressions without powers of constants (no 10**10**10).
+    """
+    import ast
+
+    if len(text) > MAX_SHAPE_TEXT:
+        raise KernelError(f"kernel expression is too long ({len(text)} characters, limit {MAX_SHAPE_TEXT})")
+    try:
+        tree = ast.parse(text.strip(), mode="eval")
+    except (SyntaxError, ValueError, MemoryError, RecursionError):
+        raise KernelError(f"kernel expression {text!r} is not valid syntax") from None
+    allowed_ops = (ast.Add, ast.Sub, ast.Mult, ast.Div, ast.Pow, ast.BitXor, ast.BitAnd, ast.BitOr,
+                   ast.USub, ast.UAdd, ast.Invert, ast.Lt, ast.LtE, ast.Gt, ast.GtE)
+
+    def bad(why: str):
+        return KernelError(f"kernel expression {text!r}: {why}")
+
+    def exponent_ok(node) -> bool:
+        for sub in ast.walk(node):
+            if isinstance(sub, ast.BinOp) and isinstance(sub.op, (ast.Pow, ast.BitXor)):
+                return False
+            if isinstance(sub, ast.Constant) and isinstance(sub.value, (int, float)) and abs(sub.value) > MAX_EXPONENT:
+                return False
+        return True
+
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Expression, ast.Load, ast.Tuple)) or isinstance(node, allowed_ops):
+            pass
+        elif isinstance(node, (ast.BinOp, ast.UnaryOp, ast.Compare)):
+            ops = node.ops if isinstance(node, ast.Compare) else [node.op]
+            if not all(isinstance(o, allowed_ops) for o in ops):
+                raise bad(f"operator {type(ops[0]).__name__} is not allowed")
+            if isinstance(node, ast.BinOp) and isinstance(node.op, (ast.Pow, ast.BitXor)) and not exponent_ok(node.right):
+                raise bad(f"exponents must be constants of at most {MAX_EXPONENT} in size, without powers")
+        elif isinstance(node, ast.Constant):
+            if not isinstance(node.value, (int, float)):  # bool is an int: Piecewise's True
+                raise bad("only numbers are allowed as constants")
+        elif isinstance(node, ast.Name):
+            if node.id not in SHAPE_NAMES and node.id not in SHAPE_FUNCTIONS:
+                raise KernelError(
+                    f"kernel expression {text!r} is not a function of q alone (it contains {node.id}; "
+                    f"names allowed: q, pi, E and the functions {', '.join(sorted(SHAPE_FUNCTIONS))})"
+                )
+        elif isinstance(node, ast.Call):
+            if not isinstance(node.func, ast.Name) or node.func.id not in SHAPE_FUNCTIONS or node.keywords:
+                raise bad("only calls of " + ", ".join(sorted(SHAPE_FUNCTIONS)) + " are allowed")
+        else:
+            raise bad(f"{type(node).__name__} is not allowed in a formula")
+
+
 def _parse_shape(text: str, q):
     sp = _sympy()
     from sympy.parsing.sympy_parser import (
@@ -395,6 +483,7 @@ def _parse_shape(text: str, q):
 
     if not text or not text.strip():
         raise KernelError("kernel expression is empty")
+    _check_shape_text(text)
     local = {"q": q, "Piecewise": sp.Piecewise, "pi": sp.pi, "E": sp.E}
     try:
         expr = parse_expr(
@@ -414,6 +503,63 @@ def _parse_shape(text: str, q):
     if expr.has(sp.I) or expr.has(sp.zoo) or expr.has(sp.nan) or expr.has(sp.oo):
         raise KernelError(f"kernel expression {text!r} is not real and finite")
     return expr
+
+
+def _tidy(x):
+    """nsimplify(x) where it keeps the value (to 1e-14), else x itself.
+
+    nsimplify works to an absolute tolerance, so it turns a tiny number (a shape given as
+    1e-150*(...), or the sigma of one given as 1e150*(...)) into 0.
+    """
+    sp = _sympy()
+    y = sp.nsimplify(x)
+    try:
+        fx, fy = complex(x.evalf(20)), complex(y.evalf(20))
+    except (TypeError, ValueError):
+        return x
+    if fx == 0 or (fy != 0 and abs(fy / fx - 1) < 1e-14):
+        return y
+    return x
+
+
+#: a shape whose largest value is beyond 10^(+-SHAPE_EXPONENT_LIMIT) is rescaled by a power
+#: of 10 before anything is computed from it (the normalisation makes the scale irrelevant)
+SHAPE_EXPONENT_LIMIT = 30
+
+
+def _rescaled(expr, q, R: float, text: str):
+    """The shape divided by an exact power of 10 when its size is extreme.
+
+    1e150*(2-q)**4 and 1e-150*(2-q)**4 are the same kernel once normalised, but their
+    values overflow or underflow double precision (1e400 is inf, the self term of 1e-320
+    is subnormal). The size is measured in mpmath, which has no exponent range limit.
+    """
+    sp = _sympy()
+    import mpmath
+
+    fn = sp.lambdify(q, expr, "mpmath")
+    size = mpmath.mpf(0)
+    with mpmath.workdps(20):
+        for x in mpmath.linspace(0, R, 65):
+            try:
+                v = abs(fn(x))
+            except (ZeroDivisionError, ValueError, TypeError, OverflowError):
+                continue  # judged by _check_finite
+            if mpmath.isfinite(v) and v > size:
+                size = v
+    if size == 0:
+        return expr
+    exponent = int(mpmath.floor(mpmath.log10(size)))
+    if abs(exponent) <= SHAPE_EXPONENT_LIMIT or abs(exponent) > 4000:
+        # beyond 10^4000 no factor brings the shape into range (exp(q**64) on [0, 2]), and
+        # 10**(-10**19) would not even be built: _check_finite refuses the shape
+        return expr
+    # decimal literals made exact first, so that 1e-150 * 10^150 is exactly 1
+    exact = sp.nsimplify(expr, rational=True)
+    coeff, rest = exact.as_coeff_Mul()
+    if coeff != 0 and abs(exponent - float(mpmath.log10(abs(mpmath.mpf(coeff))))) <= SHAPE_EXPONENT_LIMIT:
+        return rest  # c * g(q): the kernel of g, the very same shape as without the factor
+    return sp.piecewise_fold(exact * sp.Rational(10) ** (-exponent))  # into the branches
 
 
 def _check_finite(expr, q, R: float, text: str) -> None:
@@ -453,7 +599,7 @@ def _normalisation(expr, q, R, breakpoints):
     sp = _sympy()
     integral = None
     if _polynomial_pieces(expr, q, float(R), breakpoints) is not None:
-        integral = sp.nsimplify(sp.integrate(expr * q, (q, 0, R)))
+        integral = _tidy(sp.integrate(expr * q, (q, 0, R)))
     if integral is None or integral.has(sp.Integral) or not integral.is_number:
         import mpmath
 
@@ -482,7 +628,7 @@ def _normalisation(expr, q, R, breakpoints):
     sigma = 1 / (2 * sp.pi * integral)
     if not math.isfinite(float(sigma)) or float(sigma) <= 0:
         raise KernelError("kernel normalisation is not finite and positive")
-    return sp.nsimplify(sigma) if integral.is_Rational else sigma
+    return _tidy(sigma) if integral.is_Rational else sigma
 
 
 def _polynomial_pieces(expr, q, R: float, breakpoints) -> list[_Piece] | None:

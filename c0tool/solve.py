@@ -30,7 +30,7 @@ import numpy as np
 from .assembly import Coefficients, coefficients, lattice_sums, neighbours
 from .compaction import layer_stats
 from .kernels import Kernel
-from .lattice import SQRT3_2, interior_layers, row_reach, support_radius
+from .lattice import SQRT3_2, interior_range, row_reach, support_radius
 
 #: Reynolds number U B / nu used for p when neither p nor nu is given
 DEFAULT_REYNOLDS = 100.0
@@ -139,17 +139,19 @@ def quadratic_roots(a, b, c) -> tuple[np.ndarray, np.ndarray]:
 
     q = -(b + sign(b) sqrt(b^2 - 4ac)) / 2; the roots are q / a and c / q (both 0 where
     q = 0). A discriminant a few ulps below zero is a double root; where b^2 - 4ac < 0
-    beyond that, both roots are NaN.
+    beyond that, both roots are NaN. Coefficients at the ends of double precision may give
+    roots that overflow (inf) or underflow: they are returned as they are, without a
+    warning, and the caller decides (:func:`solve_c0_many` refuses them).
     """
     a, b, c = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (a, b, c)))
-    disc = b * b - 4 * a * c
-    double = (disc < 0) & (disc > -4 * 2.2e-16 * np.maximum(b * b, np.abs(4 * a * c)))
-    disc = np.where(double, 0.0, disc)
-    real = disc >= 0
-    sq = np.sqrt(np.where(real, disc, 0.0))
-    q = -0.5 * (b + np.copysign(sq, b))
-    zero = q == 0.0
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(all="ignore"):
+        disc = b * b - 4 * a * c
+        double = (disc < 0) & (disc > -4 * 2.2e-16 * np.maximum(b * b, np.abs(4 * a * c)))
+        disc = np.where(double, 0.0, disc)
+        real = disc >= 0
+        sq = np.sqrt(np.where(real, disc, 0.0))
+        q = -0.5 * (b + np.copysign(sq, b))
+        zero = q == 0.0
         r1 = np.where(zero, 0.0, q / a)
         r2 = np.where(zero, 0.0, c / np.where(zero, 1.0, q))
     r1 = np.where(real, r1, np.nan)
@@ -186,8 +188,9 @@ def solve_c0_many(a, b, c, scale) -> tuple[np.ndarray, np.ndarray]:
         raise SolveError("the c0 equation has non-finite coefficients")
     if (a <= 0).any():
         raise SolveError(
-            "a = 0: W' vanishes at every neighbour of the compacted arrangement that carries the "
-            "pressure reaction (no row neighbour with dx != 0 inside the support), so no c0 balances it"
+            "a = 0: W' vanishes at every neighbour of the compacted arrangement B that carries the "
+            "pressure reaction (those with dx != 0 inside the support; there may be none), so no c0 "
+            "balances it"
         )
     c = np.where(np.abs(c) <= 1e-13 * scale, 0.0, c)
     code = np.where(c > 0, 1, np.where(c < 0, 2, np.where(b > 0, 2, np.where(b < 0, 1, 0)))).astype(np.int8)
@@ -195,10 +198,17 @@ def solve_c0_many(a, b, c, scale) -> tuple[np.ndarray, np.ndarray]:
     bb, cc = sign * b, -sign * c  # root: a x^2 + b x - c; magnitude: a x^2 - b x + c
     _, hi = quadratic_roots(a, bb, cc)  # the product of the roots is <= 0: the positive one is hi
     found = code != 0
+    if (found & ~(np.isfinite(hi) & (hi > 0))).any():
+        # with a > 0 and (b, c) != 0 the branch always has a positive root: it was lost to
+        # overflow or underflow, which is no reason to say that no c0 is needed
+        raise SolveError(_RANGE_MESSAGE)
     x = np.where(found, hi, np.nan)
     xs = np.where(found, hi, 0.0)
-    resid = a * xs * xs + bb * xs + cc
-    size = np.maximum(np.maximum(np.abs(a * xs * xs), np.abs(bb * xs)), np.abs(cc))
+    with np.errstate(all="ignore"):
+        resid = a * xs * xs + bb * xs + cc
+        size = np.maximum(np.maximum(np.abs(a * xs * xs), np.abs(bb * xs)), np.abs(cc))
+    if not (np.isfinite(resid).all() and np.isfinite(size).all()):
+        raise SolveError(_RANGE_MESSAGE)
     bad = found & ~((np.abs(resid) <= 1e-12 * size) & (xs > 0))
     if bad.any():
         i = np.flatnonzero(bad)[0]
@@ -233,6 +243,12 @@ def reference_layer(interior: list[int], H: float) -> int:
     return min(interior[-1], row_reach(H) + 2)
 
 
+_RANGE_MESSAGE = (
+    "the coefficients of the c0 equation overflow or underflow double precision for these "
+    "parameters: choose units that keep --U, --d, --p/--nu, --eps and --gamma nearer 1"
+)
+
+
 def arrangements(K: Kernel, n: int, N: int, k: float, compaction_stats=None):
     """Layer n's two arrangements: (stats, t_B, neighbours in A, in B, sums in A, in B).
 
@@ -261,8 +277,13 @@ def solve_layer(P: Problem, n: int, p: float, compaction_stats=None) -> tuple[La
             )
         raise SolveError(f"--eps must be a positive finite number, got {eps0}")
     _, t_B, nA, nB, A, B = arrangements(K, n, P.layers, P.k, stats)
-    coef = coefficients(A, B, eps0=eps0, gamma=P.gamma, alpha=P.alpha, U=P.U, N=P.layers, d=P.d,
-                        p=p, k=P.k, laplacian=P.laplacian)
+    try:
+        coef = coefficients(A, B, eps0=eps0, gamma=P.gamma, alpha=P.alpha, U=P.U, N=P.layers, d=P.d,
+                            p=p, k=P.k, laplacian=P.laplacian)
+        if not all(math.isfinite(x) for x in (coef.a, coef.b, coef.c)):
+            raise OverflowError
+    except (OverflowError, ZeroDivisionError, ValueError):  # ValueError: fsum of inf - inf
+        raise SolveError(_RANGE_MESSAGE) from None
     branch, c0 = solve_c0(coef)
     res = LayerResult(layer=n, t_B=float(t_B), eps0=eps0, a=coef.a, b=coef.b, c=coef.c, branch=branch, c0=c0)
     return res, coef, (nA, nB, t_B)
@@ -275,7 +296,7 @@ def layers_to_solve(K: Kernel, k: float, N: int, layer: int | None = None) -> tu
             raise SolveError(f"--layer must satisfy 0 <= n <= N = {N}, got {layer}")
         return [layer], "the layer asked for"
     H = support_radius(K.R, k)
-    interior = interior_layers(N, H)
+    interior = interior_range(N, H)  # a range: N may be huge
     if not interior:
         raise SolveError(
             f"no interior layer: N = {N} rows is narrower than the support "
@@ -291,7 +312,7 @@ def layers_to_solve(K: Kernel, k: float, N: int, layer: int | None = None) -> tu
             f"k != 1 needs a search of every interior layer; N = {N} has {len(interior)} "
             f"(limit {MAX_LAYER_SEARCH}): choose one with --layer n"
         )
-    return interior, "k != 1: the largest c0 over the interior layers (each with its own B)"
+    return list(interior), "k != 1: the largest c0 over the interior layers (each with its own B)"
 
 
 def solve(P: Problem, with_equation: bool = True) -> Solution:
@@ -310,7 +331,12 @@ def solve(P: Problem, with_equation: bool = True) -> Solution:
         raise SolveError(f"--eps must be a positive finite number, got {P.eps0}")
     if not isinstance(P.layers, int) or P.layers < 1:
         raise SolveError(f"--layers must be an integer >= 1, got {P.layers}")
-    p, nu, p_source = driving_force(P.U, P.layers, P.d, P.p, P.nu)
+    try:
+        p, nu, p_source = driving_force(P.U, P.layers, P.d, P.p, P.nu)
+    except (ZeroDivisionError, OverflowError):
+        raise SolveError(_RANGE_MESSAGE) from None
+    if not (math.isfinite(p) and math.isfinite(nu) and p > 0 and nu > 0):
+        raise SolveError(f"p = {p:.3g}, nu = {nu:.3g} from (9) are out of range: {_RANGE_MESSAGE.split(': ')[-1]}")
     notes = [
         "B carries the pressure field of (27): the external gradient plus c0^2 e(eps0) per d in x; "
         "for R > 1 this linear reaction field is this tool's generalisation of the paper's R = 1 construction.",
@@ -341,7 +367,7 @@ def solve(P: Problem, with_equation: bool = True) -> Solution:
     c0 = res.c0
     h = P.k * P.d
     equation = _equation_text(P, nA, nB, t_B, coef) if with_equation else ""
-    return Solution(
+    sol = Solution(
         kernel=K.name, R=K.R, k=P.k, eps0=res.eps0, eps0_source=eps_source, alpha=P.alpha, U=P.U,
         layers=P.layers, d=P.d, p=p, nu=nu, p_source=p_source, laplacian=P.laplacian, gamma=P.gamma,
         a=coef.a, b=coef.b, c=coef.c, branch=res.branch, c0=c0,
@@ -353,6 +379,10 @@ def solve(P: Problem, with_equation: bool = True) -> Solution:
                    if res.branch == "magnitude" else "no imbalance: c = b = 0"),
         equation=equation, notes=notes, per_layer=results,
     )
+    numbers = [v for v in vars(sol).values() if isinstance(v, float)]
+    if not all(math.isfinite(v) for v in numbers) or (sol.c0 is not None and not sol.c0 > 0):
+        raise SolveError(_RANGE_MESSAGE)  # never print inf, nan or a c0 <= 0
+    return sol
 
 
 def _equation_text(P: Problem, nA, nB, t_B, coef: Coefficients) -> str:
@@ -522,7 +552,7 @@ def kappa_closed_form(P: Problem) -> Table2Row:
     """
     K = P.kernel
     H = support_radius(K.R, P.k)
-    interior = interior_layers(P.layers, H)
+    interior = interior_range(P.layers, H)
     if not interior:
         raise SolveError(f"no interior layer for N = {P.layers}")
     n = reference_layer(interior, H) if P.layer is None else P.layer
@@ -538,10 +568,17 @@ def kappa_closed_form(P: Problem) -> Table2Row:
     branch = "root" if c1 > 0 else "magnitude"
     sign = "-" if branch == "root" else "+"
     text = f"kappa = {sign}{A1:.5g} alpha + sqrt({A1 * A1:.5g} alpha^2 + {A2:.5g} Pi)"
-    p, _, _ = driving_force(P.U, P.layers, P.d, P.p, P.nu)
-    Pi = p * P.d / P.U**2
-    s = -1.0 if branch == "root" else 1.0
-    kappa = s * A1 * P.alpha + math.sqrt(A1 * A1 * P.alpha**2 + A2 * Pi)
+    try:
+        p, _, _ = driving_force(P.U, P.layers, P.d, P.p, P.nu)
+        Pi = p * P.d / P.U**2
+        t = (-1.0 if branch == "root" else 1.0) * A1 * P.alpha
+        sq = math.sqrt(t * t + A2 * Pi)
+        # t + sq without cancellation when t < 0 (small p d / U^2)
+        kappa = t + sq if t >= 0 else A2 * Pi / (sq - t)
+    except (OverflowError, ZeroDivisionError):
+        raise SolveError(_RANGE_MESSAGE) from None
+    if not all(math.isfinite(x) for x in (A1, A2, Pi, kappa)) or not kappa > 0:
+        raise SolveError(_RANGE_MESSAGE)
     return Table2Row(kernel=K.name, available=True, eps0=eps0, eps0_source="eps_rho(T/2), computed",
                      branch=branch, A1=A1, A2=A2, closed_form=text, kappa=kappa,
                      c0_over_10U=kappa / 10, note=f"Pi = p d/U^2 = {Pi:.6g}, alpha = {P.alpha:g}, N = {P.layers}, k = {P.k:g}")
