@@ -457,6 +457,7 @@ def _output_path(out: str, option: str, suffixes: tuple[str, ...]):
 
 
 PLOT_KINDS = ("eps", "pressure", "kappa-eps0", "kappa-alpha")
+REPORT_MAX_LAYERS = 200
 
 
 @app.command("plot")
@@ -694,8 +695,10 @@ def report_cmd(
     as_json = _wants_json(ctx, as_json)
     if fmt not in (None, "md", "html"):
         raise InputError(f"--format must be md or html, got {fmt!r}")
-    if layers < 6:
-        raise InputError(f"--layers must be >= 6 for the report (interior layers of every kernel), got {layers}")
+    if not 6 <= layers <= REPORT_MAX_LAYERS:
+        # the report checks the paper's claims on every interior layer: keep it a report, not a survey
+        raise InputError(f"--layers must be between 6 (interior layers of every kernel) and {REPORT_MAX_LAYERS} "
+                         f"for the report, got {layers}")
     target = Path(out)
     if target.exists() and not target.is_dir():
         raise InputError(f"-o {out}: exists and is not a folder")

@@ -28,7 +28,7 @@ import numpy as np
 
 from .assembly import LAPLACIAN_FACTOR, neighbours
 from .kernels import Kernel
-from .lattice import SQRT3_2, interior_layers, support_radius
+from .lattice import SQRT3_2, interior_range, support_radius
 
 
 @dataclass(frozen=True)
@@ -53,11 +53,11 @@ def consistency(kernel: Kernel, k: float = 1.0, tau: float | Fraction = Fraction
     """The ratios of :mod:`c0tool.consistency` for a particle of layer n (default: the
     first interior layer at least R rows from both walls) at time tau = t/T."""
     H = support_radius(kernel.R, k)
-    interior = interior_layers(N, H)
+    interior = interior_range(N, H)
     if not interior:
         raise ValueError(f"no interior layer for N = {N} with support R h = {H:g} d; increase --layers")
     if n is None:
-        n = interior[len(interior) // 2]
+        n = interior.start + (interior.stop - interior.start) // 2
     nb = neighbours(kernel, n, N, k, tau)
     V = SQRT3_2
     dx = np.array([b.dx for b in nb])

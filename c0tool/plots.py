@@ -46,8 +46,18 @@ def default_layers(kernel: Kernel, N: int, k: float = 1.0) -> list[int]:
     return [0] if last <= 0 else [0, last]
 
 
+#: fewest samples per cycle of the fastest row for a curve that is not aliased
+PLOT_MIN_PER_CYCLE = 16
+
+
 def _period_curve(c: Compaction) -> tuple[np.ndarray, np.ndarray]:
     M = min(max(PLOT_MIN_SAMPLES, c.samples_needed()), PLOT_MAX_SAMPLES)
+    if M < PLOT_MIN_PER_CYCLE * c.max_freq:
+        # fewer samples would draw an aliased curve that is not eps_rho at all
+        raise ValueError(
+            f"layer n = {c.n} of N = {c.N} has a row that passes {c.max_freq} times per period: too fast to "
+            f"draw over one period; choose a layer nearer the centre line (--layer) or fewer --layers"
+        )
     tau = np.arange(M + 1) / M
     return tau, c.eps(tau)
 
@@ -164,7 +174,7 @@ def kappa_alpha_figure(kernels: list[Kernel], N: int = 20, eps0: Optional[float]
     10 U rule (4). One vectorised sweep per kernel."""
     from .compaction import layer_stats
     from .solve import reference_layer, sweep_kappa
-    from .lattice import interior_layers
+    from .lattice import interior_range
 
     alpha_grid = np.linspace(0.0, 0.25, 26) if alpha_grid is None else np.asarray(alpha_grid, dtype=float)
     Pi = _default_Pi(N)
@@ -173,7 +183,10 @@ def kappa_alpha_figure(kernels: list[Kernel], N: int = 20, eps0: Optional[float]
         e = eps0
         if e is None:
             H = support_radius(K.R, 1.0)
-            e = layer_stats(K, reference_layer(interior_layers(N, H), H), N, 1.0).eps_max
+            interior = interior_range(N, H)
+            if not interior:
+                raise ValueError(f"--layers {N}: no interior layer for {K.name}; increase --layers")
+            e = layer_stats(K, reference_layer(interior, H), N, 1.0).eps_max
         return sweep_kappa(K, [e], alpha_grid, [Pi], [N]).kappa[0, :, 0, 0]
 
     which = "eps0 = eps_rho(T/2) of each kernel" if eps0 is None else f"eps0 = {eps0:g}"

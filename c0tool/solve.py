@@ -307,9 +307,10 @@ def layers_to_solve(K: Kernel, k: float, N: int, layer: int | None = None) -> tu
         # the reference layer checks the claim that the maximum is at T/2
         return ([reference_layer(interior, H)],
                 "k = 1: every interior layer gives the same c0 (B at t = T/2); computed on this layer")
-    if len(interior) > MAX_LAYER_SEARCH:
+    count = interior.stop - interior.start  # len() of a range overflows past 2^63
+    if count > MAX_LAYER_SEARCH:
         raise SolveError(
-            f"k != 1 needs a search of every interior layer; N = {N} has {len(interior)} "
+            f"k != 1 needs a search of every interior layer; N = {N} has {count} "
             f"(limit {MAX_LAYER_SEARCH}): choose one with --layer n"
         )
     return list(interior), "k != 1: the largest c0 over the interior layers (each with its own B)"

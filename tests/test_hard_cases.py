@@ -561,3 +561,18 @@ def test_N_million_large_feasible_layer_slow():
     N = 10**6
     sol = cli_json("solve", "--kernel", "morris", "--layers", str(N), "--layer", "10000", "--eps", "0.001")
     check_solution(sol, MORRIS, k=1, n=10000, N=N, eps0=0.001)
+
+
+def test_k_not_1_with_an_astronomical_N_is_refused_with_the_layer_hint(run_cli):
+    # found by the slow fuzz run in CI: len() of the range of interior layers overflowed
+    code, out, err = run_cli("solve", "--kernel", "monaghan", "--json", "--layers", "99999999999999999999999",
+                             "--k", "1.5")
+    assert code == 2 and out == "" and "--layer" in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_layer_too_fast_to_draw_is_refused_not_aliased(run_cli, tmp_path):
+    code, out, err = run_cli("plot", "--kernel", "morris", "--layers", "5000", "-o", str(tmp_path / "x.png"))
+    assert code == 2 and "too fast to draw" in err and not (tmp_path / "x.png").exists()
+    code, out, err = run_cli("plot", "--kernel", "morris", "--layers", "5000", "--layer", "0",
+                             "-o", str(tmp_path / "y.png"))
+    assert code == 0, err
