@@ -230,7 +230,9 @@ def symbolic_imbalance(nbrs_A: list[Neighbour], nbrs_B: list[Neighbour], *, k=1,
     e = eps0 if e is None else e
     Wp = sp.Function("W'")
     L = LAPLACIAN_FACTOR[laplacian]
-    kk = sp.nsimplify(k)
+    # k as the rational its decimal digits say (1.2 -> 6/5); plain nsimplify may 'recognise'
+    # a k such as 1.365563994232883 as a product of radicals, and factoring those took 45 s
+    kk = sp.nsimplify(k, rational=True)
 
     def sums(nbrs):
         S2 = SV = SAV = sp.Integer(0)

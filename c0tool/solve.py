@@ -193,6 +193,11 @@ def solve_c0_many(a, b, c, scale) -> tuple[np.ndarray, np.ndarray]:
             "balances it"
         )
     c = np.where(np.abs(c) <= 1e-13 * scale, 0.0, c)
+    tiny = np.finfo(float).tiny
+    if ((a < tiny) | ((b != 0) & (np.abs(b) < tiny)) | ((c != 0) & (np.abs(c) < tiny))).any():
+        # subnormal coefficients keep only a few significant bits: no c0 computed from them
+        # could be trusted (found by fuzzing: --eps 1e-320 --alpha 2.2e-308)
+        raise SolveError(_RANGE_MESSAGE)
     code = np.where(c > 0, 1, np.where(c < 0, 2, np.where(b > 0, 2, np.where(b < 0, 1, 0)))).astype(np.int8)
     sign = np.where(code == 2, -1.0, 1.0)
     bb, cc = sign * b, -sign * c  # root: a x^2 + b x - c; magnitude: a x^2 - b x + c

@@ -576,3 +576,28 @@ def test_a_layer_too_fast_to_draw_is_refused_not_aliased(run_cli, tmp_path):
     code, out, err = run_cli("plot", "--kernel", "morris", "--layers", "5000", "--layer", "0",
                              "-o", str(tmp_path / "y.png"))
     assert code == 0, err
+
+
+@pytest.mark.parametrize("args", [
+    ["--eps", "1e-320", "--alpha", "2.2250738585072014e-308"],  # found by the slow fuzz run in CI
+    ["--eps", "1e-310"],
+    ["--alpha", "1e-315"],
+])
+def test_subnormal_coefficients_are_refused_not_trusted(run_cli, args):
+    code, out, err = run_cli("solve", "--kernel", "monaghan", "--json", *args)
+    assert code == 2 and "double precision" in err and len(err.strip().splitlines()) == 1
+
+
+def test_an_awkward_k_is_taken_as_its_decimal_rational_in_the_exact_equation():
+    # found by the slow fuzz run: nsimplify turned k = 1.365563994232883 into a product of
+    # radicals (2**(647/730)*...), and factoring those took 45 s; now k is 1365563994232883/10^15
+    from fractions import Fraction
+
+    from c0tool.assembly import neighbours, symbolic_imbalance
+    from c0tool.kernels import get_kernel
+
+    K, k = get_kernel("wendland-c2"), 1.365563994232883
+    nA = neighbours(K, 5, 20, k, Fraction(0))
+    nB = neighbours(K, 5, 20, k, Fraction(1, 2))  # h = k d enters through the artificial viscosity
+    expr, _, _ = symbolic_imbalance(nA, nB, k=k, laplacian="seed")
+    assert "alpha" in str(expr) and "**(" not in str(expr)
