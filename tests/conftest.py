@@ -7,6 +7,13 @@ import sys
 import tempfile
 
 import pytest
+from hypothesis import settings
+
+# CI runs the property and fuzz tests derandomized, so that a red run can be reproduced
+# exactly; elsewhere they draw new examples each run (explore with --hypothesis-seed=N)
+settings.register_profile("ci", derandomize=True, print_blob=True)
+if os.environ.get("C0TOOL_HYPOTHESIS") == "ci":
+    settings.load_profile("ci")
 
 
 _SAVED_ENV: dict = {}
