@@ -200,25 +200,34 @@ def solve_c0_many(a, b, c, scale) -> tuple[np.ndarray, np.ndarray]:
         raise SolveError(_RANGE_MESSAGE)
     code = np.where(c > 0, 1, np.where(c < 0, 2, np.where(b > 0, 2, np.where(b < 0, 1, 0)))).astype(np.int8)
     sign = np.where(code == 2, -1.0, 1.0)
-    bb, cc = sign * b, -sign * c  # root: a x^2 + b x - c; magnitude: a x^2 - b x + c
-    _, hi = quadratic_roots(a, bb, cc)  # the product of the roots is <= 0: the positive one is hi
+    bb, cc = sign * b, -sign * c  # root: a x^2 + b x - c; magnitude: a x^2 - b x + c (cc <= 0)
+    # Solve in the root's natural unit s (x = s y): with s = sqrt(|cc|/a) the equation is
+    # y^2 + B y - 1 = 0, B = bb / sqrt(a |cc|); for cc = 0, s = |bb|/a and y^2 + sign(bb) y = 0.
+    # Then no product of the raw coefficients is formed, which at the ends of double precision
+    # (found by fuzzing: --U 1e-121 --d 1.8e10) under- or overflows and costs digits.
     found = code != 0
-    if (found & ~(np.isfinite(hi) & (hi > 0))).any():
+    with np.errstate(all="ignore"):
+        nz = cc != 0
+        sa, sc = np.sqrt(a), np.sqrt(np.abs(cc))
+        unit = np.where(nz, sc / sa, np.abs(bb) / a)
+        B = np.where(nz, bb / sa / np.where(nz, sc, 1.0), np.sign(bb))
+        C = np.where(nz, -1.0, 0.0)
+        _, y = quadratic_roots(1.0, B, C)  # the product of the roots is <= 0: the positive one is hi
+        hi = unit * y
+    if (found & ~(np.isfinite(hi) & (hi > 0) & np.isfinite(B))).any():
         # with a > 0 and (b, c) != 0 the branch always has a positive root: it was lost to
         # overflow or underflow, which is no reason to say that no c0 is needed
         raise SolveError(_RANGE_MESSAGE)
     x = np.where(found, hi, np.nan)
-    xs = np.where(found, hi, 0.0)
-    with np.errstate(all="ignore"):
-        resid = a * xs * xs + bb * xs + cc
-        size = np.maximum(np.maximum(np.abs(a * xs * xs), np.abs(bb * xs)), np.abs(cc))
-    if not (np.isfinite(resid).all() and np.isfinite(size).all()):
-        raise SolveError(_RANGE_MESSAGE)
-    bad = found & ~((np.abs(resid) <= 1e-12 * size) & (xs > 0))
+    ys = np.where(found, y, 0.0)
+    Bs = np.where(found, B, 0.0)
+    resid = ys * ys + Bs * ys + C
+    size = np.maximum(np.maximum(ys * ys, np.abs(Bs * ys)), np.abs(C))
+    bad = found & ~(np.abs(resid) <= 1e-12 * size)
     if bad.any():
         i = np.flatnonzero(bad)[0]
         raise RuntimeError(f"c0 = {x.flat[i]!r} does not satisfy its equation: "
-                           f"residual {resid.flat[i]:.3e} of {size.flat[i]:.3e}")
+                           f"residual {resid.flat[i]:.3e} of {size.flat[i]:.3e} (in the root's own unit)")
     return code, x
 
 

@@ -601,3 +601,20 @@ def test_an_awkward_k_is_taken_as_its_decimal_rational_in_the_exact_equation():
     nB = neighbours(K, 5, 20, k, Fraction(1, 2))  # h = k d enters through the artificial viscosity
     expr, _, _ = symbolic_imbalance(nA, nB, k=k, laplacian="seed")
     assert "alpha" in str(expr) and "**(" not in str(expr)
+
+
+def test_a_root_near_the_end_of_double_precision_is_exact():
+    # found by the slow fuzz run in CI: a ~ 4e-34, b ~ 3e-157, c ~ -9e-280; the raw products
+    # in b^2 - 4ac lost digits and the residual check called it an internal error
+    import mpmath
+
+    from c0tool.kernels import get_kernel
+    from c0tool.solve import Problem, solve
+
+    s = solve(Problem(get_kernel("monaghan"), gamma=0.125, U=1.2565784628322583e-121, d=18002584076.0),
+              with_equation=False)
+    mpmath.mp.dps = 50
+    a, b, c = map(mpmath.mpf, (s.a, s.b, s.c))
+    assert s.branch == "magnitude" and c < 0
+    exact = (b + mpmath.sqrt(b * b - 4 * a * c)) / (2 * a)  # positive root of a x^2 - b x + c
+    assert abs(s.c0 - exact) / exact < 1e-15
