@@ -704,16 +704,10 @@ def report_cmd(
     if target.exists() and not target.is_dir():
         raise InputError(f"-o {out}: exists and is not a folder")
     verify_path = None
-    if verify_results is not None:
+    if verify_results is not None:  # a corrupt file is refused by write_report, before any work
         verify_path = Path(verify_results)
         if not verify_path.is_file():
             raise InputError(f"--verify-results {verify_results}: no such file")
-        try:
-            from .report import verify_section
-
-            verify_section(verify_path)
-        except ValueError as exc:
-            raise InputError(f"--verify-results: {exc}") from None
     try:
         with _Steps(_interactive(ctx, as_json), REPORT_STEPS, "report") as bar:
             files = write_report(target, formats=(fmt,) if fmt else ("md", "html"), layers=layers, step=bar.step,

@@ -258,14 +258,19 @@ def write_report(out_dir: Path, formats: tuple[str, ...] = ("md", "html"), layer
     import jinja2
 
     out_dir = Path(out_dir)
+    # read first: a corrupt results file fails before any folder is made or number computed
+    verify_path = Path(verify_results) if verify_results is not None else out_dir / "verify" / "verify.json"
+    try:
+        verify = verify_section(verify_path)
+    except ValueError as exc:
+        raise ValueError(f"--verify-results: {exc}") from None
     out_dir.mkdir(parents=True, exist_ok=True)
     if not os.access(out_dir, os.W_OK):
         raise PermissionError(f"cannot write to {out_dir}")
     if step:
         step("tables, claims and equations")
     data = report_data(layers=layers, alpha=alpha)
-    verify_path = Path(verify_results) if verify_results is not None else out_dir / "verify" / "verify.json"
-    data["verify"] = verify_section(verify_path)
+    data["verify"] = verify
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(_templates_dir())), autoescape=False,
                              undefined=jinja2.StrictUndefined, keep_trailing_newline=True)
     staging = Path(tempfile.mkdtemp(prefix=".c0tool-report-", dir=out_dir))
