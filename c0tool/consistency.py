@@ -67,11 +67,10 @@ def consistency(kernel: Kernel, k: float = 1.0, tau: float | Fraction = Fraction
     m0 = V * (float(kernel.W(0.0, k)) + math.fsum(kernel.W(r, k)))
     gx = -V * math.fsum(dx * dx * dW_r)
     gy = -V * math.fsum(dy * dy * dW_r)
-    # f = y^2 at the origin: f_i - f_j = -dy^2, so the Laplacian sum is -V sum dy^2 W'/r = G_y
-    lap_y = -V * math.fsum(dy * dy * dW_r)
-    lap_x = -V * math.fsum(dx * dx * dW_r)
+    # f = y^2 at the origin: f_i - f_j = -dy^2, so the sum of (14) is -V sum dy^2 W'/r, the
+    # same sum as G_y (and for f = x^2 as G_x); the exact Laplacian is 2
     return Consistency(
         kernel=kernel.name, k=k, tau=float(tau), layer=n, neighbours=len(nb), zeroth=m0, grad_x=gx, grad_y=gy,
-        lap_y_seed=LAPLACIAN_FACTOR["seed"] * lap_y / 2.0, lap_y_morris=LAPLACIAN_FACTOR["morris"] * lap_y / 2.0,
-        lap_x_morris=LAPLACIAN_FACTOR["morris"] * lap_x / 2.0,
+        lap_y_seed=LAPLACIAN_FACTOR["seed"] * gy / 2.0, lap_y_morris=LAPLACIAN_FACTOR["morris"] * gy / 2.0,
+        lap_x_morris=LAPLACIAN_FACTOR["morris"] * gx / 2.0,
     )

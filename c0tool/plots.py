@@ -16,7 +16,7 @@ from typing import Callable, Iterable, Optional
 
 import numpy as np
 
-from .compaction import Compaction
+from .compaction import Compaction, layer_stats
 from .kernels import Kernel, get_kernel
 from .lattice import support_radius
 from .solve import DEFAULT_REYNOLDS
@@ -118,7 +118,7 @@ def pressure_figure(kernel: Kernel, ns: Optional[list[int]] = None, N: int = 20,
     ns = ns or default_layers(kernel, N, k)
     _eps_panel(ax, kernel, ns, N, k, pressure=True)
     ax.set_xlabel("t / T")
-    fracs = ", ".join(f"n = {n}: {Compaction(kernel, n, N, k).stats().positive_fraction:.3f}" for n in ns)
+    fracs = ", ".join(f"n = {n}: {layer_stats(kernel, n, N, k).positive_fraction:.3f}" for n in ns)
     ax.set_title(f"{kernel.name}: P_i/(rho0 c0^2) by (13); fraction of T with P_i > 0: {fracs}", fontsize=9)
     fig.tight_layout()
     return fig
@@ -172,21 +172,16 @@ def kappa_alpha_figure(kernels: list[Kernel], N: int = 20, eps0: Optional[float]
     """kappa = c0/U from (34) against the artificial viscosity alpha (31), at eps0 (default:
     each kernel's maximal eps_rho over T, = eps_rho(T/2) at k = 1 as in Table 2), with the
     10 U rule (4). One vectorised sweep per kernel."""
-    from .compaction import layer_stats
-    from .solve import reference_layer, sweep_kappa
-    from .lattice import interior_range
+    from .solve import layers_to_solve, sweep_kappa
 
     alpha_grid = np.linspace(0.0, 0.25, 26) if alpha_grid is None else np.asarray(alpha_grid, dtype=float)
     Pi = _default_Pi(N)
 
     def kappa_of(K):
         e = eps0
-        if e is None:
-            H = support_radius(K.R, 1.0)
-            interior = interior_range(N, H)
-            if not interior:
-                raise ValueError(f"--layers {N}: no interior layer for {K.name}; increase --layers")
-            e = layer_stats(K, reference_layer(interior, H), N, 1.0).eps_max
+        if e is None:  # the default of solve: the reference layer's maximal compaction
+            (n,), _ = layers_to_solve(K, 1.0, N)
+            e = layer_stats(K, n, N, 1.0).eps_max
         return sweep_kappa(K, [e], alpha_grid, [Pi], [N]).kappa[0, :, 0, 0]
 
     which = "eps0 = eps_rho(T/2) of each kernel" if eps0 is None else f"eps0 = {eps0:g}"
