@@ -139,7 +139,7 @@ def _r1_equation(laplacian: str) -> tuple[str, str]:
     return equation_text(expr, sym["W'"])
 
 
-#: the report's figures: file name -> (caption, function of (data, layers) -> Figure)
+#: the report's figures: file name -> caption (each is drawn by _figures from c0tool.plots)
 FIGURES = {
     "eps_period.png": "eps_rho(t, n) over one period for n = 0 and n = N - R (the paper's Figure 4)",
     "pressure.png": "pressure pulsation P_i / (rho0 c0^2) by the cut-off EOS (13), Monaghan and Morris",
