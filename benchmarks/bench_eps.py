@@ -10,8 +10,8 @@ from __future__ import annotations
 import argparse
 import json
 
-from c0tool.bench import eps_throughput
-from c0tool.kernels import get_kernel
+from c0tool.study.bench import eps_throughput
+from c0tool.core.kernels import get_kernel
 
 
 def main() -> None:

@@ -16,8 +16,8 @@ import argparse
 import json
 import time
 
-from c0tool import bench
-from c0tool.kernels import get_kernel
+from c0tool.study import bench
+from c0tool.core.kernels import get_kernel
 
 
 def main() -> None:
@@ -31,8 +31,8 @@ def main() -> None:
     K = get_kernel(args.kernel)
     sw = bench.sweep_throughput(K)
     # one sweep end to end in this process, sums (from the cache) and roots together
-    from c0tool.compaction import layer_stats
-    from c0tool.solve import sweep_kappa
+    from c0tool.core.compaction import layer_stats
+    from c0tool.core.solve import sweep_kappa
 
     layer_stats.cache_clear()
     t0 = time.perf_counter()

@@ -28,7 +28,7 @@ from pathlib import Path
 
 from c0tool.engine.pysph_run import physics, run, shared_build
 from c0tool.engine.spec import RunParams
-from c0tool.fileio import atomic_write_text
+from c0tool.core.fileio import atomic_write_text
 
 BASE = RunParams(kernel="monaghan", c0=0.0816, N=16, re=10.0, alpha=0.1, k=1.0)
 

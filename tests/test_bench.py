@@ -10,9 +10,9 @@ import mpmath
 import numpy as np
 import pytest
 
-from c0tool.bench import _Reference
-from c0tool.compaction import Compaction
-from c0tool.kernels import get_kernel
+from c0tool.study.bench import _Reference
+from c0tool.core.compaction import Compaction
+from c0tool.core.kernels import get_kernel
 
 
 @pytest.mark.parametrize("name, k, n", [("monaghan", 1.0, 4), ("wendland-c2", 1.2, 4)])

@@ -113,7 +113,7 @@ class DevTools:
 
 @pytest.fixture(scope="module")
 def html_report(tmp_path_factory):
-    from c0tool.report import write_report
+    from c0tool.report.build import write_report
 
     folder = tmp_path_factory.mktemp("report")
     write_report(folder, formats=("html",))
@@ -162,7 +162,7 @@ def test_report_renders_in_chromium_without_errors(html_report, tmp_path):
     assert all(complete and width > 0 for _, width, complete in images), images
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 50_000
     # the equation image is scaled to the text: one em of its font is one em of the page's
-    from c0tool.report import MATH_DPI, MATH_FONTSIZE
+    from c0tool.report.build import MATH_DPI, MATH_FONTSIZE
 
     shown, natural, font_px = json.loads(eq)
     image_em_px = shown / (natural / (MATH_FONTSIZE * MATH_DPI / 72))

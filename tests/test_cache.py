@@ -1,4 +1,4 @@
-"""The on-disk cache (c0tool.cache): a hit gives what a cold build gives, to the bit; a
+"""The on-disk cache (c0tool.core.cache): a hit gives what a cold build gives, to the bit; a
 stale, corrupt or misplaced entry is rebuilt, never trusted; an unusable cache folder
 is silently ignored; a warm `solve --json` needs neither sympy nor scipy."""
 
@@ -14,10 +14,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from c0tool import cache
-from c0tool.compaction import layer_stats
-from c0tool.kernels import Kernel, builtin_spec, KernelSpec
-from c0tool.solve import Problem, solve
+from c0tool.core import cache
+from c0tool.core.compaction import layer_stats
+from c0tool.core.kernels import Kernel, builtin_spec, KernelSpec
+from c0tool.core.solve import Problem, solve
 
 BUILTINS = ["monaghan", "morris", "wendland-c2", "wendland-c4"]
 ROOT = Path(__file__).resolve().parents[1]
@@ -196,7 +196,7 @@ def test_warm_solve_json_imports_no_sympy_or_scipy(cache_dir):
 def test_library_identity_does_not_depend_on_whether_it_is_imported():
     """A key made before a cold build (sympy not yet imported) must equal the one made
     after it (sympy imported), or a cache entry would never be found again."""
-    code = ("from c0tool import cache; a = cache.library_version('sympy'); cache.library_version.cache_clear(); "
+    code = ("from c0tool.core import cache; a = cache.library_version('sympy'); cache.library_version.cache_clear(); "
             "import sympy; b = cache.library_version('sympy'); print(a == b, a != 'absent')")
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=60)
@@ -227,8 +227,8 @@ def test_editing_any_core_module_changes_the_code_hash(tmp_path):
     core = cache.core_sources(pkg)
     names = {p.relative_to(pkg).as_posix() for p in core}
     # the modules that compute cached values are all found without a hand-written list
-    assert {"kernels.py", "lattice.py", "compaction.py", "assembly.py", "solve.py", "cache.py"} <= names
-    assert not names & {"cli.py", "report.py", "plots.py", "bench.py"}
+    assert {f"core/{m}.py" for m in ("kernels", "lattice", "compaction", "assembly", "solve", "cache")} <= names
+    assert not names & {"cli/__init__.py", "report/build.py", "report/plots.py", "study/bench.py"}
     before = cache.source_hash(pkg)
     for path in core:
         original = path.read_bytes()
@@ -237,12 +237,12 @@ def test_editing_any_core_module_changes_the_code_hash(tmp_path):
         path.write_bytes(original)
     assert cache.source_hash(pkg) == before
     # a module split off the core (a new file, a new subpackage) is hashed as well
-    (pkg / "newcore").mkdir()
-    (pkg / "newcore" / "part.py").write_text("X = 1\n")
+    (pkg / "core" / "newcore").mkdir()
+    (pkg / "core" / "newcore" / "part.py").write_text("X = 1\n")
     assert cache.source_hash(pkg) != before
     # the application layer is not: editing the command line keeps the user's cache
-    (pkg / "newcore" / "part.py").unlink()
-    (pkg / "cli.py").write_bytes((pkg / "cli.py").read_bytes() + b"\n# ui only\n")
+    (pkg / "core" / "newcore" / "part.py").unlink()
+    (pkg / "cli" / "__init__.py").write_bytes((pkg / "cli" / "__init__.py").read_bytes() + b"\n# ui only\n")
     assert cache.source_hash(pkg) == before
 
 
@@ -254,7 +254,7 @@ def test_an_entry_made_by_other_code_is_not_used(cache_dir, monkeypatch):
 
 
 def test_store_writes_atomically_through_fileio(cache_dir, monkeypatch):
-    from c0tool import fileio
+    from c0tool.core import fileio
 
     calls = []
     real = fileio.atomic_write_bytes

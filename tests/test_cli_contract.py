@@ -10,8 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from c0tool import cli, render, solve as solve_mod
-from c0tool.calibration import engine_verdict
+from c0tool import cli
+from c0tool.core import solve as solve_mod
+from c0tool.report import render
+from c0tool.study.calibration import engine_verdict
 
 
 def _one_error_line(code, out, err, exit_code=2):
@@ -43,9 +45,9 @@ def test_any_other_exception_is_exit_1_one_line(run_cli, monkeypatch):
 
 
 def test_core_refusals_are_input_errors():
-    from c0tool.errors import InputError
-    from c0tool.kernels import KernelError
-    from c0tool.solve import SolveError
+    from c0tool.core.errors import InputError
+    from c0tool.core.kernels import KernelError
+    from c0tool.core.solve import SolveError
 
     assert issubclass(KernelError, InputError) and issubclass(SolveError, InputError)
     assert issubclass(InputError, ValueError)  # library callers who catch ValueError keep working
@@ -131,7 +133,7 @@ def test_a_tolerance_below_the_lattice_own_compaction_is_warned(run_cli):
 
 
 def test_human_solve_output_starts_with_the_summary(run_cli, tmp_path, monkeypatch):
-    import c0tool.calibration as calibration
+    import c0tool.study.calibration as calibration
 
     monkeypatch.setattr(calibration, "TUNE_DIR", tmp_path)  # no committed calibration
     code, out, err = run_cli("solve", "--kernel", "morris", "--eps", "0.01")
@@ -173,7 +175,7 @@ def test_report_under_a_file_says_it_is_a_file(run_cli, tmp_path):
 
 
 def test_a_failed_report_write_leaves_no_folder_behind(run_cli, tmp_path, monkeypatch):
-    import c0tool.report as report
+    import c0tool.report.build as report
 
     def failing(out_dir, *args, **kw):  # the writer has made its folders, then a write fails
         assert Path(out_dir).is_dir()
@@ -335,7 +337,7 @@ def test_engine_verdict_reads_the_tune_results_files(tmp_path):
 
 
 def test_solve_shows_the_engine_verdict_when_there_is_one(run_cli, tmp_path, monkeypatch):
-    import c0tool.calibration as calibration
+    import c0tool.study.calibration as calibration
 
     _committed_study(tmp_path, N=16, re=10.0)
     monkeypatch.setattr(calibration, "TUNE_DIR", tmp_path)

@@ -7,9 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from c0tool.compaction import Compaction, RowSum
-from c0tool.kernels import get_kernel
-from c0tool.lattice import interior_layers, layer_rows, row_periods, support_radius
+from c0tool.core.compaction import Compaction, RowSum
+from c0tool.core.kernels import get_kernel
+from c0tool.core.lattice import interior_layers, layer_rows, row_periods, support_radius
 
 # docs/method.md sec. 3, Table 1 (k = 1, interior layer): eps(0), eps(T/2), mean over T
 TABLE_1 = {

@@ -5,10 +5,10 @@ import json
 import pytest
 import sympy as sp
 
-from c0tool.compaction import Compaction
-from c0tool.exact import exact_compaction
-from c0tool.kernels import get_kernel
-from c0tool.solve import Problem, SolveError, kappa_closed_form, solve, sweep_kappa, table2_row
+from c0tool.core.compaction import Compaction
+from c0tool.core.exact import exact_compaction
+from c0tool.core.kernels import get_kernel
+from c0tool.core.solve import Problem, SolveError, kappa_closed_form, solve, sweep_kappa, table2_row
 
 PAPER_ROW = (-0.000740, 0.059568, 0.029873)  # Table 1 as printed
 

@@ -6,8 +6,8 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from c0tool.consistency import consistency
-from c0tool.kernels import get_kernel
+from c0tool.core.consistency import consistency
+from c0tool.core.kernels import get_kernel
 
 
 def _cloud(shift_odd: float, R: float, k: float):

@@ -5,12 +5,12 @@ import importlib
 
 import pytest
 
-MODULES = ["assembly", "cache", "calibration", "compaction", "compare", "criteria", "fileio", "kernels", "lattice",
-           "solve", "timestep"]
+MODULES = ["", "core.channel", "core.assembly", "core.cache", "study.calibration", "core.compaction", "core.compare", "core.criteria",
+           "core.fileio", "core.kernels", "core.lattice", "core.solve", "core.timestep"]
 
 
 @pytest.mark.parametrize("name", MODULES)
 def test_docstring_examples(name):
-    module = importlib.import_module(f"c0tool.{name}")
+    module = importlib.import_module(f"c0tool.{name}" if name else "c0tool")
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
     assert result.failed == 0

@@ -10,13 +10,14 @@ import pytest
 
 from c0tool.engine import geometry as G
 from c0tool.engine import results as ER
+from c0tool.report.results import save_results
 from c0tool.engine.kernelmap import KERNELS, kernel_w
 from c0tool.engine.measure import WindowMeasure
 from c0tool.engine.pysph_run import physics, settle_time
 from c0tool.engine.spec import RunParams, RunResult
-from c0tool.errors import InputError
-from c0tool.lattice import SQRT3_2, interior_layers
-from c0tool.timestep import time_step
+from c0tool.core.errors import InputError
+from c0tool.core.lattice import SQRT3_2, interior_layers
+from c0tool.core.timestep import time_step
 
 ROOT = Path(__file__).resolve().parent.parent
 V1 = Path(__file__).resolve().parent / "data" / "verify_v1_sample.json"
@@ -131,7 +132,7 @@ def test_continuity_rate_of_a_rigid_motion_is_zero_and_of_a_compression_is_posit
 def test_lattice_viscous_factor():
     from scipy.integrate import quad
 
-    from c0tool.kernels import get_kernel
+    from c0tool.core.kernels import get_kernel
 
     for name, k in (("morris", 3.0), ("monaghan", 3.0)):
         K, R = get_kernel(name), KERNELS[name]["R"]
@@ -168,7 +169,7 @@ def test_window_measure_by_period_and_rest_reference():
 
 
 def test_plan_uses_the_core_rules():
-    from c0tool.solve import driving_force
+    from c0tool.core.solve import driving_force
 
     p = RunParams(kernel="monaghan", c0=0.5, N=16, re=10.0)
     ph = physics(p)
@@ -250,7 +251,7 @@ def test_committed_results_are_format_2_and_round_trip(tmp_path):
     assert len(path.read_text().splitlines()) < 2000  # format 1 was 2,915 lines
     assert doc["command"].startswith("c0tool verify --sweep")
     out = tmp_path / "copy"
-    ER.save_results(doc, out)
+    save_results(doc, out)
     assert json.loads((out / "verify.json").read_text()) == doc
     assert (out / "verify_sweep.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     # per sweep the window differs between runs: it is per run
@@ -314,7 +315,7 @@ def test_verify_sweep_figure_reads_the_runs_and_has_one_legend_for_all_panels():
     kernel's eps0 named, no per-point labels piled on each other."""
     from matplotlib.transforms import Bbox
 
-    from c0tool.plots import pyplot, verify_sweep_figure
+    from c0tool.report.plots import pyplot, verify_sweep_figure
 
     doc = ER.load_results(ROOT / "reports" / "verify" / "verify.json")
     fig = verify_sweep_figure(doc)

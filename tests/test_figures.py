@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from c0tool import plots
-from c0tool.report import FIGURES, figure_makers
+from c0tool.report import plots
+from c0tool.report.build import FIGURES, figure_makers
 
 
 def _line_points(fig):

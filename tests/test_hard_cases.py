@@ -36,9 +36,9 @@ import pytest
 import sympy as sp
 
 from c0tool.cli import main
-from c0tool.compaction import Compaction
-from c0tool.kernels import KernelError, get_kernel, user_kernel
-from c0tool.solve import Problem, SolveError, solve
+from c0tool.core.compaction import Compaction
+from c0tool.core.kernels import KernelError, get_kernel, user_kernel
+from c0tool.core.solve import Problem, SolveError, solve
 
 mpmath.mp.dps = 30
 Q = sp.Symbol("q", nonnegative=True)
@@ -597,8 +597,8 @@ def test_an_awkward_k_is_taken_as_its_decimal_rational_in_the_exact_equation():
     # radicals (2**(647/730)*...), and factoring those took 45 s; now k is 1365563994232883/10^15
     from fractions import Fraction
 
-    from c0tool.assembly import neighbours, symbolic_imbalance
-    from c0tool.kernels import get_kernel
+    from c0tool.core.assembly import neighbours, symbolic_imbalance
+    from c0tool.core.kernels import get_kernel
 
     K, k = get_kernel("wendland-c2"), 1.365563994232883
     nA = neighbours(K, 5, 20, k, Fraction(0))
@@ -612,8 +612,8 @@ def test_a_root_near_the_end_of_double_precision_is_exact():
     # in b^2 - 4ac lost digits and the residual check called it an internal error
     import mpmath
 
-    from c0tool.kernels import get_kernel
-    from c0tool.solve import Problem, solve
+    from c0tool.core.kernels import get_kernel
+    from c0tool.core.solve import Problem, solve
 
     s = solve(Problem(get_kernel("monaghan"), gamma=0.125, U=1.2565784628322583e-121, d=18002584076.0),
               with_equation=False)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from c0tool.kernels import KernelError, builtin_names, get_kernel, user_kernel
+from c0tool.core.kernels import KernelError, builtin_names, get_kernel, user_kernel
 
 AVAILABLE = ["monaghan", "morris", "wendland-c2", "wendland-c4", "composite"]
 

@@ -12,8 +12,8 @@ def _digest(path):
 
 @pytest.mark.parametrize("suffix, magic", [(".png", b"\x89PNG"), (".svg", b"<?xml")])
 def test_figures_are_deterministic_and_written_atomically(tmp_path, suffix, magic):
-    from c0tool import plots
-    from c0tool.kernels import get_kernel
+    from c0tool.report import plots
+    from c0tool.core.kernels import get_kernel
 
     K = get_kernel("morris")
     a, b = tmp_path / f"a{suffix}", tmp_path / f"b{suffix}"
@@ -25,8 +25,8 @@ def test_figures_are_deterministic_and_written_atomically(tmp_path, suffix, magi
 
 
 def test_a_failed_save_leaves_no_file(tmp_path):
-    from c0tool import plots
-    from c0tool.kernels import get_kernel
+    from c0tool.report import plots
+    from c0tool.core.kernels import get_kernel
 
     fig = plots.eps_figure(get_kernel("monaghan"), [0], 20)
     fig.savefig = lambda *a, **k: (_ for _ in ()).throw(RuntimeError("disk full"))

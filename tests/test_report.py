@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from c0tool.report import write_report
+from c0tool.report.build import write_report
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -39,7 +39,7 @@ def test_regenerated_report_matches_the_committed_one(tmp_path):
 
 
 def test_report_does_not_touch_an_existing_report_when_it_fails(tmp_path, monkeypatch):
-    import c0tool.report as report
+    import c0tool.report.build as report
 
     (tmp_path / "report.md").write_text("previous report\n")
 
@@ -79,7 +79,7 @@ def test_a_corrupt_verify_results_file_is_a_clear_error(run_cli, tmp_path):
 
 @pytest.mark.parametrize("empty", ["", "  "])
 def test_an_empty_output_path_is_refused(run_cli, tmp_path, monkeypatch, empty):
-    from c0tool.errors import InputError
+    from c0tool.core.errors import InputError
 
     monkeypatch.chdir(tmp_path)
     with pytest.raises(InputError, match="-o"):
@@ -90,7 +90,7 @@ def test_an_empty_output_path_is_refused(run_cli, tmp_path, monkeypatch, empty):
 
 
 def test_a_failed_report_leaves_no_folder_behind(tmp_path, monkeypatch):
-    import c0tool.report as report
+    import c0tool.report.build as report
 
     def broken(*args, **kwargs):
         raise RuntimeError("figure failed")

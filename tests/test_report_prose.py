@@ -7,7 +7,7 @@ from html.parser import HTMLParser
 
 import pytest
 
-from c0tool.report import prose_html, write_report
+from c0tool.report.build import prose_html, write_report
 
 #: the PySPH section comes from the verify partials (_verify.*.j2), owned with the engine
 VERIFY_HEADING = "The predicted c0 in a real SPH engine (PySPH)"
@@ -117,7 +117,7 @@ def test_the_report_judges_the_composite_row_from_computed_numbers(rendered):
 def test_the_summary_costs_use_the_real_time_step_rule(rendered):
     import json
 
-    from c0tool.timestep import time_step
+    from c0tool.core.timestep import time_step
 
     data = json.loads(rendered[2].read_text())
     nu = data["summary"]["nu"]
@@ -133,10 +133,10 @@ def test_the_summary_costs_use_the_real_time_step_rule(rendered):
 
 
 def test_the_summary_says_when_the_viscous_limit_makes_a_lower_c0_free_of_gain():
-    from c0tool.compaction import Compaction
-    from c0tool.kernels import builtin_names, get_kernel
-    from c0tool.lattice import SQRT3_2
-    from c0tool.report import _summary
+    from c0tool.core.compaction import Compaction
+    from c0tool.core.kernels import builtin_names, get_kernel
+    from c0tool.core.lattice import SQRT3_2
+    from c0tool.report.build import _summary
 
     nu, N = 10.0, 20
     p = 2 * nu / (N * SQRT3_2) ** 2

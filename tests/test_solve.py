@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from c0tool.assembly import lattice_sums, neighbours, symbolic_imbalance
-from c0tool.kernels import get_kernel, user_kernel
-from c0tool.lattice import SQRT3_2, interior_layers, support_radius
-from c0tool.solve import Problem, SolveError, kappa_closed_form, solve, stable_quadratic_roots
+from c0tool.core.assembly import lattice_sums, neighbours, symbolic_imbalance
+from c0tool.core.kernels import get_kernel, user_kernel
+from c0tool.core.lattice import SQRT3_2, interior_layers, support_radius
+from c0tool.core.solve import Problem, SolveError, kappa_closed_form, solve, stable_quadratic_roots
 
 R1 = user_kernel("1 - q**2", 1)  # any R = 1 kernel: the assembly leaves W' symbolic
 
@@ -244,8 +244,8 @@ def test_gamma_changes_the_reaction_and_the_printed_equation():
 def test_when_b_is_the_natural_lattice_the_balance_is_exact_with_the_factor_2_laplacian():
     # Monaghan at k = 1.3: the natural lattice is the most compact arrangement (max at t = 0),
     # so B = A; with L = 2 the isotropic second moments make F_A = 0 exactly: no c0 is needed.
-    from c0tool.kernels import get_kernel
-    from c0tool.solve import Problem, solve
+    from c0tool.core.kernels import get_kernel
+    from c0tool.core.solve import Problem, solve
 
     sol = solve(Problem(get_kernel("monaghan"), k=1.3, layers=8, nu=1.0, laplacian="morris"), with_equation=False)
     assert sol.t_B == 0.0 and sol.branch == "none" and sol.c0 is None and sol.c == 0.0

@@ -8,10 +8,10 @@ import math
 
 import pytest
 
-from c0tool.calibration import load_studies
+from c0tool.study.calibration import load_studies
 from c0tool.engine.fake import FakeEngine
 from c0tool.engine.tune import TuneCase, tune
-from c0tool.speed import plan_status, rule_checks, scene_verdicts, study_plan
+from c0tool.study.speed import plan_status, rule_checks, scene_verdicts, study_plan
 
 
 @pytest.fixture(scope="module")
@@ -69,7 +69,7 @@ def test_the_plan_knows_what_is_done(studies):
 def test_the_report_leads_with_speed_against_error(studies, tmp_path):
     from pathlib import Path
 
-    from c0tool.report import write_report
+    from c0tool.report.build import write_report
 
     folder = Path(studies[0].source).parent
     write_report(tmp_path / "r", formats=("md",), layers=8, tune_dir=folder)

@@ -9,8 +9,8 @@ import mpmath
 import numpy as np
 import pytest
 
-from c0tool.kernels import get_kernel
-from c0tool.solve import (BRANCHES, Problem, SolveError, layers_to_solve, quadratic_roots, solve, solve_c0_many, sweep_kappa,
+from c0tool.core.kernels import get_kernel
+from c0tool.core.solve import (BRANCHES, Problem, SolveError, layers_to_solve, quadratic_roots, solve, solve_c0_many, sweep_kappa,
                           sweep_sums)
 
 rng = np.random.default_rng(20261213)

@@ -331,7 +331,7 @@ def test_a_real_pysph_tune_at_small_N(tmp_path):
 
 # ---------------------------------------------------------------------------- the figure
 def test_the_figure_marks_everything_and_its_legend_covers_no_data(tmp_path):
-    from c0tool import plots
+    from c0tool.report import plots
 
     fake = FakeEngine(table=BAND, unstable_below=0.01)
     doc = tune(TuneCase("monaghan", eps_tols=(0.01, 0.005), re=100.0, u_err_tol=0.2), engine=fake).to_json()

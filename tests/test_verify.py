@@ -20,7 +20,7 @@ from c0tool.engine import verify as EV
 from c0tool.engine.geometry import build_particles, lattice_density
 from c0tool.engine.kernelmap import KERNELS, kernel_w
 from c0tool.engine.spec import RunParams
-from c0tool.lattice import SQRT3_2
+from c0tool.core.lattice import SQRT3_2
 
 ROOT = Path(__file__).resolve().parent.parent
 needs_pysph = pytest.mark.skipif(not E.pysph_available(), reason="PySPH not installed")
@@ -105,7 +105,7 @@ def test_committed_results_render_in_the_report_partial():
     """The committed sweep renders; its table and each run's own window come from the runs."""
     import jinja2
 
-    from c0tool.report import verify_section
+    from c0tool.report.build import verify_section
 
     sec = verify_section(ROOT / "reports" / "verify" / "verify.json")
     doc = sec.pop("doc")

@@ -5,7 +5,7 @@ initial_state=None, return_state=False) -> RunResult``, and answers in microseco
 a response shaped like the measured one (``c0tool verify``, monaghan, N = 16, Re = 100):
 max eps is not monotone in c0 (a band near 0.2-2 U compresses far more than either end)
 and the velocity error grows with c0 (the artificial viscosity alpha c0 h). The cost is
-the real rule (:func:`c0tool.timestep.time_step`), so the viscous limit binds at small c0
+the real rule (:func:`c0tool.core.timestep.time_step`), so the viscous limit binds at small c0
 when nu is large. Nothing here is a measurement of SPH.
 
 ``c0tool tune`` uses it instead of PySPH when the environment variable
@@ -24,8 +24,8 @@ from typing import Optional
 
 import numpy as np
 
-from ..lattice import SQRT3_2
-from ..timestep import time_step
+from ..core.channel import period, viscosity
+from ..core.timestep import time_step
 from .spec import RunParams, RunResult
 
 __all__ = ["MONAGHAN_RE100", "FakeEngine", "run", "SUPPORTS_INITIAL_STATE"]
@@ -68,10 +68,9 @@ class FakeEngine:
         if delay:
             time.sleep(delay)
         c0 = float(params.c0)
-        B = params.N * SQRT3_2
-        nu = params.nu if params.nu is not None else B / params.re
+        nu = params.nu if params.nu is not None else viscosity(params.re, params.N)
         ts = time_step(c0, 1.0, params.k, nu)
-        T = float(params.N) ** 2
+        T = period(params.N)
         # a stand-in for the engine's settling rule: shorter from a settled state
         t_settle = params.t_settle if params.t_settle is not None else (0.05 if initial_state else 0.1) * T
         t_end = t_settle + params.window_periods * T

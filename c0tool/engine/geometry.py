@@ -1,7 +1,7 @@
 """The channel's particles on the paper's triangular lattice, and direct numpy sums over them.
 
 Plane Poiseuille flow (see docs/method.md): rows y = l dy with dy = sqrt(3)/2 d
-(:data:`c0tool.lattice.SQRT3_2`), x positions (j + (l mod 2)/2) d, half width
+(:data:`c0tool.core.lattice.SQRT3_2`), x positions (j + (l mod 2)/2) d, half width
 B = N dy; fluid rows |l| <= N - 1, fixed wall rows |l| >= N (row N lies on the wall,
 where (7) gives u = 0), periodic in x over a whole number of d. Numpy only: PySPH is
 not needed here, and the engine checks PySPH's density against :func:`summation_density`.
@@ -16,9 +16,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InputError
-from ..kernels import SUPPORT_RTOL
-from ..lattice import SQRT3_2, row_reach
+from ..core.errors import InputError
+from ..core.kernels import SUPPORT_RTOL
+from ..core.lattice import SQRT3_2, row_reach
 from .kernelmap import kernel_info, kernel_w
 
 __all__ = [
@@ -148,7 +148,7 @@ def build_particles(
     disordered, real-life start. Rows (and so the interior mask) keep their lattice
     index. ``m`` is the particle mass (default sqrt(3)/2 d^2 rho0, the paper's (11)).
 
-    Interior layers are those of :func:`c0tool.lattice.is_interior`,
+    Interior layers are those of :func:`c0tool.core.lattice.is_interior`,
     ``|l| + row_reach(H/d) <= N``.
     """
     N = int(N)
@@ -221,7 +221,7 @@ def continuity_rate(x, y, u, v, xs, ys, us, vs, m: float, kernel: str, h: float,
     (xs, ys, us, vs), periodic in x with period L; the engine checks PySPH's ``arho``
     against it.
     """
-    from ..kernels import get_kernel
+    from ..core.kernels import get_kernel
 
     K = get_kernel(kernel)
     x, y, u, v = (np.asarray(a, float)[:, None] for a in (x, y, u, v))
@@ -284,7 +284,7 @@ def lattice_viscous_factor(kernel: str, k: float = 1.0, n_shift: int = 512) -> f
     (``n_shift`` points, midpoint rule), since the rows slide past each other in the
     flow. A factor f < 1 makes the SPH steady flow faster than (7) by about 1/f - 1.
     """
-    from ..kernels import get_kernel
+    from ..core.kernels import get_kernel
 
     info = kernel_info(kernel)
     K = get_kernel(kernel)

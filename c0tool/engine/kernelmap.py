@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import InputError
+from ..core.errors import InputError
 
 __all__ = ["KERNELS", "kernel_info", "kernel_w"]
 
@@ -53,7 +53,7 @@ def kernel_w(kernel: str, r, h: float) -> np.ndarray:
     >>> float(kernel_w("monaghan", 0.0, 1.0)) == 10 / (7 * np.pi)
     True
     """
-    from ..kernels import get_kernel
+    from ..core.kernels import get_kernel
 
     kernel_info(kernel)
     return get_kernel(kernel).W(r, h)

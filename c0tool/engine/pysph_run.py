@@ -24,9 +24,9 @@ Two schemes (``RunParams.scheme``), the same particles, N, Re, alpha, kernel and
     PySPH's density to round-off, and records how far the continuity density has
     drifted from a summation over the same positions.
 
-Both: a fixed step dt <= :func:`c0tool.timestep.time_step` (shortened so that a whole
-number of steps ends exactly at t_end), p and nu from :func:`c0tool.solve.driving_force`
-(9), the period T = d N^2 / U from :func:`c0tool.lattice.period` (19). Units d = U =
+Both: a fixed step dt <= :func:`c0tool.core.timestep.time_step` (shortened so that a whole
+number of steps ends exactly at t_end), p and nu from :func:`c0tool.core.solve.driving_force`
+(9), the period T = d N^2 / U from :func:`c0tool.core.lattice.period` (19). Units d = U =
 rho0 = 1.
 
 PySPH is optional: this module imports without it; :func:`run` raises
@@ -49,9 +49,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError
-from ..lattice import SQRT3_2, period
-from ..timestep import TimeStep, time_step
+from ..core.errors import InputError
+from ..core.channel import driving_force_of, half_width, period, reynolds, viscosity
+from ..core.lattice import SQRT3_2
+from ..core.timestep import TimeStep, time_step
 from .geometry import (Particles, build_particles, continuity_rate, default_columns, lattice_density,
                        particle_mass, summation_density)
 from .kernelmap import kernel_info
@@ -154,12 +155,10 @@ def settle_time(T: float, B: float, c0: float, tau_visc: float, *, restart: bool
 
 def physics(params: RunParams, *, restart: bool = False) -> Physics:
     """nu and p from (9), the period, dt and the window of ``params`` (pure, no PySPH)."""
-    from ..solve import driving_force
-
     d = U = 1.0
-    p, nu, _ = driving_force(U, params.N, d, None, params.nu if params.nu is not None
-                             else U * params.N * SQRT3_2 * d / params.re)
-    B = params.N * SQRT3_2 * d
+    nu = params.nu if params.nu is not None else viscosity(params.re, params.N, d, U)
+    p = driving_force_of(nu, params.N, d, U)
+    B = half_width(params.N, d)
     T = period(params.N, d, U)
     tau = 4.0 * B * B / (math.pi**2 * nu)
     t_settle = (settle_time(T, B, params.c0, tau, restart=restart) if params.t_settle is None
@@ -177,7 +176,7 @@ def columns(params: RunParams) -> int:
     (:func:`c0tool.engine.geometry.default_columns`) when it is None."""
     if params.ncols is not None:
         return int(params.ncols)
-    re = params.re if params.nu is None else params.N * SQRT3_2 / params.nu
+    re = params.re if params.nu is None else reynolds(params.nu, params.N)
     return default_columns(kernel_info(params.kernel)["R"] * params.k, re, params.jitter)
 
 

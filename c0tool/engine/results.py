@@ -17,7 +17,7 @@ The measurement window belongs to each run (a run's settling time depends on its
 Tables and ratios (steps and loop time against the 10 U run, max eps / eps0) are
 derived by :func:`table_rows`, not stored. :func:`upgrade_v1` converts a format-1 file
 (which stored definitions and the tool per case and each measurement three times)
-without losing a number. Writing goes through :mod:`c0tool.fileio` (atomic).
+without losing a number. Writing goes through :mod:`c0tool.core.fileio` (atomic).
 """
 
 from __future__ import annotations
@@ -26,13 +26,12 @@ import datetime
 import json
 import math
 import os
-from pathlib import Path
 
-from ..errors import InputError
+from ..core.errors import InputError
 from .kernelmap import KERNELS
 
 __all__ = ["RESULTS_FORMAT", "V1_FORMAT", "DEFINITIONS", "results_document", "sweep_record",
-           "run_record", "table_rows", "sweep_verdict", "save_results", "load_results",
+           "run_record", "table_rows", "sweep_verdict", "results_text", "load_results",
            "validate", "upgrade_v1"]
 
 RESULTS_FORMAT = "c0tool-verify/2"
@@ -152,19 +151,10 @@ def results_document(sweeps, command: str) -> dict:
     }
 
 
-def save_results(doc: dict, out_dir) -> tuple[str, str]:
-    """Write ``verify.json`` and ``verify_sweep.png`` into out_dir (each atomically)."""
-    from ..fileio import atomic_write_text
-    from ..plots import save, verify_sweep_figure
-
+def results_text(doc: dict) -> str:
+    """The results file's text (checked first: a document that fails :func:`validate` is refused)."""
     validate(doc, "the results")
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    json_path, png_path = out_dir / "verify.json", out_dir / "verify_sweep.png"
-    text = json.dumps(_jsonable(doc), indent=1, allow_nan=False) + "\n"
-    save(verify_sweep_figure(doc), png_path)
-    atomic_write_text(json_path, text)
-    return str(json_path), str(png_path)
+    return json.dumps(_jsonable(doc), indent=1, allow_nan=False) + "\n"
 
 
 # --------------------------------------------------------------------------- reading

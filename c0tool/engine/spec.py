@@ -95,7 +95,7 @@ class RunResult:
     whole period of the window, so that growth or saturation can be read off.
     ``u_err_l2`` is ||u_mean - u_(7)||_2 / ||u_(7)||_2 over the fluid particles, u_mean
     the window-mean velocity; ``flow_rate_ratio`` is sum u_mean / sum u_(7).
-    Cost: ``dt`` from :func:`c0tool.timestep.time_step` (``dt_limit`` names the binding
+    Cost: ``dt`` from :func:`c0tool.core.timestep.time_step` (``dt_limit`` names the binding
     limit), ``steps`` the steps taken in all, ``steps_per_time`` = 1/dt the cost per
     unit simulated time. An unstable or truncated run has ``stable`` False or
     ``truncated`` True and counts as failing any tolerance.

@@ -19,7 +19,7 @@ A run passes a tolerance eps_tol when it is stable, not truncated, max(rho/rho_r
 ``reference="rest"``) and, if ``u_err_tol`` is given, its velocity error <= u_err_tol.
 The feasible set is the union of the c0 intervals whose runs pass; the cheapest feasible
 c0 is the passing run with the fewest steps per unit simulated time (1/dt with the real
-rule :func:`c0tool.timestep.time_step`). When the viscous limit binds, several c0 cost
+rule :func:`c0tool.core.timestep.time_step`). When the viscous limit binds, several c0 cost
 the same: then the one with the smallest max eps is taken, and the result says so.
 
 Each finished run is written at once (atomically) to the case's results file; a rerun of
@@ -51,11 +51,11 @@ from typing import Callable, Iterable, Optional, Sequence
 
 import numpy as np
 
-from ..criteria import morris1997, rule_10U
-from ..errors import InputError
-from ..fileio import atomic_write_bytes, atomic_write_text
-from ..lattice import SQRT3_2
-from ..timestep import time_step
+from ..core.criteria import CRITERIA, RULE_OF_THUMB_EPS, morris1997, rule_10U
+from ..core.errors import InputError
+from ..core.fileio import atomic_write_bytes, atomic_write_text
+from ..core.channel import driving_force_of, half_width, reynolds, viscosity
+from ..core.timestep import time_step
 from .pysph_run import shared_build
 from .results import versions
 from .spec import DEFAULT_WINDOW_PERIODS, MASS_CHOICES, SCHEMES, RunParams, RunResult
@@ -72,7 +72,6 @@ __all__ = [
 #: summation sees)
 REFERENCES = ("rho0", "rest")
 #: the criteria run beside the scan, in the order of the results
-CRITERIA = ("paper", "rule_10U", "morris1997")
 #: the schema tag of a tune results file
 RESULTS_FORMAT = "c0tool-tune/1"
 #: environment variable that selects the engine: ``fake`` (:mod:`c0tool.engine.fake`) or
@@ -181,16 +180,13 @@ class TuneCase:
     @property
     def B(self) -> float:
         """Half width B = N sqrt(3)/2 d."""
-        return self.N * SQRT3_2
+        return half_width(self.N)
 
     @property
     def viscosity(self) -> tuple[float, float]:
         """(nu, p): nu = U B / re (or as given), p = 2 nu U / B^2 (9)."""
-        from ..solve import driving_force
-
-        nu = self.nu if self.nu is not None else U * self.B / self.re
-        p, nu, _ = driving_force(U, self.N, 1.0, None, nu)
-        return nu, p
+        nu = self.nu if self.nu is not None else viscosity(self.re, self.N, U=U)
+        return nu, driving_force_of(nu, self.N, U=U)
 
     @property
     def h(self) -> float:
@@ -254,7 +250,7 @@ def scan_points(case: TuneCase, criteria: dict) -> list[float]:
     named = [c for crit in criteria.values() for c in crit.values() if c]
     papers = [crit["paper"] for crit in criteria.values() if crit["paper"]]
     lo = case.c0_min if case.c0_min is not None else 0.5 * min(papers, default=0.04)
-    hi = case.c0_max if case.c0_max is not None else 1.25 * max(named + [10.0 * U])
+    hi = case.c0_max if case.c0_max is not None else 1.25 * max(named + [rule_10U(U, RULE_OF_THUMB_EPS)])
     if not lo < hi:
         raise InputError(f"--c0-min ({lo:g}) must be below --c0-max ({hi:g})")
     return _distinct(list(np.geomspace(lo, hi, case.points)) + named)
@@ -589,7 +585,7 @@ class TuneResult:
             "kernel": case.kernel,
             "scheme": case.scheme,
             "layers": case.N,
-            "re": case.re if case.re is not None else U * case.B / nu,
+            "re": case.re if case.re is not None else reynolds(nu, case.N, U=U),
             "nu": nu,
             "p": p,
             "alpha": case.alpha,
@@ -644,7 +640,7 @@ def _verdict_json(v: ToleranceVerdict) -> dict:
 
 
 def steps_per_time(case: TuneCase, r: RunResult) -> float:
-    """Steps per unit simulated time, 1/dt with the real rule (:func:`c0tool.timestep.time_step`):
+    """Steps per unit simulated time, 1/dt with the real rule (:func:`c0tool.core.timestep.time_step`):
     the user's cost, without the settling phase and without the engine's shortening of dt
     to end on a whole step (which differs from run to run by parts in 10^4 and would break
     the ties of the viscous limit)."""

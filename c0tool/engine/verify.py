@@ -18,7 +18,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Callable, Optional
 
-from ..errors import InputError
+from ..core.criteria import RULE_OF_THUMB_EPS, rule_10U
+from ..core.errors import InputError
 from .kernelmap import kernel_info
 from .spec import RunParams, RunResult
 
@@ -28,7 +29,7 @@ __all__ = ["ENGINE_LAPLACIAN", "SWEEP_FACTORS", "RULE_OF_THUMB", "ToolSolution",
 #: multiples of the tool's c0 run by :func:`sweep` (the rule of thumb 10 U is added)
 SWEEP_FACTORS = (0.5, 1.0, 2.0)
 #: the rule of thumb (4): c0 = 10 U_max
-RULE_OF_THUMB = 10.0
+RULE_OF_THUMB = rule_10U(1.0, RULE_OF_THUMB_EPS)  # c0 = 10 U, units U = 1
 #: the Laplacian of the tool's c0 that matches the engine's viscous term: PySPH's
 #: LaminarViscosity is the Morris-Fox-Zhu form, which has the factor 2
 ENGINE_LAPLACIAN = "morris"
@@ -63,13 +64,13 @@ class ToolSolution:
 
 def tool_c0(kernel: str, N: int, *, nu: float, k: float = 1.0, alpha: float = 0.1,
             eps0: float | None = None, laplacian: str = ENGINE_LAPLACIAN) -> ToolSolution:
-    """The tool's c0 for the engine's problem (units d = U = 1): :func:`c0tool.solve.solve`.
+    """The tool's c0 for the engine's problem (units d = U = 1): :func:`c0tool.core.solve.solve`.
 
     p follows from nu by (9) inside the solver, as in the engine.
     """
-    from ..compaction import layer_stats
-    from ..kernels import get_kernel
-    from ..solve import Problem, solve
+    from ..core.compaction import layer_stats
+    from ..core.kernels import get_kernel
+    from ..core.solve import Problem, solve
 
     kernel_info(kernel)
     K = get_kernel(kernel)

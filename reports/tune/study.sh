@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The committed tune study (issue 13): kernels x N x Re at alpha = 0.1, k = 1, tolerances
 # 0.5 %, 1 %, 2 % (one scan serves all three), plus alpha = 0.02, a jittered start, the
-# lattice mass and PySPH's WCSPHScheme for one scene each. The plan is c0tool.speed.study_plan
+# lattice mass and PySPH's WCSPHScheme for one scene each. The plan is c0tool.study.speed.study_plan
 # (the report lists it with what is done); cases run in order of cost. Every case resumes:
 # rerun this script and finished runs are skipped (results in reports/tune/<case>.json).
 # Usage: reports/tune/study.sh [JOBS]   (from anywhere; c0tool[verify] installed)
@@ -9,7 +9,7 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 JOBS=${1:-2}
 PYTHON=${PYTHON:-python3}
-"$PYTHON" -m c0tool.speed | while read -r args; do
+"$PYTHON" -m c0tool.study.speed | while read -r args; do
   # shellcheck disable=SC2086  # the plan's arguments are words without spaces
   "$PYTHON" -m c0tool -q tune $args --jobs "$JOBS" --out reports/tune < /dev/null
 done

@@ -51,7 +51,7 @@ class Consistency:
 
 def consistency(kernel: Kernel, k: float = 1.0, tau: float | Fraction = Fraction(0), N: int = 20,
                 n: int | None = None) -> Consistency:
-    """The ratios of :mod:`c0tool.consistency` for a particle of layer n (default: the
+    """The ratios of :mod:`c0tool.core.consistency` for a particle of layer n (default: the
     first interior layer at least R rows from both walls) at time tau = t/T."""
     H = support_radius(kernel.R, k)
     interior = interior_range(N, H)

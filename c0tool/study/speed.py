@@ -1,6 +1,6 @@
 """Speed against error: what the committed ``c0tool tune`` studies say, case by case.
 
-Each finished study (:func:`c0tool.calibration.load_studies`) is one scene (kernel, N, Re,
+Each finished study (:func:`c0tool.study.calibration.load_studies`) is one scene (kernel, N, Re,
 alpha, scheme, start) scanned over c0 in the engine. For a tolerance this module reads
 off, per scene: the cheapest feasible c0 (fewest steps per unit simulated time, the real
 rule dt = min(CFL h/(c0 + U), 0.125 h^2/nu)), the smallest feasible c0, and the measured
@@ -18,11 +18,8 @@ from typing import Optional
 
 from .calibration import Study
 
-__all__ = ["CRITERIA_TITLES", "SceneVerdict", "scene_verdicts", "RuleCheck", "rule_checks",
+__all__ = ["SceneVerdict", "scene_verdicts", "RuleCheck", "rule_checks",
            "STUDY_TOLERANCES", "study_plan", "plan_arguments", "plan_status"]
-
-CRITERIA_TITLES = {"paper": "paper's (34)", "rule_10U": "10 U rule", "morris1997": "Morris 1997"}
-
 
 @dataclass(frozen=True)
 class CriterionResult:
@@ -233,7 +230,7 @@ def plan_status(studies: list[Study]) -> list[dict]:
     """Each plan entry with ``done`` (a finished study of that case is committed) and its command."""
     from pathlib import Path
 
-    from .engine.tune import TuneCase
+    from ..engine.tune import TuneCase
 
     finished = {Path(s.source).stem for s in studies}
     out = []

@@ -10,7 +10,7 @@ and the compaction (15)
 
 with h = k d and W = sigma f(q) / h^2. The neighbours come row by row: row n + l holds
 particles at x = (j + offset + s_l(t)) d, y = l dy, shifted by s_l = c_l t/T (units of
-d) with the row's integer frequency c_l (see :mod:`c0tool.lattice`). Each row's
+d) with the row's integer frequency c_l (see :mod:`c0tool.core.lattice`). Each row's
 contribution
 
     g_l(s) = sum_j f( sqrt((j + offset + s)^2 + y_l^2) / k )
@@ -457,7 +457,7 @@ def eps_rho(kernel: Kernel, tau, n: int, N: int = 20, k: float = 1.0) -> np.ndar
 def layer_stats(kernel: Kernel, n: int, N: int = 20, k: float = 1.0) -> CompactionStats:
     """Compaction(kernel, n, N, k).stats(), computed once per process for each argument set
     (a sweep over eps0, alpha or p reuses the layer's period search), and kept in the
-    on-disk cache (:mod:`c0tool.cache`) for kernels with a numeric fingerprint."""
+    on-disk cache (:mod:`c0tool.core.cache`) for kernels with a numeric fingerprint."""
     from . import cache
 
     inputs = None

@@ -24,13 +24,15 @@ from dataclasses import asdict
 from fractions import Fraction
 from pathlib import Path
 
-from . import __version__, compare
-from .compaction import Compaction
-from .errors import InputError
-from .kernels import builtin_names, get_kernel, user_kernel
-from .lattice import SQRT3_2, interior_layers, period, support_radius
-from .solve import PAPER_TABLE2_EPS0, Problem, driving_force, solve, table2_row
-from .timestep import time_step
+from .. import __version__
+from ..core import compare
+from ..core.compaction import Compaction
+from ..core.errors import InputError
+from ..core.kernels import builtin_names, get_kernel, user_kernel
+from ..core.channel import half_width
+from ..core.lattice import interior_layers, period, support_radius
+from ..core.solve import PAPER_TABLE2_EPS0, Problem, driving_force, solve, table2_row
+from ..core.timestep import time_step
 
 #: docs/method.md sec. 3, the paper's Table 1 (k = 1, interior layer): eps(0), eps(T/2), mean
 PAPER_TABLE_1 = {
@@ -52,7 +54,7 @@ ENGINE_NAMES = [
 
 def _templates_dir() -> Path:
     here = Path(__file__).resolve().parent
-    for cand in (here / "templates", here.parent / "templates"):
+    for cand in (here.parent / "templates", here.parents[1] / "templates"):
         if (cand / "report.md.j2").exists():
             return cand
     raise FileNotFoundError("report templates not found (templates/report.md.j2)")
@@ -96,7 +98,7 @@ def report_data(layers: int = 20, alpha: float = 0.1, laplacian: str = "seed") -
     return {
         "version": __version__,
         "p": {"layers": layers, "k": 1.0, "alpha": alpha, "p": p, "nu": nu, "p_source": p_source, "Pi": p,
-              "laplacian": laplacian, "gamma": 1.0, "B": layers * SQRT3_2,
+              "laplacian": laplacian, "gamma": 1.0, "B": half_width(layers),
               "laplacian_note": "eq. 14 as printed, no factor 2" if laplacian == "seed" else "factor 2"},
         "summary": _summary(layers, alpha, laplacian, p, nu, stats),
         "engines": [{"engine": e, "name": n, "where": w} for e, n, w in ENGINE_NAMES],
@@ -119,7 +121,7 @@ def _steps_ratio(c0: float | None, c0_ref: float, nu: float, U: float = 1.0, h: 
 def _summary(layers: int, alpha: float, laplacian: str, p: float, nu: float, stats: dict) -> dict:
     """What c0 to use for the tolerance SUMMARY_EPS0 in the default channel, and what each choice costs.
 
-    Costs are :func:`c0tool.compare.criteria`'s, the comparison ``solve`` prints: time steps
+    Costs are :func:`c0tool.core.compare.criteria`'s, the comparison ``solve`` prints: time steps
     per unit simulated time by the real rule (h = d = 1, U = 1), as a ratio to the 10 U rule,
     with the limit that binds.
     """
@@ -131,7 +133,7 @@ def _summary(layers: int, alpha: float, laplacian: str, p: float, nu: float, sta
                         "steps_vs_10U": c.steps_vs_10U, "note": note})
 
     def costs(c0_paper):  # the solve command's comparison, for this channel (h = d = U = 1)
-        return compare.criteria(c0_paper, U=1.0, eps0=eps0, nu=nu, p=p, B=layers * SQRT3_2, h=1.0,
+        return compare.criteria(c0_paper, U=1.0, eps0=eps0, nu=nu, p=p, B=half_width(layers), h=1.0,
                                 T=period(layers))
 
     rules = costs(None)
@@ -191,7 +193,7 @@ def engine_summary(verdicts: list[dict], eps0: float) -> dict | None:
 
 def _composite_section(st, layer: int, layers: int) -> dict:
     """The composite kernel's Table 1 row in exact form, and the printed mean judged."""
-    from .exact import exact_compaction
+    from ..core.exact import exact_compaction
 
     e = exact_compaction(get_kernel("composite"), layer=layer, N=layers)
     printed = _f6(PAPER_TABLE_1["composite"][2])
@@ -272,7 +274,7 @@ def _pressure_intervals(c: Compaction) -> tuple[int, float, float]:
 
 
 def _r1_equation(laplacian: str) -> tuple[str, str]:
-    from .assembly import equation_text, neighbours, symbolic_imbalance
+    from ..core.assembly import equation_text, neighbours, symbolic_imbalance
 
     K = user_kernel("1 - q**2", 1)  # any R = 1 kernel: W' stays symbolic
     nA = neighbours(K, 5, 20, 1.0, Fraction(0))
@@ -281,7 +283,7 @@ def _r1_equation(laplacian: str) -> tuple[str, str]:
     return equation_text(expr, sym["W'"])
 
 
-#: the report's figures: file name -> caption (each is drawn by _figures from c0tool.plots)
+#: the report's figures: file name -> caption (each is drawn by _figures from c0tool.report.plots)
 FIGURES = {
     "eps_period.png": "eps_rho(t, n) over one period for n = 0 and n = N - R (the paper's Figure 4), every built-in kernel",
     "pressure.png": "pressure pulsation P_i / (rho0 c0^2) by the cut-off EOS (13), every built-in kernel",
@@ -316,7 +318,7 @@ def _figures(folder: Path, layers: int, alpha: float, step=None) -> None:
 def _consistency_rows(layers: int) -> list[dict]:
     from dataclasses import asdict
 
-    from .consistency import consistency
+    from ..core.consistency import consistency
 
     rows = []
     for name in builtin_names(solvable=True):
@@ -529,8 +531,8 @@ def speed_section(tune_dir: Path) -> dict:
     and the plan with what is done. ``figures``: file name -> (caption, tune summary) for
     the ideal reference scenes (N = 16, Re = 10).
     """
-    from .calibration import load_studies
-    from .speed import STUDY_TOLERANCES, plan_status, rule_checks, scene_verdicts
+    from ..study.calibration import load_studies
+    from ..study.speed import STUDY_TOLERANCES, plan_status, rule_checks, scene_verdicts
 
     studies = load_studies(tune_dir)
     plan = plan_status(studies)
@@ -591,7 +593,7 @@ def verify_section(path: Path) -> dict | None:
     each sweep with its table (``rows``) and verdict derived from its runs, without the
     per-run checks and diagnostics. None when the file is absent; InputError naming the
     file when it is not a results file. Reading them needs no PySPH."""
-    from .engine.results import load_results, sweep_verdict, table_rows
+    from ..engine.results import load_results, sweep_verdict, table_rows
 
     doc = load_results(path)
     if doc is None:
@@ -619,7 +621,7 @@ def write_report(out_dir: str | Path, formats: tuple[str, ...] = ("md", "html"),
     written into a staging folder inside out_dir first and moved into place with
     os.replace only when all of it has been made, so a failed run leaves the previous
     report as it was, and removes the folders it made (out_dir included).
-    An empty ``out_dir`` is refused (:class:`c0tool.errors.InputError`): it would write
+    An empty ``out_dir`` is refused (:class:`c0tool.core.errors.InputError`): it would write
     into the current folder.
     """
     # a str is checked before Path(), which turns "" into "." (the current folder)

@@ -2,22 +2,20 @@
 
 The Typer command over :func:`c0tool.engine.tune.tune` (the search and the results file
 live there; this module checks the options, draws the progress bar on a terminal, prints
-the table and writes the figure). Registered on :data:`c0tool.cli.app` by the import at
-the bottom of ``cli.py``.
+the table and writes the figure). Registered on the group by :mod:`c0tool.cli`.
 """
 
 from __future__ import annotations
 
-import math
 import sys
 from pathlib import Path
 from typing import Optional
 
 import typer
 
-from .cli import _console, _emit_json, _interactive, _settings, _Steps, _wants_json, app
-from .engine.spec import DEFAULT_WINDOW_PERIODS
-from .errors import InputError
+from ..core.errors import InputError
+from ..engine.spec import DEFAULT_WINDOW_PERIODS
+from .common import Steps, emit_json, interactive, settings, wants_json
 
 __all__ = ["tune_cmd", "PYSPH_MISSING", "DASK_MISSING"]
 
@@ -25,7 +23,7 @@ PYSPH_MISSING = "c0tool tune needs PySPH: pip install '.[verify]'"
 DASK_MISSING = "--scheduler needs Dask distributed: pip install '.[dask]'"
 
 
-class _GrowingSteps(_Steps):
+class _GrowingSteps(Steps):
     """The progress bar of a search whose number of runs grows round by round."""
 
     def update(self, done: int, planned: int, text: str) -> None:
@@ -35,7 +33,7 @@ class _GrowingSteps(_Steps):
 
 def _command(case, jobs: int, scheduler: Optional[str], out: str, warm_start: bool = False) -> str:
     """The canonical command line of a case (stored with its results)."""
-    from .engine.tune import TuneCase
+    from ..engine.tune import TuneCase
 
     default = TuneCase(kernel=case.kernel)
     parts = ["c0tool tune", f"--kernel {case.kernel}"] + [f"--eps {e:g}" for e in case.eps_tols]
@@ -59,7 +57,6 @@ def _command(case, jobs: int, scheduler: Optional[str], out: str, warm_start: bo
     return " ".join(parts)
 
 
-@app.command("tune")
 def tune_cmd(
     ctx: typer.Context,
     kernel: Optional[str] = typer.Option(None, "--kernel", help="monaghan, morris or wendland-c2 (the kernels of the PySPH engine)."),
@@ -96,10 +93,17 @@ def tune_cmd(
     limits) and the paper's c0, the 10 U rule and Morris et al. 1997 measured beside it.
     Each run is saved at once; rerunning the same command resumes. Needs the optional
     extra: pip install '.\\[verify]'."""
-    from .engine.tune import (TuneCase, check_engine, default_engine, engine_from_env, engine_kernels,
-                              pysph_available, tune)
+    from ..engine.tune import (
+        TuneCase,
+        check_engine,
+        default_engine,
+        engine_from_env,
+        engine_kernels,
+        pysph_available,
+        tune,
+    )
 
-    as_json = _wants_json(ctx, as_json)
+    as_json = wants_json(ctx, as_json)
     kernels = engine_kernels()
     if kernel is None:
         raise InputError(f"choose a kernel with --kernel NAME ({', '.join(kernels)})")
@@ -135,7 +139,7 @@ def tune_cmd(
         engine = default_engine()
         check_engine(engine, case, warm_start)  # refuse what it cannot run before any work
     command = _command(case, jobs, scheduler, out, warm_start)
-    with _GrowingSteps(_interactive(ctx, as_json), 1, "tune") as bar:
+    with _GrowingSteps(interactive(ctx, as_json), 1, "tune") as bar:
         try:
             result = tune(case, engine=engine, jobs=jobs, scheduler=scheduler, out_dir=target,
                           build_dir=build_dir, command=command, warm_start=warm_start, progress=bar.update)
@@ -144,97 +148,21 @@ def tune_cmd(
     doc = result.to_json()
     figure = _write_figure(doc, target / f"{case.name()}.png", out)
     if as_json:
-        _emit_json(doc)
+        emit_json(doc)
         return
-    if _settings(ctx).quiet:  # just the answer, as solve: c0=$(c0tool -q tune ...) (in units of U)
+    if settings(ctx).quiet:  # just the answer, as solve: c0=$(c0tool -q tune ...) (in units of U)
         sys.stdout.write(("none" if doc["cheapest"] is None else f"{doc['cheapest']['c0']:.6g}") + "\n")
         return
-    _print_tune(result, doc)
+    from ..report.render_engine import print_tune
+
+    print_tune(result, doc)
     sys.stdout.write(f"{result.results_path}\n{figure}\n")
 
 
 def _write_figure(doc: dict, path: Path, out: str) -> Path:
-    from . import plots
+    from ..report import plots
 
     try:
         return plots.save(plots.tune_figure(doc), path)
     except OSError as exc:
         raise InputError(f"--out {out}: cannot write the figure ({exc.strerror or exc})") from None
-
-
-def _pc(x) -> str:
-    return "n/a" if x is None or not math.isfinite(x) else f"{100 * x:.3g}"
-
-
-def _pct(x) -> str:
-    return "n/a" if x is None or not math.isfinite(x) else f"{100 * x:.3g} %"
-
-
-def _print_tune(result, doc: dict) -> None:
-    from rich import box
-    from rich.table import Table
-
-    from .engine.tune import CRITERIA, steps_per_time
-
-    con = _console()
-    if not con.is_terminal:  # a file or a pipe: the whole table, not columns cut to 80
-        con.width = max(con.width, 150)
-    case = result.case
-    labels = {"paper": "paper (34)", "rule_10U": "10 U rule", "morris1997": "Morris 1997"}
-    short = {"paper": "P", "rule_10U": "10U", "morris1997": "M97"}
-    marks: dict[float, list[str]] = {}
-    for v in result.verdicts:
-        for name, c in v.criteria.items():
-            if c.c0 is not None:
-                marks.setdefault(c.c0, []).append(f"{short[name]}@{v.eps_tol:g}")
-    visc = f"Re = {doc['re']:.4g} (nu = {doc['nu']:.4g})"
-    con.print(f"[bold]tune {case.kernel}[/bold], scheme {case.scheme}: N = {case.N}, {visc}, alpha = {case.alpha:g}, "
-              f"k = {case.k:g}, jitter = {case.jitter:g}, mass {case.mass}, compaction against {case.reference}; "
-              f"window {case.window_periods:g} T after settling")
-    t = Table(show_header=True, box=box.SIMPLE_HEAD, pad_edge=False, padding=(0, 1))
-    for col in ("c0/U", "max eps %", "mean|eps| %", "u err %", "Q/Q7", "steps", "dt lim", "wall s",
-                *[f"<={e:g}" for e in case.eps_tols], "criterion"):
-        t.add_column(col, justify="right")
-    for i, r in enumerate(result.runs):
-        eps = r.eps_max if case.reference == "rho0" else r.eps_max_rest
-        verdicts = []
-        for v in result.verdicts:
-            if not r.stable or r.truncated:
-                verdicts.append("unstable" if not r.stable else "capped")
-            else:
-                verdicts.append("pass" if v.feasible[i] else "fail")
-        t.add_row(f"{r.c0:.4g}", _pc(eps), _pc(r.compaction_mean), _pc(r.u_err_l2),
-                  "n/a" if not math.isfinite(r.flow_rate_ratio) else f"{r.flow_rate_ratio:.3f}",
-                  f"{r.steps}", r.dt_limit[:4], "n/a" if not math.isfinite(r.wall_time_s) else f"{r.wall_time_s:.3g}",
-                  *verdicts, " ".join(marks.get(r.c0, [])))
-    con.print(t)
-    con.print("criterion: P = the paper's c0 (34), 10U = U/sqrt(eps), M97 = Morris, Fox & Zhu 1997, @ tolerance")
-    for v in result.verdicts:
-        tol = f"max eps <= {v.eps_tol:g}" + (f" and u err <= {case.u_err_tol:g}" if case.u_err_tol else "")
-        if v.cheapest is None:
-            con.print(f"[bold]{tol}[/bold]: no c0 in the scan is feasible.")
-            if v.closest is not None:
-                c = v.closest
-                con.print(f"  closest run: c0 = {c.c0:.4g} U, max eps {_pct(c.eps_max)}, u err {_pct(c.u_err_l2)}")
-        else:
-            c = v.cheapest
-            top = result.runs[-1].c0
-            ranges = ", ".join(f"[{lo:.4g}, {hi:.4g}" + (" = top of the scan]" if hi >= top else "]")
-                               for lo, hi in v.ranges)
-            con.print(f"[bold]{tol}[/bold]: feasible c0/U in {ranges}; cheapest c0 = {c.c0:.4g} U "
-                      f"(max eps {_pct(c.eps_max)}, u err {_pct(c.u_err_l2)}, dt limit {c.dt_limit}, "
-                      f"{steps_per_time(case, c):.4g} steps per unit time)")
-            if len(v.same_cost) > 1:
-                con.print(f"  the viscous limit binds: c0 = {min(v.same_cost):.4g} .. {max(v.same_cost):.4g} U "
-                          f"cost the same; the one with the smallest max eps is taken")
-        for name in CRITERIA:
-            cr = v.criteria[name]
-            if cr.c0 is None:
-                con.print(f"  {labels[name]}: no c0")
-                continue
-            r = cr.run
-            cost = "" if cr.steps_vs_cheapest is None else f", {cr.steps_vs_cheapest:.3g} x the cheapest's steps"
-            con.print(f"  {labels[name]}: c0 = {cr.c0:.4g} U, {'feasible' if cr.feasible else 'NOT feasible'} "
-                      f"(max eps {_pct(r.eps_max)}, u err {_pct(r.u_err_l2)}{cost})")
-    con.print(f"{doc['runs_used']} runs ({result.runs_new} new, {doc['runs_used'] - result.runs_new} from the results "
-              f"file) in {result.rounds} rounds; tune took {result.tune_wall_time_s:.1f} s")

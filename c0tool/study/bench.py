@@ -31,11 +31,11 @@ import timeit
 
 import numpy as np
 
-from . import cache
-from .compaction import SAMPLES_PER_CYCLE, Compaction, layer_stats
-from .kernels import Kernel, builtin_names, get_kernel
-from .lattice import layer_rows, support_radius
-from .solve import default_layer
+from ..core import cache
+from ..core.compaction import SAMPLES_PER_CYCLE, Compaction, layer_stats
+from ..core.kernels import Kernel, builtin_names, get_kernel
+from ..core.lattice import layer_rows, support_radius
+from ..core.solve import default_layer
 REFERENCE_DIGITS = 30
 
 
@@ -246,8 +246,8 @@ def solve_timing(K: Kernel, *, N: int = 20, repeat: int = 3) -> dict:
     the layer statistics known) and of the symbolic assembly of F_A - F_B (sympy: the
     sums and F_A - F_B, then the text collected by W'(r); first calls after clearing
     sympy's cache) and of the same text from the disk cache."""
-    from .assembly import equation_text, symbolic_imbalance
-    from .solve import Problem, arrangements, exact_equation_text, layers_to_solve, solve
+    from ..core.assembly import equation_text, symbolic_imbalance
+    from ..core.solve import Problem, arrangements, exact_equation_text, layers_to_solve, solve
 
     P = Problem(kernel=K, layers=N)
 
@@ -291,7 +291,7 @@ def default_grid():
 def sweep_throughput(K: Kernel, grid=None, *, k: float = 1.0, repeat: int = 3) -> dict:
     """Seconds of a sweep of kappa over the grid: the per-N sums (cold: no cache; warm:
     the layer statistics cached) and the coefficients and roots for every point."""
-    from .solve import sweep_kappa, sweep_sums
+    from ..core.solve import sweep_kappa, sweep_sums
 
     eps0, alpha, Pi, N = grid if grid is not None else default_grid()
     points = eps0.size * alpha.size * Pi.size * N.size
@@ -394,7 +394,7 @@ def run(kernels=None, *, ks=(1.0, 1.2), with_startup: bool = True, repeat: int =
     maximum at T/2); at k = 1.2 it lies between samples for monaghan, morris and
     wendland-c2, which is where the sampling density of the search matters.
     ``step(description)`` is called before each of the run_steps() stages."""
-    from .solve import check_solvable
+    from ..core.solve import check_solvable
 
     for name in kernels:  # bench times the c0 solve too: refuse a kernel without one before any work
         check_solvable(get_kernel(name))

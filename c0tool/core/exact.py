@@ -1,6 +1,6 @@
 """Exact closed forms (sympy) of eps_rho(0), eps_rho(T/2) and the mean over T at k = 1.
 
-The numeric compaction (:mod:`c0tool.compaction`) reproduces the paper's Table 1 to
+The numeric compaction (:mod:`c0tool.core.compaction`) reproduces the paper's Table 1 to
 round-off; this module gives the same three numbers as exact expressions, so that a
 disagreement with a printed value can be judged without any floating point (the
 composite kernel's printed mean 0.029873 against the exact 0.029783, see
@@ -98,7 +98,7 @@ def exact_compaction(K: Kernel, layer: int | None = None, N: int = 20) -> ExactC
 
     Examples
     --------
-    >>> from c0tool.kernels import get_kernel
+    >>> from c0tool.core.kernels import get_kernel
     >>> e = exact_compaction(get_kernel("composite"))
     >>> e.eps_0
     -1 + 15*sqrt(3)/26

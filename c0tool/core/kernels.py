@@ -20,7 +20,7 @@ arithmetic are recognised with a relative tolerance ``SUPPORT_RTOL``.
 sympy is imported only when a kernel is first built, so that importing this module
 stays cheap. The numeric description of a piecewise polynomial kernel (R, sigma, the
 breakpoints, the coefficients of every piece, the formula text) is kept in the on-disk
-cache of :mod:`c0tool.cache`, keyed by the shape, the support and the code and library
+cache of :mod:`c0tool.core.cache`, keyed by the shape, the support and the code and library
 versions; a kernel loaded from there builds its exact (sympy) forms only when they are
 asked for, from the same description.
 """
@@ -85,7 +85,7 @@ class KernelSpec:
         False for a kernel that is known by name only (see ``unavailable_reason``).
     c0_refusal : str
         Non-empty for a kernel that serves eps_rho but not the c0 equation (34): the
-        one-line reason, raised as ``SolveError`` by :mod:`c0tool.solve`.
+        one-line reason, raised as ``SolveError`` by :mod:`c0tool.core.solve`.
     """
 
     name: str

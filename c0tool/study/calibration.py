@@ -19,11 +19,13 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..core.channel import reynolds
+
 __all__ = ["TUNE_DIR", "TUNE_FORMAT", "Study", "load_studies", "engine_verdict"]
 
 #: where committed tune results live: the repository's reports/tune (a clone or an editable
 #: install); ``$C0TOOL_TUNE_DIR`` names another folder
-TUNE_DIR = Path(__file__).resolve().parent.parent / "reports" / "tune"
+TUNE_DIR = Path(__file__).resolve().parents[2] / "reports" / "tune"
 #: the results format of ``c0tool tune`` (c0tool.engine.tune.RESULTS_FORMAT; repeated here
 #: so that ``solve`` does not import the engine layer to read a file)
 TUNE_FORMAT = "c0tool-tune/1"
@@ -55,7 +57,7 @@ class Study:
         s = self.summary
         if s.get("re") is not None:
             return float(s["re"])
-        return s["layers"] * math.sqrt(3.0) / 2.0 / float(s["nu"])  # Re = U B / nu, U = d = 1
+        return reynolds(float(s["nu"]), s["layers"])  # U = d = 1
 
     def verdict(self, eps_tol: float) -> dict:
         """The verdict for the committed tolerance nearest to ``eps_tol`` (log distance)."""

@@ -1,6 +1,6 @@
 """The c0 equation F_A = F_B (34) and its stable solution c0 = kappa U (paper sec. 4).
 
-With F_A - F_B = c - b c0 - a c0^2 (see :mod:`c0tool.assembly`; a > 0 is the reaction of
+With F_A - F_B = c - b c0 - a c0^2 (see :mod:`c0tool.core.assembly`; a > 0 is the reaction of
 the equation of state in the arrangement of maximal compaction), the paper takes the
 positive root of a c0^2 = I(c0) = c - b c0. In general c0 is the smallest c0 > 0 with
 
@@ -28,11 +28,12 @@ from fractions import Fraction
 import numpy as np
 
 from . import compare
+from .channel import driving_force_of, half_width, viscosity
 from .assembly import Coefficients, coefficients, laplacian_name, lattice_sums, neighbours
 from .compaction import CompactionStats, layer_stats
 from .errors import InputError
 from .kernels import Kernel
-from .lattice import SQRT3_2, interior_range, period, row_reach, support_radius
+from .lattice import interior_range, period, row_reach, support_radius
 from .timestep import CFL, time_step  # noqa: F401  (CFL: re-exported for callers of solve.CFL)
 
 #: Reynolds number U B / nu used for p when neither p nor nu is given
@@ -130,13 +131,13 @@ class Solution:
     notes: list[str] = field(default_factory=list)
     per_layer: list[LayerResult] = field(default_factory=list)
     #: the real step dt = min(CFL h/(c0 + U), 0.125 h^2/nu) at c0, its viscous limit and
-    #: which of the two binds ("cfl" or "viscous"); see :mod:`c0tool.timestep`
+    #: which of the two binds ("cfl" or "viscous"); see :mod:`c0tool.core.timestep`
     dt: float | None = None
     dt_visc: float | None = None
     dt_limit: str | None = None
     #: max eps_rho over T of the layer(s) solved, for the ideal lattice motion
     eps_kinematic: float = math.nan
-    #: the paper's c0 beside the practitioners' rules (:mod:`c0tool.compare`)
+    #: the paper's c0 beside the practitioners' rules (:mod:`c0tool.core.compare`)
     criteria: dict[str, compare.Criterion] = field(default_factory=dict)
     #: what the user must know before using c0 (one line each; empty when none)
     warnings: list[str] = field(default_factory=list)
@@ -151,11 +152,11 @@ def check_solvable(K: Kernel) -> None:
     The reason is the kernel's own (``KernelSpec.c0_refusal``): for the composite kernel
     (22a), dW/dr vanishes at r = d and its gradient function (22b) is illegible.
 
-    >>> from c0tool.kernels import get_kernel
+    >>> from c0tool.core.kernels import get_kernel
     >>> check_solvable(get_kernel("composite"))
     Traceback (most recent call last):
     ...
-    c0tool.solve.SolveError: the composite kernel has no c0 equation: ...
+    c0tool.core.solve.SolveError: the composite kernel has no c0 equation: ...
     """
     if K.spec.c0_refusal:
         raise SolveError(K.spec.c0_refusal)
@@ -163,7 +164,7 @@ def check_solvable(K: Kernel) -> None:
 
 def driving_force(U: float, N: int, d: float, p: float | None, nu: float | None) -> tuple[float, float, str]:
     """(p, nu, source) from (9): 2 mu U / B^2 = rho p, i.e. p = 2 nu U / B^2, B = N (sqrt 3/2) d."""
-    B = N * SQRT3_2 * d
+    B = half_width(N, d)
     if p is not None and nu is not None:
         raise SolveError("give one of --p and --nu, not both")
     if p is not None:
@@ -171,9 +172,9 @@ def driving_force(U: float, N: int, d: float, p: float | None, nu: float | None)
         return p, p * B * B / (2 * U), "given p"
     if nu is not None:
         _positive(nu, "--nu")
-        return 2 * nu * U / (B * B), nu, "p = 2 nu U / B^2 from the given nu"
-    nu = U * B / DEFAULT_REYNOLDS
-    return 2 * nu * U / (B * B), nu, f"default: nu = U B / {DEFAULT_REYNOLDS:g} (Re = {DEFAULT_REYNOLDS:g}), p = 2 nu U / B^2"
+        return driving_force_of(nu, N, d, U), nu, "p = 2 nu U / B^2 from the given nu"
+    nu = viscosity(DEFAULT_REYNOLDS, N, d, U)
+    return driving_force_of(nu, N, d, U), nu, f"default: nu = U B / {DEFAULT_REYNOLDS:g} (Re = {DEFAULT_REYNOLDS:g}), p = 2 nu U / B^2"
 
 
 #: branch codes of :func:`solve_c0_many` (index into this tuple)
@@ -309,7 +310,7 @@ def default_layer(kernel: Kernel, N: int, k: float = 1.0) -> tuple[int, str]:
     The :func:`reference_layer` of the interior layers (the one ``solve`` and Table 2 use);
     the centre line n = 0 when N is too narrow for an interior layer.
 
-    >>> from c0tool.kernels import get_kernel
+    >>> from c0tool.core.kernels import get_kernel
     >>> default_layer(get_kernel("morris"), 20)[0]
     5
     """
@@ -470,7 +471,7 @@ def solve(P: Problem, with_equation: bool = True) -> Solution:
         step = None if c0 is None else time_step(c0, P.U, h, nu)
         step_10U = time_step(10 * P.U, P.U, h, nu)
         dt_ratio = None if step is None else step.dt / step_10U.dt
-        criteria = compare.criteria(c0, U=P.U, eps0=res.eps0, nu=nu, p=p, B=P.layers * SQRT3_2 * P.d, h=h,
+        criteria = compare.criteria(c0, U=P.U, eps0=res.eps0, nu=nu, p=p, B=half_width(P.layers, P.d), h=h,
                                     T=period(P.layers, P.d, P.U))
     except (OverflowError, ZeroDivisionError):  # a step that under- or overflows in these units
         raise SolveError(_RANGE_MESSAGE) from None
@@ -510,7 +511,7 @@ def _equation_text(P: Problem, nA, nB, t_B, coef: Coefficients) -> str:
 
 
 def exact_equation_text(nA, nB, k: float, laplacian: str, linear_eos: bool, use_cache: bool = True) -> str:
-    """F_A - F_B collected by W'(r) (sympy, :func:`c0tool.assembly.symbolic_imbalance`), from the
+    """F_A - F_B collected by W'(r) (sympy, :func:`c0tool.core.assembly.symbolic_imbalance`), from the
     on-disk cache when the same arrangements were assembled before.
 
     The key is the exact data of every neighbour (row, frequency, dx and r^2 as fractions)
@@ -594,7 +595,7 @@ def sweep_kappa(kernel: Kernel, eps0, alpha, Pi, N, *, k: float = 1.0, gamma: fl
     a1, b1, c1, c2 come from the lattice sums of the layer, fixed by the kernel, k and N.
     So the sums are computed once per N and layer (:func:`sweep_sums`, or pass them in)
     and the coefficients and roots for a whole (eps0, alpha, Pi) block at once with
-    numpy (:func:`c0tool.assembly.coefficients_many`, :func:`solve_c0_many`); for k != 1
+    numpy (:func:`c0tool.core.assembly.coefficients_many`, :func:`solve_c0_many`); for k != 1
     the largest c0 over the interior layers is kept, as :func:`solve` does.
     The result agrees with :func:`solve` point by point (tests: to 1e-12 relative).
     """

@@ -14,11 +14,11 @@ from typing import Callable, Iterable, Optional
 
 import numpy as np
 
-from .compaction import Compaction, layer_stats
-from .errors import InputError
-from .kernels import Kernel, get_kernel
-from .lattice import support_radius
-from .solve import DEFAULT_REYNOLDS
+from ..core.compaction import Compaction, layer_stats
+from ..core.errors import InputError
+from ..core.kernels import Kernel
+from ..core.lattice import support_radius
+from ..core.solve import DEFAULT_REYNOLDS
 
 #: samples over one period for a curve: enough for the fastest row, capped for drawing
 PLOT_MIN_SAMPLES = 2048
@@ -160,7 +160,7 @@ def _kappa_figure(kernels: list[Kernel], x: np.ndarray, kappa_of, xlabel: str, t
 
 def _default_Pi(N: int) -> float:
     """Pi = p d / U^2 of the default problem (Re = U B / nu = DEFAULT_REYNOLDS, d = U = 1)."""
-    from .solve import driving_force
+    from ..core.solve import driving_force
 
     return driving_force(1.0, N, 1.0, None, None)[0]
 
@@ -168,8 +168,8 @@ def _default_Pi(N: int) -> float:
 def kappa_eps0_figure(kernels: list[Kernel], N: int = 20, alpha: float = 0.1,
                       eps_grid: Optional[np.ndarray] = None, progress: Progress = None):
     """kappa = c0/U from (34) against the allowed compaction eps0, with the 10 U rule (4).
-    One vectorised sweep per kernel (:func:`c0tool.solve.sweep_kappa`)."""
-    from .solve import sweep_kappa
+    One vectorised sweep per kernel (:func:`c0tool.core.solve.sweep_kappa`)."""
+    from ..core.solve import sweep_kappa
 
     eps_grid = np.geomspace(1e-5, 0.1, 25) if eps_grid is None else np.asarray(eps_grid, dtype=float)
     Pi = _default_Pi(N)
@@ -185,7 +185,7 @@ def kappa_alpha_figure(kernels: list[Kernel], N: int = 20, eps0: Optional[float]
     """kappa = c0/U from (34) against the artificial viscosity alpha (31), at eps0 (default:
     each kernel's maximal eps_rho over T, = eps_rho(T/2) at k = 1 as in Table 2), with the
     10 U rule (4). One vectorised sweep per kernel."""
-    from .solve import layers_to_solve, sweep_kappa
+    from ..core.solve import layers_to_solve, sweep_kappa
 
     alpha_grid = np.linspace(0.0, 0.25, 26) if alpha_grid is None else np.asarray(alpha_grid, dtype=float)
     Pi = _default_Pi(N)
@@ -220,7 +220,7 @@ def verify_sweep_figure(doc: dict):
     from matplotlib.lines import Line2D
     from matplotlib.ticker import NullFormatter
 
-    from .engine.results import table_rows
+    from ..engine.results import table_rows
 
     plt = pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(10, 8))
@@ -267,9 +267,9 @@ def verify_sweep_figure(doc: dict):
 
 
 def save(fig, path: Path) -> Path:
-    """Write fig to path (.png or .svg by its suffix) atomically (:mod:`c0tool.fileio`), so a
+    """Write fig to path (.png or .svg by its suffix) atomically (:mod:`c0tool.core.fileio`), so a
     failed run never leaves a half-written figure; no time stamp or software tag is written."""
-    from .fileio import atomic_writer
+    from ..core.fileio import atomic_writer
 
     plt = pyplot()
     path = Path(path)
@@ -324,7 +324,8 @@ def tune_figure(doc: dict):
     if bad:
         ax.plot([r["c0_over_U"] for r in bad], [ymin * 1.15] * len(bad), "x", color="C3", ms=8, mew=2,
                 label="unstable or truncated", clip_on=False)
-    names = {"paper": "paper (34)", "rule_10U": "10 U rule", "morris1997": "Morris 1997"}
+    from ..core.criteria import LABELS as names
+
     dashes = (":", (0, (6, 3)), (0, (2, 4)))  # 10 U and Morris often coincide: both stay visible
     for i, (key, c) in enumerate(doc["criteria"].items()):
         if c["c0_over_U"] is None:

@@ -12,12 +12,11 @@ What is cached (each entry is one JSON file):
 
 Every entry is keyed by a SHA-256 hash of everything it depends on: the inputs (named
 by the caller), the c0tool version, this file's ``FORMAT_VERSION``, a hash of the
-source of the core (every ``c0tool/**/*.py`` found on disk except the application
-layer, :data:`APP_LAYER`: a new or split core module is hashed without anyone listing
-it), and the versions of the libraries that compute them. An entry whose stored key differs from the one asked
+source of the core (every ``c0tool/core/**/*.py`` found on disk, :data:`CORE_FOLDER`:
+a new or split core module is hashed without anyone listing it), and the versions of the libraries that compute them. An entry whose stored key differs from the one asked
 for, whose checksum does not match its payload, or that cannot be read or parsed is
 treated as missing: the caller rebuilds it and overwrites it. Writes are atomic
-(:func:`c0tool.fileio.atomic_write_bytes`), so a reader never sees half a file. Any failure to read or write the cache (no home folder, a
+(:func:`c0tool.core.fileio.atomic_write_bytes`), so a reader never sees half a file. Any failure to read or write the cache (no home folder, a
 read-only disk) silently falls back to computing: the cache is never a reason to fail.
 
 Location: ``$C0TOOL_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/c0tool``, else
@@ -35,19 +34,16 @@ from contextlib import contextmanager
 from functools import lru_cache
 from pathlib import Path
 
-from . import __version__
+from .. import __version__
 from .fileio import atomic_write_bytes
 
 #: bumped whenever the layout of an entry changes
 FORMAT_VERSION = 1
-#: the application layer: files and folders of the package (relative to it) that compute
-#: nothing the cache stores (commands, rendering, reports, figures, benchmarks, the PySPH
-#: engine). Everything else under c0tool/ is core and its source is in every key, so an
-#: unlisted module errs on the side of invalidating.
-APP_LAYER = frozenset({
-    "__main__.py", "cli.py", "render.py", "report.py", "plots.py", "bench.py", "calibration.py",
-    "verify.py", "verify", "engine", "tune.py", "tune", "cli_tune.py", "speed.py",
-})
+#: the folder of the package whose source is in every key: the core (c0tool/core/) computes
+#: everything the cache stores; the layers above it (engine, study, report, cli) compute
+#: nothing it stores, so editing them keeps the user's cache. A new core module is found by
+#: listing, not by a hand-written list.
+CORE_FOLDER = "core"
 
 
 _switched_off = 0
@@ -80,22 +76,21 @@ def cache_dir() -> Path | None:
         return None
 
 
+def _package_root() -> Path:
+    return Path(__file__).resolve().parent.parent  # c0tool/, this file being c0tool/core/cache.py
+
+
 def core_sources(package: Path | None = None) -> list[Path]:
-    """The core's source files, found by listing: every ``*.py`` under the package folder
-    (recursively, sorted) whose first path part is not in :data:`APP_LAYER`."""
-    root = Path(package) if package is not None else Path(__file__).resolve().parent
-    out = []
-    for path in sorted(root.rglob("*.py")):
-        rel = path.relative_to(root)
-        if rel.parts[0] in APP_LAYER or "__pycache__" in rel.parts:
-            continue
-        out.append(path)
-    return out
+    """The core's source files, found by listing: every ``*.py`` under the package's
+    :data:`CORE_FOLDER` (recursively, sorted)."""
+    root = Path(package) if package is not None else _package_root()
+    return [path for path in sorted((root / CORE_FOLDER).rglob("*.py"))
+            if "__pycache__" not in path.relative_to(root).parts]
 
 
 def source_hash(package: Path | None = None) -> str:
     """SHA-256 over the core's source files, each with its path relative to the package."""
-    root = Path(package) if package is not None else Path(__file__).resolve().parent
+    root = Path(package) if package is not None else _package_root()
     h = hashlib.sha256()
     files = core_sources(root)
     if not files:  # source not shipped: fall back on the version alone

@@ -2,15 +2,15 @@
 
 For one tolerance eps0 (the allowed relative density change) three numbers compete:
 
-* ``paper``: the c0 of the paper's criterion F_A = F_B (34), from :func:`c0tool.solve.solve`;
+* ``paper``: the c0 of the paper's criterion F_A = F_B (34), from :func:`c0tool.core.solve.solve`;
 * ``rule_10U``: the rule of thumb c0 = 10 U generalised to the tolerance,
-  c0 = U / sqrt(eps0) (:func:`c0tool.criteria.rule_10U`; 10 U at eps0 = 0.01);
+  c0 = U / sqrt(eps0) (:func:`c0tool.core.criteria.rule_10U`; 10 U at eps0 = 0.01);
 * ``morris1997``: Morris, Fox & Zhu (1997), c0^2 = max(U^2, nu U / L, F L) / eps0 with
   L = B (the half width) and F = p (the driving force per unit mass)
-  (:func:`c0tool.criteria.morris1997`).
+  (:func:`c0tool.core.criteria.morris1997`).
 
 Each gets the real time step dt = min(0.25 h/(c0 + U), 0.125 h^2/nu)
-(:func:`c0tool.timestep.time_step`, with the limit that binds), its steps per period
+(:func:`c0tool.core.timestep.time_step`, with the limit that binds), its steps per period
 T = d N^2 / U, and its steps relative to ``rule_10U`` (the rule most users pick), so
 that 0.1 means a tenth of the steps for the same simulated time. None of these says
 whether the c0 meets the tolerance in a running simulation: only the engine does
@@ -25,17 +25,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .criteria import morris1997, rule_10U
+from .criteria import CRITERIA, TITLES, morris1997, rule_10U
 from .timestep import time_step
 
 __all__ = ["Criterion", "CRITERIA", "criteria", "warnings"]
-
-#: the criteria compared, in the order they are printed: name -> title
-CRITERIA = {
-    "paper": "paper, F_A = F_B (34)",
-    "rule_10U": "10 U rule, U/sqrt(eps0)",
-    "morris1997": "Morris 1997, sqrt(max(U^2, nu U/B, p B)/eps0)",
-}
 
 
 @dataclass(frozen=True)
@@ -79,10 +72,10 @@ def criteria(c0_paper: float | None, *, U: float, eps0: float, nu: float, p: flo
     out = {}
     for name, c0 in c0s.items():
         if c0 is None:
-            out[name] = Criterion(name, CRITERIA[name], None, None, None, None, None, None)
+            out[name] = Criterion(name, TITLES[name], None, None, None, None, None, None)
             continue
         ts = time_step(c0, U, h, nu)
-        out[name] = Criterion(name, CRITERIA[name], c0, c0 / U, ts.dt, ts.limit, T / ts.dt, dt_10U / ts.dt)
+        out[name] = Criterion(name, TITLES[name], c0, c0 / U, ts.dt, ts.limit, T / ts.dt, dt_10U / ts.dt)
     return out
 
 

@@ -18,7 +18,23 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["rule_10U", "morris1997"]
+__all__ = ["CRITERIA", "TITLES", "LABELS", "SHORT_LABELS", "RULE_OF_THUMB_EPS", "rule_10U", "morris1997"]
+
+#: the criteria c0tool sets side by side, in the order they are printed (the paper's c0
+#: is computed by :mod:`c0tool.core.solve`; the two rules here)
+CRITERIA = ("paper", "rule_10U", "morris1997")
+#: each criterion with its formula, for tables of c0
+TITLES = {
+    "paper": "paper, F_A = F_B (34)",
+    "rule_10U": "10 U rule, U/sqrt(eps0)",
+    "morris1997": "Morris 1997, sqrt(max(U^2, nu U/B, p B)/eps0)",
+}
+#: each criterion's name in prose, legends and tables
+LABELS = {"paper": "paper (34)", "rule_10U": "10 U rule", "morris1997": "Morris 1997"}
+#: each criterion's mark beside a run in a narrow table
+SHORT_LABELS = {"paper": "P", "rule_10U": "10U", "morris1997": "M97"}
+#: the tolerance at which the 10 U rule gives 10 U: c0 = U / sqrt(0.01)
+RULE_OF_THUMB_EPS = 0.01
 
 
 def rule_10U(U: float, eps0: float) -> float:

@@ -2,7 +2,7 @@
 
 A particle i of layer n sees its neighbours j (r_ij <= H, self excluded) at relative
 positions (dx_j, dy_j) = (x_j - x_i, y_j - y_i) with row frequencies c_j (so that
-u_j - u_i = (U / N^2) c_j, see :mod:`c0tool.lattice`). Dividing every sum by the mass m,
+u_j - u_i = (U / N^2) c_j, see :mod:`c0tool.core.lattice`). Dividing every sum by the mass m,
 the three lattice sums the force needs are
 
     S2  = sum_j dx_j^2 W'(r_j) / r_j                     pressure gradient (12)

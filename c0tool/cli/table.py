@@ -1,0 +1,70 @@
+"""``c0tool table``: the paper's Table 2."""
+
+from __future__ import annotations
+
+import sys
+from typing import Optional
+
+import typer
+
+from ..core.assembly import Laplacian
+from ..core.errors import InputError
+from .common import JsonOpt, KOpt, LayersOpt, emit_json, finite, kernel_from_options, wants_json
+
+
+def table_cmd(
+    ctx: typer.Context,
+    kernels: Optional[list[str]] = typer.Option(None, "--kernels", help="Kernels to list (default: all built-ins); several: --kernels morris monaghan."),
+    k: float = KOpt,
+    alpha: float = typer.Option(0.1, "--alpha", min=0.0, help="alpha at which kappa is evaluated."),
+    layers: int = LayersOpt,
+    p: Optional[float] = typer.Option(None, "--p", help="Driving force per unit mass (default: Re = 100)."),
+    laplacian: Laplacian = typer.Option(Laplacian.SEED, "--laplacian", help="seed or morris."),
+    md: bool = typer.Option(False, "--md", help="Print a Markdown table."),
+    as_json: bool = JsonOpt,
+):
+    """The paper's Table 2: eps0 = eps_rho(T/2) and c0 = kappa U for each kernel, kappa as a
+    closed form in alpha and Pi = p d / U^2 with numerical coefficients, and evaluated on
+    the reference layer (printed), with the real time step against that of c0 = 10 U.
+
+    Examples:
+
+    ```
+    c0tool table --md
+    c0tool table --kernels morris monaghan --json
+    ```
+    """
+    from ..core.kernels import builtin_names, builtin_spec, get_kernel
+    from ..core.solve import PAPER_TABLE2_EPS0, Problem, Table2Row, kappa_closed_form, table2_row
+
+    as_json = wants_json(ctx, as_json)
+    if md and as_json:
+        raise InputError("--md and --json are mutually exclusive")
+    finite(k, "--k", positive=True)
+    finite(alpha, "--alpha")
+    names = kernels or builtin_names()
+    rows = []
+    for name in names:
+        if name not in builtin_names():
+            kernel_from_options(name, None, None, option="--kernels")  # raises, naming the option
+        spec = builtin_spec(name)
+        if not spec.available:
+            rows.append(Table2Row(kernel=name, available=False, eps0=PAPER_TABLE2_EPS0.get(name),
+                                  eps0_source="published (paper Table 2), not computed",
+                                  note=spec.unavailable_reason))
+            continue
+        P = Problem(kernel=get_kernel(name), k=k, layers=layers, p=p, alpha=alpha, laplacian=laplacian)
+        # the full table keeps a row for a kernel without a c0 equation (eps0 and the reason);
+        # naming that kernel with --kernels asks for its c0, which is refused (exit 2)
+        rows.append(kappa_closed_form(P) if kernels else table2_row(P))
+    if as_json:
+        from dataclasses import asdict
+
+        emit_json({"table": [asdict(r) for r in rows]})
+        return
+    from ..report.render import print_table2, table2_markdown
+
+    if md:
+        sys.stdout.write(table2_markdown(rows))
+        return
+    print_table2(rows)

@@ -1,0 +1,11 @@
+"""The study: what the engine measured, kept, read back and compared.
+
+- ``calibration``: the committed ``c0tool tune`` results (format c0tool-tune/1), read once
+  and matched to the scene a user asks about.
+- ``speed``: speed against error over the committed study: verdicts per scene, the
+  practitioners' rules checked in the same scans, the study's plan.
+- ``bench``: the tool's own speed and accuracy (time against error of the core).
+
+May import: the core and the engine (never PySPH at module level). Nothing of the report
+or the CLI.
+"""
