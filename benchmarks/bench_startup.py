@@ -1,10 +1,10 @@
 """Benchmark (issue 6): start-up of `c0tool solve --kernel morris --eps 0.01 --json` as a
-ratio to `python -c "import numpy"` (median of 5 subprocess runs each, interleaved, warm
-cache; target <= 3), the wall time of a vectorised sweep of 10^5 (eps0, alpha, p d/U^2, N)
+ratio to `python -c "import numpy"` (median of 10 subprocess runs each, interleaved, warm
+cache; target <= 2), the wall time of a vectorised sweep of 10^5 (eps0, alpha, p d/U^2, N)
 points (target < 0.5 s after start-up), and eps_rho over 10^4 times for Morris as a ratio
 to one numpy evaluation of the kernel over as many points (target <= 20).
 
-    python benchmarks/bench_startup.py [--runs 5] [--json]
+    python benchmarks/bench_startup.py [--runs 10] [--json]
 
 Numbers for the log, not pass/fail. The cache is $C0TOOL_CACHE_DIR (or ~/.cache/c0tool);
 the first solve run fills it and is not timed.
@@ -22,7 +22,7 @@ from c0tool.core.kernels import get_kernel
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=5)
+    ap.add_argument("--runs", type=int, default=10)
     ap.add_argument("--kernel", default="morris", help="kernel of the sweep")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
@@ -45,7 +45,8 @@ def main() -> None:
         return
     print(f"start-up, {st['command']} (warm cache, median of {st['runs']}):")
     print(f"  python -c 'import numpy': {st['import_numpy_s']:.3f} s   (baseline 1.0)")
-    print(f"  c0tool solve --json:      {st['solve_json_s']:.3f} s   ratio {st['ratio']:.2f}  (target <= 3)")
+    print(f"  c0tool solve --json:      {st['solve_json_s']:.3f} s   ratio {st['ratio']:.2f}, paired {st['ratio_paired_median']:.2f}  "
+          f"(target <= {st['target_ratio']:g})")
     print(f"  (python -c 'import numpy, typer': {st['import_numpy_typer_s']:.3f} s, "
           f"ratio {st['import_numpy_typer_s'] / st['import_numpy_s']:.2f})")
     print(f"sweep of kappa, {args.kernel}, {sw['points']} points "

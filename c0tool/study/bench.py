@@ -339,7 +339,11 @@ def eps_throughput(K: Kernel, *, points: int = 10_000, N: int = 20, n: int = 10,
 STARTUP_COMMAND = ("solve", "--kernel", "morris", "--eps", "0.01", "--json")
 
 
-def startup(runs: int = 5, python: str | None = None, bytecode: bool = True) -> dict:
+#: the start-up target: a warm solve within this multiple of ``python -c "import numpy"``
+STARTUP_TARGET = 2.0
+
+
+def startup(runs: int = 10, python: str | None = None, bytecode: bool = True) -> dict:
     """Median wall time of ``c0tool solve --kernel morris --eps 0.01 --json`` (warm cache)
     against ``python -c "import numpy"``, both as subprocesses started here.
 
@@ -375,7 +379,9 @@ def startup(runs: int = 5, python: str | None = None, bytecode: bool = True) -> 
         floor.append(wall(floor_cmd))
     b, t = statistics.median(base), statistics.median(times)
     return {"command": "c0tool " + " ".join(STARTUP_COMMAND), "runs": runs, "import_numpy_s": b,
-            "solve_json_s": t, "ratio": t / b, "target_ratio": 3.0,
+            "solve_json_s": t, "ratio": t / b, "target_ratio": STARTUP_TARGET,
+            # each solve run against the numpy run just before it: robust to a drifting machine
+            "ratio_paired_median": statistics.median(x / y for x, y in zip(times, base)),
             "import_numpy_typer_s": statistics.median(floor),
             "bytecode": bytecode or not os.environ.get("PYTHONDONTWRITEBYTECODE"),
             "cache_dir": str(cache.cache_dir()) if cache.cache_dir() else None}
