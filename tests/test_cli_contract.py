@@ -354,3 +354,23 @@ def test_solve_shows_the_engine_verdict_when_there_is_one(run_cli, tmp_path, mon
     # a scene that is not committed: the rules are the advice, the nearest case is named
     out = " ".join(run_cli(*args[:6], "24", *args[7:])[1].split())
     assert out.startswith("Summary for eps0 = 0.01: use c0 = 10 U") and "nearest committed case (N = 16" in out
+
+
+# -- library errors name the quantity; the command line names its option (issue 16) ---------------
+
+@pytest.mark.parametrize("args, line", [
+    (["solve", "--kernel", "morris", "--eps", "0"], "c0tool: error: --eps must be a relative density change"),
+    (["solve", "--kernel", "morris", "--p", "1", "--nu", "1"], "c0tool: error: give one of --p and --nu, not both"),
+    (["solve", "--kernel", "morris", "--layers", "2", "--eps", "0.01"], "c0tool: error: no interior layer: N = 2"),
+    (["eps", "--kernel", "morris", "--layers", "40", "--layer", "41"], "c0tool: error: --layer must satisfy"),
+])
+def test_a_library_error_is_worded_with_the_option(args, line, capsys):
+    from c0tool.core.solve import SolveError
+
+    assert cli.main(args) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(line) and err.count("\n") == 1, err
+    assert "increase --layers or choose --layer n" in err if "interior" in line else True
+    with pytest.raises(SolveError, match="^eps0 must"):  # the library itself names the quantity
+        from c0tool.core.solve import check_eps0
+        check_eps0(0.0)

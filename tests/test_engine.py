@@ -64,7 +64,7 @@ def test_jitter_is_bounded_seeded_and_only_in_the_fluid():
     assert 0.02 < np.max(np.abs(dx)) <= 0.03 and 0.02 < np.max(np.abs(dy)) <= 0.03
     np.testing.assert_array_equal(a.x_wall, b.x_wall)
     np.testing.assert_array_equal(a.row_fluid, b.row_fluid)
-    with pytest.raises(InputError, match="--jitter"):
+    with pytest.raises(InputError, match="^jitter must"):
         G.build_particles(6, 1.0, 1.0, 1.0, 1.0, 2.0, jitter=0.6)
 
 
@@ -111,7 +111,7 @@ def test_lattice_density_table1_and_mass_choice():
         m = G.particle_mass(name, 1.0, "lattice")
         assert m * G.lattice_density(name) / SQRT3_2 == pytest.approx(1.0, abs=1e-15)
         assert G.particle_mass(name, 1.0, "rho0") == SQRT3_2
-    with pytest.raises(InputError, match="--mass"):
+    with pytest.raises(InputError, match="^mass must"):
         G.particle_mass("monaghan", 1.0, "volume")
 
 
@@ -191,10 +191,11 @@ def test_run_checks_inputs_before_pysph(monkeypatch):
     from c0tool.engine import pysph_run
 
     monkeypatch.setitem(sys.modules, "pysph", None)
-    for bad, msg in ((dict(kernel="wendland-c4"), "--kernel"), (dict(c0=-1.0), "--c0"),
-                     (dict(scheme="sph"), "--scheme"), (dict(mass="x"), "--mass")):
-        with pytest.raises(InputError, match=msg):
+    for bad, msg in ((dict(kernel="wendland-c4"), "kernel"), (dict(c0=-1.0), "c0"),
+                     (dict(scheme="sph"), "scheme"), (dict(mass="x"), "mass")):
+        with pytest.raises(InputError, match=f"^{msg} ") as info:
             pysph_run.run(RunParams(**{"kernel": "monaghan", "c0": 1.0, **bad}))
+        assert info.value.worded(lambda q: "--" + q).startswith(f"--{msg} ")  # the CLI's wording
     with pytest.raises(pysph_run.EngineUnavailable, match=r"pip install '\.\[verify\]'"):
         pysph_run.run(RunParams(kernel="monaghan", c0=1.0))
 

@@ -197,13 +197,13 @@ def test_degenerate_inputs_are_errors_with_a_reason():
     wendland_r1 = user_kernel("(1-q)**4*(1+4*q)", 1)  # W'(d) = 0 at the only distances
     with pytest.raises(SolveError, match="a = 0"):
         solve(Problem(wendland_r1, eps0=0.05))
-    with pytest.raises(SolveError, match="--eps"):
+    with pytest.raises(SolveError, match="^eps0 must"):
         solve(Problem(get_kernel("morris"), eps0=0.0))
-    with pytest.raises(SolveError, match="--eps"):
+    with pytest.raises(SolveError, match="^eps0 must"):
         solve(Problem(get_kernel("morris"), eps0=-0.1))
     with pytest.raises(SolveError, match="holds no neighbour"):
         solve(Problem(user_kernel("1-q", 1), k=0.5, eps0=0.01))
-    with pytest.raises(SolveError, match="one of --p and --nu"):
+    with pytest.raises(SolveError, match="one of p and nu"):
         solve(Problem(get_kernel("morris"), p=1.0, nu=1.0))
 
 

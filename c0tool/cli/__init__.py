@@ -25,7 +25,7 @@ import typer
 from .. import __version__
 from ..core.errors import InputError
 from .bench import bench_cmd
-from .common import Settings
+from .common import Settings, option_of
 from .eps import eps_cmd
 from .kernels import kernels_cmd
 from .plot import plot_cmd
@@ -146,16 +146,17 @@ def main(argv: Optional[list[str]] = None) -> int:
     raised by a deliberate check. Anything else, a ``ValueError`` from numpy included,
     is a fault of c0tool: exit 1 with ``c0tool: internal error: ...``.
     """
+    args = _hoist_global_options(argv if argv is not None else sys.argv[1:])
+    command = next((a for a in args if not a.startswith("-")), None)
     try:
-        app(args=_hoist_global_options(argv if argv is not None else sys.argv[1:]),
-            prog_name="c0tool", standalone_mode=False)
+        app(args=args, prog_name="c0tool", standalone_mode=False)
     except typer.Exit as exc:
         return exc.exit_code
     except (typer.Abort, KeyboardInterrupt):
         sys.stderr.write("c0tool: aborted\n")
         return 1
     except InputError as exc:
-        sys.stderr.write(f"c0tool: error: {_one_line(str(exc))}\n")
+        sys.stderr.write(f"c0tool: error: {_one_line(exc.worded(lambda q: option_of(command, q)))}\n")
         return 2
     except typer.TyperException as exc:  # the parser's usage errors: bad option, bad number
         if getattr(exc, "exit_code", 1) == 2:

@@ -15,7 +15,7 @@ import typer
 
 from ..core.errors import InputError
 
-__all__ = ["PlotKind", "ReportFormat", "C0Rule", "KernelOpt", "KernelExprOpt", "SupportOpt", "JsonOpt", "LayersOpt", "KOpt", "kernel_from_options", "KernelUse", "finite", "emit_json", "Settings", "settings", "wants_json", "interactive", "console", "Steps", "output_path"]
+__all__ = ["OPTION_OF", "option_of", "PlotKind", "ReportFormat", "C0Rule", "KernelOpt", "KernelExprOpt", "SupportOpt", "JsonOpt", "LayersOpt", "KOpt", "kernel_from_options", "KernelUse", "finite", "emit_json", "Settings", "settings", "wants_json", "interactive", "console", "Steps", "output_path"]
 
 
 class PlotKind(str, Enum):
@@ -40,6 +40,25 @@ class C0Rule(str, Enum):
 
     TOOL = "tool"
     TEN_U = "10U"
+
+
+#: the option that sets each quantity a library error may name (c0tool.core.errors): the
+#: library names the quantity, the command line says which of its options to change
+OPTION_OF = {
+    "kernel": "--kernel", "eps0": "--eps", "eps_tol": "--eps", "u_err_tol": "--u-err", "layers": "--layers", "layer": "--layer",
+    "k": "--k", "U": "--U", "d": "--d", "p": "--p", "nu": "--nu", "re": "--re", "alpha": "--alpha",
+    "gamma": "--gamma", "laplacian": "--laplacian", "jitter": "--jitter", "seed": "--seed", "mass": "--mass",
+    "scheme": "--scheme", "reference": "--reference", "c0": "--c0", "ncols": "--columns",
+    "window_periods": "--periods", "points": "--points", "bracket": "--bracket", "c0_min": "--c0-min",
+    "c0_max": "--c0-max", "max_steps": "--max-steps", "jobs": "--jobs",
+}
+#: where a command calls a quantity by another option
+COMMAND_OPTION_OF = {"tune": {"window_periods": "--window"}}
+
+
+def option_of(command: Optional[str], quantity: str) -> Optional[str]:
+    """The option of ``command`` that sets ``quantity`` (None if it has none)."""
+    return COMMAND_OPTION_OF.get(command or "", {}).get(quantity) or OPTION_OF.get(quantity)
 
 
 # -- shared options ------------------------------------------------------------------------------

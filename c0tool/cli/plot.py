@@ -62,7 +62,7 @@ def plot_cmd(
     if eps is not None:
         from ..core.solve import check_eps0
 
-        check_eps0(eps, "--eps")
+        check_eps0(eps)
     names = kernel or []
     if kind in ("eps", "pressure"):
         if len(names) > 1:

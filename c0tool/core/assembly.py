@@ -66,7 +66,7 @@ def laplacian_name(value) -> str:
     try:
         return Laplacian(value).value
     except ValueError:
-        raise InputError(f"--laplacian must be seed or morris, got {value!r}") from None
+        raise InputError.about("laplacian", f"must be seed or morris, got {value!r}") from None
 
 
 @dataclass(frozen=True)

@@ -56,7 +56,7 @@ def consistency(kernel: Kernel, k: float = 1.0, tau: float | Fraction = Fraction
     H = support_radius(kernel.R, k)
     interior = interior_range(N, H)
     if not interior:
-        raise InputError(f"no interior layer for N = {N} with support R h = {H:g} d; increase --layers")
+        raise InputError(f"no interior layer for N = {N} with support R h = {H:g} d; increase {{0}}", "layers")
     if n is None:
         n = interior.start + (interior.stop - interior.start) // 2
     nb = neighbours(kernel, n, N, k, tau)

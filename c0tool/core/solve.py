@@ -71,7 +71,7 @@ class Problem:
         object.__setattr__(self, "laplacian", laplacian_name(self.laplacian))
 
 
-def check_eps0(eps0: float, name: str = "--eps") -> float:
+def check_eps0(eps0: float, name: str = "eps0") -> float:
     """The allowed compaction eps0 = max(rho/rho0) - 1: a positive finite number below 1.
 
     eps0 >= 1 would allow the density to double; no weakly compressible flow means that,
@@ -81,7 +81,7 @@ def check_eps0(eps0: float, name: str = "--eps") -> float:
     0.01
     """
     if not (math.isfinite(eps0) and 0 < eps0 < 1):
-        raise SolveError(f"{name} must be a relative density change 0 < eps0 < 1 (e.g. 0.01 for 1 %), got {eps0}")
+        raise SolveError.about(name, f"must be a relative density change 0 < eps0 < 1 (e.g. 0.01 for 1 %), got {eps0}")
     return eps0
 
 
@@ -166,12 +166,12 @@ def driving_force(U: float, N: int, d: float, p: float | None, nu: float | None)
     """(p, nu, source) from (9): 2 mu U / B^2 = rho p, i.e. p = 2 nu U / B^2, B = N (sqrt 3/2) d."""
     B = half_width(N, d)
     if p is not None and nu is not None:
-        raise SolveError("give one of --p and --nu, not both")
+        raise SolveError("give one of {0} and {1}, not both", "p", "nu")
     if p is not None:
-        _positive(p, "--p")
+        _positive(p, "p")
         return p, p * B * B / (2 * U), "given p"
     if nu is not None:
-        _positive(nu, "--nu")
+        _positive(nu, "nu")
         return driving_force_of(nu, N, d, U), nu, "p = 2 nu U / B^2 from the given nu"
     nu = viscosity(DEFAULT_REYNOLDS, N, d, U)
     return driving_force_of(nu, N, d, U), nu, f"default: nu = U B / {DEFAULT_REYNOLDS:g} (Re = {DEFAULT_REYNOLDS:g}), p = 2 nu U / B^2"
@@ -287,7 +287,7 @@ def solve_c0(coef: Coefficients) -> tuple[str, float | None]:
 
 def _positive(v: float, name: str) -> None:
     if not math.isfinite(v) or v <= 0:
-        raise SolveError(f"{name} must be a positive finite number, got {v}")
+        raise SolveError.about(name, f"must be a positive finite number, got {v}")
 
 
 def _exact_time(t: float) -> float | Fraction:
@@ -393,14 +393,14 @@ def layers_to_solve(K: Kernel, k: float, N: int, layer: int | None = None) -> tu
     """The layers whose c0 is computed (the largest counts) and why: (layers, note)."""
     if layer is not None:
         if not 0 <= layer <= N:
-            raise SolveError(f"--layer must satisfy 0 <= n <= N = {N}, got {layer}")
+            raise SolveError.about("layer", f"must satisfy 0 <= n <= N = {N}, got {layer}")
         return [layer], "the layer asked for"
     H = support_radius(K.R, k)
     interior = interior_range(N, H)  # a range: N may be huge
     if not interior:
         raise SolveError(
             f"no interior layer: N = {N} rows is narrower than the support "
-            f"({row_reach(H)} rows); increase --layers or choose --layer n (wall rows are then included)"
+            f"({row_reach(H)} rows); increase {{0}} or choose {{1}} n (wall rows are then included)", "layers", "layer"
         )
     if k == 1.0:
         # every interior layer has the same B (t = T/2) and the same sums (docs/method.md sec. 4);
@@ -411,7 +411,7 @@ def layers_to_solve(K: Kernel, k: float, N: int, layer: int | None = None) -> tu
     if count > MAX_LAYER_SEARCH:
         raise SolveError(
             f"k != 1 needs a search of every interior layer; N = {N} has {count} "
-            f"(limit {MAX_LAYER_SEARCH}): choose one with --layer n"
+            f"(limit {MAX_LAYER_SEARCH}): choose one with {{0}} n", "layer"
         )
     return list(interior), "k != 1: the largest c0 over the interior layers (each with its own B)"
 
@@ -420,17 +420,17 @@ def solve(P: Problem, with_equation: bool = True) -> Solution:
     """c0 for the problem: the largest over the layers concerned, with the layer that sets it."""
     K = P.kernel
     check_solvable(K)
-    _positive(P.k, "--k")
-    _positive(P.U, "--U")
-    _positive(P.d, "--d")
+    _positive(P.k, "k")
+    _positive(P.U, "U")
+    _positive(P.d, "d")
     if not (math.isfinite(P.alpha) and P.alpha >= 0):
-        raise SolveError(f"--alpha must be a finite number >= 0, got {P.alpha}")
+        raise SolveError.about("alpha", f"must be a finite number >= 0, got {P.alpha}")
     if not (math.isfinite(P.gamma) and P.gamma > 0):
-        raise SolveError(f"--gamma must be a positive finite number, got {P.gamma}")
+        raise SolveError.about("gamma", f"must be a positive finite number, got {P.gamma}")
     if P.eps0 is not None:
         check_eps0(P.eps0)
     if not isinstance(P.layers, int) or P.layers < 1:
-        raise SolveError(f"--layers must be an integer >= 1, got {P.layers}")
+        raise SolveError.about("layers", f"must be an integer >= 1, got {P.layers}")
     try:
         p, nu, p_source = driving_force(P.U, P.layers, P.d, P.p, P.nu)
     except (ZeroDivisionError, OverflowError):
@@ -559,7 +559,7 @@ def sweep_sums(kernel: Kernel, N_values, k: float = 1.0) -> list[list[SweepLayer
     for N in N_values:
         N = int(N)
         if N < 1:
-            raise SolveError(f"--layers must be an integer >= 1, got {N}")
+            raise SolveError.about("layers", f"must be an integer >= 1, got {N}")
         layers, _ = layers_to_solve(kernel, k, N)
         group = []
         for n in layers:
@@ -612,7 +612,7 @@ def sweep_kappa(kernel: Kernel, eps0, alpha, Pi, N, *, k: float = 1.0, gamma: fl
     if not (np.isfinite(alpha).all() and (alpha >= 0).all()):
         raise SolveError("alpha must be finite numbers >= 0")
     if not (math.isfinite(gamma) and gamma > 0):
-        raise SolveError(f"--gamma must be a positive finite number, got {gamma}")
+        raise SolveError.about("gamma", f"must be a positive finite number, got {gamma}")
     laplacian = laplacian_name(laplacian)
     if sums is None:
         sums = sweep_sums(kernel, N, k)
@@ -680,7 +680,7 @@ def kappa_closed_form(P: Problem) -> Table2Row:
     stats = layer_stats(K, n, P.layers, float(P.k))
     eps0 = stats.eps_half if P.eps0 is None else P.eps0
     if not eps0 > 0:
-        raise SolveError(f"eps_rho(T/2) = {eps0:.3e} is not positive: give --eps")
+        raise SolveError(f"eps_rho(T/2) = {eps0:.3e} is not positive: give {{0}}", "eps0")
     unit = Problem(kernel=K, k=P.k, layers=P.layers, d=1.0, U=1.0, p=1.0, alpha=1.0, eps0=eps0,
                    gamma=P.gamma, laplacian=P.laplacian)
     res, coef, _ = solve_layer(unit, n, 1.0, compaction_stats=stats)

@@ -153,13 +153,13 @@ def build_particles(
     """
     N = int(N)
     if N < 2:
-        raise InputError(f"--layers must be >= 2, got {N}")
+        raise InputError.about("layers", f"must be >= 2, got {N}")
     if not (k > 0 and d > 0 and rho0 > 0 and kernel_support_R > 0):
         raise InputError("k, d, rho0 and R must be positive")
     if start not in ("parabola", "rest"):
         raise InputError(f"start must be 'parabola' or 'rest', got {start!r}")
     if not (math.isfinite(jitter) and 0.0 <= jitter < 0.5):
-        raise InputError(f"--jitter must be in [0, 0.5) (a fraction of d), got {jitter}")
+        raise InputError.about("jitter", f"must be in [0, 0.5) (a fraction of d), got {jitter}")
     dy = SQRT3_2 * d
     h = k * d
     H = kernel_support_R * h
@@ -171,7 +171,7 @@ def build_particles(
     lo = min_columns(H, d)
     ncols = lo if ncols is None else int(ncols)
     if ncols < lo:
-        raise InputError(f"--columns {ncols} < {lo} = ceil(2H/d) + 1, the narrowest periodic width")
+        raise InputError.about("ncols", f"{ncols} < {lo} = ceil(2H/d) + 1, the narrowest periodic width")
     interior_rows = N - row_reach(kernel_support_R * k)
     first_wall = N if wall_at_B else N + 1
     xf, yf, rf = _rows(range(-first_wall + 1, first_wall), ncols, d, dy)
@@ -271,7 +271,7 @@ def particle_mass(kernel: str, k: float, mass: str, d: float = 1.0, rho0: float 
         return m
     if mass == "lattice":
         return m * rho0 / lattice_density(kernel, k, d, rho0)
-    raise InputError(f"--mass must be rho0 or lattice, got {mass!r}")
+    raise InputError.about("mass", f"must be rho0 or lattice, got {mass!r}")
 
 
 def lattice_viscous_factor(kernel: str, k: float = 1.0, n_shift: int = 512) -> float:

@@ -43,7 +43,7 @@ def kernel_info(kernel: str) -> dict:
         return KERNELS[kernel]
     except KeyError:
         raise InputError(
-            f"--kernel {kernel}: not available for the PySPH run; choose one of {', '.join(KERNELS)}"
+            f"{{0}} {kernel}: not available for the PySPH run; choose one of {', '.join(KERNELS)}", "kernel"
         ) from None
 
 

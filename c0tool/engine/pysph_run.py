@@ -183,19 +183,19 @@ def columns(params: RunParams) -> int:
 def _check(params: RunParams) -> None:
     kernel_info(params.kernel)
     if params.scheme not in SCHEMES:
-        raise InputError(f"--scheme must be one of {', '.join(SCHEMES)}, got {params.scheme!r}")
+        raise InputError.about("scheme", f"must be one of {', '.join(SCHEMES)}, got {params.scheme!r}")
     if params.mass not in MASS_CHOICES:
-        raise InputError(f"--mass must be one of {', '.join(MASS_CHOICES)}, got {params.mass!r}")
+        raise InputError.about("mass", f"must be one of {', '.join(MASS_CHOICES)}, got {params.mass!r}")
     if not (math.isfinite(params.c0) and params.c0 > 0):
-        raise InputError(f"--c0 must be a positive finite number, got {params.c0}")
+        raise InputError.about("c0", f"must be a positive finite number, got {params.c0}")
     if not (math.isfinite(params.alpha) and params.alpha >= 0):
-        raise InputError(f"--alpha must be a finite number >= 0, got {params.alpha}")
+        raise InputError.about("alpha", f"must be a finite number >= 0, got {params.alpha}")
     if not (math.isfinite(params.dt_scale) and 0 < params.dt_scale <= 1):
         raise InputError(f"dt_scale must be in (0, 1], got {params.dt_scale}")
     if not (math.isfinite(params.window_periods) and params.window_periods > 0):
-        raise InputError(f"--periods must be a positive finite number, got {params.window_periods}")
+        raise InputError.about("window_periods", f"must be a positive finite number, got {params.window_periods}")
     if params.nu is None and not (params.re is not None and math.isfinite(params.re) and params.re > 0):
-        raise InputError(f"--re must be a positive finite number, got {params.re}")
+        raise InputError.about("re", f"must be a positive finite number, got {params.re}")
 
 
 # --------------------------------------------------------------------------- PySPH pieces
