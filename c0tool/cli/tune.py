@@ -17,9 +17,8 @@ from ..core.errors import InputError
 from ..engine.spec import DEFAULT_WINDOW_PERIODS
 from .common import Steps, emit_json, interactive, settings, wants_json
 
-__all__ = ["tune_cmd", "PYSPH_MISSING", "DASK_MISSING"]
+__all__ = ["tune_cmd", "DASK_MISSING"]
 
-PYSPH_MISSING = "c0tool tune needs PySPH: pip install '.[verify]'"
 DASK_MISSING = "--scheduler needs Dask distributed: pip install '.[dask]'"
 
 
@@ -135,7 +134,9 @@ def tune_cmd(
     engine = engine_from_env()
     if engine is None:
         if not pysph_available():
-            raise InputError(PYSPH_MISSING)
+            from ..engine.pysph_run import UNAVAILABLE_MESSAGE  # the one install message
+
+            raise InputError(UNAVAILABLE_MESSAGE)
         engine = default_engine()
         check_engine(engine, case, warm_start)  # refuse what it cannot run before any work
     command = _command(case, jobs, scheduler, out, warm_start)

@@ -50,6 +50,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.errors import InputError
+from ..core.jsonable import jsonable as _jsonable
 from ..core.channel import driving_force_of, half_width, period, reynolds, viscosity
 from ..core.lattice import SQRT3_2
 from ..core.timestep import TimeStep, time_step
@@ -567,21 +568,3 @@ def _loop(integrator, fluid, meas: WindowMeasure, ph: Physics, n_steps: int) -> 
         if not meas.add(t, rho, u, y):
             return False, steps
     return True, steps
-
-
-def _jsonable(obj):
-    """obj with tuples as lists, numpy scalars as Python numbers and NaN/inf as None."""
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, (bool, np.bool_)):
-        return bool(obj)
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        x = float(obj)
-        return x if math.isfinite(x) else None
-    return obj

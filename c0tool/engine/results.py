@@ -28,6 +28,7 @@ import math
 import os
 
 from ..core.errors import InputError
+from ..core.jsonable import jsonable as _jsonable
 from .kernelmap import KERNELS
 
 __all__ = ["RESULTS_FORMAT", "V1_FORMAT", "DEFINITIONS", "results_document", "sweep_record",
@@ -69,12 +70,6 @@ MEASURED = ("eps_max", "eps_max_rest", "eps_min", "eps_mean", "compaction_max", 
 CHECKS = ("density_check", "mass", "wall_max_displacement", "wall_max_speed")
 #: keys of a RunResult's details that do not depend on c0: they go to the sweep's problem
 PROBLEM_DETAILS = ("nu", "p", "B", "tau_visc", "ncols", "n_fluid", "n_interior", "pysph_version")
-
-
-def _jsonable(obj):
-    from .pysph_run import _jsonable as j
-
-    return j(obj)
 
 
 def versions() -> dict:

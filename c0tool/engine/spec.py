@@ -35,6 +35,9 @@ MASS_CHOICES = ("rho0", "lattice")
 #: (docs/engine-convergence.md); ``eps_max_by_period`` shows which case a run is
 DEFAULT_WINDOW_PERIODS = 3.0
 
+#: the results-file format of ``c0tool tune`` (written by engine.tune, read by study.calibration)
+TUNE_FORMAT = "c0tool-tune/1"
+
 
 @dataclass(frozen=True)
 class RunParams:

@@ -53,11 +53,13 @@ import numpy as np
 
 from ..core.criteria import CRITERIA, RULE_OF_THUMB_EPS, morris1997, rule_10U
 from ..core.errors import InputError
+from ..core.jsonable import finite_or_none as _num
 from ..core.fileio import atomic_write_bytes, atomic_write_text
 from ..core.channel import driving_force_of, half_width, reynolds, viscosity
 from ..core.timestep import time_step
 from .pysph_run import shared_build
 from .results import versions
+from .spec import TUNE_FORMAT as RESULTS_FORMAT
 from .spec import DEFAULT_WINDOW_PERIODS, MASS_CHOICES, SCHEMES, RunParams, RunResult
 
 __all__ = [
@@ -73,7 +75,6 @@ __all__ = [
 REFERENCES = ("rho0", "rest")
 #: the criteria run beside the scan, in the order of the results
 #: the schema tag of a tune results file
-RESULTS_FORMAT = "c0tool-tune/1"
 #: environment variable that selects the engine: ``fake`` (:mod:`c0tool.engine.fake`) or
 #: ``module:callable``; unset: the PySPH engine
 ENGINE_ENV = "C0TOOL_TUNE_ENGINE"
@@ -605,10 +606,6 @@ class TuneResult:
             "versions": self.versions,
             "by_tolerance": [_verdict_json(v) for v in self.verdicts],
         }
-
-
-def _num(x):
-    return None if x is None or not math.isfinite(x) else float(x)
 
 
 def _run_json(r: RunResult, feasible: bool) -> dict:

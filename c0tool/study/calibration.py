@@ -20,15 +20,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..core.channel import reynolds
+from ..engine.spec import TUNE_FORMAT
 
 __all__ = ["TUNE_DIR", "TUNE_FORMAT", "Study", "load_studies", "engine_verdict"]
 
 #: where committed tune results live: the repository's reports/tune (a clone or an editable
 #: install); ``$C0TOOL_TUNE_DIR`` names another folder
 TUNE_DIR = Path(__file__).resolve().parents[2] / "reports" / "tune"
-#: the results format of ``c0tool tune`` (c0tool.engine.tune.RESULTS_FORMAT; repeated here
-#: so that ``solve`` does not import the engine layer to read a file)
-TUNE_FORMAT = "c0tool-tune/1"
 
 
 @dataclass(frozen=True)
