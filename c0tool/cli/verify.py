@@ -41,138 +41,162 @@ def verify_cmd(
     (and the max in each period), the velocity error against
     (7), the steps and the wall time, and says whether max(rho/rho0 - 1) stayed within
     eps0. Needs the optional extra: pip install '.\\[verify]' (from a clone; c0tool\\[verify] once published)."""
-    import dataclasses
     from pathlib import Path
 
     from ..engine import pysph_run as E
-    from ..engine import results as ER
-    from ..engine import verify as EV
-    from ..engine.kernelmap import KERNELS
-    from ..engine.spec import DEFAULT_WINDOW_PERIODS, MASS_CHOICES, SCHEMES, RunParams
 
     as_json = wants_json(ctx, as_json)
     # every input check first: a bad option is exit 2 naming it, with or without PySPH
     if c0 is not None and c0_rule is not None:
         raise InputError("--c0 and --c0-rule are mutually exclusive")
-    names = kernels or []
+    if c0_rule is not None and c0_rule not in ("tool", "10U"):
+        raise InputError(f"--c0-rule must be tool or 10U, got {c0_rule!r}")
+    names = _checked_kernels(kernels or [], do_sweep)
+    if do_sweep and (c0 is not None or c0_rule is not None):
+        raise InputError("--sweep chooses c0 itself: drop --c0 / --c0-rule")
+    base, periods = _checked_scene(names, eps=eps, layers=layers, c0=c0, time=time, periods=periods, re=re,
+                                   alpha=alpha, k=k, scheme=scheme, columns=columns, jitter=jitter, mass=mass)
+    if build_dir is not None and Path(build_dir).exists() and not Path(build_dir).is_dir():
+        raise InputError(f"--build-dir {build_dir}: exists and is not a folder")
+    target = Path(out)
+    if do_sweep and target.exists() and not target.is_dir():
+        raise InputError(f"--out {out}: exists and is not a folder")
+    if not E.pysph_available():
+        raise InputError(E.UNAVAILABLE_MESSAGE)
+    show = interactive(ctx, as_json)
+    if not do_sweep:
+        _verify_one(base, eps=eps, c0=c0, c0_rule=c0_rule, build_dir=build_dir, as_json=as_json, show=show)
+        return
+    command = _sweep_command(names, base, eps=eps, time=time, periods=periods, columns=columns, out=out)
+    json_path, png_path = _verify_sweeps(names, base, eps=eps, build_dir=build_dir, command=command,
+                                         target=target, out=out, as_json=as_json, show=show)
+    if not as_json and not settings(ctx).quiet:
+        sys.stdout.write(f"{json_path}\n{png_path}\n")
+
+
+def _checked_kernels(names: list[str], do_sweep: bool) -> list[str]:
+    """The kernels asked for: each one the engine runs and has a c0 to check, none twice."""
+    from ..core.kernels import builtin_names, builtin_spec
+    from ..engine.kernelmap import KERNELS
+
     if not names:
         raise InputError(f"choose a kernel with --kernel NAME ({', '.join(KERNELS)})")
     for name in names:
-        from ..core.kernels import builtin_names, builtin_spec
-
         if name in builtin_names() and builtin_spec(name).c0_refusal:  # no c0 to check: say why
             raise InputError(f"--kernel {name}: {builtin_spec(name).c0_refusal}")
         if name not in KERNELS:
             raise InputError(f"--kernel {name}: not available for the PySPH run; choose one of {', '.join(KERNELS)}")
     if len(set(names)) != len(names):
         raise InputError("--kernel: a kernel is given twice")
-    if c0_rule is not None and c0_rule not in ("tool", "10U"):
-        raise InputError(f"--c0-rule must be tool or 10U, got {c0_rule!r}")
-    if scheme not in SCHEMES:
-        raise InputError(f"--scheme must be one of {', '.join(SCHEMES)}, got {scheme!r}")
-    if mass not in MASS_CHOICES:
-        raise InputError(f"--mass must be one of {', '.join(MASS_CHOICES)}, got {mass!r}")
+    if not do_sweep and len(names) != 1:
+        raise InputError("--kernel: give one kernel (several only with --sweep)")
+    return names
+
+
+def _checked_scene(names, *, eps, layers, c0, time, periods, re, alpha, k, scheme, columns, jitter, mass):
+    """The run every kernel shares (c0 set per run) and the window in periods, checked."""
+    from ..core.channel import period
+    from ..engine.geometry import min_columns
+    from ..engine.kernelmap import KERNELS
+    from ..engine.spec import DEFAULT_WINDOW_PERIODS, RunParams, check_scene
+
+    check_scene(scheme=scheme, mass=mass, jitter=finite(jitter, "--jitter"), alpha=finite(alpha, "--alpha"))
     if periods is None:
         periods = DEFAULT_WINDOW_PERIODS
     elif time is not None:
         raise InputError("--time and --periods are mutually exclusive")
     for value, name in ((re, "--re"), (k, "--k"), (periods, "--periods")):
         finite(value, name, positive=True)
-    finite(alpha, "--alpha")
-    if alpha < 0:
-        raise InputError(f"--alpha must be >= 0, got {alpha}")
-    finite(jitter, "--jitter")
-    if not 0 <= jitter < 0.5:
-        raise InputError(f"--jitter must be in [0, 0.5) (a fraction of d), got {jitter}")
     for value, name in ((eps, "--eps"), (c0, "--c0"), (time, "--time")):
         if value is not None:
             finite(value, name, positive=True)
     if layers < 2:
         raise InputError(f"--layers must be >= 2, got {layers}")
     if columns is not None:
-        from ..engine.geometry import min_columns
-
         lo = max(min_columns(KERNELS[n]["R"] * k) for n in names)
         if columns < lo:
             raise InputError(f"--columns must be >= {lo} (ceil(2H/d) + 1), got {columns}")
-    if build_dir is not None and Path(build_dir).exists() and not Path(build_dir).is_dir():
-        raise InputError(f"--build-dir {build_dir}: exists and is not a folder")
-    if not do_sweep and len(names) != 1:
-        raise InputError("--kernel: give one kernel (several only with --sweep)")
-    if do_sweep and (c0 is not None or c0_rule is not None):
-        raise InputError("--sweep chooses c0 itself: drop --c0 / --c0-rule")
-    target = Path(out)
-    if do_sweep and target.exists() and not target.is_dir():
-        raise InputError(f"--out {out}: exists and is not a folder")
-    from ..core.lattice import period
-
     window_periods = periods if time is None else time / period(layers)
     base = RunParams(kernel=names[0], c0=1.0, scheme=scheme, N=layers, re=re, alpha=alpha, k=k,
                      ncols=columns, jitter=jitter, seed=0, mass=mass, window_periods=window_periods)
-    if not E.pysph_available():
-        raise InputError(E.UNAVAILABLE_MESSAGE)
-    if not do_sweep:
-        tool = EV.problem_tool(base, eps)
-        if c0 is not None:
-            c0_used, source = float(c0), "given --c0"
-        elif c0_rule == "10U":
-            c0_used, source = EV.RULE_OF_THUMB, "rule of thumb c0 = 10 U (4)"
-        else:
-            if tool.c0 is None:
-                raise InputError("the tool needs no c0 > 0 for this problem (no imbalance): give --c0")
-            c0_used, source = tool.c0, "the tool's c0 (34)"
-        with Steps(interactive(ctx, as_json), 1, "verify") as bar:
-            bar.step(f"{names[0]}: PySPH run")
-            case = EV.verify_case(base.replace(c0=c0_used), tool, c0_source=source, build_dir=build_dir)
-        if window_periods < 1 - 1e-9:
-            case = dataclasses.replace(case, notes=case.notes + (
-                f"the window {case.result.t_end - case.result.t_settle:.4g} is shorter than one period"
-                f" T = {case.result.T:.4g}: the compaction is not sampled over a whole period",))
-        record = ER.run_record(case)
-        if as_json:
-            emit_json({"kernel": names[0], "scheme": scheme, "eps0": case.eps0,
-                        "problem": ER.sweep_record(_one_sweep(EV, case, tool, base))["problem"],
-                        "tool": tool.to_dict(), **record})
-            return
-        from ..report.render_engine import print_verify_case
+    return base, periods
 
-        print_verify_case(names[0], scheme, tool, record)
+
+def _verify_one(base, *, eps, c0, c0_rule, build_dir, as_json: bool, show: bool) -> None:
+    """One run at the given c0, the 10 U rule or the paper's c0; print it or its JSON."""
+    import dataclasses
+
+    from ..engine import results as ER
+    from ..engine import verify as EV
+
+    paper = EV.problem_tool(base, eps)
+    if c0 is not None:
+        c0_used, source = float(c0), "given --c0"
+    elif c0_rule == "10U":
+        c0_used, source = EV.RULE_OF_THUMB, "rule of thumb c0 = 10 U (4)"
+    else:
+        if paper.c0 is None:
+            raise InputError("the tool needs no c0 > 0 for this problem (no imbalance): give --c0")
+        c0_used, source = paper.c0, "the tool's c0 (34)"
+    with Steps(show, 1, "verify") as bar:
+        bar.step(f"{base.kernel}: PySPH run")
+        case = EV.verify_case(base.replace(c0=c0_used), paper, c0_source=source, build_dir=build_dir)
+    if base.window_periods < 1 - 1e-9:
+        case = dataclasses.replace(case, notes=case.notes + (
+            f"the window {case.result.t_end - case.result.t_settle:.4g} is shorter than one period"
+            f" T = {case.result.T:.4g}: the compaction is not sampled over a whole period",))
+    record = ER.run_record(case)
+    if as_json:
+        emit_json({"kernel": base.kernel, "scheme": base.scheme, "eps0": case.eps0,
+                   "problem": ER.sweep_record(_one_sweep(EV, case, paper, base))["problem"],
+                   "tool": paper.to_dict(), **record})
         return
+    from ..report.render_engine import print_verify_case
+
+    print_verify_case(base.kernel, base.scheme, paper, record)
+
+
+def _sweep_command(names, base, *, eps, time, periods, columns, out) -> str:
+    """The canonical command line of a sweep, stored in its results file."""
     command = ["c0tool verify --sweep"] + [f"--kernel {n}" for n in names] + [
-        f"--layers {layers}", f"--re {re:g}", f"--alpha {alpha:g}", f"--k {k:g}"]
-    if scheme != "summation":
-        command.append(f"--scheme {scheme}")
+        f"--layers {base.N}", f"--re {base.re:g}", f"--alpha {base.alpha:g}", f"--k {base.k:g}"]
+    if base.scheme != "summation":
+        command.append(f"--scheme {base.scheme}")
     if columns is not None:
         command.append(f"--columns {columns}")
-    if jitter:
-        command.append(f"--jitter {jitter!r}")
-    if mass != "rho0":
-        command.append(f"--mass {mass}")
+    if base.jitter:
+        command.append(f"--jitter {base.jitter!r}")
+    if base.mass != "rho0":
+        command.append(f"--mass {base.mass}")
     if eps is not None:
         command.append(f"--eps {eps!r}")
-    if time is not None:
-        command.append(f"--time {time!r}")
-    else:
-        command.append(f"--periods {periods!r}")
+    command.append(f"--time {time!r}" if time is not None else f"--periods {periods!r}")
     command.append(f"--out {out}")
-    with Steps(interactive(ctx, as_json), len(names) * (len(EV.SWEEP_FACTORS) + 1), "verify --sweep") as bar:
-        sweeps = [EV.sweep(base.replace(kernel=name), eps0=eps, build_dir=build_dir, step=bar.step)
-                  for name in names]
-    doc = ER.results_document(sweeps, " ".join(command))
+    return " ".join(command)
+
+
+def _verify_sweeps(names, base, *, eps, build_dir, command: str, target, out: str, as_json: bool,
+                   show: bool) -> tuple[str, str]:
+    """The sweep of every kernel, saved (results file and figure) and printed."""
+    from ..engine import results as ER
+    from ..engine import verify as EV
     from ..report.results import save_results
 
+    with Steps(show, len(names) * (len(EV.SWEEP_FACTORS) + 1), "verify --sweep") as bar:
+        sweeps = [EV.sweep(base.replace(kernel=name), eps0=eps, build_dir=build_dir, step=bar.step)
+                  for name in names]
+    doc = ER.results_document(sweeps, command)
     try:
         json_path, png_path = save_results(doc, target)
     except OSError as exc:
         raise InputError(f"--out {out}: cannot write the results ({exc.strerror or exc})") from None
     if as_json:
         emit_json({**doc, "files": [json_path, png_path]})
-        return
-    from ..report.render_engine import print_sweeps
+    else:
+        from ..report.render_engine import print_sweeps
 
-    print_sweeps(doc["sweeps"])
-    if not settings(ctx).quiet:
-        sys.stdout.write(f"{json_path}\n{png_path}\n")
+        print_sweeps(doc["sweeps"])
+    return json_path, png_path
 
 
 def _one_sweep(EV, case, tool, base):

@@ -58,7 +58,7 @@ from .geometry import (Particles, build_particles, continuity_rate, default_colu
                        particle_mass, summation_density)
 from .kernelmap import kernel_info
 from .measure import WindowMeasure, profile_error
-from .spec import DEFAULT_WINDOW_PERIODS, MASS_CHOICES, SCHEMES, RunParams, RunResult
+from .spec import DEFAULT_WINDOW_PERIODS, RunParams, RunResult, check_scene
 
 __all__ = ["UNAVAILABLE_MESSAGE", "EngineUnavailable", "pysph_available", "Physics",
            "physics", "settle_time", "shared_build", "run", "EQUATIONS", "DEFAULT_WINDOW_PERIODS",
@@ -183,14 +183,9 @@ def columns(params: RunParams) -> int:
 
 def _check(params: RunParams) -> None:
     kernel_info(params.kernel)
-    if params.scheme not in SCHEMES:
-        raise InputError.about("scheme", f"must be one of {', '.join(SCHEMES)}, got {params.scheme!r}")
-    if params.mass not in MASS_CHOICES:
-        raise InputError.about("mass", f"must be one of {', '.join(MASS_CHOICES)}, got {params.mass!r}")
+    check_scene(scheme=params.scheme, mass=params.mass, jitter=params.jitter, alpha=params.alpha)
     if not (math.isfinite(params.c0) and params.c0 > 0):
         raise InputError.about("c0", f"must be a positive finite number, got {params.c0}")
-    if not (math.isfinite(params.alpha) and params.alpha >= 0):
-        raise InputError.about("alpha", f"must be a finite number >= 0, got {params.alpha}")
     if not (math.isfinite(params.dt_scale) and 0 < params.dt_scale <= 1):
         raise InputError(f"dt_scale must be in (0, 1], got {params.dt_scale}")
     if not (math.isfinite(params.window_periods) and params.window_periods > 0):

@@ -35,6 +35,22 @@ MASS_CHOICES = ("rho0", "lattice")
 #: (docs/engine-convergence.md); ``eps_max_by_period`` shows which case a run is
 DEFAULT_WINDOW_PERIODS = 3.0
 
+
+def check_scene(*, scheme: str, mass: str, jitter: float, alpha: float) -> None:
+    """The one check of a scene's choices shared by every engine entry point (a run,
+    verify, tune): scheme, mass, start jitter and alpha. InputError naming the quantity."""
+    from ..core.errors import InputError
+
+    if scheme not in SCHEMES:
+        raise InputError.about("scheme", f"must be one of {', '.join(SCHEMES)}, got {scheme!r}")
+    if mass not in MASS_CHOICES:
+        raise InputError.about("mass", f"must be one of {', '.join(MASS_CHOICES)}, got {mass!r}")
+    if not (math.isfinite(jitter) and 0 <= jitter < 0.5):
+        raise InputError.about("jitter", f"must be in [0, 0.5) (a fraction of d), got {jitter}")
+    if not (math.isfinite(alpha) and alpha >= 0):
+        raise InputError.about("alpha", f"must be a finite number >= 0, got {alpha}")
+
+
 #: the results-file format of ``c0tool tune`` (written by engine.tune, read by study.calibration)
 TUNE_FORMAT = "c0tool-tune/1"
 
