@@ -292,7 +292,7 @@ def test_run_record_of_a_result():
                     dt_limit="viscous", steps=100, t_settle=5.0, t_end=517.0,
                     details={"density_check": {"start": {"fluid": 0.0}}, "mass": {}, "nu": 1.0,
                              "profile_fit": {"B_eff": 1.0}})
-    case = VerifyCase(label="x", c0_source="given --c0", result=res, eps0=0.02, c0_over_tool=None,
+    case = VerifyCase(label="x", c0_source="given --c0", result=res, eps0=0.02, c0_over_paper=None,
                       within_eps0=True, verdict="ok")
     rec = ER.run_record(case)
     json.dumps(rec, allow_nan=False)

@@ -332,7 +332,7 @@ def test_sweep_monaghan_n8(build_dir):
     sw = EV.sweep(RunParams(kernel="monaghan", c0=1.0, N=8), build_dir=build_dir)
     rows = {c.label: c for c in sw.cases}
     assert list(rows) == ["0.5 x tool", "1 x tool", "2 x tool", "10 U"]
-    assert sw.tool.N == 8 and sw.tool.laplacian == "morris" and sw.tool.alpha == 0.1
+    assert sw.paper.N == 8 and sw.paper.laplacian == "morris" and sw.paper.alpha == 0.1
     for c in rows.values():
         assert c.within_eps0 == (c.result.eps_max <= sw.eps0)
         assert c.result.u_err_l2 < 0.07 and abs(c.result.flow_rate_drift) < 0.01
@@ -352,7 +352,7 @@ def test_wcsph_low_c0_flow_rate_near_1(build_dir):
 @pytest.mark.slow
 def test_morris_tool_c0_profile(build_dir):
     base = RunParams(kernel="morris", c0=1.0, N=8)
-    tool = EV.problem_tool(base)
+    tool = EV.paper_solution(base)
     case = EV.verify_case(base.replace(c0=tool.c0), tool, build_dir=build_dir)
     res = case.result
     assert case.c0 == pytest.approx(tool.c0, rel=1e-15)

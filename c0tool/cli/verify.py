@@ -129,7 +129,7 @@ def _verify_one(base, *, eps, c0, c0_rule, build_dir, as_json: bool, show: bool)
     from ..engine import results as ER
     from ..engine import verify as EV
 
-    paper = EV.problem_tool(base, eps)
+    paper = EV.paper_solution(base, eps)
     if c0 is not None:
         c0_used, source = float(c0), "given --c0"
     elif c0_rule == "10U":
@@ -199,9 +199,9 @@ def _verify_sweeps(names, base, *, eps, build_dir, command: str, target, out: st
     return json_path, png_path
 
 
-def _one_sweep(EV, case, tool, base):
+def _one_sweep(EV, case, paper, base):
     """A one-run Sweep, for the problem record of a single verify run."""
     from ..engine.geometry import lattice_viscous_factor
 
-    return EV.Sweep(kernel=base.kernel, scheme=base.scheme, tool=tool, eps0=tool.eps0, cases=(case,),
+    return EV.Sweep(kernel=base.kernel, scheme=base.scheme, paper=paper, eps0=paper.eps0, cases=(case,),
                     viscous_lattice_factor=lattice_viscous_factor(base.kernel, base.k))

@@ -97,7 +97,7 @@ def run_record(case) -> dict:
     d = r.to_dict()
     details = dict(d["details"])
     return _jsonable({
-        "label": case.label, "c0": r.c0, "c0_over_U": r.c0, "c0_over_tool": case.c0_over_tool,
+        "label": case.label, "c0": r.c0, "c0_over_U": r.c0, "c0_over_tool": case.c0_over_paper,
         "c0_source": case.c0_source, "within_eps0": case.within_eps0, "verdict": case.verdict,
         "notes": list(case.notes),
         "dt": r.dt, "dt_cfl": r.dt_cfl, "dt_visc": r.dt_visc, "dt_limit": r.dt_limit, "steps": r.steps,
@@ -118,12 +118,12 @@ def sweep_record(sw) -> dict:
     det = first.details
     problem = {**params, **{k: det[k] for k in PROBLEM_DETAILS if k in det},
                "Re": 1.0 * det["B"] / det["nu"], "T": first.T, "U": 1.0, "d": 1.0, "rho0": 1.0,
-               "laplacian": sw.tool.laplacian, "h": first.params.k, "start": "parabola",
+               "laplacian": sw.paper.laplacian, "h": first.params.k, "start": "parabola",
                "wall_at_B": True, "cutoff": sw.scheme == "summation"}
     return _jsonable({
         "kernel": sw.kernel, "scheme": sw.scheme, "eps0": sw.eps0,
         "viscous_lattice_factor": sw.viscous_lattice_factor, "baseline": sw.baseline.label,
-        "problem": problem, "tool": sw.tool.to_dict(), "runs": [run_record(c) for c in sw.cases],
+        "problem": problem, "tool": sw.paper.to_dict(), "runs": [run_record(c) for c in sw.cases],
     })
 
 

@@ -321,11 +321,11 @@ def pysph_available() -> bool:
 
 def paper_c0(case: "TuneCase", eps_tol: float) -> Optional[float]:
     """The paper's c0 (34) for the engine's problem (Morris Laplacian), or None if (34) has none."""
-    from .verify import tool_c0
+    from .verify import paper_c0 as _verify_paper_c0
 
     nu, _ = case.viscosity
     try:
-        sol = tool_c0(case.kernel, case.N, nu=nu, k=case.k, alpha=case.alpha, eps0=eps_tol)
+        sol = _verify_paper_c0(case.kernel, case.N, nu=nu, k=case.k, alpha=case.alpha, eps0=eps_tol)
     except ValueError:  # no solution of (34) for this input: the criterion gives no c0
         return None
     return sol.c0

@@ -8,7 +8,7 @@
 * :func:`sweep`: the same problem at c0 = f x the tool's c0 (f in :data:`SWEEP_FACTORS`)
   and at c0 = 10 U, compiled once.
 
-Everything travels as frozen dataclasses (:class:`ToolSolution`, :class:`VerifyCase`,
+Everything travels as frozen dataclasses (:class:`PaperSolution`, :class:`VerifyCase`,
 :class:`Sweep`); :mod:`c0tool.engine.results` turns them into the results file.
 """
 
@@ -23,7 +23,7 @@ from ..core.errors import InputError
 from .kernelmap import kernel_info
 from .spec import RunParams, RunResult
 
-__all__ = ["ENGINE_LAPLACIAN", "SWEEP_FACTORS", "RULE_OF_THUMB", "ToolSolution", "tool_c0",
+__all__ = ["ENGINE_LAPLACIAN", "SWEEP_FACTORS", "RULE_OF_THUMB", "PaperSolution", "paper_c0",
            "VerifyCase", "verify_case", "Sweep", "sweep"]
 
 #: multiples of the tool's c0 run by :func:`sweep` (the rule of thumb 10 U is added)
@@ -36,7 +36,7 @@ ENGINE_LAPLACIAN = "morris"
 
 
 @dataclass(frozen=True)
-class ToolSolution:
+class PaperSolution:
     """The tool's c0 (34) for the engine's problem, and its layer's kinematic compaction (15)."""
 
     c0: Optional[float]
@@ -62,8 +62,8 @@ class ToolSolution:
         return dataclasses.asdict(self)
 
 
-def tool_c0(kernel: str, N: int, *, nu: float, k: float = 1.0, alpha: float = 0.1,
-            eps0: float | None = None, laplacian: str = ENGINE_LAPLACIAN) -> ToolSolution:
+def paper_c0(kernel: str, N: int, *, nu: float, k: float = 1.0, alpha: float = 0.1,
+            eps0: float | None = None, laplacian: str = ENGINE_LAPLACIAN) -> PaperSolution:
     """The tool's c0 for the engine's problem (units d = U = 1): :func:`c0tool.core.solve.solve`.
 
     p follows from nu by (9) inside the solver, as in the engine.
@@ -77,7 +77,7 @@ def tool_c0(kernel: str, N: int, *, nu: float, k: float = 1.0, alpha: float = 0.
     sol = solve(Problem(kernel=K, k=k, layers=N, d=1.0, U=1.0, nu=nu, alpha=alpha, eps0=eps0,
                         laplacian=laplacian), with_equation=False)
     st = layer_stats(K, sol.layer, N, float(k))
-    return ToolSolution(
+    return PaperSolution(
         c0=sol.c0, kappa=sol.kappa, eps0=sol.eps0, eps0_source=sol.eps0_source, branch=sol.branch,
         layer=sol.layer, t_B=sol.t_B, laplacian=sol.laplacian, N=N, k=k, alpha=alpha, U=1.0,
         d=1.0, p=sol.p, nu=sol.nu,
@@ -88,11 +88,11 @@ def tool_c0(kernel: str, N: int, *, nu: float, k: float = 1.0, alpha: float = 0.
     )
 
 
-def problem_tool(params: RunParams, eps0: float | None = None) -> ToolSolution:
+def paper_solution(params: RunParams, eps0: float | None = None) -> PaperSolution:
     """:func:`tool_c0` for the problem of ``params`` (its N, k, alpha and nu)."""
     from .pysph_run import physics
 
-    return tool_c0(params.kernel, params.N, nu=physics(params).nu, k=params.k,
+    return paper_c0(params.kernel, params.N, nu=physics(params).nu, k=params.k,
                    alpha=params.alpha, eps0=eps0)
 
 
@@ -104,7 +104,7 @@ class VerifyCase:
     c0_source: str
     result: RunResult
     eps0: float
-    c0_over_tool: Optional[float]
+    c0_over_paper: Optional[float]
     within_eps0: bool
     verdict: str
     notes: tuple = ()
@@ -131,7 +131,7 @@ def verdict(eps_max: float, eps0: float, c0_label: str) -> tuple[bool, str]:
     return within, text
 
 
-def verify_case(params: RunParams, tool: ToolSolution, *, label: str = "",
+def verify_case(params: RunParams, paper: PaperSolution, *, label: str = "",
                 c0_source: str = "given --c0", build_dir=None) -> VerifyCase:
     """Run ``params`` in the engine and compare its max(rho/rho0 - 1) with the tool's eps0.
 
@@ -143,16 +143,16 @@ def verify_case(params: RunParams, tool: ToolSolution, *, label: str = "",
 
     res = run(params, build_dir=build_dir)
     c0_label = f"c0 = {params.c0:.4g} U"
-    ratio = params.c0 / tool.c0 if tool.c0 else None
+    ratio = params.c0 / paper.c0 if paper.c0 else None
     if ratio is not None:
         c0_label += f" ({ratio:.3g} x the tool's c0)"
-    within, text = verdict(res.eps_max, tool.eps0, c0_label)
+    within, text = verdict(res.eps_max, paper.eps0, c0_label)
     notes = []
     if res.truncated or not res.stable:
         within = False
         notes.append("the run did not complete (truncated or unstable): the numbers are partial")
     return VerifyCase(label=label or f"c0 = {params.c0:.4g} U", c0_source=c0_source, result=res,
-                      eps0=tool.eps0, c0_over_tool=ratio, within_eps0=within, verdict=text,
+                      eps0=paper.eps0, c0_over_paper=ratio, within_eps0=within, verdict=text,
                       notes=tuple(notes))
 
 
@@ -162,7 +162,7 @@ class Sweep:
 
     kernel: str
     scheme: str
-    tool: ToolSolution
+    paper: PaperSolution
     eps0: float
     cases: tuple  # of VerifyCase; the 10 U baseline is the last
     viscous_lattice_factor: float
@@ -188,18 +188,18 @@ def sweep(base: RunParams, *, factors=SWEEP_FACTORS, eps0: float | None = None, 
     from .geometry import lattice_viscous_factor
     from .pysph_run import shared_build
 
-    tool = problem_tool(base, eps0)
-    if tool.c0 is None:
+    paper = paper_solution(base, eps0)
+    if paper.c0 is None:
         raise InputError("the tool needs no c0 > 0 for this problem (no imbalance): nothing to sweep")
     step = step or (lambda description: None)
-    plan = [(f"{f:g} x tool", float(f) * tool.c0, "the tool's c0 (34)" if f == 1 else f"{f:g} x the tool's c0")
+    plan = [(f"{f:g} x tool", float(f) * paper.c0, "the tool's c0 (34)" if f == 1 else f"{f:g} x the tool's c0")
             for f in factors]
     plan.append(("10 U", RULE_OF_THUMB, "rule of thumb c0 = 10 U (4)"))
     cases = []
     with shared_build(build_dir) as bd:
         for label, c0, source in plan:
             step(f"{base.kernel}: c0 = {label}")
-            cases.append(verify_case(base.replace(c0=c0), tool, label=label, c0_source=source,
+            cases.append(verify_case(base.replace(c0=c0), paper, label=label, c0_source=source,
                                      build_dir=bd))
-    return Sweep(kernel=base.kernel, scheme=base.scheme, tool=tool, eps0=tool.eps0, cases=tuple(cases),
+    return Sweep(kernel=base.kernel, scheme=base.scheme, paper=paper, eps0=paper.eps0, cases=tuple(cases),
                  viscous_lattice_factor=lattice_viscous_factor(base.kernel, base.k))

@@ -39,13 +39,13 @@ _VERIFY_ROWS = (
 )
 
 
-def print_verify_case(kernel: str, scheme: str, tool, r: dict) -> None:
+def print_verify_case(kernel: str, scheme: str, paper, r: dict) -> None:
     """One verify run: the problem, the window, the measurements and the verdict."""
     con = console()
     m, w = r["measured"], r["window"]
     line(con, f" ({scheme} scheme): c0 = {r['c0']:.6g} U ({r['c0_source']})", bold=f"PySPH check of c0 for {kernel}")
-    line(con, f"problem: N = {tool.N}, k = {tool.k:g}, alpha = {tool.alpha:g} (nu = {tool.nu:.6g}, p = {tool.p:.6g}), "
-              f"Laplacian {tool.laplacian}; " + (f"tool's c0 = {tool.c0:.6g} U for eps0 = {tool.eps0:.6g}" if tool.c0
+    line(con, f"problem: N = {paper.N}, k = {paper.k:g}, alpha = {paper.alpha:g} (nu = {paper.nu:.6g}, p = {paper.p:.6g}), "
+              f"Laplacian {paper.laplacian}; " + (f"tool's c0 = {paper.c0:.6g} U for eps0 = {paper.eps0:.6g}" if paper.c0
                                                  else "the tool needs no c0 > 0"))
     line(con, f"window: t = {w['t_settle']:.6g} .. {w['t_end']:.6g} ({w['periods']:.3g} T), "
               f"dt = {r['dt']:.4g} ({r['dt_limit']} limit)")
@@ -55,7 +55,7 @@ def print_verify_case(kernel: str, scheme: str, tool, r: dict) -> None:
         v = m.get(key)
         add_row(t, key, "n/a" if v is None else format(v, fmt), meaning)
     add_row(t, "steps", f"{r['steps']}", "time steps")
-    add_row(t, "kinematic eps max", f"{tool.kinematic['eps_max']:.6f}", "eps_rho over T for the ideal lattice motion (15)")
+    add_row(t, "kinematic eps max", f"{paper.kinematic['eps_max']:.6f}", "eps_rho over T for the ideal lattice motion (15)")
     con.print(t)
     line(con, r["verdict"])
     for note in r["notes"]:
