@@ -340,3 +340,24 @@ def test_verify_sweep_figure_reads_the_runs_and_has_one_legend_for_all_panels():
             assert not Bbox.intersection(box, ax.get_window_extent(renderer))
     finally:
         pyplot().close(fig)
+
+
+def test_verify_uses_the_one_pass_rule_an_unfinished_run_meets_nothing():
+    """verify's verdict is RunResult.passes: a run cut at its step cap or unstable does not
+    meet eps0 even when what it measured before stopping was small (issue 16)."""
+    import dataclasses
+
+    from c0tool.engine.verify import verdict
+
+    prm = RunParams(kernel="monaghan", c0=0.2)
+    done = RunResult(params=prm, stable=True, truncated=False, eps_max=0.005, eps_max_rest=0.006,
+                     eps_min=-0.01, eps_mean=0.0, compaction_max=0.006, compaction_mean=0.002,
+                     eps_lattice=-0.0041, eps_max_by_period=(0.005,), u_err_l2=0.02, dt=0.09,
+                     dt_limit="viscous", steps=100, t_settle=5.0, t_end=517.0)
+    assert verdict(done, 0.01, "c0 = 0.2 U")[0] is True and done.passes(0.01)
+    capped = dataclasses.replace(done, truncated=True)
+    within, text = verdict(capped, 0.01, "c0 = 0.2 U")
+    assert within is False and "step cap" in text and within == capped.passes(0.01)
+    unstable = dataclasses.replace(done, stable=False)
+    assert verdict(unstable, 0.01, "c0 = 0.2 U") == (False, "with c0 = 0.2 U the run became unstable: it does not "
+                                                           "meet eps0 = 0.01")

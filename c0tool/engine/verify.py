@@ -114,15 +114,17 @@ class VerifyCase:
         return self.result.params.c0
 
 
-def verdict(eps_max: float, eps0: float, c0_label: str) -> tuple[bool, str]:
-    """(within, sentence): does max(rho/rho0 - 1) = eps_max stay within eps0?
-
-    >>> verdict(0.005, 0.01, "c0 = 1 U")[0]
-    True
-    """
-    within = bool(math.isfinite(eps_max) and eps_max <= eps0)
+def verdict(res: RunResult, eps0: float, c0_label: str) -> tuple[bool, str]:
+    """(within, sentence): did the run meet eps0 by the pass rule of every engine verdict
+    (:meth:`RunResult.passes <c0tool.engine.spec.RunResult.passes>`: complete, stable and
+    max(rho/rho0 - 1) <= eps0)?"""
+    within = res.passes(eps0)
+    eps_max = res.eps_max
     ratio = eps_max / eps0
-    if within:
+    if not res.stable or res.truncated:  # an unfinished run meets nothing, whatever it measured so far
+        how = "became unstable" if not res.stable else "was cut at its step cap"
+        text = f"with {c0_label} the run {how}: it does not meet eps0 = {eps0:.3g}"
+    elif within:
         text = (f"with {c0_label} the measured compaction stayed within eps0: "
                 f"max(rho/rho0 - 1) = {eps_max:.3g} <= eps0 = {eps0:.3g} ({ratio:.2f} eps0)")
     else:
@@ -146,7 +148,7 @@ def verify_case(params: RunParams, paper: PaperSolution, *, label: str = "",
     ratio = params.c0 / paper.c0 if paper.c0 else None
     if ratio is not None:
         c0_label += f" ({ratio:.3g} x the tool's c0)"
-    within, text = verdict(res.eps_max, paper.eps0, c0_label)
+    within, text = verdict(res, paper.eps0, c0_label)
     notes = []
     if res.truncated or not res.stable:
         within = False
