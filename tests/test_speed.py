@@ -11,7 +11,8 @@ import pytest
 from c0tool.study.calibration import load_studies
 from c0tool.engine.fake import FakeEngine
 from c0tool.engine.tune import TuneCase, tune
-from c0tool.study.speed import plan_status, rule_checks, scene_verdicts, study_plan
+from c0tool.study.plan import committed_plan_path, load_plan
+from c0tool.study.speed import plan_status, rule_checks, scene_verdicts
 
 
 @pytest.fixture(scope="module")
@@ -59,7 +60,7 @@ def test_rules_are_fitted_on_N16_and_checked_on_the_others(studies):
 
 def test_the_plan_knows_what_is_done(studies):
     status = plan_status(studies)
-    assert len(status) == len(study_plan())
+    assert len(status) == len(load_plan(committed_plan_path()).scenes)
     done = {s["case"] for s in status if s["done"]}
     assert done == {"monaghan_summation_N16_re10_a0.1_k1_j0_mrho0", "monaghan_summation_N10_re10_a0.1_k1_j0_mrho0"}
     assert all(s["command"].startswith("c0tool tune --kernel ") for s in status)

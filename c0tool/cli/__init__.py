@@ -31,6 +31,7 @@ from .kernels import kernels_cmd
 from .plot import plot_cmd
 from .report import report_cmd
 from .solve import solve_cmd
+from .study import study_cmd
 from .table import table_cmd
 from .tune import tune_cmd
 from .verify import verify_cmd
@@ -46,7 +47,7 @@ app = typer.Typer(
 
 for _name, _command in (("kernels", kernels_cmd), ("eps", eps_cmd), ("solve", solve_cmd), ("table", table_cmd),
                        ("bench", bench_cmd), ("plot", plot_cmd), ("verify", verify_cmd), ("report", report_cmd),
-                       ("tune", tune_cmd)):
+                       ("tune", tune_cmd), ("study", study_cmd)):
     app.command(_name)(_command)
 
 

@@ -165,3 +165,19 @@ def print_tune(result, doc: dict) -> None:
     line(con, f"{doc['runs_used']} runs ({result.runs_new} new, {doc['runs_used'] - result.runs_new} from the results "
               f"file) in {result.rounds} rounds; tune took {result.tune_wall_time_s:.1f} s")
 
+
+
+# -- study -------------------------------------------------------------------------------------------
+
+def print_study(outcome) -> None:
+    """A study: one row per scene (case, status, runs, new runs, wall time), then the total."""
+    con = console()
+    if not con.is_terminal:
+        con.width = max(con.width, 150)
+    t = table(f"study {outcome.plan}", ("#", "case", "status", "runs", "new", "wall s", "note"))
+    for s in outcome.scenes:
+        add_row(t, s.index + 1, s.case, s.status, s.runs_used, s.runs_new, f"{s.wall_time_s:.1f}", s.note)
+    con.print(t)
+    done = sum(s.status == "done" for s in outcome.scenes)
+    line(con, f"{done} of {len(outcome.scenes)} scenes tuned, {sum(s.runs_new for s in outcome.scenes)} new runs; "
+              f"the study took {outcome.wall_time_s:.1f} s")

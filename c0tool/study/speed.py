@@ -19,7 +19,7 @@ from typing import Optional
 from .calibration import Study
 
 __all__ = ["SceneVerdict", "scene_verdicts", "RuleCheck", "rule_checks",
-           "STUDY_TOLERANCES", "study_plan", "plan_arguments", "plan_status"]
+           "STUDY_TOLERANCES", "plan_status"]
 
 @dataclass(frozen=True)
 class CriterionResult:
@@ -187,60 +187,24 @@ def rule_checks(verdicts: list[SceneVerdict], train_layers: int = 16) -> list[Ru
 
 
 # ------------------------------------------------------------------------------ the study
-#: the tolerances of the committed study (one scan serves all three)
+#: the tolerances of the committed study (one scan serves all three): the committed plan's
 STUDY_TOLERANCES = (0.005, 0.01, 0.02)
-_KERNELS = ("monaghan", "morris", "wendland-c2")
 
 
-def study_plan() -> list[dict]:
-    """The committed study, in the order it is run (cheapest first): ``TuneCase`` arguments.
-
-    Kernels monaghan, morris, wendland-c2 x N in {10, 16, 24} x Re in {1, 10, 100} at
-    alpha = 0.1, k = 1; and one scene each for alpha = 0.02 (the velocity error's
-    dependence on alpha c0 h), a jittered start, the lattice mass and PySPH's WCSPHScheme.
-    ``reports/tune/study.sh`` runs it (resumable).
-    """
-    plan = [dict(kernel=K, N=N, re=10.0) for N in (16, 10) for K in _KERNELS]
-    plan += [dict(kernel="monaghan", N=16, re=10.0, jitter=0.02, seed=1),
-             dict(kernel="wendland-c2", N=16, re=10.0, mass="lattice"),
-             dict(kernel="monaghan", N=10, re=100.0),
-             dict(kernel="monaghan", N=10, re=100.0, alpha=0.02),
-             dict(kernel="monaghan", N=10, re=1.0)]
-    plan += [dict(kernel=K, N=10, re=100.0) for K in _KERNELS[1:]]
-    plan += [dict(kernel="monaghan", N=16, re=10.0, scheme="wcsph")]
-    plan += [dict(kernel=K, N=10, re=1.0) for K in _KERNELS[1:]]
-    plan += [dict(kernel=K, N=16, re=re) for re in (100.0, 1.0) for K in _KERNELS]
-    plan += [dict(kernel=K, N=24, re=re) for re in (10.0, 100.0, 1.0) for K in _KERNELS]
-    return plan
-
-
-def plan_arguments(entry: dict) -> list[str]:
-    """The ``c0tool tune`` arguments of one plan entry (without ``--jobs``/``--out``)."""
-    args = ["--kernel", entry["kernel"], "--layers", str(entry["N"]), "--re", f"{entry['re']:g}"]
-    for key, option in (("alpha", "--alpha"), ("jitter", "--jitter"), ("seed", "--seed"),
-                        ("mass", "--mass"), ("scheme", "--scheme")):
-        if key in entry:
-            args += [option, f"{entry[key]:g}" if isinstance(entry[key], float) else str(entry[key])]
-    for e in STUDY_TOLERANCES:
-        args += ["--eps", f"{e:g}"]
-    return args
-
-
-def plan_status(studies: list[Study]) -> list[dict]:
-    """Each plan entry with ``done`` (a finished study of that case is committed) and its command."""
+def plan_status(studies: list[Study], plan=None) -> list[dict]:
+    """Each scene of the plan (default: the committed one) with ``done`` (a finished study of
+    that case is committed) and the ``c0tool tune`` command that runs it alone."""
     from pathlib import Path
 
     from ..engine.tune import TuneCase
+    from .plan import committed_plan_path, load_plan
+    from .run import scene_command
 
+    plan = plan if plan is not None else load_plan(committed_plan_path())
     finished = {Path(s.source).stem for s in studies}
     out = []
-    for entry in study_plan():
-        case = TuneCase(eps_tols=STUDY_TOLERANCES, **entry)
+    for i in range(len(plan.scenes)):
+        case = TuneCase(**plan.case_arguments(i))
         out.append({"case": case.name(), "done": case.name() in finished,
-                    "command": "c0tool tune " + " ".join(plan_arguments(entry))})
+                    "command": scene_command(plan, i, "reports/tune")})
     return out
-
-
-if __name__ == "__main__":  # reports/tune/study.sh reads the plan from here, one case a line
-    for _entry in study_plan():
-        print(" ".join(plan_arguments(_entry)))

@@ -1,0 +1,132 @@
+"""c0tool study: a plan of scenes tuned in turn, resumable, the same on every runner
+(the fake engine; it measures nothing)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from c0tool import cli
+from c0tool.core.errors import InputError
+from c0tool.engine.tune import ENGINE_ENV
+from c0tool.study.plan import PLAN_FORMAT, committed_plan_path, load_plan
+
+PLAN = f'''format = "{PLAN_FORMAT}"
+eps = [0.01, 0.02]
+u_err = [0.05]
+find = "smallest"
+criteria = "all"
+[[scene]]
+kernel = "monaghan"
+layers = 10
+re = 100
+[[scene]]
+kernel = "morris"
+layers = 10
+re = 100
+[[scene]]
+kernel = "monaghan"
+layers = 8
+re = 10
+alpha = 0.05
+[[scene]]
+kernel = "wendland-c2"
+layers = 8
+nu = 0.5
+'''
+
+
+@pytest.fixture
+def plan_file(tmp_path):
+    path = tmp_path / "plan.toml"
+    path.write_text(PLAN)
+    return path
+
+
+def _study(args, capsys):
+    code = cli.main(["study", *args, "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    return json.loads(out)
+
+
+def _runs(folder) -> dict:
+    """Every results file's runs, keyed by file and run key, as measured (times left out)."""
+    out = {}
+    for path in sorted(folder.glob("*.json")):
+        doc = json.loads(path.read_text())
+        for r in doc["runs"]:
+            out[(path.name, r["key"])] = (r["params"]["c0"], r["eps_max"], r["u_err_l2"], r["steps"])
+    return out
+
+
+def test_the_committed_plan_reads_and_holds_every_planned_scene():
+    plan = load_plan(committed_plan_path())
+    assert plan.eps == (0.005, 0.01, 0.02) and plan.u_err == (0.01, 0.02, 0.05)
+    kinds = {(s["kernel"], s["layers"], s["re"]) for s in plan.scenes if set(s) == {"kernel", "layers", "re"}}
+    grid = {(K, N, re) for K in ("monaghan", "morris", "wendland-c2") for N in (10, 16, 24) for re in (1, 10, 100)}
+    assert grid <= kinds  # the 27 ideal scenes of the grid
+    seeds = [s for s in plan.scenes if s.get("jitter")]
+    assert sorted((s["kernel"], s["jitter"]) for s in seeds).count(("monaghan", 0.005)) == 3
+    assert {s["seed"] for s in seeds if s["kernel"] == "morris"} == {1, 2, 3}
+    assert {s["kernel"] for s in plan.scenes if s.get("scheme") == "wcsph"} == {"monaghan", "morris", "wendland-c2"}
+    assert {s["kernel"] for s in plan.scenes if s.get("alpha") == 0.02} == {"monaghan", "morris", "wendland-c2"}
+    assert {s["kernel"] for s in plan.scenes if s.get("k") == 1.3} == {"monaghan", "wendland-c2"}
+    assert [s["layers"] for s in plan.scenes][-9:] == [24] * 9  # N = 24 last
+
+
+def test_a_study_runs_every_scene_and_a_rerun_runs_nothing(plan_file, tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv(ENGINE_ENV, "fake")
+    out = tmp_path / "study"
+    first = _study([str(plan_file), "--out", str(out)], capsys)
+    assert first["scenes_done"] == 4 and first["runs_new"] > 0
+    assert len(list(out.glob("*.json"))) == 4
+    again = _study([str(plan_file), "--out", str(out)], capsys)
+    assert again["runs_new"] == 0 and again["scenes_done"] == 4
+
+
+@pytest.mark.slow  # two worker processes per scene: about 2 s
+def test_two_processes_give_the_same_runs_as_one(plan_file, tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv(ENGINE_ENV, "fake")
+    _study([str(plan_file), "--out", str(tmp_path / "one")], capsys)
+    _study([str(plan_file), "--out", str(tmp_path / "two"), "--jobs", "2"], capsys)
+    assert _runs(tmp_path / "one") == _runs(tmp_path / "two")
+
+
+@pytest.mark.slow  # a local Dask cluster: about 2 s; CI runs it with the dask extra
+def test_a_dask_cluster_gives_the_same_runs(plan_file, tmp_path, capsys, monkeypatch):
+    distributed = pytest.importorskip("distributed")
+    monkeypatch.setenv(ENGINE_ENV, "fake")
+    _study([str(plan_file), "--out", str(tmp_path / "one"), "--scenes", "1-2"], capsys)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as c:
+        _study([str(plan_file), "--out", str(tmp_path / "dask"), "--scenes", "1-2", "--scheduler", c.scheduler_address],
+               capsys)
+    assert _runs(tmp_path / "one") == _runs(tmp_path / "dask")
+
+
+@pytest.mark.parametrize("text, message", [
+    ('format = "x"', "not a c0tool plan"),
+    (f'format = "{PLAN_FORMAT}"\neps = [0.01]', r"no \[\[scene\]\]"),
+    (f'format = "{PLAN_FORMAT}"\neps = [2]\n[[scene]]\nkernel = "monaghan"\nlayers = 8\nre = 10', "eps must be"),
+    (f'format = "{PLAN_FORMAT}"\neps = [0.01]\n[[scene]]\nkernel = "monaghan"\nlayers = 8', "one of re and nu"),
+    (f'format = "{PLAN_FORMAT}"\neps = [0.01]\n[[scene]]\nkernel = "monaghan"\nlayers = 8\nre = 1\nfoo = 1',
+     "unknown keys foo"),
+    ("not toml [", "not a valid plan file"),
+])
+def test_a_bad_plan_is_one_line_naming_the_file(tmp_path, text, message):
+    path = tmp_path / "p.toml"
+    path.write_text(text)
+    with pytest.raises(InputError, match=message):
+        load_plan(path)
+
+
+def test_bad_options_exit_2_before_any_run(plan_file, tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv(ENGINE_ENV, "fake")
+    for args in (["--scenes", "9"], ["--scenes", "x"], ["--out", ""], ["--jobs", "2", "--scheduler", "tcp://x:1"]):
+        assert cli.main(["study", str(plan_file), *args]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("c0tool: error: ") and err.count("\n") == 1, err
+    assert cli.main(["study", str(tmp_path / "none.toml")]) == 2
+    assert "cannot read the plan" in capsys.readouterr().err
+    assert not (tmp_path / "reports").exists()
