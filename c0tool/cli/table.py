@@ -21,6 +21,10 @@ def table_cmd(
     p: Optional[float] = typer.Option(None, "--p", help="Driving force per unit mass (default: Re = 100)."),
     laplacian: Laplacian = typer.Option(Laplacian.SEED, "--laplacian", help="seed or morris."),
     md: bool = typer.Option(False, "--md", help="Print a Markdown table."),
+    engine: bool = typer.Option(False, "--engine", help="The engine's c0 table instead: per committed tune scene and tolerance pair, the cheapest feasible c0, its regime, its cost against 10 U, the velocity error there and the smallest feasible c0 (Markdown; --json, --csv)."),
+    csv_out: bool = typer.Option(False, "--csv", help="With --engine: CSV instead of Markdown."),
+    metric: str = typer.Option("max", "--metric", help="With --engine: the compaction a tolerance bounds, max (default), p99 or mean over the interior particles."),
+    tune_dir: Optional[str] = typer.Option(None, "--tune-dir", help="With --engine: folder of tune results (default: the committed study)."),
     as_json: bool = JsonOpt,
 ):
     """The paper's Table 2: eps0 = eps_rho(T/2) and c0 = kappa U for each kernel, kappa as a
@@ -40,6 +44,11 @@ def table_cmd(
     as_json = wants_json(ctx, as_json)
     if md and as_json:
         raise InputError("--md and --json are mutually exclusive")
+    if engine:
+        _engine_table(csv_out, as_json, metric, tune_dir)
+        return
+    if csv_out or tune_dir is not None or metric != "max":
+        raise InputError("--csv, --metric and --tune-dir go with --engine")
     finite(k, "--k", positive=True)
     finite(alpha, "--alpha")
     names = kernels or builtin_names()
@@ -68,3 +77,24 @@ def table_cmd(
         sys.stdout.write(table2_markdown(rows))
         return
     print_table2(rows)
+
+
+def _engine_table(csv_out: bool, as_json: bool, metric: str, tune_dir: Optional[str]) -> None:
+    from pathlib import Path
+
+    from ..study.calibration import load_studies
+    from ..study.plan import committed_plan_path, load_plan
+    from ..study.table import METRICS, engine_table, table_csv, table_json, table_markdown
+
+    if csv_out and as_json:
+        raise InputError("--csv and --json are mutually exclusive")
+    if metric not in METRICS:
+        raise InputError(f"--metric must be one of {', '.join(METRICS)}, got {metric!r}")
+    if tune_dir is not None and not Path(tune_dir).is_dir():
+        raise InputError(f"--tune-dir {tune_dir}: no such folder")
+    plan = load_plan(committed_plan_path())
+    rows = engine_table(load_studies(tune_dir), plan.eps, (None, *plan.u_err), metric)
+    if as_json:
+        emit_json(table_json(rows))
+    else:
+        sys.stdout.write(table_csv(rows) if csv_out else table_markdown(rows))

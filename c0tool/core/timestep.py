@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["CFL", "VISCOUS", "TimeStep", "time_step"]
+__all__ = ["CFL", "VISCOUS", "TimeStep", "time_step", "plateau_end"]
 
 #: the CFL number of the acoustic limit dt = CFL h / (c0 + U)
 CFL = 0.25
@@ -72,3 +72,24 @@ def time_step(c0: float, U: float, h: float, nu: float | None) -> TimeStep:
     if dt_visc < dt_cfl:
         return TimeStep(dt_visc, dt_cfl, dt_visc, "viscous")
     return TimeStep(dt_cfl, dt_cfl, dt_visc, "cfl")
+
+
+def plateau_end(U: float, h: float, nu: float | None) -> float | None:
+    """c0x: the largest c0 at which the viscous limit still binds, or None if it never does.
+
+    Where CFL h/(c0 + U) = VISCOUS h^2/nu, i.e. c0x = (CFL/VISCOUS) nu/h - U = 2 nu/h - U.
+    Every c0 <= c0x takes the same step (the viscous one), so up to c0x a larger c0 costs
+    nothing; above it the step shrinks as 1/(c0 + U). None where c0x <= 0 (the acoustic
+    limit binds for every c0 > 0) or the flow is inviscid.
+
+    Examples
+    --------
+    >>> round(plateau_end(1.0, 1.0, 16 * 0.8660254037844386 / 10), 4)   # N = 16, Re = 10, h = d
+    1.7713
+    >>> plateau_end(1.0, 1.0, 10 * 0.8660254037844386 / 100) is None    # N = 10, Re = 100
+    True
+    """
+    if not nu:
+        return None
+    c0x = CFL / VISCOUS * nu / h - U
+    return c0x if c0x > 0 else None

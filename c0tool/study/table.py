@@ -1,0 +1,241 @@
+"""The engine's c0 table: per committed scene and tolerance pair, the cheapest c0 that met it.
+
+For each finished ``c0tool tune`` results file (a *scene*), and each pair of a compaction
+tolerance ``eps`` and an optional velocity tolerance ``u_err``, the table reads the runs
+the search made and gives:
+
+- the regime: ``plateau`` where the viscous limit binds up to c0x = 2 nu/h - U > 0
+  (:func:`c0tool.core.timestep.plateau_end`; every c0 <= c0x costs the same step), else
+  ``acoustic`` (the step shrinks as 1/(c0 + U) for every c0);
+- the cheapest feasible run: the fewest steps per unit time 1/dt, dt = min(0.25 h/(c0 + U),
+  0.125 h^2/nu); among runs of equal cost the smallest joint margin
+  max(eps/eps_tol, u_err/u_err_tol);
+- its cost against c0 = 10 U (by the same rule, so it needs no 10 U run), and the
+  compaction and velocity error measured there;
+- the smallest feasible c0 the runs show (resolved to the runs made; a scene tuned with
+  ``--find cheapest`` does not search below its answer, and says so).
+
+A run meets a pair when it is stable and complete, its compaction metric (``max``, the
+default; ``p99`` or ``mean`` where the run recorded them) is <= eps, and its relative L2
+velocity error against (7) is <= u_err. Scenes that differ only in the seed of their
+disordered start are one row: the median over the seeds, with the range.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+from dataclasses import asdict, dataclass
+from typing import Optional
+
+from ..core.criteria import RULE_OF_THUMB_EPS, rule_10U
+from ..core.timestep import plateau_end, time_step
+from .calibration import Study
+
+__all__ = ["METRICS", "Cell", "SceneRow", "engine_table", "table_markdown", "table_csv", "table_json"]
+
+#: the compaction metric a tolerance bounds -> the run's field (with --reference rest: _rest)
+METRICS = {"max": "eps_max", "p99": "eps_p99", "mean": "compaction_mean"}
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One tolerance pair in one scene (several seeds: medians, with the range)."""
+
+    eps_tol: float
+    u_err_tol: Optional[float]
+    feasible: bool
+    cheapest_c0_over_U: Optional[float]
+    cheapest_range: Optional[tuple]  # (lo, hi) over the seeds
+    cost_vs_10U: Optional[float]     # steps per unit time against c0 = 10 U
+    eps_at: Optional[float]
+    u_err_at: Optional[float]
+    smallest_c0_over_U: Optional[float]
+    feasible_seeds: int
+    seeds: int
+
+
+@dataclass(frozen=True)
+class SceneRow:
+    """A scene (its seeds merged) and its cells."""
+
+    scene: str
+    kernel: str
+    scheme: str
+    N: int
+    re: float
+    alpha: float
+    k: float
+    jitter: float
+    mass: str
+    Re_h: float                       # U h / nu
+    c0x: Optional[float]              # end of the viscous plateau, None in the acoustic regime
+    regime: str                       # "plateau" | "acoustic"
+    metric: str
+    searched_below: bool              # the search looked below the cheapest (find smallest or map)
+    sources: tuple
+    cells: tuple
+
+
+def _metric_value(run: dict, metric: str, reference: str) -> float:
+    key = METRICS[metric] + ("_rest" if reference == "rest" and metric == "max" else "")
+    v = run.get(key)
+    return math.nan if v is None else float(v)
+
+
+def _meets(run: dict, eps_tol: float, u_err_tol: Optional[float], metric: str, reference: str) -> bool:
+    """The pass rule of every engine verdict (RunResult.passes) on a stored run."""
+    if not run.get("stable") or run.get("truncated"):
+        return False
+    eps = _metric_value(run, metric, reference)
+    if not (math.isfinite(eps) and eps <= eps_tol):
+        return False
+    u = run.get("u_err_l2")
+    return u_err_tol is None or (u is not None and math.isfinite(u) and u <= u_err_tol)
+
+
+def _scene_physics(study: Study) -> tuple[float, float]:
+    """(h, nu) of a scene, units d = U = 1."""
+    s = study.summary
+    return float(s["k"]), float(s["nu"])
+
+
+def _steps_per_time(c0: float, h: float, nu: float) -> float:
+    return 1.0 / time_step(c0, 1.0, h, nu).dt
+
+
+def _one_cell(study: Study, eps_tol: float, u_err_tol: Optional[float], metric: str) -> dict:
+    """The cell of one seed: cheapest, its cost, what it measured, the smallest feasible c0."""
+    h, nu = _scene_physics(study)
+    reference = study.case.get("reference", "rho0")
+    ok = [r for r in study.runs if _meets(r, eps_tol, u_err_tol, metric, reference)]
+    if not ok:
+        return {"feasible": False}
+
+    def margin(r):
+        m = _metric_value(r, metric, reference) / eps_tol
+        return max(m, r["u_err_l2"] / u_err_tol) if u_err_tol else m
+
+    cost = {id(r): _steps_per_time(r["params"]["c0"], h, nu) for r in ok}
+    least = min(cost.values())
+    tied = [r for r in ok if cost[id(r)] <= least * (1 + 1e-9)]
+    best = min(tied, key=margin)
+    ten = _steps_per_time(rule_10U(1.0, RULE_OF_THUMB_EPS), h, nu)
+    return {"feasible": True, "c0": best["params"]["c0"], "cost_vs_10U": least / ten,
+            "eps": _metric_value(best, metric, reference), "u_err": best.get("u_err_l2"),
+            "smallest": min(r["params"]["c0"] for r in ok)}
+
+
+def _median(values):
+    return statistics.median(values) if values else None
+
+
+def _merged_cell(seeds: list[Study], eps_tol: float, u_err_tol: Optional[float], metric: str) -> Cell:
+    cells = [_one_cell(s, eps_tol, u_err_tol, metric) for s in seeds]
+    good = [c for c in cells if c["feasible"]]
+    c0s = [c["c0"] for c in good]
+    return Cell(eps_tol=eps_tol, u_err_tol=u_err_tol, feasible=len(good) == len(cells),
+                cheapest_c0_over_U=_median(c0s), cheapest_range=(min(c0s), max(c0s)) if len(c0s) > 1 else None,
+                cost_vs_10U=_median([c["cost_vs_10U"] for c in good]), eps_at=_median([c["eps"] for c in good]),
+                u_err_at=_median([c["u_err"] for c in good if c["u_err"] is not None]),
+                smallest_c0_over_U=_median([c["smallest"] for c in good]),
+                feasible_seeds=len(good), seeds=len(cells))
+
+
+def _seedless(study: Study) -> tuple:
+    c = study.case
+    return tuple((k, c.get(k)) for k in ("kernel", "scheme", "N", "re", "nu", "alpha", "k", "jitter", "mass",
+                                         "reference", "window_periods", "ncols"))
+
+
+def engine_table(studies: list[Study], eps_tols=(0.005, 0.01, 0.02), u_err_tols=(None, 0.01, 0.02, 0.05),
+                 metric: str = "max") -> list[SceneRow]:
+    """One row per scene (seeds merged), cells for every (eps, u_err) pair, in file order."""
+    if metric not in METRICS:
+        from ..core.errors import InputError
+
+        raise InputError.about("metric", f"must be one of {', '.join(METRICS)}, got {metric!r}")
+    groups: dict[tuple, list[Study]] = {}
+    for s in studies:
+        groups.setdefault(_seedless(s), []).append(s)
+    rows = []
+    for seeds in groups.values():
+        first = seeds[0]
+        h, nu = _scene_physics(first)
+        c0x = plateau_end(1.0, h, nu)
+        c = first.case
+        name = first.source.rsplit("/", 1)[-1].removesuffix(".json")
+        if c.get("jitter"):
+            name = _without_seed(name)
+        rows.append(SceneRow(
+            scene=name, kernel=c["kernel"], scheme=c["scheme"], N=int(c["N"]), re=first.re, alpha=float(c["alpha"]),
+            k=float(c["k"]), jitter=float(c.get("jitter") or 0.0), mass=c.get("mass", "rho0"), Re_h=h / nu,
+            c0x=c0x, regime="plateau" if c0x is not None else "acoustic", metric=metric,
+            searched_below=all(s.case.get("find", "map") != "cheapest" for s in seeds),
+            sources=tuple(s.source for s in seeds),
+            cells=tuple(_merged_cell(seeds, e, u, metric) for e in eps_tols for u in u_err_tols)))
+    return rows
+
+
+def _without_seed(name: str) -> str:
+    """``..._j0.02s1_...`` -> ``..._j0.02_...``: the scene of every seed."""
+    import re
+
+    return re.sub(r"(_j[0-9.]+)s\d+", r"\1", name)
+
+
+# -- output --------------------------------------------------------------------------------------
+
+COLUMNS = ("scene", "regime", "c0x/U", "Re_h", "metric", "eps", "u_err", "cheapest c0/U", "seed range",
+           "cost vs 10 U", "eps there", "u err there", "smallest feasible c0/U", "seeds")
+
+
+def _g(x, fmt=".3g") -> str:
+    return "" if x is None else format(x, fmt)
+
+
+def table_rows(rows: list[SceneRow]) -> list[list[str]]:
+    """Every cell as one line of text fields (Markdown and CSV share them)."""
+    out = []
+    for r in rows:
+        for c in r.cells:
+            if c.feasible:
+                cheapest = _g(c.cheapest_c0_over_U, ".4g")
+            elif c.feasible_seeds:
+                cheapest = f"{_g(c.cheapest_c0_over_U, '.4g')} ({c.feasible_seeds} of {c.seeds} seeds)"
+            else:
+                cheapest = "none feasible"
+            smallest = _g(c.smallest_c0_over_U, ".4g") if r.searched_below else (
+                f"<= {_g(c.smallest_c0_over_U, '.4g')} (not searched below)" if c.smallest_c0_over_U else "")
+            out.append([r.scene, r.regime, _g(r.c0x, ".3g") or "-", _g(r.Re_h, ".3g"), r.metric, f"{c.eps_tol:g}",
+                        "-" if c.u_err_tol is None else f"{c.u_err_tol:g}", cheapest,
+                        "" if c.cheapest_range is None else f"{c.cheapest_range[0]:.4g}-{c.cheapest_range[1]:.4g}",
+                        _g(c.cost_vs_10U), _g(c.eps_at), _g(c.u_err_at), smallest, str(c.seeds)])
+    return out
+
+
+def table_markdown(rows: list[SceneRow]) -> str:
+    lines = ["| " + " | ".join(COLUMNS) + " |", "|" + "|".join("---" for _ in COLUMNS) + "|"]
+    lines += ["| " + " | ".join(cells) + " |" for cells in table_rows(rows)]
+    return "\n".join(lines) + "\n"
+
+
+def table_csv(rows: list[SceneRow]) -> str:
+    import csv
+    import io
+
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(COLUMNS)
+    w.writerows(table_rows(rows))
+    return buf.getvalue()
+
+
+def table_json(rows: list[SceneRow]) -> dict:
+    return {"definitions": {
+        "cheapest_c0_over_U": "the feasible run with the fewest steps per unit time (dt = min(0.25 h/(c0 + U), "
+                              "0.125 h^2/nu)); ties: the smallest max(eps/eps_tol, u_err/u_err_tol)",
+        "cost_vs_10U": "steps per unit time of the cheapest against c0 = 10 U, by the same rule",
+        "c0x": "2 nu/h - U, the end of the viscous plateau (null: the acoustic limit binds for every c0)",
+        "seeds": "scenes that differ only in the seed of the disordered start: medians over the seeds"},
+        "scenes": [asdict(r) for r in rows]}

@@ -1,0 +1,112 @@
+"""The engine's c0 table (c0tool table --engine): per scene and tolerance pair the cheapest
+feasible c0 by the real time-step rule, read from the runs; checked against the tune
+searches' own answers, on the committed study and on fake-engine studies."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+
+import pytest
+
+from c0tool import cli
+from c0tool.core.timestep import plateau_end, time_step
+from c0tool.engine.fake import FakeEngine
+from c0tool.engine.tune import TuneCase, tune
+from c0tool.study.calibration import load_studies
+from c0tool.study.table import engine_table, table_csv, table_json, table_markdown
+
+
+@pytest.fixture(scope="module")
+def fake_studies(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("tune")
+    tune(TuneCase(kernel="monaghan", N=10, re=10.0, eps_tols=(0.01, 0.02), u_err_tol=None), engine=FakeEngine(),
+         out_dir=folder)
+    for seed in (1, 2, 3):
+        tune(TuneCase(kernel="morris", N=10, re=100.0, eps_tols=(0.01, 0.02), jitter=0.01, seed=seed),
+             engine=FakeEngine(), out_dir=folder)
+    return load_studies(folder)
+
+
+def _cost(run, study):
+    return 1.0 / time_step(run["params"]["c0"], 1.0, study.summary["k"], study.summary["nu"]).dt
+
+
+def test_the_table_gives_each_search_its_own_answer_on_the_committed_study():
+    """Where only a compaction tolerance is asked, the table's cheapest is the tune's own
+    cheapest on every committed scene (both are the fewest steps per unit time among the
+    passing runs, ties broken by the smaller max eps)."""
+    studies = load_studies()
+    assert len(studies) >= 10
+    rows = engine_table(studies, (0.005, 0.01, 0.02), (None,))
+    for row in rows:
+        (study,) = [s for s in studies if s.source in row.sources]
+        for cell in row.cells:
+            tol = next(t for t in study.summary["by_tolerance"] if t["eps_tol"] == cell.eps_tol)
+            if tol["cheapest"] is None:
+                assert not cell.feasible
+            else:
+                assert cell.cheapest_c0_over_U == pytest.approx(tol["cheapest"]["c0_over_U"], rel=1e-12)
+
+
+def test_a_velocity_tolerance_moves_the_cheapest_to_a_run_that_meets_both(fake_studies):
+    rows = engine_table(fake_studies, (0.01,), (None, 0.05))
+    (mon,) = [r for r in rows if r.kernel == "monaghan"]
+    alone, both = mon.cells
+    (study,) = [s for s in fake_studies if s.source in mon.sources]
+    # brute force over the stored runs: the cheapest of those that meet both tolerances
+    ok = [r for r in study.runs if r["stable"] and not r["truncated"] and r["eps_max"] <= 0.01
+          and r["u_err_l2"] <= 0.05]
+    if ok:
+        least = min(_cost(r, study) for r in ok)
+        assert both.feasible and _cost(study.run_at(both.cheapest_c0_over_U), study) == pytest.approx(least)
+        assert both.u_err_at <= 0.05 and both.eps_at <= 0.01
+    else:
+        assert not both.feasible
+    assert alone.feasible and (not both.feasible or
+                               _cost(study.run_at(both.cheapest_c0_over_U), study) >= _cost(
+                                   study.run_at(alone.cheapest_c0_over_U), study) * (1 - 1e-12))
+
+
+def test_seeds_are_one_row_with_their_median_and_range(fake_studies):
+    rows = engine_table(fake_studies, (0.01, 0.02), (None,))
+    (jit,) = [r for r in rows if r.kernel == "morris"]
+    assert len(jit.sources) == 3 and all(c.seeds == 3 for c in jit.cells)
+    assert "s1" not in jit.scene and "_j0.01_" in jit.scene
+    for cell in jit.cells:
+        if cell.feasible_seeds == 3 and cell.cheapest_range:
+            lo, hi = cell.cheapest_range
+            assert lo <= cell.cheapest_c0_over_U <= hi
+
+
+def test_the_regime_follows_from_the_time_step_rule(fake_studies):
+    for row in engine_table(fake_studies, (0.01,), (None,)):
+        (study,) = [s for s in fake_studies if s.source == row.sources[0]]
+        nu, h = study.summary["nu"], study.summary["k"]
+        assert row.c0x == plateau_end(1.0, h, nu)
+        assert (row.regime == "plateau") == (2 * nu / h - 1.0 > 0)
+        if row.c0x:  # at c0x both limits give the same step
+            ts = time_step(row.c0x, 1.0, h, nu)
+            assert ts.dt_cfl == pytest.approx(ts.dt_visc, rel=1e-12)
+
+
+def test_markdown_csv_and_json_carry_the_same_cells(fake_studies):
+    rows = engine_table(fake_studies, (0.01, 0.02), (None, 0.05))
+    md = table_markdown(rows).splitlines()
+    parsed = list(csv.reader(io.StringIO(table_csv(rows))))
+    assert len(md) - 2 == len(parsed) - 1 == sum(len(r.cells) for r in rows)
+    doc = json.loads(json.dumps(table_json(rows), allow_nan=False))
+    assert len(doc["scenes"]) == len(rows) and "cost_vs_10U" in doc["definitions"]
+
+
+def test_the_command(capsys, tmp_path):
+    assert cli.main(["table", "--engine", "--csv"]) == 0
+    out = capsys.readouterr().out
+    header = out.splitlines()[0].split(",")
+    assert header[:3] == ["scene", "regime", "c0x/U"] and len(out.splitlines()) > 10
+    for args in (["table", "--engine", "--metric", "p50"], ["table", "--csv"], ["table", "--engine", "--csv", "--json"],
+                 ["table", "--engine", "--tune-dir", str(tmp_path / "none")]):
+        assert cli.main(args) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("c0tool: error: ") and err.count("\n") == 1
