@@ -1,0 +1,206 @@
+"""A prediction between committed scenes: the lower end of the upper feasible range of c0.
+
+What it predicts. In every measured ideal scene the c0 that meet a compaction tolerance
+eps include a range reaching the top of the scan; its lower end c0_up is where a larger
+c0 stops mattering for the compaction. Fitted on the committed ideal scenes (summation
+scheme, lattice start, mass from rho0, alpha = 0.1, k = 1) in the scene's dimensionless
+variables, with eps_kin the layer's kinematic compaction (the lattice alone, the
+c0 -> infinity limit) and Re_h = U h / nu:
+
+    c0_up = max( f (2 U / N) (eps - eps_kin)^(-beta),  g U / sqrt(eps - eps_kin) if Re_h > 2 )
+
+The first term is the row-sliding speed 2U/N over the compaction margin, the second the
+acoustic (Mach) bound that appears where the viscous limit no longer binds. The
+cheapest feasible c0 follows from the time-step rule: max(c0_up, c0x) on the viscous
+plateau (every c0 <= c0x costs the same), c0_up where the acoustic limit binds.
+
+What it cannot see. Feasible bands below c0_up (at Re = 100, alpha = 0.02 a band near
+0.05 U met 1 %, 200 times below c0_up), the effect of alpha (alpha c0 h) and of a
+disordered start, another scheme, k != 1, and the velocity error. Outside what it was
+fitted on it refuses (:func:`applies`), and its error is measured by leaving one scene
+out (:func:`leave_one_out`), never assumed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Optional
+
+import numpy as np
+
+from .calibration import Study
+
+__all__ = ["Point", "Fit", "points", "fit", "leave_one_out", "kinematic", "applies", "regime", "cheapest",
+           "MODEL_FORMULA"]
+
+MODEL_FORMULA = "c0_up = max(f (2U/N) (eps - eps_kin)^-beta, g U/sqrt(eps - eps_kin) where Re_h > 2)"
+#: Re_h = U h / nu above which the acoustic term applies (the plateau ends near Re_h = 2)
+RE_H_ACOUSTIC = 2.0
+
+
+@dataclass(frozen=True)
+class Point:
+    """One measured c0_up: a scene (its file) at one tolerance."""
+
+    source: str
+    kernel: str
+    N: int
+    Re_h: float
+    eps: float
+    eps_kin: float
+    c0_up: float
+
+
+@lru_cache(maxsize=None)
+def kinematic(kernel: str, N: int, k: float = 1.0) -> float:
+    """eps_kin: the largest eps_rho over a period on the reference layer (the lattice alone)."""
+    from ..core.compaction import layer_stats
+    from ..core.kernels import get_kernel
+    from ..core.solve import default_layer
+
+    K = get_kernel(kernel)
+    n, _ = default_layer(K, N, k)
+    return float(layer_stats(K, n, N, float(k)).eps_max)
+
+
+def _ideal_default(study: Study) -> bool:
+    c = study.case
+    return (study.ideal and math.isclose(float(c.get("alpha", 0.1)), 0.1)
+            and math.isclose(float(c.get("k", 1.0)), 1.0))
+
+
+def points(studies: list[Study]) -> list[Point]:
+    """The measured c0_up of every ideal default scene and tolerance (where it exists)."""
+    out = []
+    for s in studies:
+        if not _ideal_default(s):
+            continue
+        summ = s.summary
+        top = max(r["c0_over_U"] for r in summ["runs"])
+        eps_kin = kinematic(summ["kernel"], int(summ["layers"]), float(summ["k"]))
+        for tol in summ["by_tolerance"]:
+            ranges = tol["feasible_ranges"]
+            if not ranges or ranges[-1][1] < top * (1 - 1e-9) or tol["eps_tol"] <= eps_kin:
+                continue
+            out.append(Point(s.source, summ["kernel"], int(summ["layers"]), float(summ["k"]) / float(summ["nu"]),
+                             float(tol["eps_tol"]), eps_kin, float(ranges[-1][0])))
+    return out
+
+
+@dataclass(frozen=True)
+class Fit:
+    """Fitted constants and the scenes they were fitted on."""
+
+    f: float
+    beta: float
+    g: float
+    sources: tuple
+    N_range: tuple
+    Re_h_range: tuple
+    kernels: tuple
+
+    def predict(self, N: int, Re_h: float, eps: float, eps_kin: float) -> float:
+        margin = eps - eps_kin
+        sliding = self.f * (2.0 / N) * margin ** (-self.beta)
+        acoustic = self.g / math.sqrt(margin) if Re_h > RE_H_ACOUSTIC else 0.0
+        return max(sliding, acoustic)
+
+
+def fit(pts: list[Point]) -> Fit:
+    """Least squares in log c0 over the points (scipy), from a few starts (the max() is kinked)."""
+    from scipy.optimize import least_squares
+
+    if len({p.source for p in pts}) < 2:
+        from ..core.errors import InputError
+
+        raise InputError("the model needs measured scenes from at least two files")
+    N = np.array([p.N for p in pts], float)
+    Re_h = np.array([p.Re_h for p in pts], float)
+    margin = np.array([p.eps - p.eps_kin for p in pts], float)
+    y = np.log([p.c0_up for p in pts])
+    acoustic = Re_h > RE_H_ACOUSTIC
+
+    def residual(x):
+        log_f, beta, log_g = x
+        sliding = log_f + np.log(2.0 / N) - beta * np.log(margin)
+        mach = np.where(acoustic, log_g - 0.5 * np.log(margin), -np.inf)
+        return np.maximum(sliding, mach) - y
+
+    best = None
+    for start in ((0.0, 1.0, 0.0), (-3.0, 1.5, -1.0), (2.0, 0.5, 1.0)):
+        res = least_squares(residual, start)
+        if best is None or res.cost < best.cost:
+            best = res
+    log_f, beta, log_g = best.x
+    if not acoustic.any():
+        log_g = -math.inf  # nothing measured there: the acoustic term stays off
+    return Fit(f=math.exp(log_f), beta=float(beta), g=math.exp(log_g) if math.isfinite(log_g) else 0.0,
+               sources=tuple(sorted({p.source for p in pts})), N_range=(int(N.min()), int(N.max())),
+               Re_h_range=(float(Re_h.min()), float(Re_h.max())), kernels=tuple(sorted({p.kernel for p in pts})))
+
+
+def regime(Re_h: float) -> str:
+    """``plateau`` where the viscous limit binds up to c0x = 2 nu/h - U > 0 (Re_h < 2), else ``acoustic``."""
+    return "plateau" if Re_h < RE_H_ACOUSTIC else "acoustic"
+
+
+def cheapest(c0_up: float, Re_h: float) -> float:
+    """The cheapest feasible c0 that c0_up implies by the time-step rule: on the plateau no
+    c0 below c0x = 2 nu/h - U = 2/Re_h - 1 (units U) costs less, so max(c0_up, c0x)."""
+    c0x = 2.0 / Re_h - 1.0
+    return max(c0_up, c0x) if regime(Re_h) == "plateau" else c0_up
+
+
+def _factor(pred: float, measured: float) -> float:
+    return math.exp(abs(math.log(pred / measured)))
+
+
+def leave_one_out(pts: list[Point]) -> dict:
+    """Each scene predicted by the fit on the others, per point the factor
+    exp|log(pred/measured)| of c0_up and of the cheapest c0 it implies, and per regime
+    the median and worst factor of the cheapest over the scenes left out (the model's
+    stated error). A regime with fewer than two scenes has no stated error: the model
+    does not answer there."""
+    rows = []
+    for source in sorted({p.source for p in pts}):
+        train = [p for p in pts if p.source != source]
+        if len({p.source for p in train}) < 2:
+            continue
+        m = fit(train)
+        for p in (p for p in pts if p.source == source):
+            pred = m.predict(p.N, p.Re_h, p.eps, p.eps_kin)
+            rows.append({"source": source, "regime": regime(p.Re_h), "eps": p.eps, "measured": p.c0_up,
+                         "predicted": pred, "factor": _factor(pred, p.c0_up),
+                         "cheapest_factor": _factor(cheapest(pred, p.Re_h), cheapest(p.c0_up, p.Re_h))})
+    by_regime = {}
+    for name in ("plateau", "acoustic"):
+        scenes = {p.source for p in pts if regime(p.Re_h) == name}
+        vals = [r["cheapest_factor"] for r in rows if r["regime"] == name]
+        ok = len(scenes) >= 2 and vals
+        by_regime[name] = {"scenes": len(scenes),
+                           "median_factor": float(np.median(vals)) if ok else None,
+                           "worst_factor": max(vals) if ok else None}
+    values = [r["factor"] for r in rows]
+    return {"points": rows, "c0_up_median_factor": float(np.median(values)) if values else None,
+            "c0_up_worst_factor": max(values) if values else None, "by_regime": by_regime}
+
+
+def applies(model: Fit, *, kernel: str, N: int, Re_h: float, alpha: float, k: float, scheme: str,
+            jitter: float, mass: str, eps: float, eps_kin: float) -> Optional[str]:
+    """None if the model may answer for this scene, else the reason it may not (one line)."""
+    if scheme != "summation" or jitter or mass != "rho0":
+        return "the model is fitted on the ideal set-up only (summation scheme, lattice start, mass from rho0)"
+    if not math.isclose(alpha, 0.1) or not math.isclose(k, 1.0):
+        return "the model is fitted at alpha = 0.1 and k = 1 only (it cannot see alpha c0 h)"
+    if kernel not in model.kernels:
+        return f"no committed scene of {kernel} in the model"
+    if not model.N_range[0] <= N <= model.N_range[1]:
+        return f"N = {N} is outside the fitted N = {model.N_range[0]}..{model.N_range[1]}"
+    lo, hi = model.Re_h_range
+    if not lo * (1 - 1e-9) <= Re_h <= hi * (1 + 1e-9):
+        return f"Re_h = {Re_h:.3g} is outside the fitted {lo:.3g}..{hi:.3g}"
+    if eps <= eps_kin:
+        return f"eps = {eps:g} is not above the lattice's own compaction {eps_kin:.4g}"
+    return None

@@ -1,0 +1,66 @@
+"""The model between scenes: fitted in the scenes' dimensionless variables, its error
+measured by leaving one scene out, and a refusal wherever it was not fitted."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from c0tool.study.calibration import load_studies
+from c0tool.study.model import Point, applies, cheapest, fit, leave_one_out, points, regime
+
+
+def _synthetic(f=0.02, beta=1.2, g=0.5):
+    """Points that lie exactly on the model's formula, from several N, Re_h and eps."""
+    out = []
+    for i, (N, Re_h) in enumerate(((10, 1.15), (16, 0.72), (24, 0.48), (10, 11.5), (16, 7.2))):
+        for eps in (0.005, 0.01, 0.02):
+            kin = 0.002
+            sliding = f * (2 / N) * (eps - kin) ** -beta
+            c0 = max(sliding, g / math.sqrt(eps - kin)) if Re_h > 2 else sliding
+            out.append(Point(f"scene{i}", "monaghan", N, Re_h, eps, kin, c0))
+    return out
+
+
+def test_the_fit_recovers_the_constants_of_points_on_the_formula():
+    m = fit(_synthetic())
+    assert m.f == pytest.approx(0.02, rel=1e-6) and m.beta == pytest.approx(1.2, rel=1e-6)
+    assert m.g == pytest.approx(0.5, rel=1e-6)
+    loo = leave_one_out(_synthetic())
+    assert loo["c0_up_worst_factor"] == pytest.approx(1.0, abs=1e-6)
+    assert loo["by_regime"]["acoustic"]["scenes"] == 2 and loo["by_regime"]["acoustic"]["worst_factor"] < 1 + 1e-6
+
+
+def test_a_regime_with_one_scene_has_no_stated_error():
+    pts = [p for p in _synthetic() if p.source != "scene4"]  # one acoustic scene left
+    assert leave_one_out(pts)["by_regime"]["acoustic"]["worst_factor"] is None
+
+
+def test_the_cheapest_follows_the_time_step_rule():
+    assert regime(1.15) == "plateau" and regime(11.5) == "acoustic"
+    assert cheapest(0.1, 1.0) == pytest.approx(1.0)        # c0x = 2/Re_h - 1 = 1: nothing below costs less
+    assert cheapest(3.0, 1.0) == 3.0 and cheapest(0.1, 11.5) == 0.1
+
+
+def test_on_the_committed_study_only_ideal_default_scenes_are_points():
+    studies = load_studies()
+    pts = points(studies)
+    assert pts and all("_a0.1_k1_j0_mrho0" in p.source and "summation" in p.source for p in pts)
+    assert all(p.eps > p.eps_kin for p in pts)
+    loo = leave_one_out(pts)
+    plateau = loo["by_regime"]["plateau"]
+    assert plateau["scenes"] >= 2 and plateau["worst_factor"] >= plateau["median_factor"] >= 1.0
+
+
+@pytest.mark.parametrize("change, reason", [
+    (dict(scheme="wcsph"), "ideal set-up"), (dict(jitter=0.02), "ideal set-up"), (dict(alpha=0.02), "alpha"),
+    (dict(k=1.3), "k = 1"), (dict(kernel="wendland-c2"), "no committed scene"), (dict(N=40), "outside the fitted N"),
+    (dict(Re_h=500.0), "outside the fitted"), (dict(eps=0.001), "not above the lattice"),
+])
+def test_the_model_refuses_what_it_was_not_fitted_on(change, reason):
+    m = fit(_synthetic())
+    scene = dict(kernel="monaghan", N=12, Re_h=1.0, alpha=0.1, k=1.0, scheme="summation", jitter=0.0, mass="rho0",
+                 eps=0.01, eps_kin=0.002)
+    assert applies(m, **scene) is None
+    assert reason in applies(m, **{**scene, **change})
