@@ -26,6 +26,11 @@ int f(sqrt(x^2 + y_l^2)/k) dx; rows at rest (c_l = 0) keep their value.
 
 Time is measured as tau = t / T throughout, T = d N^2 / U (19); eps_rho is 1-periodic
 in tau and depends neither on d nor on U.
+
+The mass (11) makes the undisturbed lattice sum to rho0 (1 + eps_rho(0)), not rho0. A
+user who sets the mass from the initial summation instead (``mass = "lattice"``, the
+engine's ``--mass lattice``) divides every density by that rest value:
+:func:`with_mass` gives eps_rho against rho0 for either choice.
 """
 
 from __future__ import annotations
@@ -38,6 +43,26 @@ from functools import lru_cache
 import numpy as np
 
 from .errors import InputError
+from .lattice import MASS_CHOICES
+
+
+def with_mass(eps: float, eps_rest: float, mass: str) -> float:
+    """eps_rho against rho0 with the particle mass ``mass`` (see :data:`MASS_CHOICES`).
+
+    ``eps`` and ``eps_rest`` are eps_rho with the mass (11): at some instant and of the
+    undisturbed lattice (t = 0). With the lattice mass every density is divided by
+    1 + eps_rest, so the result is (1 + eps) / (1 + eps_rest) - 1.
+
+    >>> with_mass(0.0296, 0.0293, "rho0")
+    0.0296
+    >>> round(with_mass(0.0296, 0.0293, "lattice"), 6)
+    0.000291
+    """
+    if mass == "rho0":
+        return eps
+    if mass == "lattice":
+        return (1.0 + eps) / (1.0 + eps_rest) - 1.0
+    raise InputError(f"--mass must be one of {', '.join(MASS_CHOICES)}, got {mass!r}")
 from .kernels import SUPPORT_RTOL, Kernel, KernelError
 from .lattice import SQRT3_2, Row, layer_rows, support_radius
 

@@ -26,6 +26,12 @@ from dataclasses import dataclass
 from .errors import InputError
 from .kernels import SUPPORT_RTOL
 
+#: the particle mass: ``rho0`` (m = sqrt(3)/2 d^2 rho0, the paper's (11), so the undisturbed
+#: lattice sums to rho0 (1 + eps_rho(0))) or ``lattice`` (m scaled so that it sums to
+#: exactly rho0); ``solve``'s and the engine's ``--mass`` choices
+#: (:func:`c0tool.core.compaction.with_mass`)
+MASS_CHOICES = ("rho0", "lattice")
+
 SQRT3_2 = math.sqrt(3.0) / 2.0
 
 

@@ -11,6 +11,16 @@ does:
 
 (Morris, Fox & Zhu 1997, eqs. 17-18; Monaghan 1992). Units: any consistent set;
 ``dt`` has the units of ``h / U``.
+
+The two limits are equal at c0 + U = (C_CFL / C_nu) nu / h = 2 nu / h, so every c0 up to
+
+.. math::
+
+    c_{0x} = 2 \\frac{\\nu}{h} - U
+
+costs the same step (the viscous limit binds below it); above c0x the step falls as
+1/(c0 + U). Where c0x <= 0 the CFL limit binds for every c0 > 0
+(:func:`viscous_crossover`). This follows from the rule alone, for any scene.
 """
 
 from __future__ import annotations
@@ -18,7 +28,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["CFL", "VISCOUS", "TimeStep", "time_step"]
+__all__ = ["CFL", "VISCOUS", "TimeStep", "time_step", "viscous_crossover"]
 
 #: the CFL number of the acoustic limit dt = CFL h / (c0 + U)
 CFL = 0.25
@@ -72,3 +82,39 @@ def time_step(c0: float, U: float, h: float, nu: float | None) -> TimeStep:
     if dt_visc < dt_cfl:
         return TimeStep(dt_visc, dt_cfl, dt_visc, "viscous")
     return TimeStep(dt_cfl, dt_cfl, dt_visc, "cfl")
+
+
+def viscous_crossover(U: float, h: float, nu: float | None) -> float | None:
+    """c0x = (C_CFL / C_nu) nu / h - U = 2 nu / h - U: the largest c0 whose step is the viscous limit's.
+
+    Every c0 in (0, c0x] takes the same step 0.125 h^2/nu, so within that range a larger
+    c0 costs no extra steps (at c0x the two limits are equal, a tie counts as ``"cfl"``).
+
+    Parameters
+    ----------
+    U : float
+        Largest flow speed.
+    h : float
+        Smoothing length.
+    nu : float or None
+        Kinematic viscosity; ``None`` or 0: inviscid, no viscous limit.
+
+    Returns
+    -------
+    float or None
+        c0x in the units of U, or None where the CFL limit binds for every c0 > 0
+        (c0x <= 0, or no viscosity).
+
+    Examples
+    --------
+    >>> round(viscous_crossover(1.0, 1.0, 1.0), 12)   # 2 nu/h - U
+    1.0
+    >>> time_step(0.999, 1.0, 1.0, 1.0).limit, time_step(1.001, 1.0, 1.0, 1.0).limit
+    ('viscous', 'cfl')
+    >>> viscous_crossover(1.0, 1.0, 0.1) is None      # 2 nu/h < U: the CFL limit always binds
+    True
+    """
+    if not nu:
+        return None
+    c0x = CFL / VISCOUS * nu / h - U
+    return c0x if c0x > 0 else None

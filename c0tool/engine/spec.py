@@ -17,6 +17,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Optional
 
+from ..core.lattice import MASS_CHOICES as _MASS_CHOICES
+
 __all__ = ["SCHEMES", "MASS_CHOICES", "DEFAULT_WINDOW_PERIODS", "RunParams", "RunResult"]
 
 #: the SPH schemes the engine runs: ``summation`` (c0tool's set-up: summation density,
@@ -27,7 +29,7 @@ SCHEMES = ("summation", "wcsph")
 #: undisturbed lattice sums to rho0 (1 + eps_rho(0))) or ``lattice`` (m chosen so that
 #: the undisturbed lattice sums to exactly rho0, what a user who sets the mass from the
 #: initial summation gets)
-MASS_CHOICES = ("rho0", "lattice")
+MASS_CHOICES = _MASS_CHOICES  # the core's tuple: one list of choices
 #: the window, in periods T, that the engine's studies measure by default (``verify``'s
 #: ``--periods``): over 3 periods the max compaction is within 3 % of its 10-period value
 #: where it saturates (wcsph; summation without the cut-off), and in the summation
