@@ -138,9 +138,11 @@ def test_human_solve_output_starts_with_the_summary(run_cli, tmp_path, monkeypat
     monkeypatch.setattr(calibration, "TUNE_DIR", tmp_path)  # no committed calibration
     code, out, err = run_cli("solve", "--kernel", "morris", "--eps", "0.01")
     assert code == 0 and err == ""
-    assert out.startswith("Summary for eps0 = 0.01: use c0 = 10 U")
+    assert out.startswith("Summary for eps0 = 0.01 (morris, N = 20, Re = 100, alpha = 0.1, k = 1): use c0 = 10 U "
+                          "(10 U rule, not measured")
     out = " ".join(out.split())
-    for fragment in ("Only the engine tells", "SpeedSound", "c_f", "PySPH", "supersonic", "steps vs 10 U rule"):
+    for fragment in ("only the engine tells", "c0tool tune --kernel morris --layers 20 --re 100 --eps 0.01",
+                     "$C0TOOL_TUNE_DIR", "SpeedSound", "c_f", "PySPH", "supersonic", "steps vs 10 U rule"):
         assert fragment in out, fragment
 
 
@@ -202,8 +204,11 @@ def test_quiet_and_json_work_before_and_after_the_command(run_cli):
     args = ["solve", "--kernel", "morris", "--eps", "0.01"]
     before = run_cli("-q", *args)
     after = run_cli(*args, "-q")
-    assert before == after and before[0] == 0 and before[1].strip() == "0.0230685"
+    # -q prints the recommended c0 (here the 10 U rule: no committed case in this regime);
+    # --c0 paper the paper's (34)
+    assert before == after and before[0] == 0 and before[1].strip() == "10"
     assert run_cli(*args, "--quiet")[1] == before[1]
+    assert run_cli("-q", *args, "--c0", "paper")[1].strip() == "0.0230685"
     j1, j2 = run_cli("--json", *args), run_cli(*args, "--json")
     assert j1[0] == j2[0] == 0 and json.loads(j1[1]) == json.loads(j2[1])
 
@@ -349,8 +354,18 @@ def test_solve_shows_the_engine_verdict_when_there_is_one(run_cli, tmp_path, mon
     same = json.loads(run_cli(*args[:-2], "--nu", repr(nu), "--json")[1])
     assert same["c0"] == pytest.approx(sol["c0"], rel=1e-14) and same["engine"] == sol["engine"]
     out = " ".join(run_cli(*args)[1].split())
-    assert out.startswith(f"Summary for eps0 = 0.01: use c0 = {expected:.4g} U, the cheapest c0 that met eps0 in the engine")
-    assert "Engine verdict" in out
-    # a scene that is not committed: the rules are the advice, the nearest case is named
+    assert out.startswith(f"Summary for eps0 = 0.01 (monaghan, N = 16, Re = 10, alpha = 0.1, k = 1): use c0 = "
+                          f"{expected:.4g} U, measured in this scene")
+    assert "Engine verdict, this scene" in out
+    # another scene in the same regime (c0x > 0 at N = 24, Re = 10): the case's c0, marked as
+    # another scene's, with the distance and the tune command for this one
+    rec = json.loads(run_cli(*args[:6], "24", *args[7:], "--json")[1])["recommendation"]
+    assert rec["basis"] == "nearest" and not rec["this_scene"] and rec["c0_over_U"] == expected
+    assert rec["scene_distance"] == pytest.approx(np.log(24 / 16)) and rec["tune_command"].startswith("c0tool tune")
     out = " ".join(run_cli(*args[:6], "24", *args[7:])[1].split())
-    assert out.startswith("Summary for eps0 = 0.01: use c0 = 10 U") and "nearest committed case (N = 16" in out
+    assert f"use c0 = {expected:.4g} U, from another scene, NOT this one: the nearest committed case (N = 16" in out
+    assert "Engine verdict of another scene" in out
+    # another regime (Re = 100: c0x < 0 at N = 16): the rule, not measured, never the case's c0
+    rec = json.loads(run_cli(*args[:8], "100", "--json")[1])["recommendation"]
+    assert rec["basis"] == "rule" and rec["c0_over_U"] == 10.0 and rec["eps_max"] is None
+    assert "another time-step regime" in rec["reason"]

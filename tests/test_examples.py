@@ -88,10 +88,13 @@ def test_every_readme_command_runs(run_cli, tmp_path, monkeypatch):
 def test_readme_worked_example_is_real_output(run_cli):
     """Every line README pastes under "Worked example" is a line of the real output (at 100 columns)."""
     text = (ROOT / "README.md").read_text(encoding="utf-8")
-    section = text[text.index("## Worked example"):text.index("## Commands")]
+    start = text.index("## Worked example")
+    section = text[start:text.index("\n## ", start)]
     pasted = [ln[4:].rstrip() for ln in section.splitlines() if ln.startswith("    ")]
-    assert len(pasted) > 20
-    code, out, err = run_cli("solve", "--kernel", "morris", "--eps", "0.01", env={"COLUMNS": "100"})
+    assert len(pasted) > 15
+    command = ("solve", "--kernel", "morris", "--eps", "0.01", "--layers", "16", "--re", "10")  # a committed scene
+    assert f"`c0tool {' '.join(command)}`" in section
+    code, out, err = run_cli(*command, env={"COLUMNS": "100"})
     assert code == 0, err
     real = {ln.rstrip() for ln in out.splitlines()}
     missing = [ln for ln in pasted if ln != "..." and ln not in real and ln.strip() not in {r.strip() for r in real}]

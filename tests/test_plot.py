@@ -86,7 +86,9 @@ def test_quiet_solve_prints_only_c0_and_global_json_matches_local(run_cli):
     code, out_g, _ = run_cli("--json", "solve", "--kernel", "morris", "--eps", "0.01")
     code2, out_l, _ = run_cli("solve", "--kernel", "morris", "--eps", "0.01", "--json")
     assert code == code2 == 0 and json.loads(out_g) == json.loads(out_l)
-    assert json.loads(out_g)["c0"] == pytest.approx(c0, rel=1e-5)
+    assert json.loads(out_g)["recommendation"]["c0"] == pytest.approx(c0, rel=1e-5)  # -q: the recommended c0
+    paper = float(run_cli("--quiet", "solve", "--kernel", "morris", "--eps", "0.01", "--c0", "paper")[1])
+    assert json.loads(out_g)["c0"] == pytest.approx(paper, rel=1e-5)
 
 
 def test_no_progress_bar_or_control_codes_when_piped(run_cli, tmp_path):

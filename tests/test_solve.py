@@ -203,7 +203,7 @@ def test_degenerate_inputs_are_errors_with_a_reason():
         solve(Problem(get_kernel("morris"), eps0=-0.1))
     with pytest.raises(SolveError, match="holds no neighbour"):
         solve(Problem(user_kernel("1-q", 1), k=0.5, eps0=0.01))
-    with pytest.raises(SolveError, match="one of --p and --nu"):
+    with pytest.raises(SolveError, match="one of --re, --p and --nu"):
         solve(Problem(get_kernel("morris"), p=1.0, nu=1.0))
 
 

@@ -138,6 +138,51 @@ def _hoist_global_options(argv: list[str]) -> list[str]:
     return argv[:i] + hoisted + [argv[i]] + body
 
 
+def _refuse_repeated(argv: list[str]) -> None:
+    """Refuse a single-valued option given twice (``solve --eps 0.01 --eps 0.02``): the parser
+    would silently keep the last value. One line naming the option (InputError, exit 2).
+
+    Options that take several values (``tune --eps``) and flags are left alone. The parser's
+    view of the command is built only when some option word repeats, so that the usual
+    command line costs nothing here.
+    """
+    i = 0
+    while i < len(argv) and argv[i].startswith("-") and argv[i] != "--":
+        i += 1
+    if i >= len(argv):
+        return
+    rest = argv[i + 1:]
+    if "--" in rest:
+        rest = rest[:rest.index("--")]
+    words = [t.split("=", 1)[0] for t in rest if t.startswith("-")]
+    if len(set(words)) == len(words):
+        return
+    import typer.main
+
+    command = typer.main.get_command(app).commands.get(argv[i])  # type: ignore[attr-defined]
+    if command is None:
+        return
+    options = {opt: param for param in command.params for opt in (*param.opts, *param.secondary_opts)}
+    seen: dict[str, list[str]] = {}
+    j = 0
+    while j < len(rest):
+        tok = rest[j]
+        name, has_value = (tok.split("=", 1)[0], "=" in tok) if tok.startswith("--") else (tok, False)
+        param = options.get(name)
+        takes_value = param is not None and not (getattr(param, "is_flag", False) or getattr(param, "count", False))
+        if not takes_value:
+            j += 1
+            continue
+        value = tok.split("=", 1)[1] if has_value else (rest[j + 1] if j + 1 < len(rest) else "")
+        j += 1 if has_value else 2
+        if getattr(param, "multiple", False):
+            continue
+        seen.setdefault(param.name, []).append(f"{name} {value}")
+    for given in seen.values():
+        if len(given) > 1:
+            raise InputError(f"{given[0].split()[0]} is given {len(given)} times ({', '.join(given)}): give it once")
+
+
 def main(argv: Optional[list[str]] = None) -> int:
     """Console entry point: maps every failure to an exit code and one line on stderr.
 
@@ -147,8 +192,9 @@ def main(argv: Optional[list[str]] = None) -> int:
     is a fault of c0tool: exit 1 with ``c0tool: internal error: ...``.
     """
     try:
-        app(args=_hoist_global_options(argv if argv is not None else sys.argv[1:]),
-            prog_name="c0tool", standalone_mode=False)
+        args = _hoist_global_options(argv if argv is not None else sys.argv[1:])
+        _refuse_repeated(args)
+        app(args=args, prog_name="c0tool", standalone_mode=False)
     except typer.Exit as exc:
         return exc.exit_code
     except (typer.Abort, KeyboardInterrupt):

@@ -15,7 +15,7 @@ import typer
 
 from ..core.errors import InputError
 
-__all__ = ["PlotKind", "ReportFormat", "C0Rule", "KernelOpt", "KernelExprOpt", "SupportOpt", "JsonOpt", "LayersOpt", "KOpt", "kernel_from_options", "KernelUse", "finite", "emit_json", "Settings", "settings", "wants_json", "interactive", "console", "Steps", "output_path"]
+__all__ = ["PlotKind", "ReportFormat", "C0Rule", "Mass", "C0Pick", "KernelOpt", "KernelExprOpt", "SupportOpt", "JsonOpt", "LayersOpt", "KOpt", "kernel_from_options", "KernelUse", "finite", "emit_json", "Settings", "settings", "wants_json", "interactive", "console", "Steps", "output_path"]
 
 
 class PlotKind(str, Enum):
@@ -40,6 +40,21 @@ class C0Rule(str, Enum):
 
     TOOL = "tool"
     TEN_U = "10U"
+
+
+class Mass(str, Enum):
+    """The particle mass (:data:`c0tool.core.lattice.MASS_CHOICES`): the paper's (11), or the
+    one that makes the undisturbed lattice sum to rho0."""
+
+    RHO0 = "rho0"
+    LATTICE = "lattice"
+
+
+class C0Pick(str, Enum):
+    """Which c0 ``c0tool -q solve`` prints: the recommended one, or the paper's (34)."""
+
+    RECOMMENDED = "recommended"
+    PAPER = "paper"
 
 
 # -- shared options ------------------------------------------------------------------------------

@@ -1,4 +1,5 @@
-"""``c0tool solve``: the paper's c0 beside the practitioners' rules and the engine's verdict."""
+"""``c0tool solve``: the recommended c0 with its evidence, the paper's c0 beside the practitioners'
+rules, and the engine's verdict on each c0 it measured."""
 
 from __future__ import annotations
 
@@ -10,12 +11,14 @@ import typer
 from ..core.assembly import Laplacian
 from ..core.errors import InputError
 from .common import (
+    C0Pick,
     JsonOpt,
     KernelExprOpt,
     KernelOpt,
     KernelUse,
     KOpt,
     LayersOpt,
+    Mass,
     SupportOpt,
     emit_json,
     finite,
@@ -27,14 +30,40 @@ from .common import (
 
 def _verdict(sol) -> dict | None:
     """The committed engine verdict for this solve (:func:`c0tool.study.calibration.engine_verdict`)."""
-    from ..core.channel import reynolds
     from ..core.kernels import builtin_names
     from ..study.calibration import engine_verdict
 
     if sol.kernel not in builtin_names(solvable=True) or sol.gamma != 1.0:
         return None  # the engine runs the built-in kernels with the linear EOS only
-    re = reynolds(sol.nu, sol.layers, sol.d, sol.U)
-    return engine_verdict(sol.kernel, sol.layers, re, sol.alpha, sol.k, sol.eps0)
+    return engine_verdict(sol.kernel, sol.layers, sol.re, sol.alpha, sol.k, sol.eps0, mass=sol.mass)
+
+
+def _paper_engine(problem, sol, verdict) -> dict | None:
+    """The paper's c0 as the engine computes it (Laplacian ``morris``, its viscous term; what
+    tune and verify compute), with the engine's verdict only where that c0 was measured.
+
+    None when no engine verdict is shown: then there is nothing to attach it to.
+    """
+    import dataclasses
+
+    from ..core.solve import SolveError, solve
+    from ..engine.verify import ENGINE_LAPLACIAN
+    from ..study.recommend import engine_paper_verdict
+
+    if verdict is None:
+        return None
+    if sol.laplacian == ENGINE_LAPLACIAN:
+        c0 = sol.c0
+    else:
+        try:
+            c0 = solve(dataclasses.replace(problem, laplacian=ENGINE_LAPLACIAN), with_equation=False).c0
+        except SolveError:  # (34) has no solution with the factor-2 Laplacian here
+            c0 = None
+    kappa = None if c0 is None else c0 / sol.U
+    return {"c0": c0, "c0_over_U": kappa, "laplacian": ENGINE_LAPLACIAN,
+            "what": "the paper's c0 (34) with the engine's viscous term (Laplacian morris), as tune and verify "
+                    "compute it; verdict: the engine's, only where this c0 was measured in this scene",
+            "verdict": engine_paper_verdict(kappa, verdict, sol.eps0)}
 
 
 def solve_cmd(
@@ -45,7 +74,7 @@ def solve_cmd(
     eps: Optional[float] = typer.Option(None, "--eps", help="Allowed compaction 0 < eps0 < 1, e.g. 0.01 for 1 % (default: the layer's maximal eps_rho, = eps_rho(T/2) at k = 1, as in Table 2)."),
     k: float = KOpt,
     alpha: float = typer.Option(0.1, "--alpha", min=0.0, help="Artificial viscosity coefficient alpha (31)."),
-    laplacian: Laplacian = typer.Option(Laplacian.SEED, "--laplacian", help="seed: eq. 14 as printed (no factor 2); morris: with the factor 2."),
+    laplacian: Laplacian = typer.Option(Laplacian.SEED, "--laplacian", help="seed: eq. 14 as printed (no factor 2; reproduces the paper's tables); morris: with the factor 2 (the engine's viscous term, as tune computes the paper's c0)."),
     gamma: float = typer.Option(1.0, "--gamma", help="EOS exponent gamma (3); 1: the cut-off linear EOS (13)."),
     U: float = typer.Option(1.0, "--U", help="Centre-line velocity U."),
     layers: int = LayersOpt,
@@ -54,20 +83,28 @@ def solve_cmd(
     nu: Optional[float] = typer.Option(None, "--nu", help="Kinematic viscosity nu; then p = 2 nu U / B^2."),
     re: Optional[float] = typer.Option(None, "--re", help="Reynolds number U B / nu (as verify and tune take it); then nu = U B / Re."),
     layer: Optional[int] = typer.Option(None, "--layer", min=0, help="Solve for this layer only (default: the reference layer at k = 1, every interior layer otherwise)."),
+    mass: Mass = typer.Option(Mass.RHO0, "--mass", help="Particle mass, as tune's: rho0, the paper's (11); lattice, the undisturbed lattice sums to rho0. Sets the kinematic compaction and which engine case answers, not the paper's c0."),
+    u_err: Optional[float] = typer.Option(None, "--u-err", help="Velocity tolerance (relative L2 error against the exact profile) the recommended c0's measured error is warned against (default: 0.05)."),
+    pick: C0Pick = typer.Option(C0Pick.RECOMMENDED, "--c0", help="Which c0 -q prints: recommended (the first line's) or paper (eq. 34 with this --laplacian)."),
     as_json: bool = JsonOpt,
 ):
-    """The model sound speed c0 = kappa U from F_A = F_B (paper eq. 34): the SPH x-force in
-    the natural lattice A equals the one in the arrangement of maximal compaction B, whose
-    pressure field reacts to the allowed compaction eps0 through the EOS (13)/(3). Beside
-    it, for the same eps0: the 10 U rule U/sqrt(eps0) and Morris, Fox & Zhu (1997), each
-    with its time step (the smaller of the CFL and viscous limits) and its cost; only the
-    engine (c0tool tune) tells which of them meets eps0.
+    """The c0 to use for a tolerance eps0, first: the engine's measured cheapest c0 for this
+    scene (committed c0tool tune results), else the nearest committed case in the same
+    time-step regime (marked as another scene's), else the practitioners' rule (marked as
+    not measured), with its Mach number, measured compaction and velocity error, and its
+    steps against c0 = 10 U; then c0x = 2 nu/h - U, below which every c0 costs the same
+    step. Then the paper's c0 = kappa U from F_A = F_B (eq. 34): the SPH x-force in the
+    natural lattice A equals the one in the arrangement of maximal compaction B, whose
+    pressure field reacts to eps0 through the EOS (13)/(3), beside the 10 U rule
+    U/sqrt(eps0) and Morris, Fox & Zhu (1997), each with its real time step.
 
     Examples:
 
     ```
-    c0tool solve --kernel morris --eps 0.01
+    c0tool solve --kernel morris --eps 0.01 --layers 16 --re 10
     c0tool -q solve --kernel monaghan --eps 0.01 --layers 16 --re 10
+    c0tool -q solve --kernel monaghan --eps 0.01 --c0 paper
+    c0tool solve --kernel monaghan --eps 0.01 --layers 10 --re 100 --u-err 0.05
     c0tool solve --kernel-expr "(1-q)**4*(1+4*q)" --support 1 --k 1.5 --json
     ```
     """
@@ -79,27 +116,35 @@ def solve_cmd(
         finite(value, name)
     if eps is not None:
         finite(eps, "--eps")
+    if u_err is not None:
+        finite(u_err, "--u-err", positive=True)
     if re is not None:
-        from ..core.channel import viscosity
-
         if p is not None or nu is not None:
             raise InputError("give one of --re, --p and --nu, not several")
         finite(re, "--re", positive=True)
-        nu = viscosity(re, layers, d, U)
+    problem = Problem(kernel=K, k=k, layers=layers, d=d, U=U, p=p, nu=nu, re=re, alpha=alpha, eps0=eps,
+                      gamma=gamma, laplacian=laplacian, layer=layer, mass=mass.value)
+    quiet = settings(ctx).quiet and not as_json
     with KernelUse(kernel_expr):
-        sol = solve(Problem(kernel=K, k=k, layers=layers, d=d, U=U, p=p, nu=nu, alpha=alpha, eps0=eps,
-                            gamma=gamma, laplacian=laplacian, layer=layer))
-    if settings(ctx).quiet and not as_json:  # just the answer, for shell scripts: c0=$(c0tool -q solve ...)
+        sol = solve(problem, with_equation=not quiet)
+    if quiet and pick is C0Pick.PAPER:  # the paper's c0, for scripts that want it: --c0 paper
         sys.stdout.write(("none" if sol.c0 is None else f"{sol.c0:.6g}") + "\n")
         return
-    from ..report.render import UNITS, solve_summary
+    from ..study.recommend import recommend
 
     out = sol.as_dict()
     verdict = _verdict(sol)
-    summary = solve_summary(out, verdict)
+    rec = recommend(out, verdict, u_err_tol=u_err)
+    if quiet:  # just the answer, for shell scripts: c0=$(c0tool -q solve ...) is the first line's c0
+        sys.stdout.write(("none" if rec["c0"] is None else f"{rec['c0']:.6g}") + "\n")
+        return
+    from ..report.render import UNITS, solve_summary
+
+    paper_engine = _paper_engine(problem, sol, verdict)
     if as_json:
-        emit_json({**out, "summary": summary, "engine": verdict, "units": UNITS})
+        emit_json({**out, "summary": solve_summary(out, verdict, rec, paper_engine), "engine": verdict,
+                   "units": UNITS, "recommendation": rec, "paper_engine": paper_engine})
         return
     from ..report.render import print_solve
 
-    print_solve(out, verdict, summary)
+    print_solve(out, verdict, rec, paper_engine)

@@ -30,6 +30,9 @@ from .timestep import time_step
 
 __all__ = ["Criterion", "CRITERIA", "criteria", "warnings"]
 
+#: each particle mass (:data:`c0tool.core.lattice.MASS_CHOICES`) in words
+_MASS_WORDS = {"rho0": "the mass of (11)", "lattice": "the lattice mass"}
+
 
 @dataclass(frozen=True)
 class Criterion:
@@ -80,23 +83,25 @@ def criteria(c0_paper: float | None, *, U: float, eps0: float, nu: float, p: flo
 
 
 def warnings(c0_paper: float | None, *, U: float, eps0: float, eps_kinematic: float,
-             eps0_given: bool = True) -> list[str]:
+             eps0_given: bool = True, mass: str = "rho0") -> list[str]:
     """What a user must know before taking the paper's c0: one line each, [] when nothing.
 
     * c0 < U: the model flow is supersonic (Mach U/c0 > 1);
     * eps0 not above the layer's own kinematic compaction (the largest eps_rho over a
       period when the lattice moves exactly as the ideal flow): that is the c0 -> infinity
-      limit, so no c0 can meet such a tolerance in a running simulation.
+      limit, so no c0 can meet such a tolerance in a running simulation. ``mass`` is the
+      particle mass ``eps_kinematic`` was computed with (``rho0``: the paper's (11);
+      ``lattice``: the rest lattice sums to rho0), named in the line.
 
-    >>> warnings(0.5, U=1.0, eps0=0.01, eps_kinematic=0.001)[0][:40]
-    'c0 = 0.5 U is below the flow speed U (Ma'
+    >>> warnings(0.5, U=1.0, eps0=0.01, eps_kinematic=0.001)[0][:31]
+    "the paper's c0 = 0.5 U is below"
     >>> warnings(20.0, U=1.0, eps0=0.01, eps_kinematic=0.001)
     []
     """
     out = []
     if c0_paper is not None and c0_paper < U:
         out.append(
-            f"c0 = {c0_paper / U:.3g} U is below the flow speed U (Mach {U / c0_paper:.3g}): the model flow is "
+            f"the paper's c0 = {c0_paper / U:.3g} U is below the flow speed U (Mach {U / c0_paper:.3g}): the model flow is "
             "supersonic. The paper's criterion compares two fixed lattice arrangements and does not bound the "
             "compaction of a running simulation; measure this c0 with c0tool tune (or c0tool verify) before "
             "using it."
@@ -105,7 +110,8 @@ def warnings(c0_paper: float | None, *, U: float, eps0: float, eps_kinematic: fl
         what = "the default eps0 is" if not eps0_given else f"eps0 = {eps0:.4g} is not above"
         out.append(
             f"{what} the layer's own kinematic compaction {eps_kinematic:.4g} (max eps_rho over T when the "
-            "lattice moves exactly as the ideal flow): that is the c0 -> infinity limit, so no c0 can meet "
-            "this tolerance in a running simulation; give a larger --eps."
+            f"lattice moves exactly as the ideal flow, with {_MASS_WORDS[mass]}): that is the c0 -> infinity "
+            "limit, so no c0 can meet this tolerance in a running simulation; give a larger --eps"
+            + (" or the lattice mass (--mass lattice)" if mass == "rho0" else "") + "."
         )
     return out

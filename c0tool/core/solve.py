@@ -28,13 +28,13 @@ from fractions import Fraction
 import numpy as np
 
 from . import compare
-from .channel import driving_force_of, half_width, viscosity
+from .channel import driving_force_of, half_width, reynolds, viscosity
 from .assembly import Coefficients, coefficients, laplacian_name, lattice_sums, neighbours
-from .compaction import CompactionStats, layer_stats
+from .compaction import CompactionStats, layer_stats, with_mass
 from .errors import InputError
 from .kernels import Kernel
-from .lattice import interior_range, period, row_reach, support_radius
-from .timestep import CFL, time_step  # noqa: F401  (CFL: re-exported for callers of solve.CFL)
+from .lattice import MASS_CHOICES, interior_range, period, row_reach, support_radius
+from .timestep import CFL, time_step, viscous_crossover  # noqa: F401  (CFL: re-exported for callers of solve.CFL)
 
 #: Reynolds number U B / nu used for p when neither p nor nu is given
 DEFAULT_REYNOLDS = 100.0
@@ -65,10 +65,18 @@ class Problem:
     gamma: float = 1.0
     laplacian: str = "seed"
     layer: int | None = None
+    #: the Reynolds number U B / nu: a third way to give the viscosity (with p and nu)
+    re: float | None = None
+    #: the particle mass (:data:`c0tool.core.lattice.MASS_CHOICES`): it sets the kinematic
+    #: compaction (:func:`c0tool.core.compaction.with_mass`), not the c0 of (34), whose
+    #: densities in B are rho0 (1 + eps0) by construction (as the engine computes it)
+    mass: str = "rho0"
 
     def __post_init__(self):
         # the one check of the Laplacian choice; stored as its plain name ("seed", "morris")
         object.__setattr__(self, "laplacian", laplacian_name(self.laplacian))
+        if self.mass not in MASS_CHOICES:
+            raise SolveError(f"--mass must be one of {', '.join(MASS_CHOICES)}, got {self.mass!r}")
 
 
 def check_eps0(eps0: float, name: str = "--eps") -> float:
@@ -95,8 +103,11 @@ class LayerResult:
     c: float
     branch: str
     c0: float
-    #: max eps_rho of the layer over T when the lattice moves exactly as the ideal flow
+    #: max eps_rho of the layer over T when the lattice moves exactly as the ideal flow,
+    #: against rho0 with the problem's mass
     eps_kinematic: float = math.nan
+    #: the same for each mass choice
+    eps_kinematic_by_mass: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -141,6 +152,15 @@ class Solution:
     criteria: dict[str, compare.Criterion] = field(default_factory=dict)
     #: what the user must know before using c0 (one line each; empty when none)
     warnings: list[str] = field(default_factory=list)
+    #: the particle mass the kinematic compaction is for (``rho0`` or ``lattice``)
+    mass: str = "rho0"
+    #: the Reynolds number U B / nu of the problem
+    re: float | None = None
+    #: c0x = 2 nu/h - U: every c0 up to it costs the same step (the viscous limit binds);
+    #: None where the CFL limit binds for every c0 (:func:`c0tool.core.timestep.viscous_crossover`)
+    c0x: float | None = None
+    #: max eps_rho over T of the layer(s) solved, for each mass choice
+    eps_kinematic_by_mass: dict = field(default_factory=dict)
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -162,11 +182,20 @@ def check_solvable(K: Kernel) -> None:
         raise SolveError(K.spec.c0_refusal)
 
 
-def driving_force(U: float, N: int, d: float, p: float | None, nu: float | None) -> tuple[float, float, str]:
-    """(p, nu, source) from (9): 2 mu U / B^2 = rho p, i.e. p = 2 nu U / B^2, B = N (sqrt 3/2) d."""
+def driving_force(U: float, N: int, d: float, p: float | None, nu: float | None,
+                  re: float | None = None) -> tuple[float, float, str]:
+    """(p, nu, source) from (9): 2 mu U / B^2 = rho p, i.e. p = 2 nu U / B^2, B = N (sqrt 3/2) d.
+
+    At most one of p, nu and the Reynolds number re = U B / nu may be given; with none,
+    Re = :data:`DEFAULT_REYNOLDS`. ``source`` says which was given, by its option.
+    """
     B = half_width(N, d)
-    if p is not None and nu is not None:
-        raise SolveError("give one of --p and --nu, not both")
+    if sum(x is not None for x in (p, nu, re)) > 1:
+        raise SolveError("give one of --re, --p and --nu, not several")
+    if re is not None:
+        _positive(re, "--re")
+        nu = viscosity(re, N, d, U)
+        return driving_force_of(nu, N, d, U), nu, f"p = 2 nu U / B^2, nu = U B / Re from --re {re:g}"
     if p is not None:
         _positive(p, "--p")
         return p, p * B * B / (2 * U), "given p"
@@ -384,8 +413,9 @@ def solve_layer(P: Problem, n: int, p: float, compaction_stats=None) -> tuple[La
             f"--k (now {P.k:g}) so that neighbours fall inside the support, e.g. --k {1.5 * P.k:g}"
         )
     branch, c0 = solve_c0(coef)
+    by_mass = {m: float(with_mass(stats.eps_max, stats.eps_0, m)) for m in MASS_CHOICES}
     res = LayerResult(layer=n, t_B=float(t_B), eps0=eps0, a=coef.a, b=coef.b, c=coef.c, branch=branch, c0=c0,
-                      eps_kinematic=float(stats.eps_max))
+                      eps_kinematic=by_mass[P.mass], eps_kinematic_by_mass=by_mass)
     return res, coef, arr
 
 
@@ -432,7 +462,7 @@ def solve(P: Problem, with_equation: bool = True) -> Solution:
     if not isinstance(P.layers, int) or P.layers < 1:
         raise SolveError(f"--layers must be an integer >= 1, got {P.layers}")
     try:
-        p, nu, p_source = driving_force(P.U, P.layers, P.d, P.p, P.nu)
+        p, nu, p_source = driving_force(P.U, P.layers, P.d, P.p, P.nu, P.re)
     except (ZeroDivisionError, OverflowError):
         raise SolveError(_RANGE_MESSAGE) from None
     if not (math.isfinite(p) and math.isfinite(nu) and p > 0 and nu > 0):
@@ -476,6 +506,7 @@ def solve(P: Problem, with_equation: bool = True) -> Solution:
     except (OverflowError, ZeroDivisionError):  # a step that under- or overflows in these units
         raise SolveError(_RANGE_MESSAGE) from None
     eps_kinematic = max(r.eps_kinematic for r in results)
+    by_mass = {m: max(r.eps_kinematic_by_mass[m] for r in results) for m in MASS_CHOICES}
     sol = Solution(
         kernel=K.name, R=K.R, k=P.k, eps0=res.eps0, eps0_source=eps_source, alpha=P.alpha, U=P.U,
         layers=P.layers, d=P.d, p=p, nu=nu, p_source=p_source, laplacian=P.laplacian, gamma=P.gamma,
@@ -490,7 +521,9 @@ def solve(P: Problem, with_equation: bool = True) -> Solution:
         dt=None if step is None else step.dt, dt_visc=None if step is None else step.dt_visc,
         dt_limit=None if step is None else step.limit, eps_kinematic=eps_kinematic, criteria=criteria,
         warnings=compare.warnings(c0, U=P.U, eps0=res.eps0, eps_kinematic=eps_kinematic,
-                                  eps0_given=P.eps0 is not None),
+                                  eps0_given=P.eps0 is not None, mass=P.mass),
+        mass=P.mass, re=reynolds(nu, P.layers, P.d, P.U), c0x=viscous_crossover(P.U, h, nu),
+        eps_kinematic_by_mass=by_mass,
     )
     numbers = [v for v in vars(sol).values() if isinstance(v, float)]
     numbers += [v for c in criteria.values() for v in vars(c).values() if isinstance(v, float)]

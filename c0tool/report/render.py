@@ -17,7 +17,8 @@ def escape(text: str) -> str:
 
     return _escape(text)
 
-__all__ = ["console", "table", "line", "UNITS", "solve_summary", "print_kernels", "print_eps", "print_solve",
+__all__ = ["console", "table", "line", "UNITS", "solve_summary", "scene_words", "recommendation_line", "paper_line",
+           "c0x_lines", "engine_lines", "print_kernels", "print_eps", "print_solve",
            "print_table2", "table2_markdown", "print_bench"]
 
 #: what the number c0 is, and where it goes in an engine
@@ -86,60 +87,167 @@ def print_eps(out: dict) -> None:
 
 # -- solve ---------------------------------------------------------------------------------------------
 
-def _cost(c: dict) -> str:
-    return f"{c['steps_vs_10U']:.3g} x the steps of the 10 U rule ({c['dt_limit']} limit binds)"
+def _pc(x: float) -> str:
+    return f"{100 * x:.3g} %"
 
 
-def _nearest(verdict: dict) -> str:
-    """The committed case a verdict comes from, and its answer, in words."""
-    c = verdict["case"]
-    best = verdict.get("cheapest")
-    what = (f"its cheapest c0 meeting {verdict['eps_tol']:.3g} was {best['c0_over_U']:.4g} U" if best
-            else f"no c0 of its scan met {verdict['eps_tol']:.3g}")
-    return (f"the nearest committed case (N = {c['layers']}, Re = {c['re']:.3g}, alpha = {c['alpha']:g}, "
-            f"k = {c['k']:g}, tolerance {verdict['eps_tol']:.3g}) is {verdict['source']}: {what}")
+def scene_words(sol: dict) -> str:
+    """The scene solve answered, in words: kernel, N, Re, alpha, k and the mass."""
+    re = f", Re = {sol['re']:.4g}" if sol.get("re") is not None else ""
+    mass = ", lattice mass" if sol.get("mass") == "lattice" else ""
+    return f"{sol['kernel']}, N = {sol['layers']}{re}, alpha = {sol['alpha']:g}, k = {sol['k']:g}{mass}"
 
 
-def solve_summary(sol: dict, verdict: dict | None) -> str:
-    """One line: which c0 to use for the tolerance, and what the alternatives cost.
+def _distance_words(rec: dict, sol: dict) -> str:
+    c = rec["case"]
+    return (f"N = {c['layers']} against {sol['layers']} here, Re = {c['re']:.3g} against {sol['re']:.3g}; "
+            f"distance |ln N ratio| + |ln Re ratio| = {rec['scene_distance']:.3g}")
 
-    Without an engine verdict the advice is the larger of the two rules (they are what
-    practitioners rely on); the paper's c0 is shown with its cost and, when c0 < U, as
-    supersonic and unverified.
-    """
-    crit, eps0 = sol["criteria"], sol["eps0"]
-    paper, r10, morris = crit["paper"], crit["rule_10U"], crit["morris1997"]
-    rule = morris if morris["c0"] > r10["c0"] else r10
-    rule_name = "Morris 1997" if rule is morris else "the 10 U rule"
-    other = r10 if rule is morris else morris
-    other_name = "the 10 U rule" if rule is morris else "Morris 1997"
-    head = f"Summary for eps0 = {eps0:.4g}: "
-    exact = bool(verdict and verdict.get("exact", True))
-    if verdict and exact and verdict.get("cheapest"):
-        best = verdict["cheapest"]
-        tied = verdict.get("same_cost_c0_over_U") or []
-        head += (f"use c0 = {best['c0_over_U']:.4g} U, the cheapest c0 that met eps0 in the engine "
-                 f"({verdict['source']}"
-                 + (f"; every feasible c0 from {min(tied):.3g} U to {max(tied):.3g} U costs the same steps, the "
-                    "viscous limit binds, and this one compresses least" if len(tied) > 1 else "") + "); ")
-    elif verdict and exact:
-        head += (f"no c0 of the committed engine scan ({verdict['source']}) met eps0: loosen the tolerance; "
-                 f"{rule_name} gives {rule['c0_over_U']:.4g} U; ")
+
+def _evidence(rec: dict) -> str:
+    """Mach, the measured compaction and velocity error, and the cost against 10 U."""
+    parts = [f"Mach {rec['mach']:.3g}"]
+    if rec["measured"]:
+        parts += [f"max compaction {_pc(rec['eps_max'])}", f"velocity error {_pc(rec['u_err_l2'])}"]
     else:
-        head += (f"use c0 = {rule['c0_over_U']:.4g} U ({rule_name}; {other_name}: {other['c0_over_U']:.4g} U, "
-                 f"{other['steps_vs_10U']:.3g} x the steps of 10 U) until the engine shows a cheaper one meets it"
-                 + (f" (run c0tool tune for this scene; {_nearest(verdict)})" if verdict else "") + "; ")
+        parts += ["compaction and velocity error not measured"]
+    parts.append(f"{rec['steps_vs_10U']:.3g} x the steps per unit time of c0 = 10 U ({rec['dt_limit']} limit binds)")
+    return ", ".join(parts)
+
+
+def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
+    """The first line of ``solve``: the recommended c0, its source and its evidence."""
+    head = f"Summary for eps0 = {sol['eps0']:.4g} ({scene_words(sol)}): "
+    tol = ("" if rec["eps_tol"] is None or abs(rec["eps_tol"] - sol["eps0"]) <= 1e-12 * sol["eps0"]
+           else f", at the committed tolerance {rec['eps_tol']:g}")
+    measure = (f" Measure this scene: {rec['tune_command']}." if rec["tune_command"]
+               else "" if rec["basis"] in ("none", "measured") else
+               " The engine does not run this scene (kernel or EOS), so c0tool tune cannot measure it.")
+    if rec["c0"] is None:
+        return head + f"no c0 to recommend: {rec['reason']}." + measure
+    c0 = f"use c0 = {rec['c0_over_U']:.4g} U"
+    if rec["basis"] == "measured":
+        tied = (verdict or {}).get("same_cost_c0_over_U") or []
+        same = (f" Every feasible c0 from {min(tied):.3g} U to {max(tied):.3g} U costs the same steps (the viscous "
+                "limit binds); this one compresses least." if len(tied) > 1 else "")
+        return head + f"{c0}, measured in this scene ({rec['file']}{tol}): {_evidence(rec)}.{same}"
+    if rec["basis"] == "nearest":
+        return (head + f"{c0}, from another scene, NOT this one: the nearest committed case ({_distance_words(rec, sol)}; "
+                f"{rec['file']}{tol}), where it gave {_evidence(rec).replace(' x the steps', ' x (here) the steps')}."
+                + measure)
+    return head + f"{c0} ({rec['source']}: {rec['reason']}): {_evidence(rec)}." + measure
+
+
+def paper_line(sol: dict, verdict: dict | None, paper_engine: dict | None) -> str:
+    """The paper's c0 (34) as solve computed it, its cost, and whether the engine ran that c0."""
+    paper = sol["criteria"]["paper"]
     if paper["c0"] is None:
-        return head + "the paper's criterion asks for no c0 > 0 here."
-    tail = f"the paper's c0 = {paper['c0_over_U']:.4g} U would take {paper['steps_vs_10U']:.3g} x the steps of 10 U"
+        return "The paper's criterion asks for no c0 > 0 here."
+    text = (f"The paper's c0 (34, Laplacian {sol['laplacian']}) = {paper['c0_over_U']:.4g} U would take "
+            f"{paper['steps_vs_10U']:.3g} x the steps of the 10 U rule")
     if paper["c0"] < sol["U"]:
-        tail += ", but it is below U (supersonic)" + ("" if verdict else " and not checked by the engine")
-    return head + tail + "."
+        text += ", but it is below U (supersonic)"
+    measured = (paper_engine or {}).get("verdict") if sol["laplacian"] == "morris" else None
+    if measured:
+        return text + (f"; in the engine this scene {'met' if measured['feasible'] else 'did not meet'} "
+                       f"{measured['eps_tol']:g} at this c0 (max eps {_pc(measured['eps_max'])}).")
+    return text + ("; the engine did not run this c0" + (" (the engine's own paper c0, Laplacian morris, and its "
+                                                          "verdict are below)" if verdict else "") + ".")
 
 
-def print_solve(sol: dict, verdict: dict | None, summary: str) -> None:
+def c0x_lines(sol: dict, rec: dict | None = None) -> list[str]:
+    """What the time-step rule says about a larger c0 for this scene: the free range up to
+    c0x = 2 nu/h - U, what a larger c0 buys and what it costs (at the recommended c0,
+    else at 10 U)."""
+    U, h, nu, alpha = sol["U"], sol["k"] * sol["d"], sol["nu"], sol["alpha"]
+    c0x = sol.get("c0x")
+    at, where = ((rec["c0"], "the recommended c0") if rec and rec.get("c0") is not None else (10 * U, "10 U"))
+    cost = (f"a larger c0 buys less compaction (|rho/rho0 - 1| ~ (U/c0)^2) and costs artificial viscosity "
+            f"alpha c0 h ({alpha * at * h:.3g} at {where}, {alpha * at * h / nu:.3g} x nu), which lowers the "
+            "velocity's accuracy, and in schemes with a background pressure (p0 = rho0 c0^2 in PySPH's TVF) a "
+            "larger p0.")
+    if c0x is None:
+        raw = 2 * nu / h - U  # the same rule (core.timestep.viscous_crossover), printed where it is not positive
+        return [f"No free range: c0x = 2 nu/h - U = {raw / U:.3g} U <= 0, so the CFL limit binds for every c0 and "
+                f"each larger c0 costs more steps (dt = 0.25 h/(c0 + U)); {cost}"]
+    return [f"Free range: up to c0x = 2 nu/h - U = {c0x / U:.4g} U the viscous limit binds, so every c0 up to there "
+            f"costs the same step (dt = 0.125 h^2/nu = {0.125 * h * h / nu:.4g}); {cost}"]
+
+
+def engine_lines(sol: dict, verdict: dict | None, paper_engine: dict | None) -> list[str]:
+    """The committed engine verdict, each criterion's verdict beside the c0 it was measured at."""
+    from ..core.criteria import LABELS
+
+    if verdict is None:
+        return []
+    c = verdict["case"]
+    tol = f"{verdict['eps_tol']:.4g}"
+    runs = f"{verdict['runs']} runs, tolerance {tol}"
+    if verdict["this_scene"]:
+        head = f"Engine verdict, this scene ({verdict['source']}, {runs}):"
+    else:
+        head = (f"Engine verdict of another scene, the nearest committed case N = {c['layers']}, Re = {c['re']:.3g} "
+                f"({verdict['source']}, {runs}); not this scene's:")
+    out = [head]
+    best = verdict.get("cheapest")
+    if best:
+        top = verdict.get("scan_top")
+        ranges = ", ".join(f"[{lo:.3g}, {hi:.3g}" + (" = top of the scan]" if top and hi >= top else "]")
+                           for lo, hi in verdict["feasible_ranges"])
+        out.append(f"  cheapest c0 meeting {tol} = {best['c0_over_U']:.4g} U (max eps {_pc(best['eps_max'])}, "
+                   f"velocity error {_pc(best['u_err_l2'])}); feasible c0/U {ranges}")
+    else:
+        out.append(f"  no run of the scan met {tol}")
+    for name, v in (verdict.get("criteria") or {}).items():
+        if not (isinstance(v, dict) and "feasible" in v) or v.get("c0_over_U") is None:
+            continue
+        label = LABELS.get(name, name)
+        if name == "paper":
+            label = ("paper's c0 (34) with the engine's Laplacian morris, as tune computes it"
+                     + ("" if verdict["this_scene"] else " for that scene"))
+        meas = "" if v.get("eps_max") is None else f" (max eps {_pc(v['eps_max'])})"
+        out.append(f"  {label} = {v['c0_over_U']:.4g} U: {'meets' if v['feasible'] else 'does not meet'} {tol} "
+                   f"in the engine{meas}")
+    pe = paper_engine or {}
+    if pe.get("c0_over_U") is not None and pe.get("verdict") is None:
+        out.append(f"  this scene's paper's c0 with the engine's Laplacian morris = {pe['c0_over_U']:.4g} U: not run "
+                   "by the engine")
+    paper = sol["criteria"]["paper"]
+    if sol["laplacian"] != "morris" and paper["c0"] is not None:
+        x = paper["c0_over_U"]
+        inside = [r for r in verdict["feasible_ranges"] if r[0] <= x <= r[1]] if verdict["this_scene"] else []
+        where = f"; it lies between runs that met {tol}, in [{inside[0][0]:.3g}, {inside[0][1]:.3g}]" if inside else ""
+        out.append(f"  solve's paper's c0 (Laplacian {sol['laplacian']}, eq. 14 as printed) = {x:.4g} U: not run by "
+                   f"the engine{where}")
+    return out
+
+
+def solve_summary(sol: dict, verdict: dict | None, rec: dict, paper_engine: dict | None = None) -> str:
+    """The answer in words: the recommended c0 with its evidence, then the paper's c0.
+
+    ``rec`` is :func:`c0tool.study.recommend.recommend`'s; ``paper_engine`` the engine's
+    paper c0 (Laplacian morris) with the engine's verdict on it where one was measured.
+    """
+    return recommendation_line(sol, verdict, rec) + " " + paper_line(sol, verdict, paper_engine)
+
+
+def print_solve(sol: dict, verdict: dict | None, rec: dict, paper_engine: dict | None = None) -> None:
+    """solve for people: the answer and what it does to the flow first, then the derivation."""
     con = console()
-    line(con, summary)
+    line(con, recommendation_line(sol, verdict, rec))
+    for w in rec["warnings"]:
+        line(con, w, bold="warning: ")
+    for text in c0x_lines(sol, rec):
+        line(con, text)
+    line(con, paper_line(sol, verdict, paper_engine))
+    for text in engine_lines(sol, verdict, paper_engine):
+        line(con, text)
+    if verdict is None:
+        from ..study.calibration import TUNE_DIR_ENV
+
+        line(con, "No committed engine case of this kernel, alpha, k and mass: only the engine tells which c0 keeps "
+                  "the compaction within eps0" + (f" (run {rec['tune_command']})" if rec["tune_command"] else "")
+                  + f"; ${TUNE_DIR_ENV} names a folder of your own c0tool tune results.")
     line(con, f" (R = {sol['R']:g}, k = {sol['k']:g}), layer {sol['layer']}: {sol['layer_note']}",
          bold=f"c0 for {sol['kernel']}")
     line(con, f"Equation (34), F_A - F_B = 0:\n  {sol['equation']}")
@@ -171,20 +279,6 @@ def print_solve(sol: dict, verdict: dict | None, summary: str) -> None:
             add_row(t, c["title"], f"{c['c0_over_U']:.4g}", f"{c['dt']:.4g}", c["dt_limit"],
                     f"{c['steps_per_period']:.4g}", f"{c['steps_vs_10U']:.3g}")
     con.print(t)
-    if verdict is None:
-        line(con, "Only the engine tells which of these keeps the compaction within eps0: run c0tool tune for this "
-                  "case (no committed calibration in reports/tune matches it).")
-    else:
-        best = verdict.get("cheapest")
-        if not verdict.get("exact", True):
-            line(con, f"No committed calibration is this scene; {_nearest(verdict)}.")
-        tol = f"{verdict.get('eps_tol', sol['eps0']):.4g}"
-        line(con, f"Engine verdict ({verdict['source']}, {verdict['runs']} runs): " + (
-            f"cheapest c0 meeting {tol} = {best['c0_over_U']:.4g} U (max eps {best['eps_max']:.4g})" if best
-            else f"no run of the scan met {tol}"))
-        for name, v in (verdict.get("criteria") or {}).items():
-            if isinstance(v, dict) and "feasible" in v:
-                line(con, f"  {name}: {'meets' if v['feasible'] else 'does not meet'} {tol} in the engine")
     line(con, UNITS)
     for w in sol["warnings"]:
         line(con, w, bold="warning: ")

@@ -2,6 +2,8 @@
 
 - ``calibration``: the committed ``c0tool tune`` results (format c0tool-tune/1), read once
   and matched to the scene a user asks about.
+- ``recommend``: the one c0 ``solve`` answers first for a scene, with its evidence (this
+  scene measured, the nearest committed case in the same regime, or a rule, not measured).
 - ``speed``: speed against error over the committed study: verdicts per scene, the
   practitioners' rules checked in the same scans, the study's plan.
 - ``bench``: the tool's own speed and accuracy (time against error of the core).

@@ -9,6 +9,11 @@ tolerance in ``by_tolerance``). This module reads the finished ones
 scene (same kernel, alpha and k; the nearest N and Re, in log distance; the nearest
 tolerance) and says whether it is the scene itself or only the nearest one. The report's
 "Speed against error" section reads the same studies.
+
+The committed study ships with the tool: a wheel holds ``reports/tune/*.json`` as the
+package data ``c0tool/study/data/`` (pyproject.toml maps the folder, so the repository
+keeps one copy), read with :mod:`importlib.resources`; a clone or an editable install
+reads ``reports/tune`` itself. ``$C0TOOL_TUNE_DIR`` names another folder.
 """
 
 from __future__ import annotations
@@ -17,15 +22,31 @@ import json
 import math
 import os
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 
 from ..core.channel import reynolds
 
-__all__ = ["TUNE_DIR", "TUNE_FORMAT", "Study", "load_studies", "engine_verdict"]
+__all__ = ["TUNE_DIR", "TUNE_FORMAT", "TUNE_DIR_ENV", "Study", "load_studies", "engine_verdict", "scene_distance",
+           "committed_name", "plain_setup"]
 
-#: where committed tune results live: the repository's reports/tune (a clone or an editable
-#: install); ``$C0TOOL_TUNE_DIR`` names another folder
-TUNE_DIR = Path(__file__).resolve().parents[2] / "reports" / "tune"
+#: the repository's folder of the committed study, as users and the report name it
+COMMITTED = "reports/tune"
+#: the environment variable that names another folder of tune results
+TUNE_DIR_ENV = "C0TOOL_TUNE_DIR"
+
+
+def _committed_dir() -> Path:
+    """The committed study: the package data of a wheel, else the repository's reports/tune."""
+    packaged = resources.files(__package__) / "data"
+    if packaged.is_dir():  # an installed wheel: reports/tune/*.json copied in at build time
+        return Path(str(packaged))
+    return Path(__file__).resolve().parents[2] / COMMITTED
+
+
+#: where committed tune results live: ``c0tool/study/data`` in a wheel, the repository's
+#: reports/tune in a clone or an editable install; ``$C0TOOL_TUNE_DIR`` names another folder
+TUNE_DIR = _committed_dir()
 #: the results format of ``c0tool tune`` (c0tool.engine.tune.RESULTS_FORMAT; repeated here
 #: so that ``solve`` does not import the engine layer to read a file)
 TUNE_FORMAT = "c0tool-tune/1"
@@ -67,16 +88,24 @@ class Study:
 def _folder(folder) -> Path:
     if folder is not None:
         return Path(folder)
-    explicit = os.environ.get("C0TOOL_TUNE_DIR")
+    explicit = os.environ.get(TUNE_DIR_ENV)
     return Path(explicit) if explicit else TUNE_DIR
 
 
-def _shown(path: Path) -> str:
-    """A results file as a user can find it: relative to the repository for the committed ones."""
+def committed_name(path) -> str | None:
+    """``reports/tune/NAME.json`` for a file of the committed study (wherever it is
+    installed), else None."""
     try:
-        return str(path.resolve().relative_to(TUNE_DIR.parent.parent))
-    except ValueError:
-        return str(path)
+        Path(path).resolve().relative_to(TUNE_DIR.resolve())
+    except (ValueError, OSError):
+        return None
+    return f"{COMMITTED}/{Path(path).name}"
+
+
+def _shown(path: Path) -> str:
+    """A results file as a user can find it: ``reports/tune/NAME.json`` for the committed
+    ones (the same name in a wheel), the path itself for others."""
+    return committed_name(path) or str(path)
 
 
 def load_studies(folder=None) -> list[Study]:
@@ -111,8 +140,37 @@ def _close(a, b) -> bool:
         return False
 
 
+def scene_distance(N: int, re: float, N_case: int, re_case: float) -> float:
+    """How far a committed case is from a scene: |ln(N/N_case)| + |ln(Re/Re_case)|.
+
+    >>> round(scene_distance(16, 100.0, 16, 10.0), 4)   # Re ten times the case's
+    2.3026
+    """
+    return abs(math.log(N / N_case)) + abs(math.log(re / re_case))
+
+
+def plain_setup(s: Study, mass: str) -> bool:
+    """The paper's engine set-up (summation scheme, lattice start, compaction against rho0)
+    with this particle mass."""
+    c = s.case
+    return (c.get("scheme") == "summation" and not c.get("jitter") and c.get("mass", "rho0") == mass
+            and c.get("reference", "rho0") == "rho0")
+
+
+def _tolerance(study: Study, eps0: float) -> tuple[dict, bool]:
+    """The committed verdict a tolerance eps0 may use, and whether it covers eps0.
+
+    The largest committed tolerance not above eps0 (a c0 that met a stricter tolerance
+    meets eps0: the verdict covers it); without one, the smallest committed tolerance,
+    which does not cover eps0.
+    """
+    tols = sorted(study.summary["by_tolerance"], key=lambda v: v["eps_tol"])
+    below = [v for v in tols if v["eps_tol"] <= eps0 * (1 + 1e-9)]
+    return (below[-1], True) if below else (tols[0], False)
+
+
 def engine_verdict(kernel: str, N: int, re: float, alpha: float, k: float, eps0: float,
-                   folder: Path | None = None) -> dict | None:
+                   folder: Path | None = None, mass: str = "rho0") -> dict | None:
     """The committed engine verdict for the scene, or for the nearest committed case.
 
     Parameters
@@ -127,6 +185,8 @@ def engine_verdict(kernel: str, N: int, re: float, alpha: float, k: float, eps0:
         The tolerance on max(rho/rho0 - 1).
     folder : Path, optional
         Where to look (default ``$C0TOOL_TUNE_DIR``, else :data:`TUNE_DIR`).
+    mass : str
+        The particle mass (``rho0`` or ``lattice``): only cases run with it count.
 
     Returns
     -------
@@ -138,20 +198,34 @@ def engine_verdict(kernel: str, N: int, re: float, alpha: float, k: float, eps0:
         ``steps``, ``eps_max``, ``u_err_l2`` of the cheapest feasible run, or None),
         ``feasible_ranges`` (in units of U), ``same_cost_c0_over_U`` (the feasible c0 that
         cost as few steps as the cheapest: the viscous limit binds there), ``runs`` and ``criteria`` (``paper``,
-        ``rule_10U``, ``morris1997``: ``c0_over_U``, ``feasible``, ``steps_vs_cheapest``).
+        ``rule_10U``, ``morris1997``: ``c0_over_U``, ``feasible``, ``steps_vs_cheapest``, and
+        ``eps_max``, ``u_err_l2`` of that criterion's run). Also ``this_scene`` (the case has
+        this N and Re, whatever the tolerance), ``scene_distance`` (:func:`scene_distance`),
+        ``covers`` (the committed tolerance used is not above eps0, so its verdict holds for
+        eps0: the largest such is used, else the smallest committed one), ``mass``, and
+        ``closest`` (the run nearest to passing, as ``cheapest``), ``scan_top`` (the largest
+        c0/U run: a feasible range ending there means "and above").
     """
-    studies = [s for s in load_studies(folder) if s.ideal and s.summary.get("kernel") == kernel
+    studies = [s for s in load_studies(folder) if plain_setup(s, mass) and s.summary.get("kernel") == kernel
                and _close(s.summary.get("alpha"), alpha) and _close(s.summary.get("k"), k)]
     if not studies:
         return None
-    best = min(studies, key=lambda s: (abs(math.log(s.summary["layers"] / N)) + abs(math.log(s.re / re)),
-                                       s.source))
-    v = best.verdict(eps0)
-    exact = best.summary["layers"] == N and _close(best.re, re) and _close(v["eps_tol"], eps0)
+    best = min(studies, key=lambda s: (scene_distance(N, re, s.summary["layers"], s.re), s.source))
+    v, covers = _tolerance(best, eps0)
+    this_scene = best.summary["layers"] == N and _close(best.re, re)
+    exact = this_scene and _close(v["eps_tol"], eps0)
     s = best.summary
+    criteria = {}
+    for name, c in v["criteria"].items():
+        run = best.run_at(c["c0_over_U"]) if c.get("c0_over_U") is not None else None
+        criteria[name] = {**c, "eps_max": None if run is None else run.get("eps_max"),
+                          "u_err_l2": None if run is None else run.get("u_err_l2")}
     return {"source": best.source, "exact": bool(exact),
             "case": {"layers": s["layers"], "re": best.re, "alpha": s["alpha"], "k": s["k"],
-                     "scheme": s.get("scheme"), "window_periods": s.get("window_periods")},
+                     "scheme": s.get("scheme"), "window_periods": s.get("window_periods"), "mass": mass},
             "eps_tol": v["eps_tol"], "cheapest": v["cheapest"], "feasible_ranges": v["feasible_ranges"],
             "same_cost_c0_over_U": v.get("same_cost_c0_over_U", []),
-            "runs": s.get("runs_used", len(s.get("runs", []))), "criteria": v["criteria"]}
+            "runs": s.get("runs_used", len(s.get("runs", []))), "criteria": criteria,
+            "this_scene": bool(this_scene), "scene_distance": scene_distance(N, re, s["layers"], best.re),
+            "covers": bool(covers), "mass": mass, "closest": v.get("closest"),
+            "scan_top": max((r["c0_over_U"] for r in s.get("runs", [])), default=None)}

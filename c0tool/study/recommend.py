@@ -1,0 +1,301 @@
+"""The one c0 to type for a scene, with its evidence: what ``solve`` answers first.
+
+A scene (kernel, N, Re, alpha, k, mass, tolerance eps0) gets one recommended c0 and where
+it comes from, in this order:
+
+1. ``none``: eps0 is not above the layer's kinematic compaction (the lattice alone
+   compresses that much moving exactly as the ideal flow, the c0 -> infinity limit), so
+   no c0 can meet it; the other particle mass is named when it would;
+2. ``measured``: a committed ``c0tool tune`` case is this scene, and its tolerance
+   covers eps0 (:func:`c0tool.study.calibration.engine_verdict`): its cheapest feasible
+   c0, with the max compaction and velocity error measured there;
+3. ``nearest``: the nearest committed case of the same kernel, alpha, k and mass, in the
+   same time-step regime (c0x = 2 nu/h - U > 0 in both, or in neither,
+   :func:`c0tool.core.timestep.viscous_crossover`): its cheapest feasible c0, marked as
+   another scene's, with the distance, and the ``c0tool tune`` command for this one;
+4. ``rule``: otherwise the larger of the 10 U rule U/sqrt(eps0) and Morris, Fox & Zhu
+   (1997), marked as not measured, with the ``c0tool tune`` command.
+
+A c0 measured in another regime is never carried over: across the boundary the cost of
+c0 behaves differently (a plateau of equal cost below c0x, or none). Each recommendation
+carries its Mach number U/c0, its steps per unit time against c0 = 10 U by the real rule,
+and warnings on itself: Mach > 1, and a measured velocity error above the tolerance
+(``--u-err``, else :data:`DEFAULT_U_ERR`), naming alpha as the lever with what the
+committed study measured at another alpha.
+
+Pure, apart from reading the committed studies through :mod:`c0tool.study.calibration`.
+The choice between committed scenes is :func:`recommend` alone, so that an answer
+between scenes read from a table of every scene can take its place.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..core.channel import viscosity
+from ..core.criteria import LABELS
+from ..core.timestep import time_step, viscous_crossover
+from .calibration import Study, engine_verdict, load_studies, plain_setup
+
+__all__ = ["DEFAULT_U_ERR", "BASES", "recommend", "tune_command", "engine_paper_verdict"]
+
+#: the velocity error above which the recommendation is warned when no --u-err is given
+DEFAULT_U_ERR = 0.05
+#: where a recommended c0 comes from (see the module docstring)
+BASES = ("none", "measured", "nearest", "rule")
+#: each particle mass in words
+MASS_WORDS = {"rho0": "the mass of (11)", "lattice": "the lattice mass (--mass lattice)"}
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:.3g} %"
+
+
+def tune_command(sol: dict, eps0: float) -> str | None:
+    """The ``c0tool tune`` command that measures this scene, or None when the engine cannot run it.
+
+    The engine runs the built-in kernels it maps (monaghan, morris, wendland-c2) with the
+    linear EOS, in units U = d = 1, so the scene is given by its Reynolds number.
+    """
+    from ..engine.kernelmap import KERNELS
+
+    if sol["kernel"] not in KERNELS or sol.get("gamma", 1.0) != 1.0 or sol.get("re") is None:
+        return None
+    args = ["c0tool tune", f"--kernel {sol['kernel']}", f"--layers {sol['layers']}", f"--re {sol['re']:.6g}",
+            f"--eps {eps0:g}"]
+    if sol["alpha"] != 0.1:
+        args.append(f"--alpha {sol['alpha']:g}")
+    if sol["k"] != 1.0:
+        args.append(f"--k {sol['k']:g}")
+    if sol.get("mass", "rho0") != "rho0":
+        args.append(f"--mass {sol['mass']}")
+    return " ".join(args)
+
+
+def _steps(sol: dict, c0: float) -> tuple[float, str]:
+    """Steps per unit time at c0 over those at c0 = 10 U (the real rule), and the limit at c0."""
+    U, h, nu = sol["U"], sol["k"] * sol["d"], sol["nu"]
+    at = time_step(c0, U, h, nu)
+    return time_step(10 * U, U, h, nu).dt / at.dt, at.limit
+
+
+def _case_c0x(case: dict) -> float | None:
+    """c0x of a committed case (units U = d = 1, h = k d)."""
+    return viscous_crossover(1.0, case["k"], viscosity(case["re"], case["layers"]))
+
+
+def _study(source: str, folder) -> Study | None:
+    return next((s for s in load_studies(folder) if s.source == source), None)
+
+
+def _both(study: Study, eps_tol: float, u_err_tol: float) -> dict | None:
+    """The cheapest run of the committed scan that met both the compaction and the velocity tolerance."""
+    ok = [r for r in study.runs if r.get("stable") and not r.get("truncated")
+          and r.get("eps_max") is not None and r["eps_max"] <= eps_tol
+          and r.get("u_err_l2") is not None and r["u_err_l2"] <= u_err_tol]
+    if not ok:
+        return None
+    best = min(ok, key=lambda r: (1.0 / r["dt"], r["eps_max"]))
+    return {"c0_over_U": best["params"]["c0"], "eps_max": best["eps_max"], "u_err_l2": best["u_err_l2"]}
+
+
+def _alpha_lever(case: dict, alpha: float, eps_tol: float, mass: str, folder) -> dict | None:
+    """What the committed study measured at another alpha: for this case's kernel, N, Re, k
+    and mass if such a scene is committed, else for any committed pair of scenes that differ
+    in alpha only (the pair named)."""
+    studies = [s for s in load_studies(folder) if any(plain_setup(s, m) for m in MASS_WORDS)]
+
+    def verdict_at(s):
+        return next((v for v in s.summary["by_tolerance"] if math.isclose(v["eps_tol"], eps_tol)), None)
+
+    def key(s):
+        return (s.summary["kernel"], s.summary["layers"], round(s.re, 9), s.summary["k"], s.case.get("mass", "rho0"))
+
+    here = (case.get("kernel"), case["layers"], round(case["re"], 9), case["k"], mass)
+    pairs = []
+    for s in studies:
+        if math.isclose(s.summary["alpha"], alpha):
+            continue
+        base = next((b for b in studies if key(b) == key(s) and math.isclose(b.summary["alpha"], alpha)), None)
+        if base is None or verdict_at(s) is None or verdict_at(base) is None:
+            continue
+        pairs.append((key(s) != here, s.source, s, base))
+    if not pairs:
+        return None
+    _, _, s, base = min(pairs, key=lambda p: (p[0], p[1]))
+    v, vb = verdict_at(s), verdict_at(base)
+    return {"source": s.source, "kernel": s.summary["kernel"], "layers": s.summary["layers"], "re": s.re,
+            "alpha": s.summary["alpha"], "base_alpha": alpha, "eps_tol": eps_tol, "cheapest": v["cheapest"],
+            "base_cheapest": vb["cheapest"], "this_case": key(s) == here}
+
+
+def _alpha_words(lever: dict | None, sol: dict) -> str:
+    if lever is None:
+        return (f"Lower --alpha (now {sol['alpha']:g}), the lever on alpha c0 h; no other alpha is committed, so "
+                "measure it with c0tool tune")
+    scene = f"{lever['kernel']}, N = {lever['layers']}, Re = {lever['re']:.3g}"
+    here = lever["cheapest"]
+    there = lever["base_cheapest"]
+    got = (f"its cheapest c0 meeting {lever['eps_tol']:g} was {here['c0_over_U']:.3g} U with a velocity error of "
+           f"{_pct(here['u_err_l2'])}" if here else f"no c0 of its scan met {lever['eps_tol']:g}")
+    base = (f"{there['c0_over_U']:.3g} U and {_pct(there['u_err_l2'])}" if there else "none feasible")
+    where = "this case's scene" if lever["this_case"] else "another scene of the study"
+    return (f"Alpha is the lever: the committed study at alpha = {lever['alpha']:g} ({where}: {scene}, "
+            f"{lever['source']}): {got} (at alpha = {lever['base_alpha']:g}: {base})")
+
+
+def _warnings(rec: dict, sol: dict, folder) -> list[str]:
+    """Warnings on the recommended c0 itself (not on the paper's)."""
+    out = []
+    c0, U = rec["c0"], sol["U"]
+    if c0 is not None and c0 < U and rec["basis"] in ("measured", "nearest"):
+        out.append(
+            f"the recommended c0 = {c0 / U:.4g} U is below the flow speed U (Mach {U / c0:.3g}): the model flow is "
+            "supersonic. In the engine this channel met the tolerance there (measured"
+            + ("" if rec["this_scene"] else " in the committed case named") + "), so it is fine for this flow; "
+            "it may not carry over to flows with pressure-driven dynamics (free surfaces, impacts, pressure "
+            "waves), where Mach <= 0.1 (c0 >= 10 U) is the usual margin.")
+    u = rec.get("u_err_l2")
+    tol = rec["u_err_tol"]
+    if u is not None and u > tol:
+        h, nu = sol["k"] * sol["d"], sol["nu"]
+        av = sol["alpha"] * c0 * h
+        lever = _alpha_lever(dict(rec["case"], kernel=sol["kernel"]), sol["alpha"], rec["eps_tol"],
+                             sol.get("mass", "rho0"), folder)
+        study = _study(rec["file"], folder) if rec.get("file") else None
+        both = _both(study, rec["eps_tol"], tol) if study else None
+        scan = (f"in the committed scan the cheapest c0 meeting both {rec['eps_tol']:g} and {tol:g} was "
+                f"{both['c0_over_U']:.4g} U (max eps {_pct(both['eps_max'])}, velocity error "
+                f"{_pct(both['u_err_l2'])})" if both else
+                f"no c0 of the committed scan met both {rec['eps_tol']:g} and {tol:g}") if study else ""
+        out.append(
+            f"the velocity error at the recommended c0 is {_pct(u)}, above "
+            + (f"--u-err {tol:g}" if rec["u_err_tol_given"] else f"{_pct(tol)} (the default without --u-err)")
+            + f": the artificial viscosity alpha c0 h = {av:.3g} is {av / nu:.3g} x nu = {nu:.3g} here"
+            + (f"; {scan}" if scan else "") + f". {_alpha_words(lever, sol)}.")
+    return out
+
+
+def _rule(sol: dict) -> tuple[str, dict]:
+    crit = sol["criteria"]
+    r10, m97 = crit["rule_10U"], crit["morris1997"]
+    return ("morris1997", m97) if m97["c0"] > r10["c0"] else ("rule_10U", r10)
+
+
+def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None, folder=None) -> dict:
+    """The recommended c0 for the scene ``solve`` solved, with its evidence.
+
+    Parameters
+    ----------
+    sol : dict
+        :meth:`c0tool.core.solve.Solution.as_dict` (the scene: kernel, layers, re, alpha,
+        k, mass, U, d, nu, eps0, the criteria, c0x and the kinematic compaction).
+    verdict : dict or None
+        :func:`c0tool.study.calibration.engine_verdict` for the scene (None: no committed
+        case of this kernel, alpha, k and mass, or a scene the engine does not run).
+    u_err_tol : float, optional
+        The velocity tolerance (``--u-err``); default :data:`DEFAULT_U_ERR` for the warning.
+    folder : Path, optional
+        The folder of tune results (default ``$C0TOOL_TUNE_DIR``, else the committed study).
+
+    Returns
+    -------
+    dict
+        ``c0_over_U``, ``c0`` (None: no c0 to recommend), ``source`` (where it comes from,
+        in words), ``basis`` (one of :data:`BASES`), ``this_scene``, ``measured`` (its
+        compaction and velocity error were measured at this c0, in this scene or in the
+        case named), ``file`` and ``case`` (the committed case, or None),
+        ``scene_distance``, ``eps_tol`` (the committed tolerance used), ``mach`` (U/c0),
+        ``eps_max``, ``u_err_l2`` (measured, or None), ``steps_vs_10U`` (steps per unit
+        time over those of c0 = 10 U, this scene's rule) and ``dt_limit``, ``u_err_tol``
+        and ``u_err_tol_given``, ``tune_command`` (measures this scene; None when it is
+        measured or the engine cannot run it), ``reason`` (why there is no c0, or why a
+        rule: None otherwise) and ``warnings``.
+    """
+    eps0, U, mass = sol["eps0"], sol["U"], sol.get("mass", "rho0")
+    rec = {"c0_over_U": None, "c0": None, "source": "", "basis": "rule", "this_scene": False, "measured": False,
+           "file": None, "case": None, "scene_distance": None, "eps_tol": None, "mach": None, "eps_max": None,
+           "u_err_l2": None, "steps_vs_10U": None, "dt_limit": None,
+           "u_err_tol": DEFAULT_U_ERR if u_err_tol is None else u_err_tol, "u_err_tol_given": u_err_tol is not None,
+           "tune_command": tune_command(sol, eps0), "reason": None, "warnings": []}
+    floor = sol["eps_kinematic"]
+    if math.isfinite(floor) and eps0 <= floor * (1 + 1e-12):
+        rec.update(basis="none", source="none: no c0 can meet eps0", tune_command=None)
+        reason = (f"no c0 can meet eps0 = {eps0:.4g} with {sol['kernel']} and {MASS_WORDS[mass]}: the lattice alone "
+                  f"compresses {_pct(floor)} moving exactly as the ideal flow (the c0 -> infinity limit)")
+        other = next(m for m in MASS_WORDS if m != mass)
+        other_floor = (sol.get("eps_kinematic_by_mass") or {}).get(other)
+        if other_floor is not None and other_floor < eps0:
+            reason += f"; with {MASS_WORDS[other]} it compresses {_pct(other_floor)}"
+            ov = engine_verdict(sol["kernel"], sol["layers"], sol["re"], sol["alpha"], sol["k"], eps0,
+                                folder=folder, mass=other) if sol.get("re") else None
+            if ov and ov["this_scene"] and ov["covers"] and ov["cheapest"]:
+                rng = min(lo for lo, _ in ov["feasible_ranges"])
+                reason += (f", and the engine measured this scene feasible from {rng:.3g} U, cheapest "
+                           f"{ov['cheapest']['c0_over_U']:.4g} U ({ov['source']})")
+        rec["reason"] = reason + "; or give a larger --eps"
+        return rec
+    case_ok = verdict is not None and verdict.get("covers", True)
+    if case_ok and verdict["this_scene"]:
+        rec.update(this_scene=True, file=verdict["source"], case=verdict["case"], scene_distance=0.0,
+                   eps_tol=verdict["eps_tol"], tune_command=None)
+        best = verdict["cheapest"]
+        if best is None:
+            closest = verdict.get("closest")
+            rec.update(basis="measured", source=f"this scene, measured: {verdict['source']}",
+                       reason=f"no c0 of the committed scan met {verdict['eps_tol']:g}"
+                       + (f" (closest: c0 = {closest['c0_over_U']:.4g} U, max eps {_pct(closest['eps_max'])})"
+                          if closest else "") + ": loosen the tolerance")
+            return rec
+        rec.update(basis="measured", measured=True, source=f"this scene, measured: {verdict['source']}")
+    elif (case_ok and verdict["cheapest"] is not None
+          and (sol.get("c0x") is None) == (_case_c0x(verdict["case"]) is None)):
+        best = verdict["cheapest"]
+        rec.update(basis="nearest", measured=True, file=verdict["source"], case=verdict["case"],
+                   scene_distance=verdict["scene_distance"], eps_tol=verdict["eps_tol"],
+                   source=f"another scene: the nearest committed case, {verdict['source']}")
+    else:
+        name, rule = _rule(sol)
+        why = "no committed engine case of this kernel, alpha, k and mass"
+        if verdict is not None:
+            c = verdict["case"]
+            where = f"N = {c['layers']}, Re = {c['re']:.3g}"
+            if not case_ok:
+                why = f"the committed tolerances are all above eps0 = {eps0:.4g}"
+            elif verdict["cheapest"] is None:
+                why = f"the nearest committed case ({where}) has no feasible c0 at {verdict['eps_tol']:g}"
+            else:
+                plateau = "a plateau of equal cost below c0x = 2 nu/h - U"
+                why = (f"the nearest committed case ({where}) is in another time-step regime ("
+                       + (f"it has {plateau}, this scene none" if sol.get("c0x") is None
+                          else f"this scene has {plateau}, it none") + ")")
+        c0 = rule["c0"]
+        steps, limit = _steps(sol, c0)
+        rec.update(c0_over_U=c0 / U, c0=c0, basis="rule", source=f"{LABELS[name]}, not measured", reason=why,
+                   mach=U / c0, steps_vs_10U=steps, dt_limit=limit)
+        return rec
+    c0 = best["c0_over_U"] * U
+    steps, limit = _steps(sol, c0)
+    rec.update(c0_over_U=best["c0_over_U"], c0=c0, mach=U / c0, eps_max=best["eps_max"],
+               u_err_l2=best["u_err_l2"], steps_vs_10U=steps, dt_limit=limit)
+    rec["warnings"] = _warnings(rec, sol, folder)
+    return rec
+
+
+def engine_paper_verdict(c0_over_U: float | None, verdict: dict | None, eps0: float) -> dict | None:
+    """The engine's verdict on the paper's c0, only when the engine measured that very c0.
+
+    ``c0_over_U`` is the paper's c0 (34) computed as the engine's (Laplacian ``morris``, the
+    engine's viscous term, as ``tune`` and ``verify`` compute it) for this scene. The
+    committed case's verdict on its paper's c0 belongs to this number only when the case
+    is this scene, its tolerance is eps0 and its c0 is this one (to 1e-6): then
+    ``feasible``, ``eps_max``, ``u_err_l2``, ``eps_tol`` and ``source``; else None.
+    """
+    if c0_over_U is None or verdict is None or not verdict.get("this_scene"):
+        return None
+    c = (verdict.get("criteria") or {}).get("paper") or {}
+    if (c.get("c0_over_U") is None or not math.isclose(c["c0_over_U"], c0_over_U, rel_tol=1e-6)
+            or not math.isclose(verdict["eps_tol"], eps0, rel_tol=1e-9)):
+        return None
+    return {"feasible": bool(c["feasible"]), "eps_max": c.get("eps_max"), "u_err_l2": c.get("u_err_l2"),
+            "eps_tol": verdict["eps_tol"], "source": verdict["source"]}

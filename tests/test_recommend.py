@@ -1,0 +1,209 @@
+"""What a practitioner acts on (issue 17): one recommended c0 with its evidence, the free
+range below c0x, warnings on the recommendation itself, engine verdicts only beside the c0
+the engine measured, the particle mass, and the scene named.
+
+Engine results are real ``c0tool tune`` results files made on the fake engine
+(:mod:`c0tool.engine.fake`) or the committed study (reports/tune); nothing here runs PySPH.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+
+import pytest
+
+from c0tool.core.channel import viscosity
+from c0tool.core.lattice import MASS_CHOICES
+from c0tool.core.timestep import time_step
+from c0tool.study.calibration import TUNE_DIR, load_studies
+
+
+def _fake_tune(folder, **case):
+    """A real tune results file, made by c0tool tune on the fake engine."""
+    from c0tool.engine.fake import FakeEngine
+    from c0tool.engine.tune import TuneCase, tune
+
+    tune(TuneCase(**case), engine=FakeEngine(), out_dir=folder)
+    return json.loads(next(folder.glob(f"{case['kernel']}_*N{case['N']}_*.json")).read_text())
+
+
+def _text(out: str) -> str:
+    return " ".join(out.split())
+
+
+# -- c0x in solve ---------------------------------------------------------------------------------------
+
+def test_solve_reports_c0x_and_null_where_the_cfl_limit_always_binds(run_cli):
+    sol = json.loads(run_cli("solve", "--kernel", "morris", "--eps", "0.01", "--layers", "16", "--re", "10",
+                             "--json")[1])
+    assert sol["c0x"] == pytest.approx(2 * sol["nu"] / (sol["k"] * sol["d"]) - sol["U"])
+    assert sol["re"] == pytest.approx(10.0) and "from --re" in sol["p_source"]
+    sol = json.loads(run_cli("solve", "--kernel", "morris", "--eps", "0.01", "--json")[1])  # N = 20, Re = 100
+    assert 2 * sol["nu"] - 1 < 0 and sol["c0x"] is None
+    out = _text(run_cli("solve", "--kernel", "morris", "--eps", "0.01", "--layers", "16", "--re", "10")[1])
+    assert "Free range: up to c0x = 2 nu/h - U = 1.771 U" in out and "alpha c0 h" in out and "x nu" in out
+    assert "No free range" in _text(run_cli("solve", "--kernel", "morris", "--eps", "0.01")[1])
+
+
+# -- the particle mass --------------------------------------------------------------------------------------
+
+def test_solves_mass_choices_are_the_core_and_engine_ones():
+    from c0tool.cli.common import Mass
+    from c0tool.engine.spec import MASS_CHOICES as ENGINE
+
+    assert tuple(m.value for m in Mass) == MASS_CHOICES == ENGINE
+
+
+def test_wendland_c2_headline_warnings_and_mass_agree(run_cli):
+    """With the mass of (11) no c0 meets 1 % (the lattice alone compresses 2.96 %); with the lattice
+    mass the committed scene is feasible: the headline never recommends a c0 it then says cannot work."""
+    args = ["solve", "--kernel", "wendland-c2", "--eps", "0.01", "--layers", "16", "--re", "10"]
+    sol = json.loads(run_cli(*args, "--json")[1])
+    rec = sol["recommendation"]
+    assert sol["eps_kinematic"] > 0.01 and rec["c0"] is None and rec["basis"] == "none"
+    assert any("no c0 can meet" in w for w in sol["warnings"])
+    lattice = sol["eps_kinematic_by_mass"]["lattice"]
+    assert lattice < 0.01 and f"{100 * lattice:.3g} %" in rec["reason"]
+    out = _text(run_cli(*args)[1])
+    assert "no c0 to recommend" in out and "use c0" not in out.split("Free range")[0]
+    assert run_cli("-q", *args)[1].strip() == "none"
+    sol = json.loads(run_cli(*args, "--mass", "lattice", "--json")[1])
+    rec = sol["recommendation"]
+    committed = next(s for s in load_studies(TUNE_DIR) if s.case.get("mass") == "lattice"
+                     and s.summary["kernel"] == "wendland-c2")
+    best = next(v for v in committed.summary["by_tolerance"] if v["eps_tol"] == 0.01)["cheapest"]
+    assert rec["basis"] == "measured" and rec["c0_over_U"] == best["c0_over_U"] and rec["u_err_l2"] == best["u_err_l2"]
+    assert sol["eps_kinematic"] == lattice and not any("no c0 can meet" in w for w in sol["warnings"])
+    assert run_cli("solve", "--kernel", "morris", "--mass", "bogus")[0] == 2
+
+
+# -- one answer with its evidence ---------------------------------------------------------------------------
+
+def test_the_first_line_is_the_recommendation_with_its_evidence(run_cli):
+    """The committed morris N = 16, Re = 10 scene: the first line gives c0, its file, Mach, the
+    measured compaction and velocity error and the steps against 10 U, each from the results file
+    and the time-step rule."""
+    args = ["solve", "--kernel", "morris", "--eps", "0.01", "--layers", "16", "--re", "10"]
+    sol = json.loads(run_cli(*args, "--json")[1])
+    rec = sol["recommendation"]
+    study = next(s for s in load_studies(TUNE_DIR) if s.source == rec["file"])
+    best = next(v for v in study.summary["by_tolerance"] if v["eps_tol"] == 0.01)["cheapest"]
+    assert rec["basis"] == "measured" and rec["this_scene"] and rec["c0_over_U"] == best["c0_over_U"]
+    assert (rec["eps_max"], rec["u_err_l2"]) == (best["eps_max"], best["u_err_l2"])
+    assert rec["mach"] == pytest.approx(1 / best["c0_over_U"])
+    h, nu = 1.0, viscosity(10.0, 16)
+    assert rec["steps_vs_10U"] == pytest.approx(time_step(10, 1, h, nu).dt / time_step(best["c0_over_U"], 1, h, nu).dt)
+    for key in ("c0_over_U", "source", "mach", "eps_max", "u_err_l2", "steps_vs_10U"):
+        assert key in rec
+    first = run_cli(*args, env={"COLUMNS": "1000"})[1].splitlines()[0]
+    for fragment in (f"use c0 = {best['c0_over_U']:.4g} U", "measured in this scene", rec["file"],
+                     f"Mach {rec['mach']:.3g}", f"max compaction {100 * best['eps_max']:.3g} %",
+                     f"velocity error {100 * best['u_err_l2']:.3g} %",
+                     f"{rec['steps_vs_10U']:.3g} x the steps per unit time of c0 = 10 U"):
+        assert fragment in first, fragment
+    assert run_cli("-q", *args)[1].strip() == f"{best['c0_over_U']:.6g}"
+
+
+def test_without_a_committed_case_the_rule_is_marked_not_measured(run_cli, tmp_path):
+    env = {"C0TOOL_TUNE_DIR": str(tmp_path)}
+    sol = json.loads(run_cli("solve", "--kernel", "monaghan", "--eps", "0.02", "--json", env=env)[1])
+    rec = sol["recommendation"]
+    assert sol["engine"] is None and rec["basis"] == "rule" and rec["eps_max"] is None and not rec["measured"]
+    assert rec["c0_over_U"] == pytest.approx(1 / math.sqrt(0.02))
+    assert rec["tune_command"] == "c0tool tune --kernel monaghan --layers 20 --re 100 --eps 0.02"
+    out = _text(run_cli("solve", "--kernel", "monaghan", "--eps", "0.02", env=env)[1])
+    assert "not measured" in out.split(" Free range")[0] and rec["tune_command"] in out
+
+
+def test_supersonic_and_velocity_error_warnings_are_on_the_recommendation(run_cli):
+    """Issue 17's quoted cases: monaghan N = 10, Re = 100 recommends 6.6 U at a velocity error of
+    37 % (warned, with the study's alpha = 0.02 figure read from its file); at alpha = 0.02 it
+    recommends 0.053 U, Mach 19 (warned as supersonic)."""
+    args = ["solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "10", "--re", "100"]
+    rec = json.loads(run_cli(*args, "--json")[1])["recommendation"]
+    low = next(s for s in load_studies(TUNE_DIR) if s.summary["alpha"] == 0.02 and s.summary["layers"] == 10)
+    low_best = next(v for v in low.summary["by_tolerance"] if v["eps_tol"] == 0.01)["cheapest"]
+    assert rec["u_err_l2"] > 0.05 and not rec["u_err_tol_given"]
+    (w,) = rec["warnings"]
+    assert "above 5 %" in w and "alpha c0 h" in w and low.source in w
+    assert f"{low_best['c0_over_U']:.3g} U with a velocity error of {100 * low_best['u_err_l2']:.3g} %" in w
+    # --u-err moves the threshold: above the measured error there is no warning
+    assert json.loads(run_cli(*args, "--u-err", "0.5", "--json")[1])["recommendation"]["warnings"] == []
+    assert run_cli(*args, "--u-err", "-1")[0] == 2
+    rec = json.loads(run_cli(*args, "--alpha", "0.02", "--json")[1])["recommendation"]
+    assert rec["c0_over_U"] == low_best["c0_over_U"] and rec["mach"] > 1
+    assert any("supersonic" in w and "pressure-driven" in w for w in rec["warnings"])
+    out = _text(run_cli(*args, "--alpha", "0.02")[1])
+    assert "warning: the recommended c0" in out.split(" Free range")[0]
+
+
+# -- the engine's verdict belongs to the c0 it measured ------------------------------------------------------
+
+_VERDICT = re.compile(r"= ([0-9.e+-]+) U: (meets|does not meet) ")
+
+
+def _verdict_lines(out: str) -> dict[float, str]:
+    lines = {}
+    for ln in out.splitlines():
+        m = _VERDICT.search(ln)
+        if m:
+            lines[float(m.group(1))] = m.group(2)
+    return lines
+
+
+@pytest.mark.parametrize("N, eps", [(8, 0.02), (16, 0.01)])
+def test_each_printed_verdict_belongs_to_the_c0_printed_beside_it(run_cli, tmp_path, N, eps):
+    """Issue 17's case (monaghan N = 8, Re = 10, eps 0.02, with a tune dir): solve's paper c0
+    (Laplacian seed) is not the one the engine ran (Laplacian morris, as tune computes it). Every
+    verdict line names the c0 of the results file's criterion, the engine's paper c0 that solve
+    computes is that number, and solve's seed c0 gets no verdict."""
+    doc = _fake_tune(tmp_path, kernel="monaghan", N=N, re=10.0, eps_tols=(eps,))
+    crit = doc["summary"]["by_tolerance"][0]["criteria"]
+    args = ["solve", "--kernel", "monaghan", "--layers", str(N), "--re", "10", "--eps", str(eps)]
+    env = {"C0TOOL_TUNE_DIR": str(tmp_path), "COLUMNS": "1000"}
+    sol = json.loads(run_cli(*args, "--json", env=env)[1])
+    seed, engine = sol["c0"], sol["paper_engine"]
+    assert engine["laplacian"] == "morris" and engine["c0_over_U"] == pytest.approx(crit["paper"]["c0_over_U"],
+                                                                                     rel=1e-12)
+    assert not math.isclose(seed, engine["c0"], rel_tol=0.05)  # two different numbers
+    assert engine["verdict"]["feasible"] is crit["paper"]["feasible"]
+    out = run_cli(*args, env=env)[1]
+    verdicts = _verdict_lines(out)
+    assert verdicts, out
+    for c0, said in verdicts.items():
+        name = next(n for n, c in crit.items() if math.isclose(c["c0_over_U"], c0, rel_tol=1e-3))
+        assert said == ("meets" if crit[name]["feasible"] else "does not meet"), (c0, said)
+    assert not any(math.isclose(c0, seed, rel_tol=1e-3) for c0 in verdicts)  # no verdict on the seed c0
+    seed_line = next(ln for ln in out.splitlines() if f"{seed:.4g} U: not run by the engine" in ln)
+    assert "Laplacian seed" in seed_line
+    paper_line = next(ln for ln in out.splitlines() if "Laplacian morris, as tune computes it" in ln)
+    assert f"{crit['paper']['c0_over_U']:.4g} U" in paper_line
+
+
+def test_another_scenes_verdict_is_never_shown_as_this_ones(run_cli, tmp_path):
+    _fake_tune(tmp_path, kernel="monaghan", N=8, re=10.0, eps_tols=(0.02,))
+    env = {"C0TOOL_TUNE_DIR": str(tmp_path), "COLUMNS": "1000"}
+    args = ["solve", "--kernel", "monaghan", "--layers", "9", "--re", "10", "--eps", "0.02"]
+    sol = json.loads(run_cli(*args, "--json", env=env)[1])
+    assert sol["paper_engine"]["verdict"] is None and not sol["engine"]["this_scene"]
+    out = run_cli(*args, env=env)[1]
+    assert "Engine verdict of another scene" in out and "for that scene" in out
+    engine_c0 = sol["paper_engine"]["c0_over_U"]
+    assert f"{engine_c0:.4g} U: not run by the engine" in out  # this scene's own paper c0: no verdict
+
+
+# -- the command line ---------------------------------------------------------------------------------------
+
+def test_a_single_valued_option_given_twice_is_refused(run_cli):
+    code, out, err = run_cli("solve", "--kernel", "morris", "--eps", "0.01", "--eps", "0.02")
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1 and "--eps" in err
+    assert run_cli("solve", "--kernel", "morris", "--eps=0.01", "--eps", "0.02")[0] == 2
+    assert run_cli("table", "--kernels", "morris", "--kernels", "monaghan", "--json")[0] == 0  # repeatable
+
+
+def test_the_summary_names_the_scene_it_answered(run_cli):
+    out = run_cli("solve", "--kernel", "morris", "--eps", "0.01", env={"COLUMNS": "1000"})[1]
+    assert out.startswith("Summary for eps0 = 0.01 (morris, N = 20, Re = 100, alpha = 0.1, k = 1): ")
+    assert "another time-step regime" in out.splitlines()[0]  # the nearest case (N = 16, Re = 10) is not used
