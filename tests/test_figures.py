@@ -80,3 +80,35 @@ def test_composite_is_drawn_with_the_others():
         assert any(t.startswith("composite") for t in titles) and len(titles) == 5
     finally:
         plots.pyplot().close(fig)
+
+
+def test_the_tune_figure_draws_the_tolerance_asked_and_coinciding_criteria_both():
+    """The report's speed figures show the verdict at the text's tolerance (1 %), not the
+    tune's first (0.5 %); the 10 U rule and Morris 1997 at the same c0 both stay visible."""
+    import json
+    from pathlib import Path
+
+    from c0tool.report.build import SPEED_EPS0
+
+    path = Path(__file__).resolve().parents[1] / "reports" / "tune" / "monaghan_summation_N16_re10_a0.1_k1_j0_mrho0.json"
+    doc = json.loads(path.read_text())["summary"]
+    at = next(v for v in doc["by_tolerance"] if v["eps_tol"] == SPEED_EPS0)
+    assert doc["by_tolerance"][0]["eps_tol"] != SPEED_EPS0  # the default would draw another tolerance
+    fig = plots.tune_figure(doc, SPEED_EPS0)
+    try:
+        ax = fig.axes[0]
+        stars = [ln for ln in ax.get_lines() if ln.get_marker() == "*"]
+        assert [float(stars[0].get_xdata()[0])] == [at["cheapest"]["c0_over_U"]]
+        assert f"feasible at {SPEED_EPS0:g}" in ax.get_legend_handles_labels()[1]
+        ten = at["criteria"]["rule_10U"]["c0_over_U"]
+        assert ten == at["criteria"]["morris1997"]["c0_over_U"]
+        verticals = [ln for ln in ax.get_lines() if len(set(ln.get_xdata())) == 1 and ln.get_xdata()[0] == ten]
+        assert len(verticals) == 2
+        # matplotlib keeps a line's dashes as (offset, pattern) in _dash_pattern (no public getter)
+        (o1, d1), (o2, d2) = (ln._dash_pattern for ln in verticals)
+        assert o1 != o2 and d1 == d2  # the same pattern, shifted: the two colours alternate along one line
+        assert verticals[0].get_color() != verticals[1].get_color()
+        with pytest.raises(ValueError):
+            plots.tune_figure(doc, 0.03)  # not a tolerance of this tune
+    finally:
+        plots.pyplot().close(fig)

@@ -74,12 +74,16 @@ def _markdown_blocks(md: str):
 @pytest.fixture(scope="module")
 def rendered(tmp_path_factory):
     out = tmp_path_factory.mktemp("report")
-    write_report(out, verify_results=out / "none.json")
+    # no tune study (a folder that is not there): the figures of the committed one cost seconds
+    write_report(out, verify_results=out / "none.json", tune_dir=out / "no-tune")
     return (out / "report.md").read_text(), (out / "report.html").read_text(), out / "report.json"
 
 
 def test_every_heading_and_paragraph_of_the_markdown_is_in_the_html(rendered):
-    md, page, _ = rendered
+    _same_prose(*rendered[:2])
+
+
+def _same_prose(md: str, page: str) -> None:
     parser = _Text()
     parser.feed(page)
     text = _norm("".join(parser.parts))
@@ -144,3 +148,28 @@ def test_the_summary_says_when_the_viscous_limit_makes_a_lower_c0_free_of_gain()
     s = _summary(N, 0.1, "seed", p, nu, stats)
     paper = [c for c in s["choices"] if c["rule"].startswith("paper") and c["c0"] is not None]
     assert paper and all(c["limit"] == "viscous" and c["steps_vs_10U"] == 1.0 for c in paper)
+
+
+@pytest.mark.slow  # the whole report with the committed study and its figures
+def test_with_the_committed_study_the_report_opens_with_the_answer(tmp_path):
+    """The summary comes first and leads with the engine's measured answer, read from the
+    committed results files; wendland-c2's lattice mass is named where it cannot meet 1 %."""
+    import json
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    write_report(tmp_path, verify_results=root / "reports" / "verify" / "verify.json",
+                 tune_dir=root / "reports" / "tune")
+    md, page = (tmp_path / "report.md").read_text(), (tmp_path / "report.html").read_text()
+    _same_prose(md, page)
+    assert md[md.index("## "):].startswith("## Summary: which c0 to use")
+    assert md.index("## Summary") < md.index("## Speed against error")
+    text = _norm(md)
+    for name, label in (("morris_summation_N16_re10_a0.1_k1_j0_mrho0", "morris, N 16, Re 10"),
+                        ("wendland-c2_summation_N16_re10_a0.1_k1_j0_mlattice", "wendland-c2, N 16, Re 10 (mass lattice)")):
+        doc = json.loads((root / "reports" / "tune" / f"{name}.json").read_text())
+        best = next(v for v in doc["summary"]["by_tolerance"] if v["eps_tol"] == 0.01)["cheapest"]
+        assert f"{label}: {best['c0_over_U']:.3g} U, velocity error {100 * best['u_err_l2']:.3g} %" in text
+    assert "With the mass of (11), wendland-c2 (2.96 %)" in text and "With the lattice mass" in text
+    assert "reports/tune/study.sh" not in md  # the resume command is c0tool's own, as from a wheel
+    assert "Add --jobs 2 --out DIR" in text

@@ -66,7 +66,7 @@ def test_the_plan_knows_what_is_done(studies):
 
 
 @pytest.mark.slow  # writes a whole report (about 4 s): the default suite stays under a minute
-def test_the_report_leads_with_speed_against_error(studies, tmp_path):
+def test_the_report_opens_with_the_summary_then_speed_against_error(studies, tmp_path):
     from pathlib import Path
 
     from c0tool.report.build import write_report
@@ -75,6 +75,7 @@ def test_the_report_leads_with_speed_against_error(studies, tmp_path):
     write_report(tmp_path / "r", formats=("md",), layers=8, tune_dir=folder)
     md = (tmp_path / "r" / "report.md").read_text()
     first = md.index("## ")
-    assert md[first:].startswith("## Speed against error")
+    assert md[first:].startswith("## Summary: which c0 to use")  # the answer first, then the study
+    assert "## Speed against error" in md and "**The engine's answer**" in md
     assert "| monaghan, N 16, Re 10 |" in md and "| monaghan, N 10, Re 10 |" in md
     assert (tmp_path / "r" / "figures" / "speed_monaghan_N16_re10.png").stat().st_size > 10_000

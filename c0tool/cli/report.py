@@ -19,7 +19,7 @@ def report_cmd(
     fmt: Optional[ReportFormat] = typer.Option(None, "--format", help="md or html (default: both)."),
     layers: int = typer.Option(20, "--layers", min=6, max=REPORT_MAX_LAYERS, help="Rows N in the half channel (6, so that every kernel has interior layers, to 200)."),
     verify_results: Optional[str] = typer.Option(None, "--verify-results", help="Results of c0tool verify --sweep to include (default: DIR/verify/verify.json, if present)."),
-    tune_dir: Optional[str] = typer.Option(None, "--tune-dir", help="Folder of c0tool tune results for the first section, Speed against error (default: DIR/tune)."),
+    tune_dir: Optional[str] = typer.Option(None, "--tune-dir", help="Folder of c0tool tune results for the section Speed against error (default: $C0TOOL_TUNE_DIR, else DIR/tune if it exists, else the committed study that ships with c0tool)."),
     as_json: bool = JsonOpt,
 ):
     """Write the report: speed against error from the committed c0tool tune study, Table 1 beside the paper (15), the period statistics and pressure

@@ -26,7 +26,7 @@ from pathlib import Path
 
 from .. import __version__
 from ..core import compare
-from ..core.compaction import Compaction
+from ..core.compaction import Compaction, with_mass
 from ..core.errors import InputError
 from ..core.kernels import builtin_names, get_kernel, user_kernel
 from ..core.channel import half_width
@@ -143,13 +143,16 @@ def _summary(layers: int, alpha: float, laplacian: str, p: float, nu: float, sta
         K = get_kernel(name)
         floor = stats[name].eps_max
         if floor >= eps0:
+            lattice = with_mass(floor, stats[name].eps_0, "lattice")
             add(f"paper's (34), {name}", rules["paper"],
-                f"none: the lattice alone compresses {100 * floor:.2f} % (kinematic), above eps0")
+                f"none with the mass of (11): the lattice alone compresses {100 * floor:.2f} % (kinematic), above "
+                f"eps0; with the lattice mass (--mass lattice) {100 * lattice:.3g} %")
             continue
         s = solve(Problem(K, layers=layers, alpha=alpha, laplacian=laplacian, eps0=eps0, nu=nu), with_equation=False)
         add(f"paper's (34), {name}", costs(s.c0)["paper"],
             f"branch {s.branch}" + ("; c0 < U (supersonic flow)" if s.c0 < 1 else ""))
-    floors = [{"kernel": n, "eps_max": st.eps_max, "meets": st.eps_max < eps0} for n, st in stats.items()]
+    floors = [{"kernel": n, "eps_max": st.eps_max, "meets": st.eps_max < eps0,
+               "lattice": with_mass(st.eps_max, st.eps_0, "lattice")} for n, st in stats.items()]
     paper = [c["c0"] for c in choices if c["rule"].startswith("paper") and c["c0"] is not None]
     return {"eps0": eps0, "nu": nu, "h": 1.0, "choices": choices, "floors": floors,
             "paper_below_U": bool(paper) and max(paper) < 1.0}
@@ -559,7 +562,8 @@ def speed_section(tune_dir: Path) -> dict:
             continue
         base = next((b for b in ideal if (b.kernel, b.layers, b.re, b.alpha) == (v.kernel, v.layers, v.re, 0.1)), None)
         if base is not None:
-            variants.append({"label": v.label, "base": base.label, "smallest": v.smallest_feasible,
+            variants.append({"label": v.label, "base": base.label, "smallest": v.smallest_feasible, "mass": v.mass,
+                             "kernel": v.kernel, "layers": v.layers, "re": v.re,
                              "base_smallest": base.smallest_feasible, "cheapest": v.cheapest,
                              "base_cheapest": base.cheapest,
                              "ten": asdict(v.criteria["rule_10U"]), "base_ten": asdict(base.criteria["rule_10U"])})
@@ -567,7 +571,12 @@ def speed_section(tune_dir: Path) -> dict:
     for v in ideal:
         if (v.layers, v.re, v.alpha) == tuple(SPEED_FIGURE_SCENE.values()):
             summary = next(st.summary for st in studies if st.source == v.source)
-            figures[_speed_figure_name(v)] = (f"speed against error in the engine: {v.label} (c0tool tune)", summary)
+            figures[_speed_figure_name(v)] = (f"speed against error in the engine: {v.label} (c0tool tune; the "
+                                              f"verdict drawn at {SPEED_EPS0 * 100:g} %)", summary)
+    # the summary's answer: every committed scene of the reference N and Re, ideal or varied
+    answer = [{"label": v.label, "cheapest": v.cheapest, "ten": asdict(v.criteria["rule_10U"]), "ideal": v.ideal,
+               "mass": v.mass, "jitter": v.jitter}
+              for v in main if (v.layers, v.re, v.alpha) == tuple(SPEED_FIGURE_SCENE.values())]
     return {
         "eps0": SPEED_EPS0, "tolerances": list(STUDY_TOLERANCES),
         "verdicts": [v.as_dict() for v in main],
@@ -577,7 +586,7 @@ def speed_section(tune_dir: Path) -> dict:
                   "ten_ok": len(ten_ok), "ten_scenes": len(ten),
                   "ten_cost_min": min(cost_10, default=None), "ten_cost_max": max(cost_10, default=None),
                   "none_feasible": none_feasible, "viscous": viscous, "growing": growing,
-                  "variants": variants},
+                  "variants": variants, "answer": answer, "answer_scene": dict(SPEED_FIGURE_SCENE)},
         "rules": [r.as_dict() for r in rule_checks(main)],
         "plan": plan, "done": sum(p["done"] for p in plan),
         "figures": figures,
@@ -586,6 +595,17 @@ def speed_section(tune_dir: Path) -> dict:
 
 #: progress steps of write_report (for a progress bar): the numbers, each figure, rendering
 REPORT_STEPS = 1 + len(FIGURES) + 1
+
+
+def default_tune_dir(out_dir: Path) -> Path:
+    """The tune results the report reads when no --tune-dir is given: ``$C0TOOL_TUNE_DIR``,
+    else ``out_dir/tune`` if it is a folder, else the committed study that ships with the
+    tool (:data:`c0tool.study.calibration.TUNE_DIR`), so that a wheel's report has it too."""
+    from ..study.calibration import TUNE_DIR, TUNE_DIR_ENV
+
+    if os.environ.get(TUNE_DIR_ENV):
+        return Path(os.environ[TUNE_DIR_ENV])
+    return out_dir / "tune" if (out_dir / "tune").is_dir() else TUNE_DIR
 
 
 def verify_section(path: Path) -> dict | None:
@@ -615,8 +635,8 @@ def write_report(out_dir: str | Path, formats: tuple[str, ...] = ("md", "html"),
 
     ``verify_results`` is the results file of ``c0tool verify --sweep`` (default
     out_dir/verify/verify.json); when it exists the report shows the PySPH check.
-    ``tune_dir`` holds the committed ``c0tool tune`` study (default out_dir/tune): its
-    finished scenes make the first section, "Speed against error".
+    ``tune_dir`` holds the ``c0tool tune`` study (default :func:`default_tune_dir`): its
+    finished scenes make the section "Speed against error".
     ``step(description)`` is called before each of the REPORT_STEPS stages. Everything is
     written into a staging folder inside out_dir first and moved into place with
     os.replace only when all of it has been made, so a failed run leaves the previous
@@ -639,7 +659,7 @@ def write_report(out_dir: str | Path, formats: tuple[str, ...] = ("md", "html"),
     try:
         if not os.access(out_dir, os.W_OK):
             raise PermissionError(f"cannot write to {out_dir}")
-        speed = speed_section(Path(tune_dir) if tune_dir is not None else out_dir / "tune")
+        speed = speed_section(Path(tune_dir) if tune_dir is not None else default_tune_dir(out_dir))
         return _write(out_dir, formats, layers, alpha, step, verify, speed)
     except BaseException:
         for d in made:  # leave no folder behind that this call made and that stayed empty
@@ -682,7 +702,7 @@ def _write(out_dir: Path, formats, layers: int, alpha: float, step, verify, spee
             from .plots import save, tune_figure
 
             for name, (caption, summary) in speed_figures.items():
-                save(tune_figure(summary), staging / "figures" / name)
+                save(tune_figure(summary, SPEED_EPS0), staging / "figures" / name)  # the text's tolerance
                 figures[name] = caption
         data["figures"] = figures  # every caption, the engine's figures included
         if step:

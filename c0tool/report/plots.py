@@ -285,20 +285,31 @@ def save(fig, path: Path) -> Path:
     return path
 
 
-def tune_figure(doc: dict):
+def tune_figure(doc: dict, eps_tol: float | None = None):
     """Speed against error from the engine: one ``c0tool tune`` result (its ``--json`` document).
 
     Left axis (log-log against c0/U): max(rho/rho0 - 1) and the velocity error of every
-    run, the tolerances as horizontal lines, the feasible ranges of the headline tolerance
-    shaded, the cheapest feasible c0 starred and each criterion (the paper's c0, the 10 U
-    rule, Morris 1997) as a labelled vertical line; unstable or truncated runs as crosses
-    on the bottom edge. Right axis: the cost, steps per unit simulated time 1/dt (the
-    real rule, min of the CFL and viscous limits). The legend sits below the axes.
+    run, the tolerances as horizontal lines, the feasible ranges of one tolerance shaded,
+    its cheapest feasible c0 starred and each criterion (the paper's c0, the 10 U rule,
+    Morris 1997) as a labelled vertical line; unstable or truncated runs as crosses on the
+    bottom edge. Right axis: the cost, steps per unit simulated time 1/dt (the real rule,
+    min of the CFL and viscous limits). The legend sits below the axes.
+
+    ``eps_tol`` picks the tolerance whose verdict is drawn (a committed one of
+    ``by_tolerance``, drawn thicker); default the headline (first) tolerance, which tune's
+    own figure shows. Criteria at the same c0 (the 10 U rule and Morris 1997 often
+    coincide) are drawn as one line of alternating dashes in their colours, so both show.
     """
     plt = pyplot()
     runs = sorted(doc["runs"], key=lambda r: r["c0_over_U"])
     ok = [r for r in runs if r["stable"] and r["eps_max"] is not None]
     bad = [r for r in runs if not (r["stable"] and r["eps_max"] is not None)]
+    tols = doc.get("by_tolerance") or [{"eps_tol": doc["eps_tol"], "feasible_ranges": doc["feasible_ranges"],
+                                        "cheapest": doc["cheapest"], "criteria": doc["criteria"]}]
+    shown = tols[0] if eps_tol is None else next((v for v in tols if math.isclose(v["eps_tol"], eps_tol)), None)
+    if shown is None:
+        committed = ", ".join(f"{v['eps_tol']:g}" for v in tols)
+        raise ValueError(f"tolerance {eps_tol:g} is not one of the tune's ({committed})")
     fig, ax = plt.subplots(figsize=(8, 6))
     x = [r["c0_over_U"] for r in ok]
     ax.plot(x, [r["eps_max"] for r in ok], "o-", color="C0", ms=4, label="max(rho/rho0 - 1), interior")
@@ -306,19 +317,21 @@ def tune_figure(doc: dict):
     ax.set_xscale("log")
     ax.set_yscale("log")
     styles = ("--", "-.", ":", (0, (5, 1, 1, 1)))
-    for i, v in enumerate(doc.get("by_tolerance") or [{"eps_tol": doc["eps_tol"]}]):
-        ax.axhline(v["eps_tol"], color="C0", lw=0.9, ls=styles[i % len(styles)], label=f"tolerance {v['eps_tol']:g}")
+    for i, v in enumerate(tols):
+        this = v is shown
+        ax.axhline(v["eps_tol"], color="C0", lw=1.8 if this else 0.8, ls=styles[i % len(styles)],
+                   label=f"tolerance {v['eps_tol']:g}" + (" (the verdict drawn)" if this and len(tols) > 1 else ""))
     if doc.get("u_err_tol"):
         ax.axhline(doc["u_err_tol"], color="C1", lw=0.9, ls="--", label=f"velocity tolerance {doc['u_err_tol']:g}")
-    for j, (lo, hi) in enumerate(doc["feasible_ranges"]):
+    for j, (lo, hi) in enumerate(shown["feasible_ranges"]):
         ax.axvspan(lo, hi if hi > lo else lo * 1.01, color="C2", alpha=0.12, lw=0,
-                   label=f"feasible at {doc['eps_tol']:g}" if j == 0 else None)
-    cheap = doc["cheapest"]
+                   label=f"feasible at {shown['eps_tol']:g}" if j == 0 else None)
+    cheap = shown["cheapest"]
     if cheap:
         ax.plot([cheap["c0_over_U"]], [cheap["eps_max"]], "*", color="C2", ms=16, mec="k", zorder=5,
-                label=f"cheapest feasible: c0 = {cheap['c0_over_U']:.3g} U")
+                label=f"cheapest feasible at {shown['eps_tol']:g}: c0 = {cheap['c0_over_U']:.3g} U")
     else:
-        ax.text(0.5, 0.97, f"no c0 in the scan meets {doc['eps_tol']:g}", transform=ax.transAxes,
+        ax.text(0.5, 0.97, f"no c0 in the scan meets {shown['eps_tol']:g}", transform=ax.transAxes,
                 ha="center", va="top", fontsize=9, color="C3")
     ymin, ymax = ax.get_ylim()
     if bad:
@@ -326,14 +339,19 @@ def tune_figure(doc: dict):
                 label="unstable or truncated", clip_on=False)
     from ..core.criteria import LABELS as names
 
-    dashes = (":", (0, (6, 3)), (0, (2, 4)))  # 10 U and Morris often coincide: both stay visible
-    for i, (key, c) in enumerate(doc["criteria"].items()):
-        if c["c0_over_U"] is None:
-            continue
-        colour = f"C{4 + i}"
-        ax.axvline(c["c0_over_U"], color=colour, lw=1.4, ls=dashes[i % len(dashes)],
+    crit = [(key, c) for key, c in shown["criteria"].items() if c["c0_over_U"] is not None]
+    colour = {key: f"C{4 + i}" for i, (key, _) in enumerate(shown["criteria"].items())}
+    dash = 6.0
+    for key, c in crit:
+        same = [k for k, o in crit if math.isclose(o["c0_over_U"], c["c0_over_U"], rel_tol=1e-9)]
+        n, i = len(same), same.index(key)
+        # n lines at one c0: each draws its dash, then leaves room for the others' (offset i dashes)
+        ls = (-i * dash, (dash, (n - 1) * dash)) if n > 1 else (0, (dash, 3.0))
+        also = [names.get(k, k) for k in same if k != key]
+        ax.axvline(c["c0_over_U"], color=colour[key], lw=1.6, ls=ls,
                    label=f"{names.get(key, key)}: {c['c0_over_U']:.3g} U, "
-                         f"{'feasible' if c['feasible'] else 'not feasible'}")
+                         f"{'feasible' if c['feasible'] else 'not feasible'}"
+                         + (f" (= {', '.join(also)})" if also else ""))
     ax.set_ylim(ymin, ymax)
     ax.set_xlabel("c0 / U")
     ax.set_ylabel("compaction and velocity error")
