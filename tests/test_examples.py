@@ -41,11 +41,15 @@ SKIPPED = {
 }
 
 
+#: the documents whose code blocks are run: README's opening and the documentation it links
+DOCUMENTS = ("README.md", "docs/cli.md", "docs/engine.md")
+
+
 def readme_commands() -> list[str]:
-    """The ``c0tool ...`` command lines of README.md's code blocks (indented or fenced): each
-    part of a line joined by ``&&`` or ``;`` whose program is c0tool (``.venv/bin/c0tool``
-    too), and each ``$(c0tool ...)``."""
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    """The ``c0tool ...`` command lines of the code blocks (indented or fenced) of README.md and
+    the documentation it links (:data:`DOCUMENTS`): each part of a line joined by ``&&`` or
+    ``;`` whose program is c0tool (``.venv/bin/c0tool`` too), and each ``$(c0tool ...)``."""
+    text = "\n".join((ROOT / name).read_text(encoding="utf-8") for name in DOCUMENTS)
     lines, fenced = [], False
     for line in text.splitlines():
         if line.strip().startswith("```"):
@@ -68,6 +72,8 @@ def readme_commands() -> list[str]:
 def test_readme_has_commands():
     cmds = readme_commands()
     assert any(c.startswith("c0tool solve") for c in cmds) and len(cmds) >= 6, cmds
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert "c0=$(c0tool -q solve" in readme  # the script example stays on the first screen
 
 
 def test_every_readme_command_runs(run_cli, tmp_path, monkeypatch):
