@@ -207,3 +207,14 @@ def test_the_summary_names_the_scene_it_answered(run_cli):
     out = run_cli("solve", "--kernel", "morris", "--eps", "0.01", env={"COLUMNS": "1000"})[1]
     assert out.startswith("Summary for eps0 = 0.01 (morris, N = 20, Re = 100, alpha = 0.1, k = 1): ")
     assert "another time-step regime" in out.splitlines()[0]  # the nearest case (N = 16, Re = 10) is not used
+
+
+def test_a_committed_verdict_answers_only_the_tolerances_it_covers(run_cli):
+    """A c0 that met 1 % meets 1.5 %: the committed 1 % verdict answers eps0 = 0.015 (named as
+    such); nothing committed covers 0.3 %, so the rule answers, not measured."""
+    args = ["solve", "--kernel", "morris", "--layers", "16", "--re", "10", "--json", "--eps"]
+    rec = json.loads(run_cli(*args, "0.015")[1])["recommendation"]
+    assert rec["basis"] == "measured" and rec["eps_tol"] == 0.01
+    rec = json.loads(run_cli(*args, "0.003")[1])["recommendation"]
+    assert rec["basis"] == "rule" and rec["eps_max"] is None and "all above eps0" in rec["reason"]
+    assert rec["tune_command"] == "c0tool tune --kernel morris --layers 16 --re 10 --eps 0.003"

@@ -84,7 +84,7 @@ def time_step(c0: float, U: float, h: float, nu: float | None) -> TimeStep:
     return TimeStep(dt_cfl, dt_cfl, dt_visc, "cfl")
 
 
-def viscous_crossover(U: float, h: float, nu: float | None) -> float | None:
+def viscous_crossover(U: float, h: float, nu: float | None, signed: bool = False) -> float | None:
     """c0x = (C_CFL / C_nu) nu / h - U = 2 nu / h - U: the largest c0 whose step is the viscous limit's.
 
     Every c0 in (0, c0x] takes the same step 0.125 h^2/nu, so within that range a larger
@@ -98,12 +98,14 @@ def viscous_crossover(U: float, h: float, nu: float | None) -> float | None:
         Smoothing length.
     nu : float or None
         Kinematic viscosity; ``None`` or 0: inviscid, no viscous limit.
+    signed : bool
+        Return 2 nu/h - U even where it is not positive (to print how far below 0 it is).
 
     Returns
     -------
     float or None
         c0x in the units of U, or None where the CFL limit binds for every c0 > 0
-        (c0x <= 0, or no viscosity).
+        (c0x <= 0 unless ``signed``, or no viscosity).
 
     Examples
     --------
@@ -117,4 +119,4 @@ def viscous_crossover(U: float, h: float, nu: float | None) -> float | None:
     if not nu:
         return None
     c0x = CFL / VISCOUS * nu / h - U
-    return c0x if c0x > 0 else None
+    return c0x if c0x > 0 or signed else None

@@ -159,6 +159,8 @@ def c0x_lines(sol: dict, rec: dict | None = None) -> list[str]:
     """What the time-step rule says about a larger c0 for this scene: the free range up to
     c0x = 2 nu/h - U, what a larger c0 buys and what it costs (at the recommended c0,
     else at 10 U)."""
+    from ..core.timestep import time_step, viscous_crossover
+
     U, h, nu, alpha = sol["U"], sol["k"] * sol["d"], sol["nu"], sol["alpha"]
     c0x = sol.get("c0x")
     at, where = ((rec["c0"], "the recommended c0") if rec and rec.get("c0") is not None else (10 * U, "10 U"))
@@ -167,11 +169,11 @@ def c0x_lines(sol: dict, rec: dict | None = None) -> list[str]:
             "velocity's accuracy, and in schemes with a background pressure (p0 = rho0 c0^2 in PySPH's TVF) a "
             "larger p0.")
     if c0x is None:
-        raw = 2 * nu / h - U  # the same rule (core.timestep.viscous_crossover), printed where it is not positive
+        raw = viscous_crossover(U, h, nu, signed=True)
         return [f"No free range: c0x = 2 nu/h - U = {raw / U:.3g} U <= 0, so the CFL limit binds for every c0 and "
                 f"each larger c0 costs more steps (dt = 0.25 h/(c0 + U)); {cost}"]
     return [f"Free range: up to c0x = 2 nu/h - U = {c0x / U:.4g} U the viscous limit binds, so every c0 up to there "
-            f"costs the same step (dt = 0.125 h^2/nu = {0.125 * h * h / nu:.4g}); {cost}"]
+            f"costs the same step (dt = 0.125 h^2/nu = {time_step(c0x, U, h, nu).dt_visc:.4g}); {cost}"]
 
 
 def engine_lines(sol: dict, verdict: dict | None, paper_engine: dict | None) -> list[str]:
