@@ -104,14 +104,16 @@ def _distance_words(rec: dict, sol: dict) -> str:
             f"distance |ln N ratio| + |ln Re ratio| = {rec['scene_distance']:.3g}")
 
 
-def _evidence(rec: dict) -> str:
-    """Mach, the measured compaction and velocity error, and the cost against 10 U."""
+def _evidence(rec: dict, here: str = "") -> str:
+    """Mach, the measured compaction and velocity error, and the cost against 10 U (``here``:
+    words that say the cost is this scene's when the measurements are another's)."""
     parts = [f"Mach {rec['mach']:.3g}"]
     if rec["measured"]:
         parts += [f"max compaction {_pc(rec['eps_max'])}", f"velocity error {_pc(rec['u_err_l2'])}"]
     else:
         parts += ["compaction and velocity error not measured"]
-    parts.append(f"{rec['steps_vs_10U']:.3g} x the steps per unit time of c0 = 10 U ({rec['dt_limit']} limit binds)")
+    parts.append(f"{here}{rec['steps_vs_10U']:.3g} x the steps per unit time of c0 = 10 U "
+                 f"({rec['dt_limit']} limit binds)")
     return ", ".join(parts)
 
 
@@ -133,7 +135,7 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
         return head + f"{c0}, measured in this scene ({rec['file']}{tol}): {_evidence(rec)}.{same}"
     if rec["basis"] == "nearest":
         return (head + f"{c0}, from another scene, NOT this one: the nearest committed case ({_distance_words(rec, sol)}; "
-                f"{rec['file']}{tol}), where it gave {_evidence(rec).replace(' x the steps', ' x (here) the steps')}."
+                f"{rec['file']}{tol}), where it gave {_evidence(rec, here='and in this scene ')}."
                 + measure)
     return head + f"{c0} ({rec['source']}: {rec['reason']}): {_evidence(rec)}." + measure
 
