@@ -11,7 +11,7 @@ import json
 import pytest
 
 from c0tool import cli
-from c0tool.core.timestep import plateau_end, time_step
+from c0tool.core.timestep import viscous_crossover, time_step
 from c0tool.engine.fake import FakeEngine
 from c0tool.engine.tune import TuneCase, tune
 from c0tool.study.calibration import load_studies
@@ -84,7 +84,7 @@ def test_the_regime_follows_from_the_time_step_rule(fake_studies):
     for row in engine_table(fake_studies, (0.01,), (None,)):
         (study,) = [s for s in fake_studies if s.source == row.sources[0]]
         nu, h = study.summary["nu"], study.summary["k"]
-        assert row.c0x == plateau_end(1.0, h, nu)
+        assert row.c0x == viscous_crossover(1.0, h, nu)
         assert (row.regime == "plateau") == (2 * nu / h - 1.0 > 0)
         if row.c0x:  # at c0x both limits give the same step
             ts = time_step(row.c0x, 1.0, h, nu)

@@ -15,7 +15,7 @@ import typer
 
 from ..core.errors import InputError
 
-__all__ = ["OPTION_OF", "option_of", "PlotKind", "ReportFormat", "C0Rule", "KernelOpt", "KernelExprOpt", "SupportOpt", "JsonOpt", "LayersOpt", "KOpt", "kernel_from_options", "KernelUse", "finite", "emit_json", "Settings", "settings", "wants_json", "interactive", "console", "Steps", "output_path"]
+__all__ = ["OPTION_OF", "option_of", "PlotKind", "ReportFormat", "C0Rule", "Mass", "C0Pick", "KernelOpt", "KernelExprOpt", "SupportOpt", "JsonOpt", "LayersOpt", "KOpt", "kernel_from_options", "KernelUse", "finite", "emit_json", "Settings", "settings", "wants_json", "interactive", "console", "Steps", "output_path"]
 
 
 class PlotKind(str, Enum):
@@ -59,6 +59,21 @@ COMMAND_OPTION_OF = {"tune": {"window_periods": "--window"}}
 def option_of(command: Optional[str], quantity: str) -> Optional[str]:
     """The option of ``command`` that sets ``quantity`` (None if it has none)."""
     return COMMAND_OPTION_OF.get(command or "", {}).get(quantity) or OPTION_OF.get(quantity)
+
+
+class Mass(str, Enum):
+    """The particle mass (:data:`c0tool.core.lattice.MASS_CHOICES`): the paper's (11), or the
+    one that makes the undisturbed lattice sum to rho0."""
+
+    RHO0 = "rho0"
+    LATTICE = "lattice"
+
+
+class C0Pick(str, Enum):
+    """Which c0 ``c0tool -q solve`` prints: the recommended one, or the paper's (34)."""
+
+    RECOMMENDED = "recommended"
+    PAPER = "paper"
 
 
 # -- shared options ------------------------------------------------------------------------------

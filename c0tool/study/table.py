@@ -5,7 +5,7 @@ tolerance ``eps`` and an optional velocity tolerance ``u_err``, the table reads 
 the search made and gives:
 
 - the regime: ``plateau`` where the viscous limit binds up to c0x = 2 nu/h - U > 0
-  (:func:`c0tool.core.timestep.plateau_end`; every c0 <= c0x costs the same step), else
+  (:func:`c0tool.core.timestep.viscous_crossover`; every c0 <= c0x costs the same step), else
   ``acoustic`` (the step shrinks as 1/(c0 + U) for every c0);
 - the cheapest feasible run: the fewest steps per unit time 1/dt, dt = min(0.25 h/(c0 + U),
   0.125 h^2/nu); among runs of equal cost the smallest joint margin
@@ -29,7 +29,7 @@ from dataclasses import asdict, dataclass
 from typing import Optional
 
 from ..core.criteria import RULE_OF_THUMB_EPS, rule_10U
-from ..core.timestep import plateau_end, time_step
+from ..core.timestep import viscous_crossover, time_step
 from .calibration import Study
 
 __all__ = ["METRICS", "Cell", "SceneRow", "engine_table", "table_markdown", "table_csv", "table_json"]
@@ -162,7 +162,7 @@ def engine_table(studies: list[Study], eps_tols=(0.005, 0.01, 0.02), u_err_tols=
     for seeds in groups.values():
         first = seeds[0]
         h, nu = _scene_physics(first)
-        c0x = plateau_end(1.0, h, nu)
+        c0x = viscous_crossover(1.0, h, nu)
         c = first.case
         name = first.source.rsplit("/", 1)[-1].removesuffix(".json")
         if c.get("jitter"):
