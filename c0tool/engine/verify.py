@@ -14,7 +14,6 @@ Everything travels as frozen dataclasses (:class:`PaperSolution`, :class:`Verify
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Callable, Optional
 
