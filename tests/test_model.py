@@ -57,6 +57,7 @@ def test_on_the_committed_study_only_ideal_default_scenes_are_points():
     (dict(scheme="wcsph"), "ideal set-up"), (dict(jitter=0.02), "ideal set-up"), (dict(alpha=0.02), "alpha"),
     (dict(k=1.3), "k = 1"), (dict(kernel="wendland-c2"), "no committed scene"), (dict(N=40), "outside the fitted N"),
     (dict(Re_h=500.0), "outside the fitted"), (dict(eps=0.001), "not above the lattice"),
+    (dict(eps=0.003), "outside the fitted tolerances"),
 ])
 def test_the_model_refuses_what_it_was_not_fitted_on(change, reason):
     m = fit(_synthetic())
@@ -64,3 +65,24 @@ def test_the_model_refuses_what_it_was_not_fitted_on(change, reason):
                  eps=0.01, eps_kin=0.002)
     assert applies(m, **scene) is None
     assert reason in applies(m, **{**scene, **change})
+
+
+def test_solve_answers_between_scenes_with_the_model_and_says_so(run_cli):
+    """Inside the fitted domain and regime solve gives the model's c0 with its measured LOO
+    error; a committed scene gets its own verdict; another regime gets neither."""
+    import json
+
+    def ask(*args):
+        doc = json.loads(run_cli("solve", "--kernel", "morris", "--eps", "0.01", *args, "--json")[1])
+        return doc["recommendation"], doc["engine"]
+
+    pts = points(load_studies())
+    worst = leave_one_out(pts)["by_regime"]["plateau"]["worst_factor"]
+    rec, eng = ask("--layers", "12", "--re", "10")
+    assert rec["basis"] == "model" and eng["source"] == "model" and rec["eps_max"] is None
+    assert rec["model_error"] == pytest.approx(worst) and eng["model_error"] == pytest.approx(worst)
+    assert "predicted, not measured" in rec["source"] and rec["tune_command"].startswith("c0tool tune")
+    rec, eng = ask("--layers", "16", "--re", "10")
+    assert rec["basis"] == "measured" and eng["source"] == "committed" and eng["scene_distance"] == 0.0
+    rec, eng = ask("--layers", "16", "--re", "100")  # acoustic: one committed scene, no stated error
+    assert rec["basis"] == "rule" and eng["source"] == "none" and rec["model_error"] is None

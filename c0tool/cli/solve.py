@@ -38,6 +38,18 @@ def _verdict(sol) -> dict | None:
     return engine_verdict(sol.kernel, sol.layers, sol.re, sol.alpha, sol.k, sol.eps0, mass=sol.mass)
 
 
+def _engine_json(verdict: dict | None, rec: dict) -> dict | None:
+    """The engine's answer for --json: the committed verdict (``file``: its results file) with
+    ``source``: ``committed`` (this scene is measured), ``model`` (predicted between the
+    committed scenes, ``model_error`` its leave-one-scene-out factor) or ``none`` (neither;
+    the verdict shown, if any, is another scene's), and ``scene_distance`` to that scene."""
+    if verdict is None:
+        return None
+    source = {"measured": "committed", "model": "model"}.get(rec["basis"], "none")
+    return {**verdict, "file": verdict["source"], "source": source, "scene_distance": verdict.get("scene_distance"),
+            "model_error": rec.get("model_error")}
+
+
 def _paper_engine(problem, sol, verdict) -> dict | None:
     """The paper's c0 as the engine computes it (Laplacian ``morris``, its viscous term; what
     tune and verify compute), with the engine's verdict only where that c0 was measured.
@@ -142,7 +154,7 @@ def solve_cmd(
 
     paper_engine = _paper_engine(problem, sol, verdict)
     if as_json:
-        emit_json({**out, "summary": solve_summary(out, verdict, rec, paper_engine), "engine": verdict,
+        emit_json({**out, "summary": solve_summary(out, verdict, rec, paper_engine), "engine": _engine_json(verdict, rec),
                    "units": UNITS, "recommendation": rec, "paper_engine": paper_engine})
         return
     from ..report.render import print_solve

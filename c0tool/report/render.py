@@ -122,7 +122,10 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
     head = f"Summary for eps0 = {sol['eps0']:.4g} ({scene_words(sol)}): "
     tol = ("" if rec["eps_tol"] is None or abs(rec["eps_tol"] - sol["eps0"]) <= 1e-12 * sol["eps0"]
            else f", at the committed tolerance {rec['eps_tol']:g}")
-    measure = (f" Measure this scene: {rec['tune_command']}." if rec["tune_command"]
+    took = rec.get("tune_wall_time_s")
+    expect = ("" if not took else f" (expected about {took['median_s'] / 60:.2g} min: the median wall time of the "
+              f"{took['scenes']} committed tunes at {'this N' if took['same_N'] else 'every N'})")
+    measure = (f" Measure this scene: {rec['tune_command']}{expect}." if rec["tune_command"]
                else "" if rec["basis"] in ("none", "measured") else
                " The engine does not run this scene (kernel or EOS), so c0tool tune cannot measure it.")
     if rec["c0"] is None:
@@ -133,6 +136,8 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
         same = (f" Every feasible c0 from {min(tied):.3g} U to {max(tied):.3g} U costs the same steps (the viscous "
                 "limit binds); this one compresses least." if len(tied) > 1 else "")
         return head + f"{c0}, measured in this scene ({rec['file']}{tol}): {_evidence(rec)}.{same}"
+    if rec["basis"] == "model":
+        return head + f"{c0}, {rec['source']}: {_evidence(rec)}." + measure
     if rec["basis"] == "nearest":
         return (head + f"{c0}, from another scene, NOT this one: the nearest committed case ({_distance_words(rec, sol)}; "
                 f"{rec['file']}{tol}), where it gave {_evidence(rec, here='and in this scene ')}."

@@ -100,6 +100,7 @@ class Fit:
     N_range: tuple
     Re_h_range: tuple
     kernels: tuple
+    eps_range: tuple = (0.0, 1.0)
 
     def predict(self, N: int, Re_h: float, eps: float, eps_kin: float) -> float:
         margin = eps - eps_kin
@@ -138,7 +139,8 @@ def fit(pts: list[Point]) -> Fit:
         log_g = -math.inf  # nothing measured there: the acoustic term stays off
     return Fit(f=math.exp(log_f), beta=float(beta), g=math.exp(log_g) if math.isfinite(log_g) else 0.0,
                sources=tuple(sorted({p.source for p in pts})), N_range=(int(N.min()), int(N.max())),
-               Re_h_range=(float(Re_h.min()), float(Re_h.max())), kernels=tuple(sorted({p.kernel for p in pts})))
+               Re_h_range=(float(Re_h.min()), float(Re_h.max())), kernels=tuple(sorted({p.kernel for p in pts})),
+               eps_range=(min(p.eps for p in pts), max(p.eps for p in pts)))
 
 
 def regime(Re_h: float) -> str:
@@ -203,4 +205,65 @@ def applies(model: Fit, *, kernel: str, N: int, Re_h: float, alpha: float, k: fl
         return f"Re_h = {Re_h:.3g} is outside the fitted {lo:.3g}..{hi:.3g}"
     if eps <= eps_kin:
         return f"eps = {eps:g} is not above the lattice's own compaction {eps_kin:.4g}"
+    if not model.eps_range[0] * (1 - 1e-9) <= eps <= model.eps_range[1] * (1 + 1e-9):
+        return f"eps = {eps:g} is outside the fitted tolerances {model.eps_range[0]:g}..{model.eps_range[1]:g}"
     return None
+
+
+def _fitted(pts: list[Point]) -> tuple[Fit, dict]:
+    """The fit on every point and its leave-one-out errors, cached on disk by the points
+    themselves (so that a warm ``solve`` needs no scipy; new results give a new key)."""
+    from ..core import cache
+
+    key = {"formula": MODEL_FORMULA, "layout": 2, "points": [[p.source, p.kernel, p.N, p.Re_h, p.eps, p.eps_kin, p.c0_up]
+                                                 for p in pts]}
+    hit = cache.load("model", key)
+    if hit is not None:
+        f = hit["fit"]
+        return Fit(f["f"], f["beta"], f["g"], tuple(f["sources"]), tuple(f["N_range"]), tuple(f["Re_h_range"]),
+                   tuple(f["kernels"]), tuple(f["eps_range"])), hit["loo"]
+    m, loo = fit(pts), leave_one_out(pts)
+    cache.store("model", key, {"fit": {"f": m.f, "beta": m.beta, "g": m.g, "sources": list(m.sources),
+                                       "N_range": list(m.N_range), "Re_h_range": list(m.Re_h_range),
+                                       "kernels": list(m.kernels), "eps_range": list(m.eps_range)},
+                                "loo": loo})
+    return m, loo
+
+
+def answer(sol: dict, folder=None) -> dict:
+    """The model's cheapest c0 for the scene ``solve`` solved, or why it does not answer.
+
+    Returns ``applies`` (bool), ``reason`` (None when it applies), and where it applies
+    ``c0_over_U`` (the cheapest feasible c0 it implies), ``c0_up``, ``regime``,
+    ``model_error`` (the worst leave-one-scene-out factor of the cheapest in that regime),
+    ``median_error``, ``scenes`` (the committed scenes it was fitted on) and ``formula``.
+    """
+    studies = load_studies_for_model(folder)
+    pts = points(studies)
+    out = {"applies": False, "reason": None, "formula": MODEL_FORMULA}
+    if len({p.source for p in pts}) < 2:
+        out["reason"] = "fewer than two committed ideal scenes to fit the model on"
+        return out
+    m, loo = _fitted(pts)
+    Re_h = sol["U"] * sol["k"] * sol["d"] / sol["nu"]
+    eps_kin = kinematic(sol["kernel"], int(sol["layers"]), float(sol["k"])) if sol["kernel"] in m.kernels else 0.0
+    why = applies(m, kernel=sol["kernel"], N=int(sol["layers"]), Re_h=Re_h, alpha=sol["alpha"], k=sol["k"],
+                  scheme="summation", jitter=0.0, mass=sol.get("mass", "rho0"), eps=sol["eps0"], eps_kin=eps_kin)
+    name = regime(Re_h)
+    err = loo["by_regime"][name]
+    if why is None and err["worst_factor"] is None:
+        why = (f"the {name} regime has {err['scenes']} committed scene(s): too few to measure the model's error "
+               "there, so it does not answer")
+    if why is not None:
+        out["reason"] = why
+        return out
+    c0_up = m.predict(int(sol["layers"]), Re_h, sol["eps0"], eps_kin)
+    out.update(applies=True, c0_up=c0_up, c0_over_U=cheapest(c0_up, Re_h), regime=name,
+               model_error=err["worst_factor"], median_error=err["median_factor"], scenes=len(m.sources))
+    return out
+
+
+def load_studies_for_model(folder=None) -> list[Study]:
+    from .calibration import load_studies
+
+    return load_studies(folder)

@@ -9,11 +9,14 @@ it comes from, in this order:
 2. ``measured``: a committed ``c0tool tune`` case is this scene, and its tolerance
    covers eps0 (:func:`c0tool.study.calibration.engine_verdict`): its cheapest feasible
    c0, with the max compaction and velocity error measured there;
-3. ``nearest``: the nearest committed case of the same kernel, alpha, k and mass, in the
+3. ``model``: the scene lies inside what the model between scenes was fitted on, in a
+   regime where its leave-one-scene-out error is measured (:func:`c0tool.study.model.answer`):
+   its predicted cheapest c0, not measured, with that error;
+4. ``nearest``: the nearest committed case of the same kernel, alpha, k and mass, in the
    same time-step regime (c0x = 2 nu/h - U > 0 in both, or in neither,
    :func:`c0tool.core.timestep.viscous_crossover`): its cheapest feasible c0, marked as
    another scene's, with the distance, and the ``c0tool tune`` command for this one;
-4. ``rule``: otherwise the larger of the 10 U rule U/sqrt(eps0) and Morris, Fox & Zhu
+5. ``rule``: otherwise the larger of the 10 U rule U/sqrt(eps0) and Morris, Fox & Zhu
    (1997), marked as not measured, with the ``c0tool tune`` command.
 
 A c0 measured in another regime is never carried over: across the boundary the cost of
@@ -37,12 +40,12 @@ from ..core.criteria import LABELS
 from ..core.timestep import time_step, viscous_crossover
 from .calibration import Study, engine_verdict, load_studies, plain_setup
 
-__all__ = ["DEFAULT_U_ERR", "BASES", "recommend", "tune_command", "engine_paper_verdict"]
+__all__ = ["DEFAULT_U_ERR", "BASES", "recommend", "tune_command", "engine_paper_verdict", "expected_tune_time"]
 
 #: the velocity error above which the recommendation is warned when no --u-err is given
 DEFAULT_U_ERR = 0.05
 #: where a recommended c0 comes from (see the module docstring)
-BASES = ("none", "measured", "nearest", "rule")
+BASES = ("none", "measured", "model", "nearest", "rule")
 #: each particle mass in words
 MASS_WORDS = {"rho0": "the mass of (11)", "lattice": "the lattice mass (--mass lattice)"}
 
@@ -148,11 +151,14 @@ def _warnings(rec: dict, sol: dict, folder) -> list[str]:
     """Warnings on the recommended c0 itself (not on the paper's)."""
     out = []
     c0, U = rec["c0"], sol["U"]
-    if c0 is not None and c0 < U and rec["basis"] in ("measured", "nearest"):
+    if c0 is not None and c0 < U and rec["basis"] in ("measured", "nearest", "model"):
+        where = ("In the engine this channel met the tolerance there (measured"
+                 + ("" if rec["this_scene"] else " in the committed case named") + "), so it is fine for this flow; "
+                 if rec["basis"] != "model" else
+                 "The model predicts this channel meets the tolerance there (not measured: c0tool tune measures it); ")
         out.append(
             f"the recommended c0 = {c0 / U:.4g} U is below the flow speed U (Mach {U / c0:.3g}): the model flow is "
-            "supersonic. In the engine this channel met the tolerance there (measured"
-            + ("" if rec["this_scene"] else " in the committed case named") + "), so it is fine for this flow; "
+            "supersonic. " + where + 
             "it may not carry over to flows with pressure-driven dynamics (free surfaces, impacts, pressure "
             "waves), where Mach <= 0.1 (c0 >= 10 U) is the usual margin.")
     u = rec.get("u_err_l2")
@@ -217,7 +223,8 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
            "file": None, "case": None, "scene_distance": None, "eps_tol": None, "mach": None, "eps_max": None,
            "u_err_l2": None, "steps_vs_10U": None, "dt_limit": None,
            "u_err_tol": DEFAULT_U_ERR if u_err_tol is None else u_err_tol, "u_err_tol_given": u_err_tol is not None,
-           "tune_command": tune_command(sol, eps0), "reason": None, "warnings": []}
+           "tune_command": tune_command(sol, eps0), "reason": None, "warnings": [], "model_error": None,
+           "tune_wall_time_s": expected_tune_time(sol["layers"], folder)}
     floor = sol["eps_kinematic"]
     if math.isfinite(floor) and eps0 <= floor * (1 + 1e-12):
         rec.update(basis="none", source="none: no c0 can meet eps0", tune_command=None)
@@ -248,6 +255,16 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
                           if closest else "") + ": loosen the tolerance")
             return rec
         rec.update(basis="measured", measured=True, source=f"this scene, measured: {verdict['source']}")
+    elif (model := _model(sol, verdict, folder)) is not None:
+        c0 = model["c0_over_U"] * U
+        steps, limit = _steps(sol, c0)
+        rec.update(basis="model", c0_over_U=model["c0_over_U"], c0=c0, mach=U / c0, steps_vs_10U=steps,
+                   dt_limit=limit, model_error=model["model_error"],
+                   source=(f"predicted, not measured: the model between scenes fitted on {model['scenes']} committed "
+                           f"scenes, {model['formula']}; leave-one-scene-out error up to x{model['model_error']:.3g} "
+                           f"(median x{model['median_error']:.3g}) in the {model['regime']} regime"))
+        rec["warnings"] = _warnings(rec, sol, folder)
+        return rec
     elif (case_ok and verdict["cheapest"] is not None
           and (sol.get("c0x") is None) == (_case_c0x(verdict["case"]) is None)):
         best = verdict["cheapest"]
@@ -280,6 +297,31 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
                u_err_l2=best["u_err_l2"], steps_vs_10U=steps, dt_limit=limit)
     rec["warnings"] = _warnings(rec, sol, folder)
     return rec
+
+
+def expected_tune_time(N: int, folder=None) -> dict | None:
+    """What a ``c0tool tune`` of this scene is expected to take, from the committed study's own
+    timings: the median wall time of its scenes at this N (else at every N), with how many."""
+    import statistics
+
+    times = [(s.summary["layers"], s.summary.get("tune_wall_time_s")) for s in load_studies(folder)]
+    times = [(n, t) for n, t in times if isinstance(t, (int, float)) and t > 0]
+    same = [t for n, t in times if n == N]
+    pool = same or [t for _, t in times]
+    if not pool:
+        return None
+    return {"median_s": statistics.median(pool), "scenes": len(pool), "same_N": bool(same)}
+
+
+def _model(sol: dict, verdict: dict | None, folder) -> dict | None:
+    """The model's answer where it applies (a built-in kernel the engine runs, committed
+    scenes of it, inside what the model was fitted on), else None."""
+    from .model import answer
+
+    if verdict is None or not sol.get("nu"):
+        return None
+    got = answer(sol, folder)
+    return got if got["applies"] else None
 
 
 def engine_paper_verdict(c0_over_U: float | None, verdict: dict | None, eps0: float) -> dict | None:

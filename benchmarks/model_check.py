@@ -1,0 +1,75 @@
+"""The model between scenes against scenes it was not fitted on (issue 19).
+
+    python benchmarks/model_check.py --write   # before the check scenes run: freeze the predictions
+    python benchmarks/model_check.py           # after: measured against predicted, with the stated error
+
+The predictions, the fit they came from and its leave-one-scene-out error are written to
+reports/model_check.json before the check scenes of reports/tune/plan.toml run; this
+script then reads their results files (when finished) and prints, per scene and
+tolerance, the measured cheapest c0, the predicted one and whether the measured value lies
+within the stated error factor (or the model refused).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+from c0tool.core.channel import viscosity
+from c0tool.study.calibration import load_studies
+from c0tool.study.model import answer
+from c0tool.study.table import engine_table
+
+ROOT = Path(__file__).resolve().parents[1]
+OUT = ROOT / "reports" / "model_check.json"
+#: the scenes of the plan placed inside the model's domain, not fitted on
+CHECK = [("morris", 12, 10.0), ("monaghan", 13, 10.0)]
+TOLS = (0.005, 0.01, 0.02)
+
+
+def predictions() -> dict:
+    rows = []
+    for kernel, N, re in CHECK:
+        for eps in TOLS:
+            sol = dict(kernel=kernel, layers=N, U=1.0, k=1.0, d=1.0, nu=viscosity(re, N), alpha=0.1, eps0=eps,
+                       mass="rho0")
+            a = answer(sol)
+            rows.append({"kernel": kernel, "N": N, "re": re, "eps": eps, **a})
+    return {"fitted_on": sorted({s.source for s in load_studies()}), "predictions": rows}
+
+
+def check(frozen: dict) -> list[dict]:
+    studies = load_studies()
+    table = {(r.kernel, r.N, round(r.re, 9)): r for r in engine_table(studies, TOLS, (None,))
+             if r.scheme == "summation" and not r.jitter and r.mass == "rho0" and math.isclose(r.alpha, 0.1)}
+    out = []
+    for p in frozen["predictions"]:
+        row = table.get((p["kernel"], p["N"], round(p["re"], 9)))
+        cell = next((c for c in row.cells if c.eps_tol == p["eps"]), None) if row else None
+        measured = cell.cheapest_c0_over_U if cell and cell.feasible else None
+        within = None
+        if p["applies"] and measured:
+            within = math.exp(abs(math.log(p["c0_over_U"] / measured))) <= p["model_error"] * (1 + 1e-9)
+        out.append({**p, "measured": measured, "within_stated_error": within})
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--write", action="store_true", help="freeze the predictions (before the scenes run)")
+    args = ap.parse_args()
+    if args.write:
+        OUT.write_text(json.dumps(predictions(), indent=1) + "\n")
+        print(f"wrote {OUT}")
+        return
+    for r in check(json.loads(OUT.read_text())):
+        pred = f"{r['c0_over_U']:.4g} U (error up to x{r['model_error']:.3g})" if r["applies"] else f"refused: {r['reason']}"
+        meas = "not measured yet" if r["measured"] is None else f"{r['measured']:.4g} U"
+        print(f"{r['kernel']} N = {r['N']} Re = {r['re']:g} eps = {r['eps']:g}: predicted {pred}; measured {meas}; "
+              f"within: {r['within_stated_error']}")
+
+
+if __name__ == "__main__":
+    main()
