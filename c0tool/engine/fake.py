@@ -54,6 +54,8 @@ class FakeEngine:
     unstable_below: float = 0.0
     delay: Optional[float] = None
 
+    _stop = staticmethod(lambda *a: _fake_stop(*a))
+
     def eps_max(self, c0: float) -> float:
         xs = np.log([c for c, _ in self.table])
         ys = np.log([e for _, e in self.table])
@@ -84,6 +86,9 @@ class FakeEngine:
             eps = u_err = math.nan
         details = {"engine": "c0tool.engine.fake.FakeEngine", "ncols": params.ncols or 5, "nu": nu,
                    "restart": initial_state is not None}
+        stopped = self._stop(params, eps, eps_lat, u_err, t_settle, t_end) if stable else None
+        if stopped is not None:  # the stand-in of pysph_run's early stop: the window ends at t
+            steps = int(math.ceil(stopped["t"] / ts.dt))
         result = RunResult(
             params=params, stable=stable, truncated=False,
             eps_max=eps, eps_max_rest=(1.0 + eps) / (1.0 + eps_lat) - 1.0,
@@ -93,10 +98,28 @@ class FakeEngine:
             dt=t_end / steps, dt_cfl=ts.dt_cfl, dt_visc=ts.dt_visc, dt_limit=ts.limit,
             steps=steps, steps_per_time=ts.steps_per_time(), T=T, t_settle=t_settle, t_end=t_end,
             wall_time_s=delay, compile_time_s=0.0, run_time_s=delay, details=details,
+            stopped_early=stopped,
         )
         if not return_state:
             return result
         return result, {"fluid": {"c0": np.array([c0]), "steps": np.array([steps])}}
+
+
+def _fake_stop(params: RunParams, eps: float, eps_lat: float, u_err: float, t_settle: float, t_end: float):
+    """Where :func:`c0tool.engine.pysph_run.stop_rule` would stop a fake run: the fake's
+    eps is reached a quarter into the window; its u error is constant, so the bound
+    (2 f - 1) u_err passes the threshold at f = (1 + tol/u_err)/2."""
+    window = t_end - t_settle
+    if params.stop_eps is not None:
+        e = eps if params.stop_reference == "rho0" else (1.0 + eps) / (1.0 + eps_lat) - 1.0
+        if e > params.stop_eps:
+            return {"t": t_settle + 0.25 * window, "reason": "eps", "eps_max": eps,
+                    "threshold": params.stop_eps, "reference": params.stop_reference}
+    if params.stop_u_err is not None and u_err > params.stop_u_err:
+        f = max(0.5, 0.5 * (1.0 + params.stop_u_err / u_err) + 1e-9)
+        return {"t": t_settle + f * window, "reason": "u_err", "u_err_bound": (2 * f - 1) * u_err,
+                "threshold": params.stop_u_err}
+    return None
 
 
 #: the default fake engine (the one ``C0TOOL_TUNE_ENGINE=fake`` selects)

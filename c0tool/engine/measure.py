@@ -81,6 +81,13 @@ class WindowMeasure:
         self.n += 1
         return True
 
+    def u_err_so_far(self) -> float:
+        """The relative L2 error against (7) of the mean velocity of the samples so far
+        (what :meth:`summary` reports as ``u_err_l2`` if the window ended now)."""
+        if self.n == 0:
+            return math.nan
+        return profile_error(self.u_sum / self.n, self.y_sum / self.n, self.B, self.U)[0]
+
     def eps_rest(self, eps: float) -> float:
         """rho/rho_rest - 1 for a given rho/rho0 - 1 (rho_rest = rho0 (1 + eps_lattice))."""
         return (1.0 + eps) / (1.0 + self.eps_lattice) - 1.0

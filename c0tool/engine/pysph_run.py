@@ -435,6 +435,62 @@ def _density_check(params: RunParams, parts: Particles, fluid, wall) -> dict:
 
 
 # --------------------------------------------------------------------------- the run
+def _particles(params: RunParams) -> Particles:
+    R = kernel_info(params.kernel)["R"]
+    return build_particles(params.N, params.k, 1.0, 1.0, 1.0, R, ncols=columns(params),
+                           jitter=params.jitter, seed=params.seed,
+                           m=particle_mass(params.kernel, params.k, params.mass))
+
+
+def prepare(params: RunParams, build_dir) -> float:
+    """Generate and compile the PySPH code of a run like ``params`` into ``build_dir``,
+    without running it; returns the seconds it took.
+
+    The code depends on the kernel and the scheme only (c0, N and the other numbers are
+    set at run time), so a study compiles once, before its runs start, and every run of
+    it, in any process that uses the same ``build_dir``, finds the code built.
+    """
+    _check(params)
+    _require_pysph()
+    t0 = time.perf_counter()
+    with _build_root(build_dir):
+        _setup(params, _particles(params), physics(params), None)
+    return time.perf_counter() - t0
+
+
+#: resident memory of one run process before its arrays (Python, numpy, PySPH and the
+#: compiled code), rounded up from the 0.07 GB measured for morris, N = 16 (ru_maxrss)
+BASE_MEMORY = 0.2e9
+#: bytes per (target, source) particle pair of the direct numpy density and continuity
+#: checks (:func:`c0tool.engine.geometry.summation_density`): measured 97 B (monaghan,
+#: N = 400, 4,055 particles: 1.66 GB peak), rounded up for wcsph's extra continuity check
+PAIR_BYTES = 128
+#: bytes per particle of PySPH's arrays, neighbour lists and c0tool's accumulators
+PARTICLE_BYTES = 4096
+
+
+def particle_counts(params: RunParams) -> tuple[int, int]:
+    """(fluid, wall) particles of a run of ``params``, from the layout rule of
+    :func:`c0tool.engine.geometry.build_particles`, without building them."""
+    from ..core.kernels import SUPPORT_RTOL
+
+    H = kernel_info(params.kernel)["R"] * params.k
+    n_reach = int(math.floor(H / SQRT3_2 * (1.0 + SUPPORT_RTOL))) + 1
+    ncols = columns(params)
+    return (2 * int(params.N) - 1) * ncols, 2 * (2 * n_reach) * ncols
+
+
+def memory_estimate(params: RunParams) -> float:
+    """Bytes one run of ``params`` needs at its peak (an estimate, pure arithmetic).
+
+    The direct density checks sum every (particle, particle) pair in numpy, so the peak
+    grows as the square of the particle count: about 8 TB at N = 100000.
+    """
+    nf, nw = particle_counts(params)
+    n = nf + nw
+    return BASE_MEMORY + PAIR_BYTES * float(n) * float(n) + PARTICLE_BYTES * float(n)
+
+
 def run(params: RunParams, *, build_dir=None, initial_state: dict | None = None,
         return_state: bool = False):
     """Run the channel in PySPH and measure it over the window.
@@ -476,10 +532,7 @@ def run(params: RunParams, *, build_dir=None, initial_state: dict | None = None,
     # (the profile had not relaxed to the new alpha c0 h; docs/engine-convergence.md)
     ph = physics(params)
     pysph = _require_pysph()
-    R = kernel_info(params.kernel)["R"]
-    parts = build_particles(params.N, params.k, 1.0, 1.0, 1.0, R, ncols=columns(params),
-                            jitter=params.jitter, seed=params.seed,
-                            m=particle_mass(params.kernel, params.k, params.mass))
+    parts = _particles(params)
     # the rest density: the undisturbed lattice's summation (summation scheme), rho0
     # for continuity density (it starts there and the lattice has no other rest value)
     if params.scheme == "summation":
@@ -502,7 +555,8 @@ def run(params: RunParams, *, build_dir=None, initial_state: dict | None = None,
         xw0, yw0 = _real(wall, "x", "y")
         meas = WindowMeasure(parts.interior, rho0=parts.rho0, eps_lattice=eps_lattice,
                              t_settle=ph.t_settle, T=ph.T, n_periods=ph.n_periods, B=ph.B, U=1.0)
-        stable, steps = _loop(integrator, fluid, meas, ph, n_steps)
+        stable, steps, stopped = _loop(integrator, fluid, meas, ph, n_steps,
+                                       stop_rule(params, ph, eps_lattice))
         check_end = None
         if stable:  # the arrays' p and arho of the last step are mid-step ones (wcsph): re-evaluate
             integrator.compute_accelerations()
@@ -546,6 +600,7 @@ def run(params: RunParams, *, build_dir=None, initial_state: dict | None = None,
         dt_limit=ph.step.limit, steps=steps, steps_per_time=1.0 / ph.dt, T=ph.T,
         t_settle=ph.t_settle, t_end=ph.t_end, wall_time_s=time.perf_counter() - t_wall0,
         compile_time_s=compile_s, run_time_s=run_s, details=_jsonable(details),
+        stopped_early=_jsonable(stopped),
     )
     if not return_state:
         return result
@@ -555,8 +610,13 @@ def run(params: RunParams, *, build_dir=None, initial_state: dict | None = None,
     return result, state
 
 
-def _loop(integrator, fluid, meas: WindowMeasure, ph: Physics, n_steps: int) -> tuple[bool, int]:
-    """Step to n_steps; every step at or after t_settle is a sample. (stable, steps)."""
+def _loop(integrator, fluid, meas: WindowMeasure, ph: Physics, n_steps: int,
+          stop=None) -> tuple[bool, int, dict | None]:
+    """Step to n_steps; every step at or after t_settle is a sample.
+
+    ``stop(meas, t)`` (optional, :func:`stop_rule`) is asked after each sample; when it
+    returns a record the loop ends there. Returns (stable, steps, stop record or None).
+    """
     t, steps = 0.0, 0
     for step in range(1, n_steps + 1):
         integrator.step(t, ph.dt)
@@ -565,8 +625,53 @@ def _loop(integrator, fluid, meas: WindowMeasure, ph: Physics, n_steps: int) -> 
             continue
         rho, u, y = _real(fluid, "rho", "u", "y")
         if not meas.add(t, rho, u, y):
-            return False, steps
-    return True, steps
+            return False, steps, None
+        if stop is not None:
+            why = stop(meas, t)
+            if why is not None:
+                return True, steps, why
+    return True, steps, None
+
+
+def stop_rule(params: RunParams, ph: Physics, eps_lattice: float):
+    """The early stop that ``params`` asks for, as ``stop(meas, t) -> record or None``
+    (None when it asks for none: ``stop_eps`` and ``stop_u_err`` both None).
+
+    * ``stop_eps``: the running max of eps over the window only grows, so once it exceeds
+      ``stop_eps`` (against rho0, or the rest lattice with ``stop_reference="rest"``) the
+      run fails that tolerance, and every smaller one, whatever follows. Exact.
+    * ``stop_u_err``: the verdict is on the window-mean velocity, which the rest of the
+      window can still move. Assuming the rest of the window, on its own, is no further
+      from (7) than the part seen so far (error e1 over a fraction f of the samples), the
+      triangle inequality bounds the final error below by (2 f - 1) e1; the run stops
+      when that bound exceeds ``stop_u_err``. It is checked from half the window on,
+      every 1 % of it. This one rests on that assumption, and says so in its record.
+    """
+    if params.stop_eps is None and params.stop_u_err is None:
+        return None
+    thr = None
+    if params.stop_eps is not None:
+        thr = float(params.stop_eps)
+        if params.stop_reference == "rest":  # eps_rest > s  <=>  eps > (1 + s)(1 + eps_lattice) - 1
+            thr = (1.0 + thr) * (1.0 + eps_lattice) - 1.0
+    total = max(1, ph.n_steps - int(math.ceil(ph.t_settle / ph.dt * (1.0 - 1e-12))) + 1)
+    every = max(1, total // 100)
+
+    def stop(meas: WindowMeasure, t: float):
+        if thr is not None and meas.max > thr:
+            return {"t": t, "reason": "eps", "eps_max": float(meas.max), "threshold": float(params.stop_eps),
+                    "reference": params.stop_reference}
+        if params.stop_u_err is None or meas.n < total / 2 or meas.n % every:
+            return None
+        f = min(1.0, meas.n / total)
+        e1 = meas.u_err_so_far()
+        bound = (2.0 * f - 1.0) * e1
+        if bound > params.stop_u_err:
+            return {"t": t, "reason": "u_err", "u_err_bound": float(bound), "threshold": float(params.stop_u_err),
+                    "assumes": "the rest of the window is no further from (7) than the part seen"}
+        return None
+
+    return stop
 
 
 def _jsonable(obj):
@@ -585,3 +690,9 @@ def _jsonable(obj):
         x = float(obj)
         return x if math.isfinite(x) else None
     return obj
+
+
+# what c0tool.engine.tune asks of an engine beyond one run: compile once before the runs
+# start, and an estimate of a run's memory to refuse a scene the machine cannot hold
+run.prepare = prepare
+run.memory_estimate = memory_estimate

@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Optional
 
-__all__ = ["SCHEMES", "MASS_CHOICES", "DEFAULT_WINDOW_PERIODS", "RunParams", "RunResult"]
+__all__ = ["SCHEMES", "MASS_CHOICES", "DEFAULT_WINDOW_PERIODS", "STOP_FIELDS", "RunParams", "RunResult"]
 
 #: the SPH schemes the engine runs: ``summation`` (c0tool's set-up: summation density,
 #: the paper's cut-off linear EOS, velocity Verlet) and ``wcsph`` (PySPH's standard
@@ -34,6 +34,8 @@ MASS_CHOICES = ("rho0", "lattice")
 #: scheme with the cut-off (13), where it keeps growing, it has reached 85 % of it
 #: (docs/engine-convergence.md); ``eps_max_by_period`` shows which case a run is
 DEFAULT_WINDOW_PERIODS = 3.0
+#: the fields of :class:`RunParams` that only stop a failing run early (not in its key)
+STOP_FIELDS = ("stop_eps", "stop_u_err", "stop_reference")
 
 
 @dataclass(frozen=True)
@@ -67,6 +69,15 @@ class RunParams:
     # (summation scheme; False lets rho < rho0 carry negative pressure, as Tait does)
     dt_scale: float = 1.0
     cutoff: bool = True
+    # opt-in early stop (``tune`` sets them, ``verify`` never does): end the window once
+    # the running max of eps (against ``stop_reference``: rho0 or the rest lattice)
+    # exceeds ``stop_eps``, or once the velocity error can no longer come below
+    # ``stop_u_err`` (see :func:`c0tool.engine.pysph_run.stop_reason`). They decide only
+    # how long a failing run lasts, not what it measures, so they are not part of
+    # :meth:`key` (a run's key is the same with or without them).
+    stop_eps: Optional[float] = None
+    stop_u_err: Optional[float] = None
+    stop_reference: str = "rho0"
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -77,8 +88,13 @@ class RunParams:
         return cls(**{k: v for k, v in data.items() if k in names})
 
     def key(self) -> str:
-        """A stable hash of the parameters: the identity of a run in a results file."""
-        text = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+        """A stable hash of the parameters: the identity of a run in a results file.
+
+        The early-stop fields (:data:`STOP_FIELDS`) are left out, so that the key of
+        every run written before they existed is unchanged.
+        """
+        data = {k: v for k, v in self.to_dict().items() if k not in STOP_FIELDS}
+        text = json.dumps(data, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
 
     def replace(self, **changes) -> "RunParams":
@@ -129,10 +145,33 @@ class RunResult:
     compile_time_s: float = math.nan
     run_time_s: float = math.nan
     details: dict = field(default_factory=dict)  # checks and diagnostics, JSON-able
+    #: None for a run that ran its whole window; else why and when it was stopped:
+    #: ``{"t": simulated time, "reason": "eps" | "u_err", "eps_max": running max at the
+    #: stop, "u_err_bound": lower bound on the final velocity error (u_err stops)}``
+    stopped_early: Optional[dict] = None
 
     @property
     def c0(self) -> float:
         return self.params.c0
+
+    def fails_for_sure(self, eps_tols, u_err_tol: Optional[float] = None, *,
+                       reference: str = "rho0") -> bool:
+        """True if the run fails every tolerance in ``eps_tols`` whatever the rest of its
+        window would have shown: unstable, capped, or stopped early with a running max
+        above each tolerance (or a velocity-error bound above ``u_err_tol``).
+
+        A run stopped early is usable for exactly these tolerances; for a larger one it
+        has to be run again in full.
+        """
+        if not self.stable or self.truncated:
+            return True
+        if self.stopped_early is None:
+            return not any(self.passes(e, u_err_tol, reference=reference) for e in eps_tols)
+        bound = self.stopped_early.get("u_err_bound")
+        if u_err_tol is not None and bound is not None and bound > u_err_tol:
+            return True
+        eps = self.eps_max if reference == "rho0" else self.eps_max_rest
+        return math.isfinite(eps) and all(eps > e for e in eps_tols)
 
     def passes(self, eps_tol: float, u_err_tol: Optional[float] = None, *,
                reference: str = "rho0") -> bool:
@@ -140,8 +179,8 @@ class RunResult:
 
         ``reference`` ``rho0`` compares ``eps_max``, ``rest`` compares ``eps_max_rest``.
         """
-        if not self.stable or self.truncated:
-            return False
+        if not self.stable or self.truncated or self.stopped_early is not None:
+            return False  # a run is stopped early only when it fails
         eps = self.eps_max if reference == "rho0" else self.eps_max_rest
         if not (math.isfinite(eps) and eps <= eps_tol):
             return False
@@ -173,7 +212,7 @@ class RunResult:
                 v = RunParams.from_dict(v)
             elif k == "eps_max_by_period":
                 v = tuple(math.nan if x is None else x for x in v)
-            elif v is None and k != "details":
+            elif v is None and k not in ("details", "stopped_early"):
                 v = math.nan
             kw[k] = v
         return cls(**kw)

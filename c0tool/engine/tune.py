@@ -1,91 +1,103 @@
-"""The cheapest c0 that meets a tolerance, measured in the engine: scan, then refine every crossing.
+"""The cheapest c0 that meets a tolerance, measured in the engine, with as few runs as it takes.
 
 For one case (kernel, scheme, N, Re or nu, alpha, k, jitter, mass) and one or more
-compaction tolerances, :func:`tune` runs the engine over
+compaction tolerances (and, optionally, a velocity-error tolerance), :func:`tune` runs
+the engine where the search of :mod:`c0tool.engine.search` asks:
 
-1. a log-spaced scan of c0 from below the paper's c0 (eq. 34 for the smallest tolerance)
-   to above the largest of the practitioners' rules (``points`` values), together with
-   the c0 of each criterion (the paper's, the 10 U rule ``U/sqrt(eps0)`` and Morris,
-   Fox & Zhu 1997 with L = B and F = p, for every tolerance): those are runs of the same
-   set, so their verdicts are measured, not inferred;
-2. rounds of refinement: wherever two neighbouring runs (in c0) differ in pass/fail for
-   any tolerance, the geometric mean of the two is run, until every such bracket is
-   within ``rel_tol`` (5 %) in c0. The measured compaction is not monotone in c0 (a band
-   near 0.2-2 U compresses far more than either end at Re = 100), so the search refines
-   every crossing the scan shows instead of bisecting the whole range.
+* ``find="cheapest"`` (the default): the top of the viscous plateau c0x first, where
+  one exists; then, for the tolerances it fails, a scan upwards in cost that stops at the
+  first passing point of each, and the bracket below it refined;
+* ``find="smallest"``: also the lower end of every feasible range (the whole scan);
+* ``find="map"``: every pass/fail crossing of the whole scan (the search of earlier
+  versions).
 
-A run passes a tolerance eps_tol when it is stable, not truncated, max(rho/rho_ref - 1)
-<= eps_tol (rho_ref = rho0, or the rest lattice's own summation density with
-``reference="rest"``) and, if ``u_err_tol`` is given, its velocity error <= u_err_tol.
-The feasible set is the union of the c0 intervals whose runs pass; the cheapest feasible
-c0 is the passing run with the fewest steps per unit simulated time (1/dt with the real
-rule :func:`c0tool.core.timestep.time_step`). When the viscous limit binds, several c0 cost
-the same: then the one with the smallest max eps is taken, and the result says so.
+Before any run it refuses a scene the machine has not the memory for, and answers a
+tolerance at or below the lattice's own (kinematic) compaction "infeasible by the
+lattice alone" (:func:`lattice_floor`); when every tolerance is, it raises. The
+criteria (the 10 U rule by default; ``criteria="all"`` adds the paper's c0 and Morris
+1997) are run beside the search, after it where workers are short: the answer is
+reported (``on_answer``) and saved as soon as the search is complete.
+
+A run passes a tolerance eps_tol when it is stable, not truncated, ran its whole window,
+max(rho/rho_ref - 1) <= eps_tol (rho_ref = rho0, or the rest lattice's own summation
+density with ``reference="rest"``) and, with ``u_err_tol``, its velocity error <=
+u_err_tol. The cheapest feasible c0 is the passing run with the fewest steps per unit
+simulated time (1/dt with the real rule :func:`c0tool.timestep.time_step`); among runs of
+equal cost (the plateau) the one with the smallest joint margin max(eps/eps_tol,
+u_err/u_err_tol). The search's runs that fail every tolerance are stopped as soon as
+their window shows it (``RunParams.stop_eps``), except with ``map``.
 
 Each finished run is written at once (atomically) to the case's results file; a rerun of
-the same case reads it back and skips every run it holds (keyed by
-:meth:`RunParams.key`), so an interrupted tune loses nothing. Runs go to an engine
-callable (``engine(params, *, build_dir=None, initial_state=None, return_state=False)
--> RunResult``), one at a time, in ``jobs`` local processes, or on a Dask distributed
-cluster; all three give the same runs, and so the same answer. With ``warm_start``
-each refinement run starts from the final state of the nearest c0 run in an earlier
-round (the rounds fix which, so this too is the same however the runs are spread); the
-states are kept beside the results file, so a resumed tune starts its runs as the first
-did. This module prints nothing.
+the same case reads it back and uses every run it holds (keyed by :meth:`RunParams.key`),
+so an interrupted tune loses only the runs in flight. SIGTERM and SIGINT end the workers,
+record the session and raise :class:`c0tool.engine.runner.Interrupted`. This module
+prints nothing.
 """
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import dataclasses
 import importlib
 import json
 import math
-import multiprocessing
 import os
-import tempfile
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterable, Optional, Sequence
 
 import numpy as np
 
-from ..core.criteria import CRITERIA, RULE_OF_THUMB_EPS, morris1997, rule_10U
-from ..core.errors import InputError
-from ..core.fileio import atomic_write_bytes, atomic_write_text
-from ..core.channel import driving_force_of, half_width, reynolds, viscosity
-from ..core.timestep import time_step
+from ..criteria import morris1997, rule_10U
+from ..errors import InputError
+from ..fileio import atomic_write_bytes, atomic_write_text
+from ..lattice import SQRT3_2
+from ..timestep import time_step
+from . import search
 from .pysph_run import shared_build
 from .results import versions
+from .runner import Interrupted, Job, Runner, deferred_signals, interruptible
+from .search import GOALS, Oracle, Request, SearchSpec
 from .spec import DEFAULT_WINDOW_PERIODS, MASS_CHOICES, SCHEMES, RunParams, RunResult
 
 __all__ = [
-    "REFERENCES", "CRITERIA", "RESULTS_FORMAT", "ENGINE_ENV",
-    "TuneCase", "ToleranceVerdict", "TuneResult", "ResultsFile",
-    "engine_from_env", "default_engine", "check_engine", "engine_kernels", "pysph_available", "paper_c0", "scan_points", "criteria_c0", "brackets",
-    "feasible_ranges", "steps_per_time", "tune", "versions",
+    "REFERENCES", "CRITERIA", "CRITERIA_CHOICES", "GOALS", "RESULTS_FORMAT", "ENGINE_ENV",
+    "CaseError", "TuneCase", "Criterion", "ToleranceVerdict", "TuneResult", "ResultsFile", "Interrupted",
+    "engine_from_env", "default_engine", "check_engine", "engine_kernels", "pysph_available", "paper_c0",
+    "criteria_c0", "scan_points", "search_spec", "lattice_floor", "brackets", "feasible_ranges",
+    "steps_per_time", "session_wall_time", "tune", "versions",
 ]
 
 #: what compaction is measured against: ``rho0`` (the paper's) or ``rest`` (the undisturbed
 #: lattice's own summation density, what a user who sets the mass from the initial
 #: summation sees)
 REFERENCES = ("rho0", "rest")
-#: the criteria run beside the scan, in the order of the results
+#: the criteria run beside the search, in the order of the results (``paper`` is the
+#: paper's c0, eq. 34)
+CRITERIA = ("paper", "rule_10U", "morris1997")
+#: which criteria a tune runs: the 10 U rule (what a user would otherwise type), all
+#: three, or none
+CRITERIA_CHOICES = {"10U": ("rule_10U",), "all": CRITERIA, "none": ()}
 #: the schema tag of a tune results file
 RESULTS_FORMAT = "c0tool-tune/1"
-#: environment variable that selects the engine: ``fake`` (:mod:`c0tool.engine.fake`) or
-#: ``module:callable``; unset: the PySPH engine
+#: environment variable that selects the engine: ``fake`` (:mod:`c0tool.engine.fake`),
+#: ``replay:DIR`` (:mod:`c0tool.engine.replay`) or ``module:callable``; unset: PySPH
 ENGINE_ENV = "C0TOOL_TUNE_ENGINE"
 #: the velocity scale of the engine's units (d = U = rho0 = 1)
 U = 1.0
 #: runs whose cost per unit time differs by less than this (relative) cost the same
 #: (the viscous limit h^2/(8 nu) does not depend on c0)
 SAME_COST = 1e-9
-#: c0 values closer than this (relative) are one run
-SAME_C0 = 1e-9
-#: refinement rounds at most (each halves every open bracket in log c0)
-MAX_ROUNDS = 40
+SAME_C0 = search.SAME_C0
+
+
+class CaseError(InputError):
+    """A parameter of a :class:`TuneCase` out of range; ``quantity`` is the field's name
+    (the command line maps it to its option), the message starts with it."""
+
+    def __init__(self, quantity: str, text: str, suggest: tuple = ()):
+        self.quantity, self.text, self.suggest = quantity, text, tuple(suggest)
+        super().__init__(f"{quantity} {text}")
 
 
 # ------------------------------------------------------------------------------ the case
@@ -93,12 +105,14 @@ MAX_ROUNDS = 40
 class TuneCase:
     """One scene and its tolerances: what ``c0tool tune`` is asked (units d = U = rho0 = 1).
 
-    ``eps_tols`` are the compaction tolerances (one scan serves all; the first is the
+    ``eps_tols`` are the compaction tolerances (one search serves all; the first is the
     headline one), ``u_err_tol`` the optional tolerance on the relative L2 velocity
     error. ``re`` or ``nu`` sets the viscosity (nu = U B / re, B = N sqrt(3)/2 d), the
-    driving force is p = 2 nu U / B^2 (9). ``points`` log-spaced values of c0 between
-    ``c0_min`` and ``c0_max`` (default: half the paper's c0 and 1.25 x the largest
-    criterion); brackets are refined until hi/lo <= 1 + ``rel_tol``.
+    driving force is p = 2 nu U / B^2 (9). The scan has ``points`` log-spaced values of
+    c0 between ``c0_min`` and ``c0_max`` (default: half the smallest paper's c0 and
+    1.25 x the largest criterion); brackets are refined until hi/lo <= 1 + ``rel_tol``.
+    ``find`` is the goal (:data:`c0tool.engine.search.GOALS`) and ``criteria`` which
+    criteria are run (:data:`CRITERIA_CHOICES`); neither changes a run.
     """
 
     kernel: str
@@ -122,82 +136,84 @@ class TuneCase:
     ncols: Optional[int] = None
     t_settle: Optional[float] = None
     max_steps: Optional[int] = None
+    find: str = "cheapest"
+    criteria: str = "10U"
 
     def __post_init__(self):
         object.__setattr__(self, "eps_tols", tuple(float(e) for e in self.eps_tols))
         if self.nu is not None:
             object.__setattr__(self, "re", None)
 
-    # -- checks, each naming the option of ``c0tool tune``
     def validate(self) -> "TuneCase":
-        """Raise :class:`InputError` naming the option if a parameter is out of range."""
-        def positive(value, option):
-            if value is not None and not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise InputError(f"{option} must be a positive finite number, got {value}")
-
+        """Raise :class:`CaseError` naming the quantity if a parameter is out of range."""
         if not self.eps_tols:
-            raise InputError("--eps: give at least one tolerance")
+            raise CaseError("eps_tols", "is empty: give at least one tolerance")
         for e in self.eps_tols:
             if not (math.isfinite(e) and 0 < e < 1):
-                raise InputError(f"--eps must be a number in (0, 1), got {e:g}")
+                raise CaseError("eps_tols", f"must be numbers in (0, 1), got {e:g}")
         if len(set(self.eps_tols)) != len(self.eps_tols):
-            raise InputError("--eps: a tolerance is given twice")
-        positive(self.u_err_tol, "--u-err")
-        if self.scheme not in SCHEMES:
-            raise InputError(f"--scheme must be one of {', '.join(SCHEMES)}, got {self.scheme!r}")
-        if self.mass not in MASS_CHOICES:
-            raise InputError(f"--mass must be one of {', '.join(MASS_CHOICES)}, got {self.mass!r}")
-        if self.reference not in REFERENCES:
-            raise InputError(f"--reference must be one of {', '.join(REFERENCES)}, got {self.reference!r}")
+            raise CaseError("eps_tols", "has a tolerance twice")
+        _positive(self.u_err_tol, "u_err_tol")
+        for name, allowed in (("scheme", SCHEMES), ("mass", MASS_CHOICES), ("reference", REFERENCES),
+                              ("find", GOALS), ("criteria", tuple(CRITERIA_CHOICES))):
+            if getattr(self, name) not in allowed:
+                raise CaseError(name, f"must be one of {', '.join(allowed)}, got {getattr(self, name)!r}")
         if not (isinstance(self.N, int) and self.N >= 2):
-            raise InputError(f"--layers must be an integer >= 2, got {self.N}")
+            raise CaseError("N", f"must be an integer >= 2, got {self.N}")
         if self.re is None and self.nu is None:
-            raise InputError("give --re or --nu")
-        positive(self.re, "--re")
-        positive(self.nu, "--nu")
+            raise CaseError("re", "or nu must be given")
+        for name in ("re", "nu", "k", "c0_min", "c0_max", "window_periods", "t_settle"):
+            _positive(getattr(self, name), name)
         if not (math.isfinite(self.alpha) and self.alpha >= 0):
-            raise InputError(f"--alpha must be a finite number >= 0, got {self.alpha}")
-        positive(self.k, "--k")
+            raise CaseError("alpha", f"must be a finite number >= 0, got {self.alpha}")
         if not (math.isfinite(self.jitter) and 0 <= self.jitter < 0.5):
-            raise InputError(f"--jitter must be in [0, 0.5) (a fraction of d), got {self.jitter}")
+            raise CaseError("jitter", f"must be in [0, 0.5) (a fraction of d), got {self.jitter}")
         if not (isinstance(self.points, int) and self.points >= 3):
-            raise InputError(f"--points must be an integer >= 3, got {self.points}")
+            raise CaseError("points", f"must be an integer >= 3, got {self.points}")
         if not (math.isfinite(self.rel_tol) and 0 < self.rel_tol < 1):
-            raise InputError(f"--bracket must be in (0, 1), got {self.rel_tol}")
-        positive(self.c0_min, "--c0-min")
-        positive(self.c0_max, "--c0-max")
+            raise CaseError("rel_tol", f"must be in (0, 1), got {self.rel_tol}")
         if self.c0_min is not None and self.c0_max is not None and not self.c0_min < self.c0_max:
-            raise InputError(f"--c0-min ({self.c0_min:g}) must be below --c0-max ({self.c0_max:g})")
-        positive(self.window_periods, "--window")
-        positive(self.t_settle, "--t-settle")
-        if self.ncols is not None and not (isinstance(self.ncols, int) and self.ncols >= 1):
-            raise InputError(f"--columns must be a positive integer, got {self.ncols}")
-        if self.max_steps is not None and not (isinstance(self.max_steps, int) and self.max_steps >= 1):
-            raise InputError(f"--max-steps must be a positive integer, got {self.max_steps}")
+            raise CaseError("c0_min", f"({self.c0_min:g}) must be below c0_max ({self.c0_max:g})")
+        for name in ("ncols", "max_steps"):
+            v = getattr(self, name)
+            if v is not None and not (isinstance(v, int) and v >= 1):
+                raise CaseError(name, f"must be a positive integer, got {v}")
         return self
 
     # -- the physics of the case
     @property
     def B(self) -> float:
         """Half width B = N sqrt(3)/2 d."""
-        return half_width(self.N)
+        return self.N * SQRT3_2
 
     @property
     def viscosity(self) -> tuple[float, float]:
         """(nu, p): nu = U B / re (or as given), p = 2 nu U / B^2 (9)."""
-        nu = self.nu if self.nu is not None else viscosity(self.re, self.N, U=U)
-        return nu, driving_force_of(nu, self.N, U=U)
+        from ..solve import driving_force
+
+        nu = self.nu if self.nu is not None else U * self.B / self.re
+        p, nu, _ = driving_force(U, self.N, 1.0, None, nu)
+        return nu, p
 
     @property
     def h(self) -> float:
         return self.k  # h = k d, d = 1
 
-    def params(self, c0: float) -> RunParams:
-        """The engine run of this case at sound speed c0."""
-        return RunParams(kernel=self.kernel, c0=float(c0), scheme=self.scheme, N=self.N,
-                         re=self.re, nu=self.nu, alpha=self.alpha, k=self.k, ncols=self.ncols,
-                         jitter=self.jitter, seed=self.seed, mass=self.mass, t_settle=self.t_settle,
-                         window_periods=self.window_periods, max_steps=self.max_steps)
+    @property
+    def c0x(self) -> Optional[float]:
+        """The top of the viscous plateau, 2 nu/h - U (None: the CFL limit always binds)."""
+        return search.plateau_end(self.h, self.viscosity[0], U)
+
+    def params(self, c0: float, stop: bool = False) -> RunParams:
+        """The engine run of this case at sound speed c0; ``stop`` asks it to end as soon as
+        its window fails every tolerance (the stop fields are not part of its key)."""
+        p = RunParams(kernel=self.kernel, c0=float(c0), scheme=self.scheme, N=self.N,
+                      re=self.re, nu=self.nu, alpha=self.alpha, k=self.k, ncols=self.ncols,
+                      jitter=self.jitter, seed=self.seed, mass=self.mass, t_settle=self.t_settle,
+                      window_periods=self.window_periods, max_steps=self.max_steps)
+        if stop:
+            p = p.replace(stop_eps=max(self.eps_tols), stop_u_err=self.u_err_tol, stop_reference=self.reference)
+        return p
 
     def name(self) -> str:
         """The results file's stem: every parameter that changes the runs.
@@ -209,14 +225,10 @@ class TuneCase:
         parts = [self.kernel, self.scheme, f"N{self.N}", visc, f"a{self.alpha:g}", f"k{self.k:g}",
                  f"j{self.jitter:g}" + (f"s{self.seed}" if self.jitter and self.seed else ""),
                  f"m{self.mass}"]
-        if self.window_periods != DEFAULT_WINDOW_PERIODS:
-            parts.append(f"w{self.window_periods:g}")
-        if self.ncols is not None:
-            parts.append(f"c{self.ncols}")
-        if self.t_settle is not None:
-            parts.append(f"ts{self.t_settle:g}")
-        if self.max_steps is not None:
-            parts.append(f"max{self.max_steps}")
+        for value, tag in ((self.window_periods if self.window_periods != DEFAULT_WINDOW_PERIODS else None, "w"),
+                           (self.ncols, "c"), (self.t_settle, "ts"), (self.max_steps, "max")):
+            if value is not None:
+                parts.append(f"{tag}{value:g}")
         return "_".join(parts)
 
     def passes(self, res: RunResult, eps_tol: float) -> bool:
@@ -226,6 +238,23 @@ class TuneCase:
         d = dataclasses.asdict(self)
         d["eps_tols"] = list(self.eps_tols)
         return d
+
+
+def _positive(value, name: str) -> None:
+    if value is not None and not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise CaseError(name, f"must be a positive finite number, got {value}")
+
+
+def paper_c0(case: TuneCase, eps_tol: float) -> Optional[float]:
+    """The paper's c0 (34) for the engine's problem (Morris Laplacian), or None if (34) has none."""
+    from .verify import tool_c0
+
+    nu, _ = case.viscosity
+    try:
+        sol = tool_c0(case.kernel, case.N, nu=nu, k=case.k, alpha=case.alpha, eps0=eps_tol)
+    except ValueError:  # no solution of (34) for this input: the criterion gives no c0
+        return None
+    return sol.c0
 
 
 def criteria_c0(case: TuneCase, eps_tol: float) -> dict:
@@ -241,32 +270,62 @@ def criteria_c0(case: TuneCase, eps_tol: float) -> dict:
 
 
 def scan_points(case: TuneCase, criteria: dict) -> list[float]:
-    """The first round: ``points`` log-spaced c0 and every criterion's c0, sorted, distinct.
+    """The scan grid: ``points`` log-spaced c0, ascending.
 
-    ``criteria`` maps each tolerance to :func:`criteria_c0`. The range runs from half the
-    smallest paper's c0 (or 0.02 U if the paper gives none) to 1.25 x the largest
-    criterion (at least 10 U), unless ``c0_min``/``c0_max`` are given.
+    ``criteria`` maps each tolerance to :func:`criteria_c0` (all three criteria, run or
+    not, so the grid does not depend on which are run). The range runs from half the
+    smallest paper's c0 (that of the largest tolerance; 0.02 U if the paper gives none)
+    to 1.25 x the largest criterion (at least 10 U), unless ``c0_min``/``c0_max`` are given.
     """
     named = [c for crit in criteria.values() for c in crit.values() if c]
     papers = [crit["paper"] for crit in criteria.values() if crit["paper"]]
     lo = case.c0_min if case.c0_min is not None else 0.5 * min(papers, default=0.04)
-    hi = case.c0_max if case.c0_max is not None else 1.25 * max(named + [rule_10U(U, RULE_OF_THUMB_EPS)])
+    hi = case.c0_max if case.c0_max is not None else 1.25 * max(named + [10.0 * U])
     if not lo < hi:
-        raise InputError(f"--c0-min ({lo:g}) must be below --c0-max ({hi:g})")
-    return _distinct(list(np.geomspace(lo, hi, case.points)) + named)
+        raise CaseError("c0_min", f"({lo:g}) must be below c0_max ({hi:g})")
+    return search.distinct(np.geomspace(lo, hi, case.points))
 
 
-def _distinct(values: Iterable[float]) -> list[float]:
-    out: list[float] = []
-    for v in sorted(float(x) for x in values):
-        if not out or v > out[-1] * (1.0 + SAME_C0):
-            out.append(v)
-    return out
+def search_spec(case: TuneCase, criteria: dict, eps_tols: Optional[Sequence[float]] = None) -> SearchSpec:
+    """The :class:`~c0tool.engine.search.SearchSpec` of a case (``eps_tols``: the tolerances
+    the search serves, default all)."""
+    grid = scan_points(case, criteria)
+    c0x = case.c0x
+    if c0x is not None:
+        c0x = None if c0x < grid[0] * (1 - SAME_C0) else min(c0x, grid[-1])
+    extra = [crit[n] for crit in criteria.values() for n in CRITERIA_CHOICES[case.criteria] if crit[n]]
+    return SearchSpec(eps_tols=tuple(case.eps_tols if eps_tols is None else eps_tols), u_err_tol=case.u_err_tol,
+                      reference=case.reference, grid=tuple(grid), c0x=c0x, rel_tol=case.rel_tol,
+                      goal=case.find, extra=tuple(search.distinct(extra)))
+
+
+def lattice_floor(case: TuneCase) -> Optional[float]:
+    """The compaction of the undisturbed lattice's own motion, against the case's reference:
+    the kinematic max of eps_rho over T (what ``c0tool solve`` prints as eps_kinematic)
+    of the layers the paper's criterion uses, or None where it does not bound the engine
+    (a jittered start; the ``wcsph`` scheme, whose density is not a summation).
+
+    No committed run measured less than it (wendland-c2 with mass rho0: 2.955 %, every run
+    3.0 % or more), so a tolerance at or below it is infeasible by the lattice alone.
+    """
+    if case.jitter or case.scheme != "summation":
+        return None
+    from ..compaction import layer_stats
+    from ..kernels import get_kernel
+    from ..solve import layers_to_solve
+    from .geometry import lattice_density
+
+    K = get_kernel(case.kernel)
+    layers, _ = layers_to_solve(K, case.k, case.N)
+    eps = max(layer_stats(K, n, case.N, case.k).eps_max for n in layers)
+    if case.mass == "lattice" or case.reference == "rest":  # against the rest lattice's own density
+        eps = (1.0 + eps) / lattice_density(case.kernel, case.k) - 1.0
+    return float(eps)
 
 
 def brackets(results: Sequence[RunResult], case: TuneCase) -> list[tuple[float, float]]:
     """Neighbouring runs (in c0) that differ in pass/fail for some tolerance and are
-    more than ``rel_tol`` apart: the brackets still to refine."""
+    more than ``rel_tol`` apart: the brackets a full map would still refine."""
     runs = sorted(results, key=lambda r: r.c0)
     out = []
     for a, b in zip(runs, runs[1:]):
@@ -291,6 +350,15 @@ def feasible_ranges(results: Sequence[RunResult], ok: Callable[[RunResult], bool
     return out
 
 
+def steps_per_time(case: TuneCase, r: RunResult) -> float:
+    """Steps per unit simulated time, 1/dt with the real rule (:func:`c0tool.timestep.time_step`):
+    the user's cost, without the settling phase and without the engine's shortening of dt
+    to end on a whole step (which differs from run to run by parts in 10^4 and would break
+    the ties of the viscous limit)."""
+    nu, _ = case.viscosity
+    return time_step(r.c0, U, case.h, nu).steps_per_time()
+
+
 # ------------------------------------------------------------------------------ engines
 def default_engine() -> Callable:
     """The PySPH engine's entry point, :func:`c0tool.engine.pysph_run.run`."""
@@ -299,9 +367,42 @@ def default_engine() -> Callable:
     return run
 
 
-def check_engine(engine: Callable, case: "TuneCase", warm_start: bool = False) -> None:
-    """Refuse, before any work, what the engine cannot run (the PySPH engine runs every case
-    a :class:`TuneCase` accepts; the hook stays for engines with narrower limits)."""
+def available_memory() -> Optional[float]:
+    """Bytes of memory this machine has free (MemAvailable), or None if unknown."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except OSError:
+        pass
+    try:
+        return float(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def _bytes(x: float) -> str:
+    for unit, scale in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6)):
+        if x >= scale:
+            return f"{x / scale:.3g} {unit}"
+    return f"{x:.0f} B"
+
+
+def check_engine(engine: Callable, case: TuneCase, jobs: int = 1, scheduler: Optional[str] = None) -> None:
+    """Refuse, before any work, a case the engine cannot run here: with the engine's
+    ``memory_estimate`` (the PySPH engine has one), a run whose memory, times the local
+    jobs that run at once, exceeds what this machine has free."""
+    estimate = getattr(engine, "memory_estimate", None)
+    if estimate is None or scheduler:
+        return
+    need = float(estimate(case.params(1.0))) * max(1, jobs)
+    have = available_memory()
+    if have is not None and need > have:
+        per = f" ({jobs} runs at once)" if jobs > 1 else ""
+        raise CaseError("N", f"= {case.N}: a run needs about {_bytes(need / max(1, jobs))} of memory{per} "
+                             f"(its density checks sum every particle pair), more than the {_bytes(have)} "
+                             f"this machine has free")
 
 
 def engine_kernels() -> tuple:
@@ -318,20 +419,9 @@ def pysph_available() -> bool:
     return available()
 
 
-def paper_c0(case: "TuneCase", eps_tol: float) -> Optional[float]:
-    """The paper's c0 (34) for the engine's problem (Morris Laplacian), or None if (34) has none."""
-    from .verify import tool_c0
-
-    nu, _ = case.viscosity
-    try:
-        sol = tool_c0(case.kernel, case.N, nu=nu, k=case.k, alpha=case.alpha, eps0=eps_tol)
-    except ValueError:  # no solution of (34) for this input: the criterion gives no c0
-        return None
-    return sol.c0
-
-
 def engine_from_env() -> Optional[Callable]:
-    """The engine that ``C0TOOL_TUNE_ENGINE`` selects (``fake`` or ``module:callable``), or None."""
+    """The engine that ``C0TOOL_TUNE_ENGINE`` selects (``fake``, ``replay:DIR`` or
+    ``module:callable``), or None."""
     spec = os.environ.get(ENGINE_ENV, "").strip()
     if not spec:
         return None
@@ -339,111 +429,15 @@ def engine_from_env() -> Optional[Callable]:
         from .fake import run as fake_run
 
         return fake_run
+    if spec.startswith("replay:"):
+        from .replay import ReplayEngine
+
+        return ReplayEngine(spec[len("replay:"):])
     module, _, attr = spec.partition(":")
     try:
         return getattr(importlib.import_module(module), attr or "run")
     except (ImportError, AttributeError) as exc:
         raise InputError(f"{ENGINE_ENV}={spec}: cannot load the engine ({exc})") from None
-
-
-@dataclass(frozen=True)
-class _Job:
-    """One run to do: its identity in the results file, its parameters and its start.
-
-    ``state`` None starts on the lattice and the exact profile (7); otherwise the run
-    starts from that particle state (the final state of run ``source``). ``keep_state``
-    asks the engine for the run's own final state.
-    """
-
-    key: str
-    params: RunParams
-    state: Optional[dict] = field(default=None, repr=False)
-    source: Optional[str] = None
-    keep_state: bool = False
-
-
-def _call(engine, job: _Job, build_dir) -> tuple:
-    """One run (module level, so that a process pool or a Dask worker can receive it):
-    (job, result, final state or None)."""
-    kw = {"build_dir": build_dir}
-    if job.state is not None:
-        kw["initial_state"] = job.state
-    if job.keep_state:
-        res, state = engine(job.params, return_state=True, **kw)
-        return job, res, state
-    return job, engine(job.params, **kw), None
-
-
-def _call_on_worker(engine, job: _Job) -> tuple:
-    """One run on a Dask worker: the build folder is the worker machine's own, shared by
-    its runs (PySPH's compiler locks it while it builds)."""
-    folder = os.path.join(tempfile.gettempdir(), f"c0tool-tune-build-{os.getuid()}")
-    return _call(engine, job, folder)
-
-
-class _Runner:
-    """Runs a batch of jobs: serially, in a process pool, or on a Dask cluster.
-
-    The first run of a tune is run alone, so that PySPH compiles the case's code once
-    into the shared build folder before several processes read it.
-    """
-
-    def __init__(self, engine, jobs: int, scheduler: Optional[str], build_dir: str):
-        self.engine, self.jobs, self.scheduler, self.build_dir = engine, jobs, scheduler, build_dir
-        self._pool = None
-        self._client = None
-        self._compiled = False
-
-    def __enter__(self):
-        if self.scheduler:
-            try:
-                from distributed import Client
-            except ImportError:
-                raise InputError("--scheduler needs the optional extra: pip install '.[dask]'") from None
-            try:
-                self._client = Client(self.scheduler, timeout="20s")
-            except (OSError, TimeoutError, ValueError) as exc:
-                raise InputError(f"--scheduler {self.scheduler}: cannot connect ({exc})") from None
-        elif self.jobs > 1:
-            self._pool = cf.ProcessPoolExecutor(max_workers=self.jobs,
-                                                mp_context=multiprocessing.get_context("spawn"))
-        return self
-
-    def __exit__(self, *exc):
-        if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-        if self._client is not None:
-            self._client.close()
-        return False
-
-    def _one(self, job: _Job) -> tuple:
-        if self._client is not None:
-            return self._client.submit(_call_on_worker, self.engine, job, pure=False).result()
-        return _call(self.engine, job, self.build_dir)
-
-    def run(self, batch: list, done: Callable[..., None]) -> None:
-        """Run every job of ``batch``; ``done(job, result, state)`` as each one finishes."""
-        batch = list(batch)
-        if batch and not self._compiled:
-            done(*self._one(batch.pop(0)))
-            self._compiled = True
-        if self._client is not None:
-            from distributed import as_completed
-
-            futures = [self._client.submit(_call_on_worker, self.engine, j, pure=False) for j in batch]
-            for fut in as_completed(futures):
-                done(*fut.result())
-        elif self._pool is not None:
-            futures = [self._pool.submit(_call, self.engine, j, self.build_dir) for j in batch]
-            try:
-                for fut in cf.as_completed(futures):
-                    done(*fut.result())
-            finally:  # on an error or an interrupt, start no further run
-                for fut in futures:
-                    fut.cancel()
-        else:
-            for j in batch:
-                done(*self._one(j))
 
 
 # ------------------------------------------------------------------------------ results file
@@ -454,13 +448,35 @@ def _strip(res: RunResult) -> RunResult:
     return dataclasses.replace(res, details={k: v for k, v in res.details.items() if k != "state"})
 
 
+def session_wall_time(sessions: Sequence[dict], runs_wall: float) -> float:
+    """What the whole search cost in wall time, over every session that worked on a file.
+
+    A session records its wall time, its jobs and the summed wall time of its new runs;
+    it counts max(wall, runs' wall / jobs), so that no total is below what its runs took
+    spread over the jobs that ran them. Sessions from before that was recorded (one may
+    have no wall time at all) count together as max(their wall times, the remaining
+    runs' wall / the largest jobs seen).
+    """
+    new = [s for s in sessions if isinstance(s.get("runs_wall_time_s"), (int, float))]
+    old = [s for s in sessions if s not in new]
+    jobs = max([int(s.get("jobs") or 1) for s in sessions] + [1])
+    rest = max(0.0, runs_wall - sum(s["runs_wall_time_s"] for s in new))
+    old_wall = sum(s["wall_time_s"] for s in old if isinstance(s.get("wall_time_s"), (int, float)))
+    total = max(old_wall, rest / jobs) if (old or rest > 0) else 0.0
+    for s in new:
+        total += max(float(s.get("wall_time_s") or 0.0), s["runs_wall_time_s"] / max(1, int(s.get("jobs") or 1)))
+    return total
+
+
 class ResultsFile:
     """One case's results file: every finished run, rewritten atomically after each one.
 
     Layout (``format`` ``c0tool-tune/1``): ``case`` (all parameters), ``command``,
     ``versions``, ``runs`` (one :meth:`RunResult.to_dict` per run, with its ``key``:
     :meth:`RunParams.key`, followed by ``+<key of the source run>`` for a run started
-    from another run's state) and, once a tune has finished, ``summary`` (the ``--json``
+    from another run's state), ``sessions`` (one per tune that worked on the file: its
+    wall time, jobs, new runs and their wall time, and whether a signal ended it),
+    ``runs_wall_time_s`` and, once a search is complete, ``summary`` (the ``--json``
     document). With ``--warm-start`` the final particle states sit beside it in
     ``<stem>.states/<key>.npz``, so that a resumed tune starts its runs as the first did.
     """
@@ -470,8 +486,6 @@ class ResultsFile:
         self.case, self.command = case, command
         self.runs: dict[str, RunResult] = {}
         self.summary: Optional[dict] = None
-        #: one entry per tune that worked on this file (wall time, new runs): a resumed tune's
-        #: cost is the sum of its sessions, not the last one's
         self.sessions: list[dict] = []
         if self.path.exists():
             self._load()
@@ -497,6 +511,10 @@ class ResultsFile:
     def add(self, key: str, res: RunResult) -> None:
         self.runs[key] = _strip(res)
         self.write()
+
+    @property
+    def runs_wall_time_s(self) -> float:
+        return sum(r.wall_time_s for r in self.runs.values() if math.isfinite(r.wall_time_s))
 
     @property
     def states_dir(self) -> Path:
@@ -529,25 +547,29 @@ class ResultsFile:
                         sorted(self.runs.items(), key=lambda kv: (kv[1].c0, kv[0]))]}
         if self.sessions:
             doc["sessions"] = self.sessions
-        doc["runs_wall_time_s"] = sum(r.wall_time_s for r in self.runs.values() if math.isfinite(r.wall_time_s))
+        doc["runs_wall_time_s"] = self.runs_wall_time_s
         if self.summary is not None:
             doc["summary"] = self.summary
-        atomic_write_text(self.path, json.dumps(doc, indent=1, allow_nan=False) + "\n", make_parents=True)
+        text = json.dumps(doc, indent=1, allow_nan=False) + "\n"
+        with deferred_signals():  # a SIGTERM now waits until the file is whole
+            atomic_write_text(self.path, text, make_parents=True)
 
 
 # ------------------------------------------------------------------------------ the verdicts
 @dataclass(frozen=True)
-class CriterionVerdict:
+class Criterion:
+    """One criterion's c0 for one tolerance and, where it was run, its run and standing."""
+
     name: str
     c0: Optional[float]
     run: Optional[RunResult]
-    feasible: bool
+    feasible: Optional[bool]  # None: not run
     steps_vs_cheapest: Optional[float]
 
 
 @dataclass(frozen=True)
 class ToleranceVerdict:
-    """What the runs say for one compaction tolerance."""
+    """What the runs say for one compaction tolerance: the verdict type of the engine layer."""
 
     eps_tol: float
     feasible: tuple  # one bool per run, in the order of TuneResult.runs
@@ -555,20 +577,56 @@ class ToleranceVerdict:
     cheapest: Optional[RunResult]
     same_cost: tuple  # c0 of the passing runs that cost as much as the cheapest
     closest: Optional[RunResult]  # the run nearest to passing (always set if any run is stable)
-    criteria: dict  # name -> CriterionVerdict
+    criteria: dict  # name -> Criterion
+    by_lattice: bool = False  # at or below the lattice's own compaction: decided without a run
+
+
+def _verdict(case: TuneCase, runs: tuple, eps_tol: float, crit_c0: dict, measured: Iterable[str],
+             floor: Optional[float]) -> ToleranceVerdict:
+    ok = tuple(case.passes(r, eps_tol) for r in runs)
+    passing = [r for r, good in zip(runs, ok) if good]
+    margin = lambda r: search.margin(r, eps_tol, case.u_err_tol, case.reference)  # noqa: E731
+    cheapest, same = None, ()
+    if passing:
+        best = min(steps_per_time(case, r) for r in passing)
+        tied = [r for r in passing if steps_per_time(case, r) <= best * (1.0 + SAME_COST)]
+        cheapest = min(tied, key=lambda r: (margin(r), r.u_err_l2 if math.isfinite(r.u_err_l2) else math.inf, r.c0))
+        same = tuple(r.c0 for r in tied)
+    stable = [r for r in runs if math.isfinite(margin(r))]
+    closest = min(stable, key=lambda r: (margin(r), steps_per_time(case, r))) if stable else None
+    by_c0 = {r.c0: r for r in runs}
+    crits = {}
+    for name in CRITERIA:
+        c0 = crit_c0[name]
+        run = by_c0.get(c0) if c0 is not None and name in measured else None
+        feas = None if run is None else bool(case.passes(run, eps_tol))
+        ratio = None
+        if run is not None and cheapest is not None:
+            ratio = steps_per_time(case, run) / steps_per_time(case, cheapest)
+        crits[name] = Criterion(name, c0, run, feas, ratio)
+    return ToleranceVerdict(eps_tol, ok, feasible_ranges(runs, lambda r: case.passes(r, eps_tol)),
+                            cheapest, same, closest, crits, floor is not None and eps_tol <= floor)
 
 
 @dataclass(frozen=True)
 class TuneResult:
+    """A tune's runs, its verdicts and what the search cost."""
+
     case: TuneCase
-    runs: tuple  # RunResult, sorted by c0
+    runs: tuple  # RunResult, sorted by c0: every run the answer rests on
     verdicts: tuple  # ToleranceVerdict, one per case.eps_tols
-    runs_new: int
+    runs_new: int  # runs made by this session (also those made ahead of need and not used)
     rounds: int
     tune_wall_time_s: float
     command: str
     versions: dict
     results_path: Optional[str] = None
+    runs_reused: int = 0
+    steps_simulated: int = 0
+    time_to_answer_s: Optional[float] = None
+    lattice_floor: Optional[float] = None
+    criteria_run: tuple = ()
+    complete: bool = True  # False: the answer only (the criteria still to run)
 
     @property
     def headline(self) -> ToleranceVerdict:
@@ -582,16 +640,9 @@ class TuneResult:
         settle_run = head.cheapest or head.closest
         cols = ({r.details.get("ncols") for r in self.runs} - {None}) if case.ncols is None else {case.ncols}
         return {
-            "kernel": case.kernel,
-            "scheme": case.scheme,
-            "layers": case.N,
-            "re": case.re if case.re is not None else reynolds(nu, case.N, U=U),
-            "nu": nu,
-            "p": p,
-            "alpha": case.alpha,
-            "k": case.k,
-            "eps_tol": head.eps_tol,
-            "u_err_tol": case.u_err_tol,
+            "kernel": case.kernel, "scheme": case.scheme, "layers": case.N,
+            "re": case.re if case.re is not None else U * case.B / nu, "nu": nu, "p": p,
+            "alpha": case.alpha, "k": case.k, "eps_tol": head.eps_tol, "u_err_tol": case.u_err_tol,
             "runs": [_run_json(r, ok) for r, ok in zip(self.runs, head.feasible)],
             "feasible_ranges": head.ranges,
             "cheapest": _cheapest_json(head.cheapest),
@@ -604,6 +655,10 @@ class TuneResult:
             "command": self.command,
             "versions": self.versions,
             "by_tolerance": [_verdict_json(v) for v in self.verdicts],
+            "find": case.find, "c0x": case.c0x, "lattice_floor": self.lattice_floor,
+            "criteria_run": list(self.criteria_run), "time_to_answer_s": self.time_to_answer_s,
+            "runs_made": self.runs_new, "runs_reused": self.runs_reused,
+            "steps_simulated": self.steps_simulated, "complete": self.complete,
         }
 
 
@@ -616,7 +671,9 @@ def _run_json(r: RunResult, feasible: bool) -> dict:
             "compaction_mean": _num(r.compaction_mean), "u_err_l2": _num(r.u_err_l2),
             "flow_rate_ratio": _num(r.flow_rate_ratio), "steps": int(r.steps), "dt": _num(r.dt),
             "dt_limit": r.dt_limit, "stable": bool(r.stable and not r.truncated),
-            "feasible": bool(feasible), "wall_time_s": _num(r.wall_time_s)}
+            "feasible": bool(feasible), "wall_time_s": _num(r.wall_time_s),
+            "stopped_early": r.stopped_early,
+            "interpolated": bool((r.details.get("replay") or {}).get("interpolated", False))}
 
 
 def _cheapest_json(r: Optional[RunResult]):
@@ -628,7 +685,8 @@ def _cheapest_json(r: Optional[RunResult]):
 
 def _criteria_json(crit: dict) -> dict:
     return {name: {"c0_over_U": None if v.c0 is None else v.c0 / U, "feasible": v.feasible,
-                   "steps_vs_cheapest": v.steps_vs_cheapest} for name, v in crit.items()}
+                   "steps_vs_cheapest": v.steps_vs_cheapest, "measured": v.run is not None}
+            for name, v in crit.items()}
 
 
 def _verdict_json(v: ToleranceVerdict) -> dict:
@@ -636,55 +694,8 @@ def _verdict_json(v: ToleranceVerdict) -> dict:
             "cheapest": _cheapest_json(v.cheapest),
             "same_cost_c0_over_U": [c / U for c in v.same_cost],
             "closest": _cheapest_json(v.closest),
-            "criteria": _criteria_json(v.criteria)}
-
-
-def steps_per_time(case: TuneCase, r: RunResult) -> float:
-    """Steps per unit simulated time, 1/dt with the real rule (:func:`c0tool.core.timestep.time_step`):
-    the user's cost, without the settling phase and without the engine's shortening of dt
-    to end on a whole step (which differs from run to run by parts in 10^4 and would break
-    the ties of the viscous limit)."""
-    nu, _ = case.viscosity
-    return time_step(r.c0, U, case.h, nu).steps_per_time()
-
-
-def _eps(case: TuneCase, r: RunResult) -> float:
-    return r.eps_max if case.reference == "rho0" else r.eps_max_rest
-
-
-def _miss(case: TuneCase, r: RunResult, eps_tol: float) -> float:
-    """How far a run is from passing: max(eps/eps_tol, u_err/u_err_tol) (inf if unstable)."""
-    if not r.stable or r.truncated or not math.isfinite(_eps(case, r)):
-        return math.inf
-    m = _eps(case, r) / eps_tol
-    if case.u_err_tol is not None:
-        m = max(m, r.u_err_l2 / case.u_err_tol if math.isfinite(r.u_err_l2) else math.inf)
-    return m
-
-
-def _verdict(case: TuneCase, runs: tuple, eps_tol: float, crit_c0: dict) -> ToleranceVerdict:
-    ok = tuple(case.passes(r, eps_tol) for r in runs)
-    passing = [r for r, good in zip(runs, ok) if good]
-    cheapest, same = None, ()
-    if passing:
-        best = min(steps_per_time(case, r) for r in passing)
-        tied = [r for r in passing if steps_per_time(case, r) <= best * (1.0 + SAME_COST)]
-        cheapest = min(tied, key=lambda r: (_eps(case, r), r.u_err_l2 if math.isfinite(r.u_err_l2) else math.inf, r.c0))
-        same = tuple(r.c0 for r in tied)
-    stable = [r for r in runs if math.isfinite(_miss(case, r, eps_tol))]
-    closest = min(stable, key=lambda r: (_miss(case, r, eps_tol), steps_per_time(case, r))) if stable else None
-    by_c0 = {r.c0: r for r in runs}
-    crits = {}
-    for name in CRITERIA:
-        c0 = crit_c0[name]
-        run = by_c0.get(c0) if c0 is not None else None
-        feas = bool(run is not None and case.passes(run, eps_tol))
-        ratio = None
-        if run is not None and cheapest is not None:
-            ratio = steps_per_time(case, run) / steps_per_time(case, cheapest)
-        crits[name] = CriterionVerdict(name, c0, run, feas, ratio)
-    return ToleranceVerdict(eps_tol, ok, feasible_ranges(runs, lambda r: case.passes(r, eps_tol)),
-                            cheapest, same, closest, crits)
+            "criteria": _criteria_json(v.criteria),
+            "infeasible_by_lattice": v.by_lattice}
 
 
 # ------------------------------------------------------------------------------ the search
@@ -693,124 +704,271 @@ Progress = Optional[Callable[[int, int, str], None]]
 
 def tune(case: TuneCase, *, engine: Optional[Callable] = None, jobs: int = 1,
          scheduler: Optional[str] = None, out_dir=None, build_dir=None, command: str = "",
-         warm_start: bool = False, progress: Progress = None) -> TuneResult:
-    """Scan c0, refine every crossing of every tolerance, and return the verdicts.
+         warm_start: bool = False, progress: Progress = None,
+         on_answer: Optional[Callable[[TuneResult], None]] = None, runner=None) -> TuneResult:
+    """Search c0 for ``case.find``, run the criteria, and return the verdicts.
 
     Parameters
     ----------
     case : TuneCase
-        The scene and its tolerances (validated here).
+        The scene, its tolerances and the goal (validated here).
     engine : callable, optional
         ``engine(params, *, build_dir=None, initial_state=None, return_state=False)
         -> RunResult`` (``(RunResult, state)`` with ``return_state``); default
         :func:`engine_from_env` or else the PySPH engine (:func:`default_engine`).
+        Optional attributes: ``prepare(params, build_dir)`` compiles once before the
+        workers start, ``memory_estimate(params)`` lets :func:`check_engine` refuse a
+        scene too large for the machine, ``preload()`` runs in each worker at start.
     jobs : int
-        Local worker processes for the runs of one round (1: in this process).
+        Local worker processes (1: every run in this process).
     scheduler : str, optional
         Address of a Dask distributed scheduler that runs them instead.
     out_dir : path, optional
         Folder of the results file ``<case.name()>.json`` (created; a file already there
         is resumed). None: no file, nothing resumed.
     build_dir : path, optional
-        PySPH build folder shared by the runs (default: a temporary one, removed).
+        PySPH build folder shared by the runs (default: a temporary one, removed on
+        every exit, a signal included).
     command : str
         The command line, stored with the results.
     warm_start : bool
-        Start each refinement run from the final state of the nearest c0 run in an
-        earlier round (the scan starts every run on the lattice and (7)); the engine
-        then settles only acoustically. Off by default (see the README for what it
-        saves and changes).
+        Start each refinement run from the final state of the nearest c0 run the
+        refinement started from (the scan starts every run on the lattice and (7)).
     progress : callable, optional
-        ``progress(done, planned, text)`` after each run and when a round is planned.
+        ``progress(done, planned, text)`` after each finished run and each new plan.
+    on_answer : callable, optional
+        Called once with the answer (a :class:`TuneResult` with ``complete`` False) as
+        soon as the search is complete, before the criteria runs that remain.
+    runner : optional
+        A runner to use instead of :class:`c0tool.engine.runner.Runner` (a context
+        manager with ``capacity``, ``busy``, ``free``, ``start``, ``wait`` and
+        ``prepare``; and ``clock()`` for a simulated one).
 
     Returns
     -------
     TuneResult
-        Every run (sorted by c0) and one :class:`ToleranceVerdict` per tolerance.
+        Every run the answer rests on (sorted by c0) and one verdict per tolerance.
+
+    Raises
+    ------
+    InputError
+        A bad case (:class:`CaseError` names the quantity), a scene too large for the
+        machine, or tolerances all at or below the lattice's own compaction.
+    Interrupted
+        SIGTERM or SIGINT: the finished runs are kept, the session recorded.
     """
-    t0 = time.perf_counter()
-    case.validate()
-    if not (isinstance(jobs, int) and jobs >= 1):
-        raise InputError(f"--jobs must be a positive integer, got {jobs}")
-    engine = engine or engine_from_env() or default_engine()
-    check_engine(engine, case, warm_start)
-    crit = {e: criteria_c0(case, e) for e in case.eps_tols}
-    store = ResultsFile(Path(out_dir) / f"{case.name()}.json", case, command) if out_dir is not None else None
-    known: dict[str, RunResult] = {}
-    states: dict[str, dict] = {}
-    progress = progress or (lambda done, planned, text: None)
-    count = {"done": 0, "planned": 0, "new": 0}
+    session = _Session(case, engine, jobs, scheduler, out_dir, command, warm_start, progress, on_answer, runner)
+    return session.run(build_dir)
 
-    def finished(job: _Job, res: RunResult, final_state) -> None:
-        if job.source is not None:
-            src = used_keys.get(job.source)
-            res = dataclasses.replace(res, details={**res.details, "start": {
-                "from_key": job.source, "from_c0": src.c0 if src else None}})
-        known[job.key] = res
-        if final_state is not None:
-            states[job.key] = final_state
-            if store is not None:
-                store.save_state(job.key, final_state)
-        if store is not None:
-            store.add(job.key, res)
-        count["done"] += 1
-        count["new"] += 1
-        ok = "pass" if any(case.passes(res, e) for e in case.eps_tols) else "fail"
-        progress(count["done"], count["planned"], f"c0 = {res.c0:.4g} U: {ok}")
 
-    def state_of(key: str) -> Optional[dict]:
-        if key not in states and store is not None:
-            loaded = store.load_state(key)
+class _Session:
+    """One call of :func:`tune`: the search replayed after each finished run, the runs
+    started as workers free up, the accounting of what this call made."""
+
+    def __init__(self, case, engine, jobs, scheduler, out_dir, command, warm_start, progress, on_answer, runner):
+        case.validate()
+        if not (isinstance(jobs, int) and jobs >= 1):
+            raise CaseError("jobs", f"must be a positive integer, got {jobs}")
+        self.case, self.jobs, self.scheduler, self.command = case, jobs, scheduler, command
+        self.engine = engine or engine_from_env() or default_engine()
+        check_engine(self.engine, case, jobs, scheduler)
+        self.floor = lattice_floor(case)
+        open_tols = [e for e in case.eps_tols if self.floor is None or e > self.floor]
+        if not open_tols:
+            raise CaseError("eps_tols", f"{', '.join(f'{e:g}' for e in case.eps_tols)}: infeasible by the lattice "
+                            f"alone: the undisturbed lattice compresses {100 * self.floor:.4g} % against "
+                            f"{case.reference}, so no c0 can meet it", suggest=(("mass", "lattice"), ("reference", "rest")))
+        self.crit = {e: criteria_c0(case, e) for e in case.eps_tols}
+        self.spec = search_spec(case, self.crit, open_tols)
+        self.store = ResultsFile(Path(out_dir) / f"{case.name()}.json", case, command) if out_dir is not None else None
+        self.warm_start, self.on_answer, self.runner = warm_start, on_answer, runner
+        self.progress = progress or (lambda done, planned, text: None)
+        self.known: dict[str, RunResult] = {}  # this session's finished runs, by key
+        self.key_of: dict[float, str] = {}  # c0 -> key of the run the search used there
+        self.states: dict[str, dict] = {}
+        self.priors = self._priors()
+        self.clock = time.perf_counter
+        self.t0 = self.clock()
+        self.answer_time: Optional[float] = None
+        self.new_runs: list[RunResult] = []
+
+    # -- what is known
+    def _priors(self) -> list[float]:
+        """c0 of the runs an earlier session left for this very case (usable ones only)."""
+        if self.store is None:
+            return []
+        return [r.c0 for key, r in self.store.runs.items()
+                if key == self.case.params(r.c0).key() and self._usable(r)]
+
+    def _usable(self, r: RunResult) -> bool:
+        c = self.case
+        return r.stopped_early is None or r.fails_for_sure(c.eps_tols, c.u_err_tol, reference=c.reference)
+
+    def _job(self, req: Request, kind: str) -> Job:
+        stop = kind == "search" and self.case.find != "map"
+        params = self.case.params(req.c0, stop=stop)
+        from .pysph_run import physics
+
+        cost = float(physics(params).n_steps)
+        src = self.key_of.get(req.warm_from) if (self.warm_start and req.warm_from is not None) else None
+        state = self._state_of(src) if src else None
+        if state is not None:
+            return Job(f"{params.key()}+{src}", params, state, src, True, kind, cost)
+        return Job(params.key(), params, keep_state=self.warm_start, kind=kind, cost=cost)
+
+    def _state_of(self, key: str) -> Optional[dict]:
+        if key not in self.states and self.store is not None:
+            loaded = self.store.load_state(key)
             if loaded is not None:
-                states[key] = loaded
-        return states.get(key)
+                self.states[key] = loaded
+        return self.states.get(key)
 
-    def job_for(c0: float, first_round: bool) -> _Job:
-        params = case.params(c0)
-        if not warm_start or first_round:
-            return _Job(params.key(), params, keep_state=warm_start)
-        # the nearest c0 (in log) among the runs of earlier rounds that left a state
-        sources = sorted(used_keys.items(), key=lambda kv: (abs(math.log(kv[1].c0 / c0)), kv[1].c0))
-        for key, _ in sources:
-            st = state_of(key)
-            if st is not None:
-                return _Job(f"{params.key()}+{key}", params, st, key, keep_state=True)
-        return _Job(params.key(), params, keep_state=True)
+    def _lookup(self, req: Request, kind: str = "search") -> Optional[RunResult]:
+        job = self._job(req, kind)
+        res = self.known.get(job.key)
+        if res is None and self.store is not None:
+            res = self.store.get(job.key)
+            if res is not None and not self._usable(res):
+                res = None
+        if res is not None:
+            self.key_of.setdefault(req.c0, job.key)
+        return res
 
-    used: dict[float, str] = {}  # c0 -> key of its run
-    used_keys: dict[str, RunResult] = {}
-    c0s = scan_points(case, crit)
-    rounds = 0
-    with shared_build(build_dir) as folder, _Runner(engine, jobs, scheduler, folder) as runner:
-        while c0s:
-            rounds += 1
-            todo = []
-            for c0 in c0s:
-                job = job_for(c0, rounds == 1)
-                res = known.get(job.key) or (store.get(job.key) if store else None)
-                if res is not None:
-                    known[job.key] = res
-                    count["done"] += 1
-                else:
-                    todo.append(job)
-                used[c0] = job.key
-            count["planned"] += len(c0s)
-            progress(count["done"], count["planned"], f"round {rounds}: {len(todo)} runs")
-            runner.run(todo, finished)
-            used_keys.update({key: known[key] for key in used.values()})
-            if rounds >= MAX_ROUNDS:
-                break
-            c0s = _distinct(math.sqrt(a * b) for a, b in brackets(list(used_keys.values()), case))
-    runs = tuple(sorted(used_keys.values(), key=lambda r: r.c0))
-    verdicts = tuple(_verdict(case, runs, e, crit[e]) for e in case.eps_tols)
-    wall = time.perf_counter() - t0
-    if store is not None:
-        store.sessions.append({"wall_time_s": wall, "new_runs": count["new"], "jobs": jobs})
-        wall = sum(x["wall_time_s"] for x in store.sessions if isinstance(x.get("wall_time_s"), (int, float)))
-    result = TuneResult(case=case, runs=runs, verdicts=verdicts, runs_new=count["new"], rounds=rounds,
-                        tune_wall_time_s=wall, command=command, versions=versions(),
-                        results_path=str(store.path) if store else None)
-    if store is not None:
-        store.summary = result.to_json()
-        store.write()
-    return result
+    def _plan(self):
+        """Replay the search; add the criteria; (plan, criteria requests still missing)."""
+        oracle = Oracle(self._lookup, self.priors)
+        p = search.plan(self.spec, oracle, self.warm_start)
+        names = CRITERIA_CHOICES[self.case.criteria]
+        crit = search.distinct(c[n] for c in self.crit.values() for n in names if c[n])
+        missing, found = [], {}
+        for c0 in crit:
+            r = self._lookup(Request(c0), "criterion")
+            if r is None:
+                missing.append(Request(c0))
+            else:
+                found[c0] = r
+        p.criteria = found
+        return p, missing
+
+    # -- the loop
+    def run(self, build_dir) -> TuneResult:
+        try:
+            with interruptible(), shared_build(build_dir) as folder:
+                runner = self.runner or Runner(self.engine, self.jobs, self.scheduler, folder)
+                with runner:
+                    self.clock = getattr(runner, "clock", self.clock)
+                    self.t0 = self.clock()
+                    p = self._loop(runner)
+        except Interrupted as exc:
+            self._record_session(interrupted=exc)
+            exc.runs_kept = len(self.store.runs) if self.store is not None else len(self.known)
+            exc.new_runs = len(self.new_runs)
+            exc.results_path = str(self.store.path) if self.store is not None else None
+            raise
+        return self._finish(p)
+
+    def _loop(self, runner):
+        prepared = False
+        while True:
+            p, crit_missing = self._plan()
+            if p.done and self.answer_time is None:
+                self._answer(p)
+            todo = self._todo(p, crit_missing, runner)
+            done = len({id(r) for r in (*p.used.values(), *p.criteria.values())})
+            self.progress(done, done + len(p.needed) + len(crit_missing),
+                          f"{len(self.new_runs)} runs made, {len(runner.busy)} running")
+            if p.done and not crit_missing:
+                return p
+            if not prepared and todo:
+                runner.prepare(getattr(self.engine, "prepare", None), todo[0].params)
+                prepared = True
+            while runner.free > 0 and todo:
+                runner.start(todo.pop(0))
+            if not runner.busy:
+                raise RuntimeError("tune: nothing to run, yet the search is not complete")
+            for job, res, state in runner.wait():
+                self._finished(job, res, state)
+
+    def _todo(self, p, crit_missing, runner) -> list[Job]:
+        """The jobs to start, in order: what the search needs now (longest first), the
+        criteria (longest first), then runs ahead of need; none already running."""
+        running = {j.key for j in runner.busy}
+        seen = set(running)
+        out = []
+        for reqs, kind in ((p.needed, "search"), (crit_missing, "criterion"), (p.ahead, "search")):
+            jobs = sorted((self._job(r, kind) for r in reqs), key=lambda j: (-j.cost, j.params.c0))
+            for j in jobs:
+                if j.key not in seen and j.key not in self.known:
+                    seen.add(j.key)
+                    out.append(j)
+        return out
+
+    def _finished(self, job: Job, res: RunResult, final_state) -> None:
+        if job.source is not None:
+            res = dataclasses.replace(res, details={**res.details, "start": {
+                "from_key": job.source, "from_c0": next((c for c, k in self.key_of.items() if k == job.source), None)}})
+        self.known[job.key] = res
+        self.new_runs.append(res)
+        if final_state is not None:
+            self.states[job.key] = final_state
+            if self.store is not None:
+                self.store.save_state(job.key, final_state)
+        if self.store is not None:
+            self.store.add(job.key, res)
+
+    # -- the answer and the end
+    def _result(self, p, complete: bool) -> TuneResult:
+        runs = {id(r): r for r in (*p.used.values(), *p.criteria.values())}
+        runs = tuple(sorted(runs.values(), key=lambda r: r.c0))
+        measured = set(CRITERIA_CHOICES[self.case.criteria])
+        verdicts = tuple(_verdict(self.case, runs, e, self.crit[e], measured, self.floor)
+                         for e in self.case.eps_tols)
+        new = {id(r) for r in self.new_runs}
+        wall = self.clock() - self.t0
+        if self.store is not None:
+            wall = session_wall_time(self.store.sessions + [self._session_entry()], self.store.runs_wall_time_s)
+        return TuneResult(case=self.case, runs=runs, verdicts=verdicts, runs_new=len(self.new_runs),
+                          rounds=p.rounds, tune_wall_time_s=wall, command=self.command, versions=versions(),
+                          results_path=str(self.store.path) if self.store else None,
+                          runs_reused=sum(id(r) not in new for r in runs),
+                          steps_simulated=int(sum(r.steps for r in self.new_runs)),
+                          time_to_answer_s=self.answer_time, lattice_floor=self.floor,
+                          criteria_run=CRITERIA_CHOICES[self.case.criteria], complete=complete)
+
+    def _answer(self, p) -> None:
+        self.answer_time = self.clock() - self.t0
+        result = self._result(p, complete=False)
+        if self.store is not None:
+            self.store.summary = result.to_json()
+            self.store.write()
+        if self.on_answer is not None:
+            self.on_answer(result)
+
+    def _session_entry(self, interrupted: Optional[Interrupted] = None) -> dict:
+        entry = {"wall_time_s": self.clock() - self.t0, "new_runs": len(self.new_runs), "jobs": self.jobs,
+                 "runs_wall_time_s": sum(r.wall_time_s for r in self.new_runs if math.isfinite(r.wall_time_s)),
+                 "find": self.case.find, "time_to_answer_s": self.answer_time}
+        if interrupted is not None:
+            entry["interrupted"] = signal_name(interrupted.signum)
+        return entry
+
+    def _record_session(self, interrupted: Optional[Interrupted] = None) -> None:
+        if self.store is not None:
+            self.store.sessions.append(self._session_entry(interrupted))
+            self.store.write()
+
+    def _finish(self, p) -> TuneResult:
+        result = self._result(p, complete=True)
+        self._record_session()
+        if self.store is not None:
+            result = dataclasses.replace(result, tune_wall_time_s=session_wall_time(
+                self.store.sessions, self.store.runs_wall_time_s))
+            self.store.summary = result.to_json()
+            self.store.write()
+        return result
+
+
+def signal_name(signum: int) -> str:
+    import signal
+
+    return signal.Signals(signum).name
