@@ -18,7 +18,9 @@ from c0tool.study.speed import plan_status, rule_checks, scene_verdicts, study_p
 def studies(tmp_path_factory):
     folder = tmp_path_factory.mktemp("tune")
     for N in (16, 10):
-        tune(TuneCase(kernel="monaghan", N=N, re=10.0, eps_tols=(0.005, 0.01, 0.02)), engine=FakeEngine(),
+        # the committed study's goal and criteria (reports/tune/study.sh: --find smallest --criteria all)
+        tune(TuneCase(kernel="monaghan", N=N, re=10.0, eps_tols=(0.005, 0.01, 0.02), find="smallest", criteria="all"),
+             engine=FakeEngine(),
              out_dir=folder)
     (folder / "unfinished.json").write_text('{"format": "c0tool-tune/1", "case": {}, "runs": []}')
     return load_studies(folder)

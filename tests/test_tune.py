@@ -46,9 +46,10 @@ def analytic_crossings(table, tol):
 
 
 def comparable(doc):
-    """A --json document without what legitimately differs between runs of it: timings, command."""
+    """A --json document without what legitimately differs between runs of it: timings, the
+    command, and what this session made or reused (a resumed tune reuses every run)."""
     doc = json.loads(json.dumps(doc))
-    for key in ("tune_wall_time_s", "command"):
+    for key in ("tune_wall_time_s", "command", "time_to_answer_s", "runs_made", "runs_reused", "steps_simulated"):
         doc.pop(key)
     for r in doc["runs"]:
         r.pop("wall_time_s")
@@ -56,7 +57,7 @@ def comparable(doc):
 
 
 def test_scan_and_refinement_find_every_crossing_of_a_non_monotone_response():
-    case = TuneCase("monaghan", eps_tols=(0.01, 0.002), N=16, re=100.0)
+    case = TuneCase("monaghan", eps_tols=(0.01, 0.002), N=16, re=100.0, find="map")
     res = tune(case, engine=FakeEngine(table=BAND))
     runs = res.runs
     for v in res.verdicts:
@@ -75,7 +76,7 @@ def test_scan_and_refinement_find_every_crossing_of_a_non_monotone_response():
 
 
 def test_the_scan_reaches_below_the_papers_c0_and_above_every_rule():
-    case = TuneCase("monaghan", eps_tols=(0.01,), re=10.0)
+    case = TuneCase("monaghan", eps_tols=(0.01,), re=10.0, find="map", criteria="all")
     res = tune(case, engine=FakeEngine())
     crit = res.headline.criteria
     c0s = [r.c0 for r in res.runs]
@@ -87,7 +88,7 @@ def test_the_scan_reaches_below_the_papers_c0_and_above_every_rule():
 
 def test_unstable_runs_fail_and_the_edge_of_stability_is_refined():
     fake = FakeEngine(table=((0.01, 0.001), (100.0, 0.001)), unstable_below=0.5)
-    res = tune(TuneCase("monaghan", eps_tols=(0.01,), re=100.0), engine=fake)
+    res = tune(TuneCase("monaghan", eps_tols=(0.01,), re=100.0, criteria="all"), engine=fake)
     doc = res.to_json()
     unstable = [r for r in doc["runs"] if not r["stable"]]
     assert unstable and all(not r["feasible"] and r["c0"] < 0.5 for r in unstable)
@@ -99,7 +100,7 @@ def test_unstable_runs_fail_and_the_edge_of_stability_is_refined():
 def test_cheapest_when_the_viscous_limit_binds_is_the_smallest_error_among_equal_costs():
     # Re = 1: dt_visc = 0.125 h^2 / nu binds for every c0 below about 27 U, so all c0 cost the same
     fake = FakeEngine(table=((0.01, 0.05), (1.0, 0.009), (30.0, 0.0001)))
-    case = TuneCase("monaghan", eps_tols=(0.01,), re=1.0)
+    case = TuneCase("monaghan", eps_tols=(0.01,), re=1.0, find="map", criteria="all")
     res = tune(case, engine=fake)
     v = res.headline
     passing = [r for r, ok in zip(res.runs, v.feasible) if ok]
@@ -132,19 +133,23 @@ def test_nothing_feasible_gives_no_cheapest_and_the_closest_run():
 
 
 def test_velocity_tolerance_narrows_the_feasible_set():
-    case = TuneCase("monaghan", eps_tols=(0.01,), re=100.0)
+    case = TuneCase("monaghan", eps_tols=(0.01,), re=100.0, find="map")
     loose = tune(case, engine=FakeEngine(table=BAND)).headline.ranges
-    tight = tune(TuneCase("monaghan", eps_tols=(0.01,), re=100.0, u_err_tol=0.05),
+    tight = tune(TuneCase("monaghan", eps_tols=(0.01,), re=100.0, u_err_tol=0.05, find="map"),
                  engine=FakeEngine(table=BAND)).to_json()
     assert len(loose) == 2 and len(tight["feasible_ranges"]) == 1  # u err = 0.01 + 0.026 c0 cuts the top
     assert all(r["u_err_l2"] <= 0.05 for r in tight["runs"] if r["feasible"])
 
 
+#: the contract's keys (README); the second set was added by issue 18 and kept apart so that
+#: a key of the first can never silently go
 RUN_KEYS = {"c0", "c0_over_U", "eps_max", "compaction_mean", "u_err_l2", "flow_rate_ratio", "steps", "dt",
-            "dt_limit", "stable", "feasible", "wall_time_s"}
+            "dt_limit", "stable", "feasible", "wall_time_s"} | {"stopped_early", "interpolated"}
 TOP_KEYS = {"kernel", "layers", "re", "nu", "p", "alpha", "k", "eps_tol", "u_err_tol", "runs", "feasible_ranges",
             "cheapest", "criteria", "window_periods", "width_columns", "t_settle", "runs_used",
-            "tune_wall_time_s", "command", "versions", "scheme", "by_tolerance"}
+            "tune_wall_time_s", "command", "versions", "scheme", "by_tolerance"} | {
+            "find", "c0x", "lattice_floor", "criteria_run", "time_to_answer_s", "runs_made", "runs_reused",
+            "steps_simulated", "complete"}
 
 
 def test_json_contract_has_exactly_the_issue_keys(tmp_path, capsys, monkeypatch):
@@ -163,7 +168,7 @@ def test_json_contract_has_exactly_the_issue_keys(tmp_path, capsys, monkeypatch)
     assert set(doc["cheapest"]) == {"c0", "c0_over_U", "steps", "eps_max", "u_err_l2"}
     assert set(doc["criteria"]) == {"paper", "rule_10U", "morris1997"}
     for c in doc["criteria"].values():
-        assert set(c) == {"c0_over_U", "feasible", "steps_vs_cheapest"}
+        assert set(c) == {"c0_over_U", "feasible", "steps_vs_cheapest", "measured"}
     assert all(len(r) == 2 and r[0] <= r[1] for r in doc["feasible_ranges"])
     assert set(doc["versions"]) == {"c0tool", "pysph", "numpy", "python"}
     assert doc["command"].startswith("c0tool tune --kernel monaghan --eps 0.02 --eps 0.01")
@@ -173,7 +178,7 @@ def test_json_contract_has_exactly_the_issue_keys(tmp_path, capsys, monkeypatch)
     assert first["feasible"] == [r["feasible"] for r in doc["runs"]]
     for v in doc["by_tolerance"]:
         assert set(v) == {"eps_tol", "feasible", "feasible_ranges", "cheapest", "same_cost_c0_over_U",
-                          "closest", "criteria"}
+                          "closest", "criteria", "infeasible_by_lattice"}
     # the results file holds the same summary, every run with its key, the command and all parameters
     saved = json.loads((tmp_path / "monaghan_summation_N16_re100_a0.1_k1_j0_mrho0.json").read_text())
     assert saved["format"] == "c0tool-tune/1" and saved["summary"] == doc
@@ -244,7 +249,7 @@ def test_a_dask_local_cluster_gives_the_same_result():
 
 
 def test_warm_start_runs_the_refinement_from_neighbouring_states_and_resumes_them(tmp_path):
-    case = TuneCase("monaghan", eps_tols=(0.02, 0.01), re=100.0)
+    case = TuneCase("monaghan", eps_tols=(0.02, 0.01), re=100.0, find="map")
     cold = tune(case, engine=FakeEngine(table=BAND))
     warm = tune(case, engine=FakeEngine(table=BAND), warm_start=True, out_dir=tmp_path)
     assert warm.headline.ranges == cold.headline.ranges  # the fake does not depend on its start

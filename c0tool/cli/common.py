@@ -50,7 +50,7 @@ OPTION_OF = {
     "gamma": "--gamma", "laplacian": "--laplacian", "jitter": "--jitter", "seed": "--seed", "mass": "--mass",
     "scheme": "--scheme", "reference": "--reference", "c0": "--c0", "ncols": "--columns",
     "window_periods": "--periods", "points": "--points", "bracket": "--bracket", "c0_min": "--c0-min",
-    "c0_max": "--c0-max", "max_steps": "--max-steps", "jobs": "--jobs",
+    "c0_max": "--c0-max", "max_steps": "--max-steps", "jobs": "--jobs", "find": "--find", "criteria": "--criteria",
 }
 #: where a command calls a quantity by another option
 COMMAND_OPTION_OF = {"tune": {"window_periods": "--window"}}

@@ -22,7 +22,7 @@ A run passes a tolerance eps_tol when it is stable, not truncated, ran its whole
 max(rho/rho_ref - 1) <= eps_tol (rho_ref = rho0, or the rest lattice's own summation
 density with ``reference="rest"``) and, with ``u_err_tol``, its velocity error <=
 u_err_tol. The cheapest feasible c0 is the passing run with the fewest steps per unit
-simulated time (1/dt with the real rule :func:`c0tool.timestep.time_step`); among runs of
+simulated time (1/dt with the real rule :func:`c0tool.core.timestep.time_step`); among runs of
 equal cost (the plateau) the one with the smallest joint margin max(eps/eps_tol,
 u_err/u_err_tol). The search's runs that fail every tolerance are stopped as soon as
 their window shows it (``RunParams.stop_eps``), except with ``map``.
@@ -48,11 +48,11 @@ from typing import Callable, Iterable, Optional, Sequence
 
 import numpy as np
 
-from ..criteria import morris1997, rule_10U
-from ..errors import InputError
-from ..fileio import atomic_write_bytes, atomic_write_text
-from ..lattice import SQRT3_2
-from ..timestep import time_step
+from ..core.channel import driving_force_of, half_width, reynolds, viscosity
+from ..core.criteria import CRITERIA, RULE_OF_THUMB_EPS, morris1997, rule_10U
+from ..core.errors import InputError
+from ..core.fileio import atomic_write_bytes, atomic_write_text
+from ..core.timestep import time_step
 from . import search
 from .pysph_run import shared_build
 from .results import versions
@@ -62,7 +62,7 @@ from .spec import DEFAULT_WINDOW_PERIODS, MASS_CHOICES, SCHEMES, RunParams, RunR
 
 __all__ = [
     "REFERENCES", "CRITERIA", "CRITERIA_CHOICES", "GOALS", "RESULTS_FORMAT", "ENGINE_ENV",
-    "CaseError", "TuneCase", "Criterion", "ToleranceVerdict", "TuneResult", "ResultsFile", "Interrupted",
+    "TuneCase", "Criterion", "ToleranceVerdict", "TuneResult", "ResultsFile", "Interrupted",
     "engine_from_env", "default_engine", "check_engine", "engine_kernels", "pysph_available", "paper_c0",
     "criteria_c0", "scan_points", "search_spec", "lattice_floor", "brackets", "feasible_ranges",
     "steps_per_time", "session_wall_time", "tune", "versions",
@@ -72,9 +72,6 @@ __all__ = [
 #: lattice's own summation density, what a user who sets the mass from the initial
 #: summation sees)
 REFERENCES = ("rho0", "rest")
-#: the criteria run beside the search, in the order of the results (``paper`` is the
-#: paper's c0, eq. 34)
-CRITERIA = ("paper", "rule_10U", "morris1997")
 #: which criteria a tune runs: the 10 U rule (what a user would otherwise type), all
 #: three, or none
 CRITERIA_CHOICES = {"10U": ("rule_10U",), "all": CRITERIA, "none": ()}
@@ -91,13 +88,10 @@ SAME_COST = 1e-9
 SAME_C0 = search.SAME_C0
 
 
-class CaseError(InputError):
-    """A parameter of a :class:`TuneCase` out of range; ``quantity`` is the field's name
-    (the command line maps it to its option), the message starts with it."""
-
-    def __init__(self, quantity: str, text: str, suggest: tuple = ()):
-        self.quantity, self.text, self.suggest = quantity, text, tuple(suggest)
-        super().__init__(f"{quantity} {text}")
+def _refuse(quantity: str, detail: str) -> InputError:
+    """An :class:`InputError` about one quantity (named as :data:`c0tool.cli.common.OPTION_OF`
+    knows it: ``eps_tol``, ``layers``, ``bracket`` ...; the command line words its option)."""
+    return InputError.about(quantity, detail)
 
 
 # ------------------------------------------------------------------------------ the case
@@ -145,55 +139,51 @@ class TuneCase:
             object.__setattr__(self, "re", None)
 
     def validate(self) -> "TuneCase":
-        """Raise :class:`CaseError` naming the quantity if a parameter is out of range."""
+        """Raise :class:`InputError` naming the quantity if a parameter is out of range."""
         if not self.eps_tols:
-            raise CaseError("eps_tols", "is empty: give at least one tolerance")
+            raise _refuse("eps_tol", "is missing: give at least one tolerance")
         for e in self.eps_tols:
             if not (math.isfinite(e) and 0 < e < 1):
-                raise CaseError("eps_tols", f"must be numbers in (0, 1), got {e:g}")
+                raise _refuse("eps_tol", f"must be a number in (0, 1), got {e:g}")
         if len(set(self.eps_tols)) != len(self.eps_tols):
-            raise CaseError("eps_tols", "has a tolerance twice")
-        _positive(self.u_err_tol, "u_err_tol")
+            raise _refuse("eps_tol", "is given twice")
         for name, allowed in (("scheme", SCHEMES), ("mass", MASS_CHOICES), ("reference", REFERENCES),
                               ("find", GOALS), ("criteria", tuple(CRITERIA_CHOICES))):
             if getattr(self, name) not in allowed:
-                raise CaseError(name, f"must be one of {', '.join(allowed)}, got {getattr(self, name)!r}")
+                raise _refuse(name, f"must be one of {', '.join(allowed)}, got {getattr(self, name)!r}")
         if not (isinstance(self.N, int) and self.N >= 2):
-            raise CaseError("N", f"must be an integer >= 2, got {self.N}")
+            raise _refuse("layers", f"must be an integer >= 2, got {self.N}")
         if self.re is None and self.nu is None:
-            raise CaseError("re", "or nu must be given")
-        for name in ("re", "nu", "k", "c0_min", "c0_max", "window_periods", "t_settle"):
+            raise InputError("give {0} or {1}", "re", "nu")
+        for name in ("re", "nu", "k", "c0_min", "c0_max", "window_periods", "t_settle", "u_err_tol"):
             _positive(getattr(self, name), name)
         if not (math.isfinite(self.alpha) and self.alpha >= 0):
-            raise CaseError("alpha", f"must be a finite number >= 0, got {self.alpha}")
+            raise _refuse("alpha", f"must be a finite number >= 0, got {self.alpha}")
         if not (math.isfinite(self.jitter) and 0 <= self.jitter < 0.5):
-            raise CaseError("jitter", f"must be in [0, 0.5) (a fraction of d), got {self.jitter}")
+            raise _refuse("jitter", f"must be in [0, 0.5) (a fraction of d), got {self.jitter}")
         if not (isinstance(self.points, int) and self.points >= 3):
-            raise CaseError("points", f"must be an integer >= 3, got {self.points}")
+            raise _refuse("points", f"must be an integer >= 3, got {self.points}")
         if not (math.isfinite(self.rel_tol) and 0 < self.rel_tol < 1):
-            raise CaseError("rel_tol", f"must be in (0, 1), got {self.rel_tol}")
+            raise _refuse("bracket", f"must be in (0, 1), got {self.rel_tol}")
         if self.c0_min is not None and self.c0_max is not None and not self.c0_min < self.c0_max:
-            raise CaseError("c0_min", f"({self.c0_min:g}) must be below c0_max ({self.c0_max:g})")
+            raise InputError(f"{{0}} ({self.c0_min:g}) must be below {{1}} ({self.c0_max:g})", "c0_min", "c0_max")
         for name in ("ncols", "max_steps"):
             v = getattr(self, name)
             if v is not None and not (isinstance(v, int) and v >= 1):
-                raise CaseError(name, f"must be a positive integer, got {v}")
+                raise _refuse(name, f"must be a positive integer, got {v}")
         return self
 
     # -- the physics of the case
     @property
     def B(self) -> float:
         """Half width B = N sqrt(3)/2 d."""
-        return self.N * SQRT3_2
+        return half_width(self.N)
 
     @property
     def viscosity(self) -> tuple[float, float]:
         """(nu, p): nu = U B / re (or as given), p = 2 nu U / B^2 (9)."""
-        from ..solve import driving_force
-
-        nu = self.nu if self.nu is not None else U * self.B / self.re
-        p, nu, _ = driving_force(U, self.N, 1.0, None, nu)
-        return nu, p
+        nu = self.nu if self.nu is not None else viscosity(self.re, self.N, U=U)
+        return nu, driving_force_of(nu, self.N, U=U)
 
     @property
     def h(self) -> float:
@@ -242,7 +232,7 @@ class TuneCase:
 
 def _positive(value, name: str) -> None:
     if value is not None and not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-        raise CaseError(name, f"must be a positive finite number, got {value}")
+        raise _refuse(name, f"must be a positive finite number, got {value}")
 
 
 def paper_c0(case: TuneCase, eps_tol: float) -> Optional[float]:
@@ -280,9 +270,9 @@ def scan_points(case: TuneCase, criteria: dict) -> list[float]:
     named = [c for crit in criteria.values() for c in crit.values() if c]
     papers = [crit["paper"] for crit in criteria.values() if crit["paper"]]
     lo = case.c0_min if case.c0_min is not None else 0.5 * min(papers, default=0.04)
-    hi = case.c0_max if case.c0_max is not None else 1.25 * max(named + [10.0 * U])
+    hi = case.c0_max if case.c0_max is not None else 1.25 * max(named + [rule_10U(U, RULE_OF_THUMB_EPS)])
     if not lo < hi:
-        raise CaseError("c0_min", f"({lo:g}) must be below c0_max ({hi:g})")
+        raise InputError(f"{{0}} ({lo:g}) must be below {{1}} ({hi:g})", "c0_min", "c0_max")
     return search.distinct(np.geomspace(lo, hi, case.points))
 
 
@@ -310,9 +300,9 @@ def lattice_floor(case: TuneCase) -> Optional[float]:
     """
     if case.jitter or case.scheme != "summation":
         return None
-    from ..compaction import layer_stats
-    from ..kernels import get_kernel
-    from ..solve import layers_to_solve
+    from ..core.compaction import layer_stats
+    from ..core.kernels import get_kernel
+    from ..core.solve import layers_to_solve
     from .geometry import lattice_density
 
     K = get_kernel(case.kernel)
@@ -351,7 +341,7 @@ def feasible_ranges(results: Sequence[RunResult], ok: Callable[[RunResult], bool
 
 
 def steps_per_time(case: TuneCase, r: RunResult) -> float:
-    """Steps per unit simulated time, 1/dt with the real rule (:func:`c0tool.timestep.time_step`):
+    """Steps per unit simulated time, 1/dt with the real rule (:func:`c0tool.core.timestep.time_step`):
     the user's cost, without the settling phase and without the engine's shortening of dt
     to end on a whole step (which differs from run to run by parts in 10^4 and would break
     the ties of the viscous limit)."""
@@ -400,9 +390,9 @@ def check_engine(engine: Callable, case: TuneCase, jobs: int = 1, scheduler: Opt
     have = available_memory()
     if have is not None and need > have:
         per = f" ({jobs} runs at once)" if jobs > 1 else ""
-        raise CaseError("N", f"= {case.N}: a run needs about {_bytes(need / max(1, jobs))} of memory{per} "
-                             f"(its density checks sum every particle pair), more than the {_bytes(have)} "
-                             f"this machine has free")
+        raise _refuse("layers", f"{case.N}: a run needs about {_bytes(need / max(1, jobs))} of memory{per} "
+                                f"(its density checks sum every particle pair), more than the {_bytes(have)} "
+                                f"this machine has free")
 
 
 def engine_kernels() -> tuple:
@@ -641,7 +631,7 @@ class TuneResult:
         cols = ({r.details.get("ncols") for r in self.runs} - {None}) if case.ncols is None else {case.ncols}
         return {
             "kernel": case.kernel, "scheme": case.scheme, "layers": case.N,
-            "re": case.re if case.re is not None else U * case.B / nu, "nu": nu, "p": p,
+            "re": case.re if case.re is not None else reynolds(nu, case.N, U=U), "nu": nu, "p": p,
             "alpha": case.alpha, "k": case.k, "eps_tol": head.eps_tol, "u_err_tol": case.u_err_tol,
             "runs": [_run_json(r, ok) for r, ok in zip(self.runs, head.feasible)],
             "feasible_ranges": head.ranges,
@@ -752,7 +742,7 @@ def tune(case: TuneCase, *, engine: Optional[Callable] = None, jobs: int = 1,
     Raises
     ------
     InputError
-        A bad case (:class:`CaseError` names the quantity), a scene too large for the
+        A bad case (naming the quantity), a scene too large for the
         machine, or tolerances all at or below the lattice's own compaction.
     Interrupted
         SIGTERM or SIGINT: the finished runs are kept, the session recorded.
@@ -768,16 +758,18 @@ class _Session:
     def __init__(self, case, engine, jobs, scheduler, out_dir, command, warm_start, progress, on_answer, runner):
         case.validate()
         if not (isinstance(jobs, int) and jobs >= 1):
-            raise CaseError("jobs", f"must be a positive integer, got {jobs}")
+            raise _refuse("jobs", f"must be a positive integer, got {jobs}")
         self.case, self.jobs, self.scheduler, self.command = case, jobs, scheduler, command
         self.engine = engine or engine_from_env() or default_engine()
         check_engine(self.engine, case, jobs, scheduler)
         self.floor = lattice_floor(case)
         open_tols = [e for e in case.eps_tols if self.floor is None or e > self.floor]
         if not open_tols:
-            raise CaseError("eps_tols", f"{', '.join(f'{e:g}' for e in case.eps_tols)}: infeasible by the lattice "
-                            f"alone: the undisturbed lattice compresses {100 * self.floor:.4g} % against "
-                            f"{case.reference}, so no c0 can meet it", suggest=(("mass", "lattice"), ("reference", "rest")))
+            tols = ", ".join(f"{e:g}" for e in case.eps_tols)
+            raise InputError(f"{{0}} {tols}: infeasible by the lattice alone: the undisturbed lattice compresses "
+                             f"{100 * self.floor:.4g} % against {case.reference}, at or above every tolerance, "
+                             f"so no c0 can meet it (without a run); use {{1}} lattice or {{2}} rest",
+                             "eps_tol", "mass", "reference")
         self.crit = {e: criteria_c0(case, e) for e in case.eps_tols}
         self.spec = search_spec(case, self.crit, open_tols)
         self.store = ResultsFile(Path(out_dir) / f"{case.name()}.json", case, command) if out_dir is not None else None

@@ -127,6 +127,9 @@ def _print_tolerance(con, case, result, v) -> None:
             line(con, f"  {LABELS[name]}: no c0")
             continue
         r = cr.run
+        if r is None:
+            line(con, f"  {LABELS[name]}: c0 = {cr.c0:.4g} U, not run (--criteria all runs it)")
+            continue
         cost = "" if cr.steps_vs_cheapest is None else f", {cr.steps_vs_cheapest:.3g} x the cheapest's steps"
         line(con, f"  {LABELS[name]}: c0 = {cr.c0:.4g} U, {'feasible' if cr.feasible else 'NOT feasible'} "
                   f"(max eps {_pct(r.eps_max)}, u err {_pct(r.u_err_l2)}{cost})")
