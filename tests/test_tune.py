@@ -316,7 +316,7 @@ def test_the_table_names_every_run_and_the_verdicts(tmp_path, capsys, monkeypatc
     out, err = capsys.readouterr()
     assert code == 0 and err == ""
     assert "cheapest c0 =" in out and "10 U rule: c0 = 10 U, feasible" in out and "paper (34)" in out
-    assert "in 1 rounds" not in out and "new, 0 from the results file" in out
+    assert "made now, 0 from the results file" in out and "answer (cheapest) after" in out
     assert out.rstrip().endswith(".png")
 
 

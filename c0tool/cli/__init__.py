@@ -149,7 +149,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     args = _hoist_global_options(argv if argv is not None else sys.argv[1:])
     command = next((a for a in args if not a.startswith("-")), None)
     try:
-        app(args=args, prog_name="c0tool", standalone_mode=False)
+        code = app(args=args, prog_name="c0tool", standalone_mode=False)
     except typer.Exit as exc:
         return exc.exit_code
     except (typer.Abort, KeyboardInterrupt):
@@ -169,7 +169,9 @@ def main(argv: Optional[list[str]] = None) -> int:
     except Exception as exc:  # the tool's own fault: still one line, exit 1
         sys.stderr.write(f"c0tool: internal error: {type(exc).__name__}: {_one_line(str(exc))}\n")
         return 1
-    return 0
+    # click returns the code of a typer.Exit raised inside a command (standalone_mode=False):
+    # tune's exits after a signal, 130 and 143
+    return code if isinstance(code, int) else 0
 
 
 def _one_line(text: str) -> str:

@@ -15,7 +15,8 @@ import typer
 
 from ..core.errors import InputError
 
-__all__ = ["OPTION_OF", "option_of", "PlotKind", "ReportFormat", "C0Rule", "KernelOpt", "KernelExprOpt", "SupportOpt", "JsonOpt", "LayersOpt", "KOpt", "kernel_from_options", "KernelUse", "finite", "emit_json", "Settings", "settings", "wants_json", "interactive", "console", "Steps", "output_path"]
+__all__ = ["OPTION_OF", "option_of", "PlotKind", "ReportFormat", "C0Rule", "EngineKernel", "Scheme", "Mass",
+           "Reference", "Find", "Criteria", "output_folder", "KernelOpt", "KernelExprOpt", "SupportOpt", "JsonOpt", "LayersOpt", "KOpt", "kernel_from_options", "KernelUse", "finite", "emit_json", "Settings", "settings", "wants_json", "interactive", "console", "Steps", "output_path"]
 
 
 class PlotKind(str, Enum):
@@ -40,6 +41,51 @@ class C0Rule(str, Enum):
 
     TOOL = "tool"
     TEN_U = "10U"
+
+
+class EngineKernel(str, Enum):
+    """The kernels the PySPH engine maps to PySPH classes (c0tool.engine.kernelmap)."""
+
+    MONAGHAN = "monaghan"
+    MORRIS = "morris"
+    WENDLAND_C2 = "wendland-c2"
+
+
+class Scheme(str, Enum):
+    """The engine's SPH schemes (c0tool.engine.spec.SCHEMES)."""
+
+    SUMMATION = "summation"
+    WCSPH = "wcsph"
+
+
+class Mass(str, Enum):
+    """The engine's particle mass (c0tool.engine.spec.MASS_CHOICES)."""
+
+    RHO0 = "rho0"
+    LATTICE = "lattice"
+
+
+class Reference(str, Enum):
+    """What tune measures compaction against (c0tool.engine.tune.REFERENCES)."""
+
+    RHO0 = "rho0"
+    REST = "rest"
+
+
+class Find(str, Enum):
+    """What tune searches for (c0tool.engine.search.GOALS)."""
+
+    CHEAPEST = "cheapest"
+    SMALLEST = "smallest"
+    MAP = "map"
+
+
+class Criteria(str, Enum):
+    """Which criteria tune runs beside its search (c0tool.engine.tune.CRITERIA_CHOICES)."""
+
+    TEN_U = "10U"
+    ALL = "all"
+    NONE = "none"
 
 
 #: the option that sets each quantity a library error may name (c0tool.core.errors): the
@@ -216,4 +262,23 @@ def output_path(out: str, option: str, suffixes: tuple[str, ...]):
         raise InputError(f"{option} {out}: is a folder")
     if not os.access(folder, os.W_OK):
         raise InputError(f"{option} {out}: folder {folder} is not writable")
+    return path
+
+
+def output_folder(out: str, option: str):
+    """An output folder the user named, checked before any work: not empty, not a file
+    nor under one, and writable where it will be made (its nearest existing ancestor)."""
+    import os
+    from pathlib import Path
+
+    if not out.strip():
+        raise InputError(f"{option}: the folder name is empty")
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        raise InputError(f"{option} {out}: is a file, not a folder")
+    existing = next(a for a in [path, *path.parents] if a.exists() or str(a) in ("", "."))
+    if existing.exists() and not existing.is_dir():
+        raise InputError(f"{option} {out}: {existing} is a file, not a folder")
+    if not os.access(existing if str(existing) else Path("."), os.W_OK):
+        raise InputError(f"{option} {out}: {existing} is not writable")
     return path

@@ -887,7 +887,8 @@ class _Session:
         running = {j.key for j in runner.busy}
         seen = set(running)
         out = []
-        for reqs, kind in ((p.needed, "search"), (crit_missing, "criterion"), (p.ahead, "search")):
+        ahead = [r for r in p.ahead if self._lookup(r) is None]  # not asked for yet: maybe known already
+        for reqs, kind in ((p.needed, "search"), (crit_missing, "criterion"), (ahead, "search")):
             jobs = sorted((self._job(r, kind) for r in reqs), key=lambda j: (-j.cost, j.params.c0))
             for j in jobs:
                 if j.key not in seen and j.key not in self.known:

@@ -12,7 +12,7 @@ import math
 
 from .render import add_row, console, line, table
 
-__all__ = ["print_verify_case", "print_sweeps", "print_tune"]
+__all__ = ["print_verify_case", "print_sweeps", "print_tune", "print_tune_answer"]
 
 
 def _pc(x) -> str:
@@ -91,36 +91,77 @@ def _run_cells(case, result, i: int, r, marks: dict) -> list[str]:
     for v in result.verdicts:
         if not r.stable or r.truncated:
             verdicts.append("unstable" if not r.stable else "capped")
+        elif r.stopped_early is not None:
+            verdicts.append("fail, stopped")
         else:
             verdicts.append("pass" if v.feasible[i] else "fail")
-    return [f"{r.c0:.4g}", _pc(eps), _pc(r.compaction_mean), _pc(r.u_err_l2),
+    tags = list(marks.get(r.c0, []))
+    if case.c0x is not None and abs(r.c0 / case.c0x - 1) < 1e-9:
+        tags.insert(0, "c0x")
+    if (r.details.get("replay") or {}).get("interpolated"):
+        tags.append("interpolated")
+    stop = r.stopped_early
+    eps_text = _pc(eps) if stop is None else f">{_pc(eps)}"  # a stopped run's max so far: a lower bound
+    return [f"{r.c0:.4g}", eps_text, _pc(r.compaction_mean), _pc(r.u_err_l2),
             "n/a" if not math.isfinite(r.flow_rate_ratio) else f"{r.flow_rate_ratio:.3f}",
-            f"{r.steps}", r.dt_limit[:4], "n/a" if not math.isfinite(r.wall_time_s) else f"{r.wall_time_s:.3g}",
-            *verdicts, " ".join(marks.get(r.c0, []))]
+            f"{r.steps}" + ("" if stop is None else f" (stop t={stop['t']:.0f})"), r.dt_limit[:4],
+            "n/a" if not math.isfinite(r.wall_time_s) else f"{r.wall_time_s:.3g}", *verdicts, " ".join(tags)]
 
 
-def _print_tolerance(con, case, result, v) -> None:
-    """One tolerance's verdict: the feasible ranges, the cheapest c0 and each criterion."""
-    from ..core.criteria import CRITERIA, LABELS
+def _tolerance_text(case, v) -> str:
+    return f"max eps <= {v.eps_tol:g}" + (f" and u err <= {case.u_err_tol:g}" if case.u_err_tol else "")
+
+
+def _cheapest_line(con, case, result, v) -> None:
+    """One tolerance's answer: the cheapest c0 with its evidence, or why there is none."""
     from ..engine.tune import steps_per_time
 
-    tol = f"max eps <= {v.eps_tol:g}" + (f" and u err <= {case.u_err_tol:g}" if case.u_err_tol else "")
+    tol = _tolerance_text(case, v)
+    if v.by_lattice and v.cheapest is None:
+        line(con, f": infeasible by the lattice alone: the undisturbed lattice compresses "
+                  f"{100 * result.lattice_floor:.4g} % against {case.reference}, so no c0 meets it (no run made "
+                  f"for it); --mass lattice or --reference rest measures against the lattice's own density", bold=tol)
+        return
     if v.cheapest is None:
         line(con, ": no c0 in the scan is feasible.", bold=tol)
         if v.closest is not None:
             c = v.closest
             line(con, f"  closest run: c0 = {c.c0:.4g} U, max eps {_pct(c.eps_max)}, u err {_pct(c.u_err_l2)}")
-    else:
-        c = v.cheapest
+        return
+    c = v.cheapest
+    where = ""
+    if case.c0x is not None and abs(c.c0 / case.c0x - 1) < 1e-9:
+        where = " = c0x, the top of the viscous plateau (every c0 below it costs the same step)"
+    line(con, f": cheapest c0 = {c.c0:.4g} U{where} (max eps {_pct(c.eps_max)}, u err {_pct(c.u_err_l2)}, "
+              f"Mach {1.0 / c.c0:.3g}, dt limit {c.dt_limit}, {steps_per_time(case, c):.4g} steps per unit time)",
+         bold=tol)
+
+
+def print_tune_answer(result, misses: str) -> None:
+    """The answer as soon as the search has it, before the criteria runs that remain."""
+    con = console()
+    t = result.time_to_answer_s
+    line(con, f" after {t:.1f} s" + ("; the criteria runs follow" if not result.complete else ""),
+         bold=f"answer ({result.case.find})")
+    for v in result.verdicts:
+        _cheapest_line(con, result.case, result, v)
+    line(con, f"  --find {result.case.find} can miss {misses}")
+
+
+def _print_tolerance(con, case, result, v) -> None:
+    """One tolerance's verdict: the answer, the feasible ranges the runs show, each criterion."""
+    from ..core.criteria import CRITERIA, LABELS
+
+    _cheapest_line(con, case, result, v)
+    if v.ranges:
         top = result.runs[-1].c0
-        ranges = ", ".join(f"[{lo:.4g}, {hi:.4g}" + (" = top of the scan]" if hi >= top else "]")
+        ranges = ", ".join(f"[{lo:.4g}, {hi:.4g}" + (" = top of the runs]" if hi >= top else "]")
                            for lo, hi in v.ranges)
-        line(con, f": feasible c0/U in {ranges}; cheapest c0 = {c.c0:.4g} U "
-                  f"(max eps {_pct(c.eps_max)}, u err {_pct(c.u_err_l2)}, dt limit {c.dt_limit}, "
-                  f"{steps_per_time(case, c):.4g} steps per unit time)", bold=tol)
-        if len(v.same_cost) > 1:
-            line(con, f"  the viscous limit binds: c0 = {min(v.same_cost):.4g} .. {max(v.same_cost):.4g} U "
-                      f"cost the same; the one with the smallest max eps is taken")
+        scope = "" if case.find == "map" else f" (as far as --find {case.find} ran; --find map maps them)"
+        line(con, f"  feasible c0/U in {ranges}{scope}")
+    if len(v.same_cost) > 1:
+        line(con, f"  the viscous limit binds: c0 = {min(v.same_cost):.4g} .. {max(v.same_cost):.4g} U cost the "
+                  f"same; the one with the smallest joint margin max(eps/eps_tol, u_err/u_err_tol) is taken")
     for name in CRITERIA:
         cr = v.criteria[name]
         if cr.c0 is None:
@@ -131,11 +172,12 @@ def _print_tolerance(con, case, result, v) -> None:
             line(con, f"  {LABELS[name]}: c0 = {cr.c0:.4g} U, not run (--criteria all runs it)")
             continue
         cost = "" if cr.steps_vs_cheapest is None else f", {cr.steps_vs_cheapest:.3g} x the cheapest's steps"
+        stopped = " (stopped early: a lower bound)" if r.stopped_early else ""
         line(con, f"  {LABELS[name]}: c0 = {cr.c0:.4g} U, {'feasible' if cr.feasible else 'NOT feasible'} "
-                  f"(max eps {_pct(r.eps_max)}, u err {_pct(r.u_err_l2)}{cost})")
+                  f"(max eps {_pct(r.eps_max)}{stopped}, u err {_pct(r.u_err_l2)}{cost})")
 
 
-def print_tune(result, doc: dict) -> None:
+def print_tune(result, doc: dict, misses: str = "") -> None:
     """A tune: the scene, one row per run, then each tolerance's verdict and the cost of the tune."""
     from rich import box
 
@@ -148,23 +190,29 @@ def print_tune(result, doc: dict) -> None:
     marks: dict[float, list[str]] = {}
     for v in result.verdicts:
         for name, c in v.criteria.items():
-            if c.c0 is not None:
+            if c.c0 is not None and c.run is not None:
                 marks.setdefault(c.c0, []).append(f"{SHORT_LABELS[name]}@{v.eps_tol:g}")
     visc = f"Re = {doc['re']:.4g} (nu = {doc['nu']:.4g})"
+    plateau = f"c0x = {case.c0x:.4g} U" if case.c0x is not None else "no viscous plateau (the CFL limit binds)"
     line(con, f", scheme {case.scheme}: N = {case.N}, {visc}, alpha = {case.alpha:g}, "
               f"k = {case.k:g}, jitter = {case.jitter:g}, mass {case.mass}, compaction against {case.reference}; "
-              f"window {case.window_periods:g} T after settling", bold=f"tune {case.kernel}")
+              f"window {case.window_periods:g} T after settling; {plateau}; --find {case.find}",
+         bold=f"tune {case.kernel}")
     t = table(None, ("c0/U", "max eps %", "mean|eps| %", "u err %", "Q/Q7", "steps", "dt lim", "wall s",
-                     *[f"<={e:g}" for e in case.eps_tols], "criterion"), justify="right")
+                     *[f"<={e:g}" for e in case.eps_tols], "note"), justify="right")
     t.box, t.pad_edge, t.padding, t.show_header = box.SIMPLE_HEAD, False, (0, 1), True
     for i, r in enumerate(result.runs):
         add_row(t, *_run_cells(case, result, i, r, marks))
     con.print(t)
-    line(con, "criterion: " + ", ".join(f"{SHORT_LABELS[n]} = {d}" for n, d in
-                                        (("paper", "the paper's c0 (34)"), ("rule_10U", "U/sqrt(eps)"),
-                                         ("morris1997", "Morris, Fox & Zhu 1997"))) + ", @ tolerance")
+    line(con, "note: " + ", ".join(f"{SHORT_LABELS[n]} = {d}" for n, d in
+                                   (("paper", "the paper's c0 (34)"), ("rule_10U", "U/sqrt(eps)"),
+                                    ("morris1997", "Morris, Fox & Zhu 1997"))) + ", @ tolerance; "
+              "a stopped run failed every tolerance before its window ended (its max eps is a lower bound)")
     for v in result.verdicts:
         _print_tolerance(con, case, result, v)
-    line(con, f"{doc['runs_used']} runs ({result.runs_new} new, {doc['runs_used'] - result.runs_new} from the results "
-              f"file) in {result.rounds} rounds; tune took {result.tune_wall_time_s:.1f} s")
-
+    if misses:
+        line(con, f"--find {case.find} can miss {misses}")
+    answer = "" if result.time_to_answer_s is None else f"answer after {result.time_to_answer_s:.1f} s, "
+    line(con, f"{doc['runs_used']} runs used ({doc['runs_made']} made now, {doc['runs_reused']} from the results "
+              f"file; {doc['steps_simulated']} steps simulated); {answer}this tune {result.tune_wall_time_s:.1f} s "
+              f"in all its sessions")

@@ -1,0 +1,223 @@
+"""The committed study replayed: every goal gives the committed answer on every committed scene.
+
+The replay engine (:mod:`c0tool.engine.replay`) answers a run from the committed results
+files in reports/tune: exactly where a c0 was run, by log-c0 interpolation between its
+neighbours otherwise. The expected answers are read from the committed runs here, not
+from the search under test:
+
+* cheapest, where a plateau exists: if both committed runs around c0x pass a tolerance,
+  the answer is c0x itself (any c0 below it costs the same, and interpolation between two
+  passing runs passes); otherwise it is the crossing above c0x that the committed runs
+  bracket, (failing run, lowest passing run], located as both searches locate a crossing:
+  the answer passes, lies above the committed failing run and at most ``rel_tol`` above
+  the committed passing one, and the new search has a failing run within ``rel_tol``
+  below it;
+* cheapest without a plateau: in the committed bracket of the lowest passing run;
+* smallest: the lower end of the committed feasible range that holds c0x, in its bracket;
+* map: the committed runs themselves (bisection repeats them exactly), so the committed
+  feasible ranges, and a cheapest of the same cost as the committed one.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from c0tool.engine.replay import ReplayEngine
+from c0tool.engine.runner import SimulatedRunner
+from c0tool.engine.spec import RunResult
+from c0tool.engine.tune import TuneCase, lattice_floor, steps_per_time, tune
+
+ROOT = Path(__file__).resolve().parents[1]
+FOLDER = ROOT / "reports" / "tune"
+CASE_FIELDS = ("kernel", "scheme", "N", "re", "nu", "alpha", "k", "jitter", "seed", "mass", "reference", "points",
+               "rel_tol", "c0_min", "c0_max", "window_periods", "ncols", "t_settle", "max_steps", "u_err_tol",
+               "eps_tols")
+SCENES = sorted(p.name for p in FOLDER.glob("*.json") if "summary" in json.loads(p.read_text()))
+
+
+@pytest.fixture(scope="module")
+def engine():
+    return ReplayEngine(FOLDER)
+
+
+def committed(name: str):
+    doc = json.loads((FOLDER / name).read_text())
+    case = {k: doc["case"][k] for k in CASE_FIELDS if k in doc["case"]}
+    runs = sorted((RunResult.from_dict(r) for r in doc["runs"] if "+" not in r["key"]), key=lambda r: r.c0)
+    return doc, case, runs
+
+
+def lowest_pass_bracket(runs, ok, above: float = 0.0):
+    """(failing neighbour below or None, lowest passing run) among committed runs above ``above``."""
+    prev = None
+    for r in runs:
+        if r.c0 <= above * (1 + 1e-9):
+            prev = r
+            continue
+        if ok(r):
+            return prev, r
+        prev = r
+    return None
+
+
+def expected_cheapest(case: TuneCase, runs, e: float):
+    """('c0x', c0x) or ('bracket', lo, hi) or ('none',): the answer the committed runs give."""
+    ok = lambda r: case.passes(r, e)  # noqa: E731
+    c0x = case.c0x
+    if c0x is not None:
+        below = max((r for r in runs if r.c0 <= c0x), key=lambda r: r.c0)
+        above = min((r for r in runs if r.c0 > c0x), key=lambda r: r.c0)
+        if ok(below) and ok(above):
+            return ("c0x", c0x)
+        found = lowest_pass_bracket(runs, ok, above=c0x)
+    else:
+        found = lowest_pass_bracket(runs, ok)
+    if found is None:
+        return ("none",)
+    lo, hi = found
+    return ("bracket", lo.c0 if lo is not None else None, hi.c0)
+
+
+def check(answer, expected, what, res=None, e=None, exact=True):
+    if expected[0] == "none":
+        assert answer is None, what
+    elif expected[0] == "c0x" and exact:
+        assert answer is not None and answer.c0 == pytest.approx(expected[1], rel=1e-12), what
+    elif expected[0] == "c0x":  # a plateau run of the same cost and a smaller joint margin may win
+        assert answer is not None and answer.c0 <= expected[1] * (1 + 1e-12), what
+        assert cost(res.case, answer.c0) == pytest.approx(cost(res.case, expected[1]), rel=1e-9), what
+    else:
+        _, lo, hi = expected
+        assert answer is not None, what
+        tol = 1 + res.case.rel_tol
+        assert (lo is None or answer.c0 > lo * (1 + 1e-12)) and answer.c0 <= hi * tol, (what, lo, answer.c0, hi)
+        if lo is not None:  # the new search closed its own bracket below the answer
+            below = [r.c0 for r in res.runs if r.c0 < answer.c0 and not res.case.passes(r, e)]
+            assert below and answer.c0 / max(below) <= tol * (1 + 1e-12), (what, below, answer.c0)
+
+
+def cost(case: TuneCase, c0: float) -> float:
+    """Steps per unit time of c0 in this case (the rule's, as tune's verdict counts it)."""
+    from c0tool.core.timestep import time_step
+
+    return time_step(c0, 1.0, case.h, case.viscosity[0]).steps_per_time()
+
+
+def _decided(case: TuneCase, runs, engine) -> bool:
+    """A scene every tolerance of which is at or below the lattice's own compaction: tune
+    refuses it before any run, and the committed answer agrees (no committed run passes)."""
+    floor = lattice_floor(case)
+    if floor is None or not all(e <= floor for e in case.eps_tols):
+        return False
+    assert not any(case.passes(r, e) for r in runs for e in case.eps_tols)
+    assert all(r.eps_max > floor for r in runs)  # the premise, on every committed run
+    with pytest.raises(ValueError, match="infeasible by the lattice alone"):
+        tune(case, engine=lambda *a, **k: pytest.fail("ran a run"))
+    return True
+
+
+@pytest.mark.parametrize("name", SCENES)
+def test_cheapest_gives_the_committed_answer(engine, name):
+    doc, fields, runs = committed(name)
+    case = TuneCase(**fields)
+    if _decided(case, runs, engine):
+        return
+    res = tune(case, engine=engine)
+    for v in res.verdicts:
+        check(v.cheapest, expected_cheapest(case, runs, v.eps_tol), (name, v.eps_tol), res, v.eps_tol)
+    assert len(res.runs) <= len(runs)  # never more runs than the committed map
+
+
+@pytest.mark.parametrize("name", SCENES)
+def test_smallest_gives_the_lower_end_of_the_committed_range(engine, name):
+    doc, fields, runs = committed(name)
+    case = TuneCase(**fields, find="smallest")
+    if _decided(case, runs, engine):
+        return
+    res = tune(case, engine=engine)
+    for v in res.verdicts:
+        check(v.cheapest, expected_cheapest(case, runs, v.eps_tol), (name, v.eps_tol), res, v.eps_tol, exact=False)
+        if v.cheapest is None:
+            continue
+        ok = lambda r: case.passes(r, v.eps_tol)  # noqa: E731
+        # the committed range that holds the answer, and the failing run just below it
+        inside = [r for r in runs if r.c0 <= v.cheapest.c0 * (1 + 1e-9)]
+        start = len(inside)
+        while start > 0 and ok(inside[start - 1]):
+            start -= 1
+        low = inside[start].c0 if start < len(inside) else v.cheapest.c0
+        below = inside[start - 1].c0 if start > 0 else None
+        smallest = min(lo for lo, _ in v.ranges if lo <= v.cheapest.c0 * (1 + 1e-9))
+        tol = 1 + case.rel_tol
+        assert smallest <= low * tol and (below is None or smallest > below), (name, v.eps_tol, below, smallest, low)
+
+
+@pytest.mark.parametrize("name", SCENES)
+def test_map_repeats_the_committed_runs_and_ranges(engine, name):
+    doc, fields, runs = committed(name)
+    case = TuneCase(**fields, find="map", criteria="all")
+    if _decided(case, runs, engine):
+        return
+    res = tune(case, engine=engine)
+    replayed = [r for r in res.runs if not r.details["replay"]["interpolated"]]
+    interpolated = [r for r in res.runs if r.details["replay"]["interpolated"]]
+    assert {round(r.c0, 12) for r in replayed} == {round(r.c0, 12) for r in runs}
+    assert [r.c0 for r in interpolated] == pytest.approx([case.c0x] if case.c0x else [])
+    for v, old in zip(res.verdicts, doc["summary"]["by_tolerance"]):
+        assert v.eps_tol == old["eps_tol"]
+        assert [x for r in v.ranges for x in r] == pytest.approx([x for r in old["feasible_ranges"] for x in r])
+        if old["cheapest"] is None:
+            assert v.cheapest is None
+        else:  # the same cost: on the plateau c0x or a committed run of equal steps per unit time
+            cost = steps_per_time(case, v.cheapest)
+            old_run = min(runs, key=lambda r: abs(r.c0 - old["cheapest"]["c0"]))
+            assert cost == pytest.approx(steps_per_time(case, old_run), rel=1e-9)
+
+
+@pytest.mark.parametrize("name, expected", [
+    # the committed runs' own velocity errors: the crossing of 1 % between these two runs
+    ("monaghan_summation_N10_re10_a0.1_k1_j0_mrho0.json", (1.103, 1.501)),
+    ("morris_summation_N10_re10_a0.1_k1_j0_mrho0.json", (2.214, 4.425)),
+    ("morris_summation_N16_re10_a0.1_k1_j0_mrho0.json", (2.067, 4.226)),
+    ("monaghan_summation_N10_re100_a0.1_k1_j0_mrho0.json", None),  # u error >= 3.9 % in every committed run
+])
+def test_a_one_percent_velocity_tolerance_moves_the_cheapest(engine, name, expected):
+    doc, fields, runs = committed(name)
+    # the committed tolerances, so that the scan is the committed one: with --eps 0.01 alone the
+    # scan's points move, and the morris N = 10 band (about 3.5 to 5.3 U) falls between two of them
+    res = tune(TuneCase(**{**fields, "u_err_tol": 0.01}), engine=engine)
+    c = next(v for v in res.verdicts if v.eps_tol == 0.01).cheapest
+    if expected is None:
+        assert c is None and min(r.u_err_l2 for r in runs) > 0.01
+    else:
+        assert expected[0] < c.c0 <= expected[1] * (1 + 1e-9) and c.u_err_l2 <= 0.01 and c.eps_max <= 0.01
+
+
+def test_the_replay_engine_says_what_it_interpolated(engine):
+    doc, fields, runs = committed("morris_summation_N16_re10_a0.1_k1_j0_mrho0.json")
+    case = TuneCase(**fields)
+    exact = engine(case.params(runs[3].c0))
+    assert exact.eps_max == runs[3].eps_max and not exact.details["replay"]["interpolated"]
+    mid = engine(case.params(math.sqrt(runs[3].c0 * runs[4].c0)))
+    assert mid.details["replay"]["interpolated"] and mid.details["replay"]["between"] == [runs[3].c0, runs[4].c0]
+    assert min(runs[3].eps_max, runs[4].eps_max) <= mid.eps_max <= max(runs[3].eps_max, runs[4].eps_max)
+    with pytest.raises(ValueError):
+        engine(case.params(runs[-1].c0 * 2))  # nothing is extrapolated
+
+
+def test_the_morris_target_on_the_replay_clock(engine):
+    """The issue's command, modelled from the committed runs' own wall times (2 workers, one
+    compile of 12 s): the answer c0x after one run; smallest within 5 % of 0.0945 U in at
+    most half of the committed 26 runs."""
+    doc, fields, runs = committed("morris_summation_N16_re10_a0.1_k1_j0_mrho0.json")
+    fields = {**fields, "eps_tols": (0.01,)}
+    res = tune(TuneCase(**fields), engine=engine, runner=SimulatedRunner(engine, jobs=2, compile_s=12.0))
+    assert res.headline.cheapest.c0 == pytest.approx(1.7713, abs=1e-4)
+    assert res.time_to_answer_s <= 60 and len(res.runs) == 2  # c0x and the 10 U rule
+    small = tune(TuneCase(**fields, find="smallest"), engine=engine)
+    low = min(lo for lo, _ in small.headline.ranges)
+    assert abs(low / 0.09446 - 1) <= 0.05 and len(small.runs) <= 26 // 2
