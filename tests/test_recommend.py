@@ -21,11 +21,12 @@ from c0tool.study.calibration import TUNE_DIR, load_studies
 
 
 def _fake_tune(folder, **case):
-    """A real tune results file, made by c0tool tune on the fake engine."""
+    """A real tune results file, made by c0tool tune on the fake engine (every criterion
+    measured, as the committed study does: --criteria all)."""
     from c0tool.engine.fake import FakeEngine
     from c0tool.engine.tune import TuneCase, tune
 
-    tune(TuneCase(**case), engine=FakeEngine(), out_dir=folder)
+    tune(TuneCase(**{"criteria": "all", **case}), engine=FakeEngine(), out_dir=folder)
     return json.loads(next(folder.glob(f"{case['kernel']}_*N{case['N']}_*.json")).read_text())
 
 

@@ -80,10 +80,15 @@ def test_a_study_runs_every_scene_and_a_rerun_runs_nothing(plan_file, tmp_path, 
     monkeypatch.setenv(ENGINE_ENV, "fake")
     out = tmp_path / "study"
     first = _study([str(plan_file), "--out", str(out)], capsys)
-    assert first["scenes_done"] == 4 and first["runs_new"] > 0
-    assert len(list(out.glob("*.json"))) == 4
+    assert first["scenes_done"] == 3 and first["runs_new"] > 0
+    # wendland-c2 with the mass of (11): the lattice alone compresses 2.96 %, above both
+    # tolerances, so the scene is answered without a run and the study goes on
+    (refused,) = [s for s in first["scenes"] if s["status"] == "refused"]
+    assert refused["case"].startswith("wendland-c2") and "lattice alone" in refused["note"]
+    assert refused["runs_new"] == 0
+    assert len(list(out.glob("*.json"))) == 3
     again = _study([str(plan_file), "--out", str(out)], capsys)
-    assert again["runs_new"] == 0 and again["scenes_done"] == 4
+    assert again["runs_new"] == 0 and again["scenes_done"] == 3
 
 
 @pytest.mark.slow  # two worker processes per scene: about 2 s

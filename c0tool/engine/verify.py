@@ -1,6 +1,6 @@
 """The verification study: the tool's c0 for the engine's problem, one checked run, a sweep.
 
-* :func:`tool_c0`: c0tool's c0 (34) for exactly the problem the engine runs (same N,
+* :func:`paper_c0`: the paper's c0 (34) for exactly the problem the engine runs (same N,
   k, alpha, nu, p, and the Morris Laplacian, which is the engine's viscous term), with
   the kinematic compaction function (15) of its layer. Pure; no PySPH.
 * :func:`verify_case`: one engine run (:func:`c0tool.engine.pysph_run.run`) and the
@@ -88,7 +88,7 @@ def paper_c0(kernel: str, N: int, *, nu: float, k: float = 1.0, alpha: float = 0
 
 
 def paper_solution(params: RunParams, eps0: float | None = None) -> PaperSolution:
-    """:func:`tool_c0` for the problem of ``params`` (its N, k, alpha and nu)."""
+    """:func:`paper_c0` for the problem of ``params`` (its N, k, alpha and nu)."""
     from .pysph_run import physics
 
     return paper_c0(params.kernel, params.N, nu=physics(params).nu, k=params.k,

@@ -212,7 +212,13 @@ def applies(model: Fit, *, kernel: str, N: int, Re_h: float, alpha: float, k: fl
 
 def _fitted(pts: list[Point]) -> tuple[Fit, dict]:
     """The fit on every point and its leave-one-out errors, cached on disk by the points
-    themselves (so that a warm ``solve`` needs no scipy; new results give a new key)."""
+    themselves (so that a warm ``solve`` needs no scipy; new results give a new key), and
+    in this process (a caller that solves many scenes fits once)."""
+    return _fitted_memo(tuple(pts))
+
+
+@lru_cache(maxsize=4)
+def _fitted_memo(pts: tuple) -> tuple[Fit, dict]:
     from ..core import cache
 
     key = {"formula": MODEL_FORMULA, "layout": 2, "points": [[p.source, p.kernel, p.N, p.Re_h, p.eps, p.eps_kin, p.c0_up]
@@ -222,12 +228,30 @@ def _fitted(pts: list[Point]) -> tuple[Fit, dict]:
         f = hit["fit"]
         return Fit(f["f"], f["beta"], f["g"], tuple(f["sources"]), tuple(f["N_range"]), tuple(f["Re_h_range"]),
                    tuple(f["kernels"]), tuple(f["eps_range"])), hit["loo"]
-    m, loo = fit(pts), leave_one_out(pts)
+    m, loo = fit(list(pts)), leave_one_out(list(pts))
     cache.store("model", key, {"fit": {"f": m.f, "beta": m.beta, "g": m.g, "sources": list(m.sources),
                                        "N_range": list(m.N_range), "Re_h_range": list(m.Re_h_range),
                                        "kernels": list(m.kernels), "eps_range": list(m.eps_range)},
                                 "loo": loo})
     return m, loo
+
+
+def _points_of(folder) -> tuple:
+    """The points of the tune results in ``folder`` (default: as load_studies finds it),
+    read again only when the folder's files change."""
+    from .calibration import _folder
+
+    where = _folder(folder)
+    try:
+        stamp = tuple(sorted((f.name, f.stat().st_mtime_ns, f.stat().st_size) for f in where.glob("*.json")))
+    except OSError:
+        stamp = ()
+    return _points_memo(str(where), stamp)
+
+
+@lru_cache(maxsize=8)
+def _points_memo(where: str, stamp: tuple) -> tuple:
+    return tuple(points(load_studies_for_model(where)))
 
 
 def answer(sol: dict, folder=None) -> dict:
@@ -238,8 +262,7 @@ def answer(sol: dict, folder=None) -> dict:
     ``model_error`` (the worst leave-one-scene-out factor of the cheapest in that regime),
     ``median_error``, ``scenes`` (the committed scenes it was fitted on) and ``formula``.
     """
-    studies = load_studies_for_model(folder)
-    pts = points(studies)
+    pts = list(_points_of(folder))
     out = {"applies": False, "reason": None, "formula": MODEL_FORMULA}
     if len({p.source for p in pts}) < 2:
         out["reason"] = "fewer than two committed ideal scenes to fit the model on"
