@@ -35,8 +35,6 @@ PLAN_FORMAT = "c0tool-plan/1"
 SCENE_KEYS = {"kernel": "kernel", "layers": "N", "re": "re", "nu": "nu", "alpha": "alpha", "k": "k",
               "jitter": "jitter", "seed": "seed", "mass": "mass", "scheme": "scheme", "reference": "reference",
               "window": "window_periods"}
-FINDS = ("cheapest", "smallest", "map")
-CRITERIA_CHOICES = ("10U", "all")
 
 
 @dataclass(frozen=True)
@@ -60,6 +58,7 @@ class Plan:
             if key in args:
                 args[key] = float(args[key])
         args["eps_tols"] = self.eps
+        args["find"], args["criteria"] = self.find, self.criteria
         return args
 
 
@@ -102,9 +101,12 @@ def load_plan(path) -> Plan:
         raise InputError(f"{where}: not a valid plan file ({exc})") from None
     if not isinstance(doc, dict) or doc.get("format") != PLAN_FORMAT:
         raise InputError(f"{where}: not a c0tool plan (format = {PLAN_FORMAT!r} expected)")
+    from ..engine.search import GOALS
+    from ..engine.tune import CRITERIA_CHOICES
+
     find, criteria = doc.get("find", "cheapest"), doc.get("criteria", "10U")
-    if find not in FINDS:
-        raise InputError(f"{where}: find must be one of {', '.join(FINDS)}, got {find!r}")
+    if find not in GOALS:
+        raise InputError(f"{where}: find must be one of {', '.join(GOALS)}, got {find!r}")
     if criteria not in CRITERIA_CHOICES:
         raise InputError(f"{where}: criteria must be one of {', '.join(CRITERIA_CHOICES)}, got {criteria!r}")
     scenes = doc.get("scene", [])
