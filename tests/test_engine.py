@@ -361,3 +361,22 @@ def test_verify_uses_the_one_pass_rule_an_unfinished_run_meets_nothing():
     unstable = dataclasses.replace(done, stable=False)
     assert verdict(unstable, 0.01, "c0 = 0.2 U") == (False, "with c0 = 0.2 U the run became unstable: it does not "
                                                            "meet eps0 = 0.01")
+
+
+def test_the_window_records_the_99th_percentile_of_each_particles_max():
+    """eps_p99: each interior particle's own max of rho/rho0 - 1 over the window, 99th
+    percentile over the particles; one particle far above the rest moves the max, not it."""
+    rng = np.random.default_rng(3)
+    n = 300
+    interior = np.ones(n, bool)
+    m = WindowMeasure(interior, rho0=1.0, eps_lattice=0.0, t_settle=0.0, T=1.0, n_periods=1, B=1.0, U=1.0)
+    y = np.linspace(-0.9, 0.9, n)
+    u = 1 - y**2
+    samples = [1.0 + 0.001 * rng.standard_normal(n) for _ in range(20)]
+    samples[7][5] = 1.05  # one particle, once, at 5 %
+    for t, rho in enumerate(samples):
+        assert m.add(0.01 * t, rho, u, y)
+    s = m.summary()
+    per = np.max(np.array(samples) - 1.0, axis=0)
+    assert s["eps_p99"] == pytest.approx(np.percentile(per, 99), rel=1e-12)
+    assert s["eps_max"] == pytest.approx(0.05) and s["eps_p99"] < 0.01

@@ -166,7 +166,9 @@ def test_map_repeats_the_committed_runs_and_ranges(engine, name):
     replayed = [r for r in res.runs if not r.details["replay"]["interpolated"]]
     interpolated = [r for r in res.runs if r.details["replay"]["interpolated"]]
     assert {round(r.c0, 12) for r in replayed} == {round(r.c0, 12) for r in runs}
-    assert [r.c0 for r in interpolated] == pytest.approx([case.c0x] if case.c0x else [])
+    # the map adds c0x to the scan; it is interpolated unless the committed file has run it
+    ran_c0x = case.c0x is not None and any(math.isclose(r.c0, case.c0x, rel_tol=1e-9) for r in runs)
+    assert [r.c0 for r in interpolated] == pytest.approx([case.c0x] if case.c0x and not ran_c0x else [])
     for v, old in zip(res.verdicts, doc["summary"]["by_tolerance"]):
         assert v.eps_tol == old["eps_tol"]
         assert [x for r in v.ranges for x in r] == pytest.approx([x for r in old["feasible_ranges"] for x in r])

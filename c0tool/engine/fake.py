@@ -91,7 +91,7 @@ class FakeEngine:
             steps = int(math.ceil(stopped["t"] / ts.dt))
         result = RunResult(
             params=params, stable=stable, truncated=False,
-            eps_max=eps, eps_max_rest=(1.0 + eps) / (1.0 + eps_lat) - 1.0,
+            eps_max=eps, eps_max_rest=(1.0 + eps) / (1.0 + eps_lat) - 1.0, eps_p99=0.9 * eps,
             eps_min=eps_lat, eps_mean=0.5 * eps, compaction_max=eps, compaction_mean=0.5 * eps,
             eps_lattice=eps_lat, eps_max_by_period=(eps,), u_err_l2=u_err, u_err_max=1.5 * u_err,
             flow_rate_ratio=1.0 - u_err, flow_rate_drift=0.0,

@@ -6,6 +6,9 @@ density, velocity and y, and keeps, for the interior particles,
 * eps = rho/rho0 - 1: its max, min and mean, and the max in each whole period T
   of the window (``eps_max_by_period``: saturation or growth is read off it);
 * the compaction |eps|: its max (with the time it occurred) and mean;
+* each particle's own max of eps over the window, whose 99th percentile over the interior
+  particles (``eps_p99``) says whether the max is set by a few particles (a disordered
+  start) or by the whole layer;
 * eps_rest = rho/rho_rest - 1 against the rest lattice's density rho_rest =
   rho0 (1 + eps_lattice): since rho_rest is one constant, its max follows from eps's;
 
@@ -51,6 +54,7 @@ class WindowMeasure:
         self.abs_max, self.t_abs_max, self.abs_sum = -1.0, math.nan, 0.0
         self.max, self.t_max, self.min, self.sum = -np.inf, math.nan, np.inf, 0.0
         self.u_sum = self.y_sum = None
+        self.per_particle = None  # each interior particle's max of eps over the window
         self.q_first = self.q_last = math.nan
 
     def add(self, t: float, rho: np.ndarray, u: np.ndarray, y: np.ndarray) -> bool:
@@ -65,6 +69,7 @@ class WindowMeasure:
         if emax > self.max:
             self.max, self.t_max = emax, t
         self.abs_sum += float(a.sum())
+        self.per_particle = eps.copy() if self.per_particle is None else np.maximum(self.per_particle, eps)
         self.min = min(self.min, float(eps.min()))
         self.sum += float(eps.sum())
         if self.n_periods:
@@ -96,7 +101,7 @@ class WindowMeasure:
         """The window's numbers (NaN where nothing was sampled)."""
         nan = math.nan
         if self.n == 0:
-            return dict(eps_max=nan, eps_max_rest=nan, eps_min=nan, eps_mean=nan,
+            return dict(eps_max=nan, eps_max_rest=nan, eps_p99=nan, eps_min=nan, eps_mean=nan,
                         compaction_max=nan, compaction_mean=nan, eps_max_by_period=(),
                         u_err_l2=nan, u_err_max=nan, flow_rate_ratio=nan, flow_rate_drift=nan,
                         details={"n_samples": 0})
@@ -109,7 +114,8 @@ class WindowMeasure:
         cum = np.maximum.accumulate(self.by_period) if self.n_periods else np.array([])
         growth = float(cum[-1] - cum[-2]) if cum.size >= 2 and np.all(np.isfinite(cum[-2:])) else nan
         return dict(
-            eps_max=self.max, eps_max_rest=self.eps_rest(self.max), eps_min=self.min,
+            eps_max=self.max, eps_max_rest=self.eps_rest(self.max),
+            eps_p99=float(np.percentile(self.per_particle, 99)), eps_min=self.min,
             eps_mean=self.sum / (self.n * self.n_int),
             compaction_max=self.abs_max, compaction_mean=self.abs_sum / (self.n * self.n_int),
             eps_max_by_period=tuple(float(v) if np.isfinite(v) else nan for v in self.by_period),

@@ -589,7 +589,7 @@ def run(params: RunParams, *, build_dir=None, initial_state: dict | None = None,
     }
     result = RunResult(
         params=params, stable=stable, truncated=truncated,
-        **{k: s[k] for k in ("eps_max", "eps_max_rest", "eps_min", "eps_mean", "compaction_max",
+        **{k: s[k] for k in ("eps_max", "eps_max_rest", "eps_p99", "eps_min", "eps_mean", "compaction_max",
                              "compaction_mean", "eps_max_by_period", "u_err_l2", "u_err_max",
                              "flow_rate_ratio", "flow_rate_drift")},
         eps_lattice=eps_lattice, dt=ph.dt, dt_cfl=ph.step.dt_cfl, dt_visc=ph.step.dt_visc,

@@ -45,7 +45,7 @@ __all__ = ["ReplayEngine", "scene_key", "SAME_C0"]
 #: c0 values closer than this (relative) are the same run
 SAME_C0 = 1e-9
 #: the measured fields that are interpolated between neighbours
-_INTERPOLATED = ("eps_max", "eps_max_rest", "eps_min", "eps_mean", "compaction_max", "compaction_mean",
+_INTERPOLATED = ("eps_max", "eps_max_rest", "eps_p99", "eps_min", "eps_mean", "compaction_max", "compaction_mean",
                  "u_err_l2", "u_err_max", "flow_rate_ratio", "flow_rate_drift")
 
 

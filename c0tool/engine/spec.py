@@ -128,7 +128,9 @@ class RunResult:
 
     ``eps_max`` is max(rho/rho0 - 1) over the window (the paper's reference density);
     ``eps_max_rest`` the same against the rest lattice's own summation density
-    rho_rest = rho0 (1 + eps_lattice). ``eps_max_by_period`` is the maximum in each
+    rho_rest = rho0 (1 + eps_lattice). ``eps_p99`` is the 99th percentile, over the
+    interior particles, of each particle's own max of rho/rho0 - 1 over the window (NaN in
+    results made before it was recorded). ``eps_max_by_period`` is the maximum in each
     whole period of the window, so that growth or saturation can be read off.
     ``u_err_l2`` is ||u_mean - u_(7)||_2 / ||u_(7)||_2 over the fluid particles, u_mean
     the window-mean velocity; ``flow_rate_ratio`` is sum u_mean / sum u_(7).
@@ -170,6 +172,7 @@ class RunResult:
     #: ``{"t": simulated time, "reason": "eps" | "u_err", "eps_max": running max at the
     #: stop, "u_err_bound": lower bound on the final velocity error (u_err stops)}``
     stopped_early: Optional[dict] = None
+    eps_p99: float = math.nan
 
     @property
     def c0(self) -> float:
