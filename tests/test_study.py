@@ -135,3 +135,33 @@ def test_bad_options_exit_2_before_any_run(plan_file, tmp_path, capsys, monkeypa
     assert cli.main(["study", str(tmp_path / "none.toml")]) == 2
     assert "cannot read the plan" in capsys.readouterr().err
     assert not (tmp_path / "reports").exists()
+
+
+def test_sigterm_stops_the_study_with_143_and_a_rerun_resumes(plan_file, tmp_path):
+    """A slow fake engine, SIGTERM mid-study: exit 143, one line with the resume command;
+    the rerun keeps every finished run and makes no run twice."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "study"
+    env = dict(os.environ, C0TOOL_TUNE_ENGINE="fake", C0TOOL_FAKE_DELAY="0.05")
+    cmd = [sys.executable, "-m", "c0tool", "study", str(plan_file), "--out", str(out)]
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 30
+    while time.time() < deadline and not list(out.glob("*.json")):
+        time.sleep(0.05)
+    time.sleep(0.3)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 143, err
+    assert err.count("\n") == 1 and "resume with: c0tool study" in err
+    kept = _runs(out)
+    done = subprocess.run(cmd + ["--json"], env=dict(env, C0TOOL_FAKE_DELAY="0"), capture_output=True, text=True,
+                          timeout=60)
+    assert done.returncode == 0, done.stderr
+    doc = json.loads(done.stdout)
+    after = _runs(out)
+    assert set(kept) <= set(after) and doc["runs_new"] == len(after) - len(kept)

@@ -102,9 +102,19 @@ def study_cmd(
         from ..engine.pysph_run import UNAVAILABLE_MESSAGE
 
         raise InputError(UNAVAILABLE_MESSAGE)
-    with _StudyBar(interactive(ctx, as_json), len(chosen or plan.scenes)) as bar:
-        outcome = run_study(plan, out_dir=target, jobs=jobs, scheduler=scheduler, build_dir=build_dir,
-                            engine=engine, scenes=chosen, progress=bar.update)
+    from ..engine.runner import Interrupted, interruptible
+
+    try:
+        with interruptible(), _StudyBar(interactive(ctx, as_json), len(chosen or plan.scenes)) as bar:
+            outcome = run_study(plan, out_dir=target, jobs=jobs, scheduler=scheduler, build_dir=build_dir,
+                                engine=engine, scenes=chosen, progress=bar.update)
+    except Interrupted as exc:  # every finished run is in its scene's file: a rerun resumes
+        again = " ".join(["c0tool study", *([plan_file] if plan_file else []), "--out", out]
+                         + (["--scenes", scenes] if scenes else []) + (["--jobs", str(jobs)] if jobs > 1 else [])
+                         + (["--scheduler", scheduler] if scheduler else []))
+        sys.stderr.write(f"c0tool: interrupted by {exc}: every finished run is kept in its scene's results file "
+                         f"in {out}; resume with: {again}\n")
+        raise typer.Exit(exc.exit_code) from None
     if as_json:
         emit_json(outcome.to_json())
         return
