@@ -172,4 +172,4 @@ def test_with_the_committed_study_the_report_opens_with_the_answer(tmp_path):
         assert f"{label}: {best['c0_over_U']:.3g} U, velocity error {100 * best['u_err_l2']:.3g} %" in text
     assert "With the mass of (11), wendland-c2 (2.96 %)" in text and "With the lattice mass" in text
     assert "reports/tune/study.sh" not in md  # the resume command is c0tool's own, as from a wheel
-    assert "Add --jobs 2 --out DIR" in text
+    assert "c0tool study --jobs 2" in text and "each scene is also one c0tool tune command" in text

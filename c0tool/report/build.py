@@ -394,6 +394,41 @@ def _factor(x) -> str:
     return "-" if x is None else f"{x:.2f} x"
 
 
+def engine_table_rows(rows: list[dict], eps0: float) -> dict:
+    """The engine's c0 table at the report's tolerance: per scene its regime, the cheapest
+    feasible c0 (its cost against 10 U and its velocity error), the cheapest that also meets
+    each velocity tolerance, and the smallest feasible c0."""
+    def cell(r, u):
+        return next((c for c in r["cells"] if abs(c["eps_tol"] - eps0) < 1e-12 and c["u_err_tol"] == u), None)
+
+    def cheapest(c, with_cost=True):
+        if c is None:
+            return "-"
+        if not c["feasible_seeds"]:
+            return "none"
+        txt = f"{c['cheapest_c0_over_U']:.3g} U"
+        if c["cheapest_range"]:
+            txt += f" (seeds {c['cheapest_range'][0]:.3g}-{c['cheapest_range'][1]:.3g})"
+        if c["feasible_seeds"] < c["seeds"]:
+            txt += f" ({c['feasible_seeds']} of {c['seeds']} seeds)"
+        if with_cost:
+            txt += f": {c['cost_vs_10U']:.3g} x 10 U's steps, u error {_pct(c['u_err_at'])}"
+        return txt
+
+    us = sorted({c["u_err_tol"] for r in rows for c in r["cells"] if c["u_err_tol"] is not None})
+    header = (["scene", "regime (c0x)", "Re_h", f"cheapest at {eps0 * 100:g} %"]
+              + [f"and u error <= {u * 100:g} %" for u in us] + ["smallest feasible", "seeds"])
+    body = []
+    for r in rows:
+        base = cell(r, None)
+        smallest = "-" if not base or base["smallest_c0_over_U"] is None else (
+            f"{base['smallest_c0_over_U']:.3g} U" + ("" if r["searched_below"] else " (not searched below)"))
+        body.append([r["scene"], r["regime"] + (f" ({r['c0x']:.3g} U)" if r["c0x"] else ""), f"{r['Re_h']:.3g}",
+                     cheapest(base)] + [cheapest(cell(r, u), with_cost=False) for u in us]
+                    + [smallest, str(r["cells"][0]["seeds"])])
+    return {"header": header, "rows": body}
+
+
 def tables(data: dict) -> dict:
     """The report's tables as header + rows of text, the one form both templates print."""
     t1 = {"header": ["kernel", "eps(0)", "paper", "diff", "eps(T/2)", "paper", "diff", "mean over T", "paper",
@@ -430,6 +465,8 @@ def tables(data: dict) -> dict:
                         "rows": [[k, ex[k]["exact"], f"{ex[k]['value']:.9f}"]
                                  for k in ("eps_0", "eps_half", "eps_mean")]}
     sp = data.get("speed")
+    if sp and sp.get("engine_table"):
+        out["engine_table"] = engine_table_rows(sp["engine_table"], sp["eps0"])
     if sp and sp["verdicts"]:
         def crit(v, name):
             c = v["criteria"][name]
@@ -522,6 +559,14 @@ GROWTH_SHOWN = 1e-4
 SPEED_FIGURE_SCENE = {"layers": 16, "re": 10.0, "alpha": 0.1}
 
 
+#: the velocity tolerances of the engine's c0 table (the committed plan's)
+ENGINE_TABLE_U_ERR = (0.01, 0.02, 0.05)
+#: the engine's c0 table as one figure
+ENGINE_TABLE_FIGURE = ("engine_table.png", "the engine's c0 table: the cheapest feasible c0 against Re_h = U h/nu, "
+                       "per kernel and tolerance (ideal scenes, alpha = 0.1), with the end of the viscous plateau c0x "
+                       "and the regime boundary Re_h = 2")
+
+
 def _speed_figure_name(v) -> str:
     return f"speed_{v.kernel}_N{v.layers}_re{v.re:g}.png"
 
@@ -577,7 +622,16 @@ def speed_section(tune_dir: Path) -> dict:
     answer = [{"label": v.label, "cheapest": v.cheapest, "ten": asdict(v.criteria["rule_10U"]), "ideal": v.ideal,
                "mass": v.mass, "jitter": v.jitter}
               for v in main if (v.layers, v.re, v.alpha) == tuple(SPEED_FIGURE_SCENE.values())]
+    from dataclasses import asdict as _asdict
+
+    from ..study.lessons import regime_lessons
+    from ..study.table import engine_table
+
+    rows = engine_table(studies, STUDY_TOLERANCES, (None, *ENGINE_TABLE_U_ERR))
+    paper_at = {Path(v.source).stem: v.criteria["paper"].c0_over_U for v in main}
     return {
+        "engine_table": [_asdict(r) for r in rows], "engine_rows": rows,
+        "lessons": regime_lessons(rows, SPEED_EPS0, ENGINE_TABLE_U_ERR[0], paper_at),
         "eps0": SPEED_EPS0, "tolerances": list(STUDY_TOLERANCES),
         "verdicts": [v.as_dict() for v in main],
         "by_tolerance": {f"{tol:g}": [v.as_dict() for v in vs] for tol, vs in by_tol.items()},
@@ -679,6 +733,7 @@ def _write(out_dir: Path, formats, layers: int, alpha: float, step, verify, spee
     verify_doc = verify.pop("doc") if verify is not None else None  # the figure's input, not the report's
     data["verify"] = verify
     speed_figures = speed.pop("figures") if speed else {}  # name -> (caption, the tune summary drawn)
+    engine_rows = speed.pop("engine_rows", None) if speed else None  # the table's objects, for its figure
     if speed:
         speed["figures"] = list(speed_figures)
     data["speed"] = speed
@@ -698,6 +753,12 @@ def _write(out_dir: Path, formats, layers: int, alpha: float, step, verify, spee
 
             save(verify_sweep_figure(verify_doc), staging / "figures" / "verify_sweep.png")
             figures["verify_sweep.png"] = "PySPH: compaction and velocity error against cost"
+        if engine_rows:
+            from .plots import engine_table_figure, save
+
+            save(engine_table_figure(engine_rows, speed["tolerances"]), staging / "figures" / ENGINE_TABLE_FIGURE[0])
+            figures[ENGINE_TABLE_FIGURE[0]] = ENGINE_TABLE_FIGURE[1]
+            speed["engine_figure"] = ENGINE_TABLE_FIGURE[0]
         if speed_figures:
             from .plots import save, tune_figure
 

@@ -368,3 +368,55 @@ def tune_figure(doc: dict, eps_tol: float | None = None):
     fig.legend(handles + h2, labels + l2, loc="lower center", ncol=2, fontsize=8, frameon=False)
     fig.tight_layout(rect=(0, 0.2, 1, 1))
     return fig
+
+
+def engine_table_figure(rows, eps_tols=(0.005, 0.01, 0.02)):
+    """The engine's c0 table in one figure: the cheapest feasible c0/U against Re_h = U h/nu.
+
+    One line per kernel and compaction tolerance over the ideal scenes (summation scheme,
+    lattice start, mass rho0, alpha = 0.1, k = 1; no velocity tolerance); the viscous
+    plateau's end c0x = 2 nu/h - U = (2/Re_h - 1) U as a dashed curve, and the regime
+    boundary Re_h = 2 (c0x = 0) as a vertical line: to its left every c0 up to c0x costs the
+    same step, to its right the step shrinks with every larger c0.
+    """
+    import math
+
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7.2, 4.6))
+    ideal = [r for r in rows if r.scheme == "summation" and not r.jitter and r.mass == "rho0"
+             and math.isclose(r.alpha, 0.1) and math.isclose(r.k, 1.0)]
+    markers = {"monaghan": "o", "morris": "s", "wendland-c2": "^"}
+    styles = {0.005: ":", 0.01: "-", 0.02: "--"}
+    kernels = sorted({r.kernel for r in ideal})
+    xs, ys = [], []
+    for i, kernel in enumerate(kernels):
+        for eps in eps_tols:
+            pts = []
+            for r in sorted((r for r in ideal if r.kernel == kernel), key=lambda r: r.Re_h):
+                cell = next((c for c in r.cells if math.isclose(c.eps_tol, eps) and c.u_err_tol is None), None)
+                if cell and cell.feasible:
+                    pts.append((r.Re_h, cell.cheapest_c0_over_U))
+            if pts:
+                xs += [p[0] for p in pts]
+                ys += [p[1] for p in pts]
+                ax.plot(*zip(*pts), ls=styles.get(eps, "-"), marker=markers.get(kernel, "o"), color=f"C{i}",
+                        label=f"{kernel}, eps {eps * 100:g} %")
+    lo, hi = (min(xs) / 1.5, max(xs) * 1.5) if xs else (0.1, 20.0)
+    floor = min(ys) / 3 if ys else 1e-2
+    # c0x falls to 0 at Re_h = 2: drawn down to a third of the lowest measured c0
+    grid = [x for x in (lo * (min(hi, 1.999) / lo) ** (j / 200) for j in range(201)) if 2.0 / x - 1.0 >= floor]
+    if grid:
+        ax.plot(grid, [2.0 / x - 1.0 for x in grid], color="0.4", ls=(0, (5, 3)), lw=1.2,
+                label="c0x = (2/Re_h - 1) U, end of the viscous plateau")
+    ax.axvline(2.0, color="0.2", lw=1.0)
+    ax.text(2.05, 0.97, "Re_h = 2: c0x = 0", transform=ax.get_xaxis_transform(), va="top", fontsize=8)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("Re_h = U h / nu")
+    ax.set_ylabel("cheapest feasible c0 / U")
+    ax.set_ylim(bottom=floor)
+    ax.set_title("Cheapest feasible c0 against Re_h (the engine's c0 table)", fontsize=10)
+    ax.grid(True, which="both", alpha=0.25)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+    fig.tight_layout()
+    return fig

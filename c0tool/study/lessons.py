@@ -1,0 +1,75 @@
+"""What the study teaches, per regime, in numbers read from the engine's c0 table.
+
+Every figure the report's prose states about the regimes comes from here, so that a
+sentence changes when the committed results do (no number is typed into a template).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+from .table import SceneRow
+
+__all__ = ["regime_lessons"]
+
+
+def _span(values) -> Optional[list]:
+    values = [v for v in values if v is not None and math.isfinite(v)]
+    return [min(values), max(values)] if values else None
+
+
+def _cell(row: SceneRow, eps: float, u_err: Optional[float]):
+    return next((c for c in row.cells if math.isclose(c.eps_tol, eps) and c.u_err_tol == u_err), None)
+
+
+def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
+                   paper: Optional[dict] = None) -> dict:
+    """Per regime (``plateau``, ``acoustic``) over the ideal scenes (summation, lattice start,
+    mass rho0) at the tolerance ``eps``: how many scenes, how many met it, the cheapest c0
+    against c0x, its cost against 10 U and the velocity error there, which met ``u_err`` too;
+    and the variants (alpha, disordered start) beside their ideal scene. ``paper`` maps a
+    scene to its paper's c0 (units U), for how far below the smallest feasible c0 it lay."""
+    out = {"eps": eps, "u_err": u_err, "regimes": {}, "alpha": [], "jitter": []}
+    ideal = [r for r in rows if r.scheme == "summation" and not r.jitter and r.mass == "rho0"
+             and math.isclose(r.alpha, 0.1) and math.isclose(r.k, 1.0)]
+    for name in ("plateau", "acoustic"):
+        rs = [r for r in ideal if r.regime == name]
+        cells = [(r, _cell(r, eps, None)) for r in rs]
+        met = [(r, c) for r, c in cells if c and c.feasible]
+        both = [(r, _cell(r, eps, u_err)) for r in rs]
+        at_c0x = [r.scene for r, c in met if r.c0x and math.isclose(c.cheapest_c0_over_U, r.c0x, rel_tol=1e-6)]
+        ratio = []
+        for r, c in met:
+            p = (paper or {}).get(r.scene)
+            if p and c.smallest_c0_over_U and r.searched_below:
+                ratio.append(c.smallest_c0_over_U / p)
+        out["regimes"][name] = {
+            "scenes": len(rs), "met": len(met), "none": [r.scene for r, c in cells if not (c and c.feasible)],
+            "cheapest": _span(c.cheapest_c0_over_U for _, c in met),
+            "cheapest_over_c0x": _span(c.cheapest_c0_over_U / r.c0x for r, c in met if r.c0x),
+            "at_c0x": len(at_c0x),
+            "cost_vs_10U": _span(c.cost_vs_10U for _, c in met),
+            "u_err": _span(c.u_err_at for _, c in met),
+            "met_both": len([1 for _, c in both if c and c.feasible]),
+            "smallest_over_paper": _span(ratio),
+        }
+    for r in rows:
+        if r.scheme != "summation" or r.mass != "rho0" or not math.isclose(r.k, 1.0):
+            continue
+        base = next((b for b in ideal if (b.kernel, b.N, b.re) == (r.kernel, r.N, r.re)), None)
+        if base is None or r is base:
+            continue
+        mine, theirs = _cell(r, eps, None), _cell(base, eps, None)
+        entry = {"scene": r.scene, "base": base.scene,
+                 "cheapest": mine.cheapest_c0_over_U if mine and mine.feasible_seeds else None,
+                 "range": list(mine.cheapest_range) if mine and mine.cheapest_range else None,
+                 "seeds": mine.seeds if mine else 0, "feasible_seeds": mine.feasible_seeds if mine else 0,
+                 "u_err": mine.u_err_at if mine else None,
+                 "base_cheapest": theirs.cheapest_c0_over_U if theirs and theirs.feasible else None,
+                 "base_u_err": theirs.u_err_at if theirs and theirs.feasible else None}
+        if not math.isclose(r.alpha, 0.1) and not r.jitter:
+            out["alpha"].append({**entry, "alpha": r.alpha})
+        elif r.jitter and math.isclose(r.alpha, 0.1):
+            out["jitter"].append({**entry, "jitter": r.jitter})
+    return out
