@@ -204,7 +204,8 @@ def _tune_cmd(out: Path) -> list[str]:
 
 
 def test_killed_mid_scan_and_rerun_gives_the_same_result(tmp_path):
-    env = {**os.environ, ENGINE_ENV: "fake", "PYTHONPATH": str(ROOT)}
+    # a SIGKILLed tune cannot remove its temporary build folder: keep it under tmp_path
+    env = {**os.environ, ENGINE_ENV: "fake", "PYTHONPATH": str(ROOT), "TMPDIR": str(tmp_path)}
     results = tmp_path / "killed" / "monaghan_summation_N16_re100_a0.1_k1_j0_mrho0.json"
     proc = subprocess.Popen(_tune_cmd(tmp_path / "killed"), env={**env, "C0TOOL_FAKE_DELAY": "0.25"},
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

@@ -392,3 +392,27 @@ def test_a_signal_stops_the_workers_keeps_the_runs_and_the_rerun_resumes(sig, co
     made = after["sessions"][-1]["new_runs"]
     assert made == len(after["runs"]) - len(kept)
     assert "summary" in after and after["summary"]["cheapest"] is not None
+
+
+def test_a_run_stopped_early_is_stored_with_its_unreached_periods_as_null():
+    res = FakeEngine(table=BAND)(TuneCase("monaghan", re=100.0).params(0.3, stop=True))
+    res = res.__class__(**{**res.__dict__, "eps_max_by_period": (0.2, math.nan, math.nan)})
+    text = json.dumps(res.to_dict(), allow_nan=False)  # the results file refuses NaN
+    back = type(res).from_dict(json.loads(text))
+    assert back.eps_max_by_period[0] == 0.2 and all(math.isnan(x) for x in back.eps_max_by_period[1:])
+    assert back.stopped_early == res.stopped_early
+
+
+@pytest.mark.slow  # compiles PySPH code (about 15 s)
+def test_a_compile_leaves_the_process_its_stdout_and_stderr(tmp_path):
+    pytest.importorskip("pysph")
+    code = ("import os, sys\n"
+            "from c0tool.engine import pysph_run\n"
+            "from c0tool.engine.spec import RunParams\n"
+            f"pysph_run.prepare(RunParams(kernel='monaghan', c0=1.0, N=6), {str(tmp_path / 'build')!r})\n"
+            "print('out after'); sys.stdout.flush(); print('err after', file=sys.stderr); sys.stderr.flush()\n"
+            "os.write(2, b'fd2 after\\n')\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout == "out after\n" and proc.stderr == "err after\nfd2 after\n", (proc.stdout, proc.stderr)

@@ -387,13 +387,30 @@ def _setup(params: RunParams, parts: Particles, ph: Physics, state: dict | None)
                           domain=domain, cache=True)
     a_evals = make_acceleration_evals(particles, equations, kern, mode="serial")
     compiler = SPHCompiler(a_evals, integrator)
-    sink = io.StringIO()  # PySPH prints its build log
-    with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
-        compiler.compile()
+    _quiet_compile(compiler)
     for ae in a_evals:
         ae.set_nnps(nnps)
     integrator.set_nnps(nnps)
     return fluid, wall, nnps, integrator
+
+
+def _quiet_compile(compiler) -> None:
+    """Compile with PySPH's build log swallowed, and the process's stdout and stderr intact.
+
+    compyle's CaptureStream tells stdout from stderr by the identity of ``sys.stdout``
+    and ``sys.stderr`` and redirects the file descriptors: with one sink object for both,
+    it took both for stderr and restored fd 2 to its own temporary file, so every later
+    message of the process (an error, the summary) was lost (issue 17's silent exits).
+    Two sinks, and fds 1 and 2 saved and put back whatever happens.
+    """
+    saved = (os.dup(1), os.dup(2))
+    try:
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            compiler.compile()
+    finally:
+        for fd, copy in zip((1, 2), saved):
+            os.dup2(copy, fd)
+            os.close(copy)
 
 
 def _real(pa, *props):

@@ -194,8 +194,8 @@ class RunResult:
             v = getattr(self, f.name)
             if f.name == "params":
                 v = v.to_dict()
-            elif isinstance(v, tuple):
-                v = list(v)
+            elif isinstance(v, tuple):  # a run stopped early has NaN for the periods it did not reach
+                v = [None if isinstance(x, float) and not math.isfinite(x) else x for x in v]
             elif isinstance(v, float) and not math.isfinite(v):
                 v = None
             out[f.name] = v
