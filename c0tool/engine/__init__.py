@@ -8,8 +8,11 @@ Modules, one job each: ``kernelmap`` (c0tool kernel -> PySPH class), ``geometry`
 lattice particles and direct numpy sums), ``measure`` (the window's accumulators),
 ``pysph_run`` (the equations of both schemes and :func:`pysph_run.run`, one run),
 ``verify`` (the paper's c0, one checked run, a sweep), ``results`` (the results file,
-format ``c0tool-verify/2``), ``tune`` (the search for the cheapest feasible c0, its
-runners and results file), ``fake`` (an analytic stand-in for tests).
+format ``c0tool-verify/2``), ``search`` (which runs a tune needs, as pure functions of
+the runs known), ``runner`` (where they run: this process, worker processes that a
+signal can end, Dask, or a simulated clock), ``tune`` (the session and its results
+file), ``fake`` (an analytic stand-in for tests), ``replay`` (the committed runs as an
+engine, for benchmarks and tests).
 
 May import: the core, numpy, and PySPH inside functions only. Nothing of the study, the
 report or the CLI: a figure of the engine's results is drawn by the caller.

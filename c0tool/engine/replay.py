@@ -16,8 +16,9 @@ it was given (format ``c0tool-tune/1``). For a run it was asked:
 
 It honours the early stop (``RunParams.stop_eps``): a run whose max eps exceeds the
 threshold stops at the end of the first period whose maximum exceeds it (the committed
-runs record the maximum per period, not its time), with its steps and wall time cut to
-that time. It does not model the velocity-error stop (the committed runs do not record
+runs record the maximum per period, not its time: an upper bound on the steps), with
+its steps and wall time cut to that time and, as the engine records it, a running max
+just above the threshold. It does not model the velocity-error stop (the committed runs do not record
 the velocity error along the window). Nothing here is a new measurement: it is what the
 committed runs say, for benchmarks of the search (``benchmarks/tune_search.py``) and for
 the tests that every goal gives the committed answer.
@@ -34,13 +35,13 @@ import hashlib
 import json
 import math
 from pathlib import Path
-from typing import Iterable, Optional
+from typing import Iterable
 
 from ..core.errors import InputError
 from ..core.timestep import time_step
 from .spec import STOP_FIELDS, RunParams, RunResult
 
-__all__ = ["ReplayEngine", "scene_key", "SAME_C0"]
+__all__ = ["ReplayEngine", "scene_key", "committed_answer", "agrees", "SAME_C0"]
 
 #: c0 values closer than this (relative) are the same run
 SAME_C0 = 1e-9
@@ -165,9 +166,55 @@ def _stopped(res: RunResult) -> RunResult:
     t = min(res.t_end, res.t_settle + (k + 1) * res.T)
     frac = (t / res.t_end) if res.t_end > 0 else 1.0
     steps = int(math.ceil(res.steps * frac))
-    eps = max(per[:k + 1])
+    # the engine stops at the first sample above the threshold, so it records a max just
+    # above it, not the period's max; the stop time here is the end of that period (the
+    # committed runs do not say when within it), so the steps are an upper bound
+    eps = math.nextafter(thr, math.inf)
     return dataclasses.replace(
         res, steps=steps, wall_time_s=res.wall_time_s * frac, run_time_s=res.run_time_s * frac,
         eps_max=eps, eps_max_rest=(1 + eps) / (1 + res.eps_lattice) - 1, eps_max_by_period=tuple(per[:k + 1]),
         stopped_early={"t": t, "reason": "eps", "eps_max": eps, "threshold": p.stop_eps,
                        "reference": p.stop_reference, "replayed": "end of the first period above the threshold"})
+
+
+def committed_answer(case, runs, eps_tol: float):
+    """The cheapest c0 the committed ``runs`` of a scene give for ``eps_tol`` under tune's
+    rules: ``("c0x", c0x)`` where both committed runs around the plateau's top pass (any
+    c0 below it costs the same), else ``("bracket", lo, hi)``: the lowest passing run above
+    c0x (or overall, without a plateau) and the failing run below it (None at the bottom),
+    or ``("none",)``."""
+    ok = lambda r: case.passes(r, eps_tol)  # noqa: E731
+    runs = sorted(runs, key=lambda r: r.c0)
+    c0x = case.c0x
+    start = 0.0
+    if c0x is not None and runs[0].c0 <= c0x <= runs[-1].c0:
+        below = max((r for r in runs if r.c0 <= c0x), key=lambda r: r.c0)
+        above = min((r for r in runs if r.c0 > c0x), key=lambda r: r.c0)
+        if ok(below) and ok(above):
+            return ("c0x", c0x)
+        start = c0x
+    prev = None
+    for r in runs:
+        if r.c0 > start * (1 + SAME_C0) and ok(r):
+            return ("bracket", None if prev is None else prev.c0, r.c0)
+        prev = r
+    return ("none",)
+
+
+def agrees(case, runs, verdict) -> bool:
+    """Whether a tune verdict's cheapest c0 is the committed answer (:func:`committed_answer`)
+    to the search's precision: c0x (or a plateau c0 of the same cost); or a passing c0 above
+    the committed failing run and at most ``rel_tol`` above the committed passing one; or
+    none where the committed runs have none."""
+    want = committed_answer(case, runs, verdict.eps_tol)
+    got = verdict.cheapest
+    if want[0] == "none":
+        return got is None
+    if got is None:
+        return False
+    if want[0] == "c0x":
+        nu = case.viscosity[0]
+        same = time_step(got.c0, 1.0, case.h, nu).dt == time_step(want[1], 1.0, case.h, nu).dt
+        return got.c0 <= want[1] * (1 + SAME_C0) and same
+    _, lo, hi = want
+    return (lo is None or got.c0 > lo * (1 + SAME_C0)) and got.c0 <= hi * (1 + case.rel_tol)

@@ -31,11 +31,18 @@ __all__ = ["Job", "Interrupted", "interruptible", "deferred_signals", "Runner", 
 
 
 class Interrupted(Exception):
-    """The tune was stopped by a signal (SIGTERM or SIGINT); ``exit_code`` is 128 + signal."""
+    """The tune was stopped by a signal (SIGTERM or SIGINT); ``exit_code`` is 128 + signal.
+
+    :func:`c0tool.engine.tune.tune` fills in what it kept: ``runs_kept`` (in the results
+    file), ``new_runs`` (made by the interrupted session) and ``results_path``.
+    """
 
     def __init__(self, signum: int):
         self.signum = int(signum)
         self.exit_code = 128 + self.signum
+        self.runs_kept: Optional[int] = None
+        self.new_runs: Optional[int] = None
+        self.results_path: Optional[str] = None
         super().__init__(signal.Signals(self.signum).name)
 
 

@@ -277,14 +277,45 @@ def _refine(spec: SearchSpec, oracle: Oracle, a: float, b: float, tols: tuple, m
         todo = _open_brackets(spec, pts, tols, mode)
         if not todo:
             return
-        new = distinct(c for lo, hi, ts in todo for c in _points(spec, pts[lo], pts[hi], ts, mode, depth))
+        planned = [(lo, hi, ts, _points(spec, pts[lo], pts[hi], ts, mode, depth)) for lo, hi, ts in todo]
+        new = distinct(c for *_, cs in planned for c in cs)
         src = (lambda c: min(pts, key=lambda p: (abs(math.log(p / c)), p))) if warm_start else (lambda c: None)
         got = oracle.get_all(new, src)
         depth += 1
         rounds[0] = max(rounds[0], depth)
         if got is None:
+            oracle.ahead.extend(_likely_next(spec, pts, planned, tols, mode, depth))
             return
         pts.update(zip(new, got))
+
+
+def _likely_next(spec: SearchSpec, pts: dict, planned: list, tols, mode: str, depth: int) -> list:
+    """Runs worth starting ahead, while a bisection round runs: the next bisection point on
+    the side where log-log interpolation of the margin puts the crossing. A spare worker
+    takes it; when the prediction holds, two rounds run at once. Secant rounds are not
+    predicted (their point depends on the margin the round measures)."""
+    out = []
+    for lo, hi, ts, cs in planned:
+        if len(cs) != 1 or not _bisects(spec, pts[lo], pts[hi], mode, depth):
+            continue
+        m = cs[0]
+        e = ts[0]
+        ma, mb = spec.margin(pts[lo], e), spec.margin(pts[hi], e)
+        if not (math.isfinite(ma) and math.isfinite(mb) and ma > 0 and mb > 0):
+            continue
+        w = math.log(m / lo) / math.log(hi / lo)
+        passes_m = math.exp((1 - w) * math.log(ma) + w * math.log(mb)) <= 1.0
+        lo_ok = spec.ok(pts[lo], e)
+        x, y = (lo, m) if passes_m != lo_ok else (m, hi)
+        if y > x * (1 + spec.rel_tol):
+            out.append(Request(geometric_mid(x, y)))
+    return out
+
+
+def _bisects(spec: SearchSpec, lo: RunResult, hi: RunResult, mode: str, depth: int) -> bool:
+    """Whether the round after ``depth`` bisects this bracket (so its point can be foreseen)."""
+    return (mode == "all" or spec.refine == "bisect" or depth % 2 == 1
+            or lo.stopped_early is not None or hi.stopped_early is not None)
 
 
 def _points(spec: SearchSpec, lo: RunResult, hi: RunResult, tols, mode: str, depth: int) -> list[float]:
@@ -326,7 +357,9 @@ def secant_points(spec: SearchSpec, lo: RunResult, hi: RunResult, tols: Sequence
     """One c0 per tolerance: where log-log interpolation of the margin predicts the crossing,
     kept a factor sqrt(1 + rel_tol) inside the bracket; every other round the bisection
     point instead, so that a poor prediction cannot stall the bracket."""
-    if depth % 2 == 1:
+    if depth % 2 == 1 or lo.stopped_early is not None or hi.stopped_early is not None:
+        # a run stopped early knows only that its eps passed the threshold: no value to
+        # interpolate (with it, the secant put its point next to the stopped run)
         return [geometric_mid(lo.c0, hi.c0)]
     a, b = math.log(lo.c0), math.log(hi.c0)
     half = 0.5 * math.log1p(spec.rel_tol)

@@ -54,7 +54,7 @@ from ..core.errors import InputError
 from ..core.fileio import atomic_write_bytes, atomic_write_text
 from ..core.timestep import time_step
 from . import search
-from .pysph_run import shared_build
+from .pysph_run import physics, shared_build
 from .results import versions
 from .runner import Interrupted, Job, Runner, deferred_signals, interruptible
 from .search import GOALS, Oracle, Request, SearchSpec
@@ -799,9 +799,7 @@ class _Session:
     def _job(self, req: Request, kind: str) -> Job:
         stop = kind == "search" and self.case.find != "map"
         params = self.case.params(req.c0, stop=stop)
-        from .pysph_run import physics
-
-        cost = float(physics(params).n_steps)
+        cost = float(physics(params).n_steps)  # the steps it will take: the longest start first
         src = self.key_of.get(req.warm_from) if (self.warm_start and req.warm_from is not None) else None
         state = self._state_of(src) if src else None
         if state is not None:
@@ -962,6 +960,7 @@ class _Session:
 
 
 def signal_name(signum: int) -> str:
+    """SIGTERM, SIGINT, ... for a signal number."""
     import signal
 
     return signal.Signals(signum).name

@@ -285,6 +285,13 @@ def save(fig, path: Path) -> Path:
     return path
 
 
+def _standing(c: dict) -> str:
+    """A criterion's label in the tune figure: measured feasible, not feasible, or not run."""
+    if c.get("measured") is False or c.get("feasible") is None:
+        return "not run"
+    return "feasible" if c["feasible"] else "not feasible"
+
+
 def tune_figure(doc: dict):
     """Speed against error from the engine: one ``c0tool tune`` result (its ``--json`` document).
 
@@ -333,7 +340,7 @@ def tune_figure(doc: dict):
         colour = f"C{4 + i}"
         ax.axvline(c["c0_over_U"], color=colour, lw=1.4, ls=dashes[i % len(dashes)],
                    label=f"{names.get(key, key)}: {c['c0_over_U']:.3g} U, "
-                         f"{'feasible' if c['feasible'] else 'not feasible'}")
+                         f"{_standing(c)}")
     ax.set_ylim(ymin, ymax)
     ax.set_xlabel("c0 / U")
     ax.set_ylabel("compaction and velocity error")

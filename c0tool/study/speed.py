@@ -189,11 +189,18 @@ def rule_checks(verdicts: list[SceneVerdict], train_layers: int = 16) -> list[Ru
 # ------------------------------------------------------------------------------ the study
 #: the tolerances of the committed study (one scan serves all three)
 STUDY_TOLERANCES = (0.005, 0.01, 0.02)
+#: the study's goal and criteria (issue 18): the lower end of the feasible range, for the
+#: comparison with the paper's c0, and every criterion measured
+STUDY_GOAL = "smallest"
+STUDY_CRITERIA = "all"
 _KERNELS = ("monaghan", "morris", "wendland-c2")
 
 
 def study_plan() -> list[dict]:
-    """The committed study, in the order it is run (cheapest first): ``TuneCase`` arguments.
+    """The committed study, in the order ``reports/tune/study.sh`` runs it: ``TuneCase`` arguments.
+
+    The order is the plan's (the N = 16 scenes at Re = 10 first, then N = 10, the variants,
+    then the larger scenes), not one of cost: the cheapest scenes (N = 10, Re = 10) come second.
 
     Kernels monaghan, morris, wendland-c2 x N in {10, 16, 24} x Re in {1, 10, 100} at
     alpha = 0.1, k = 1; and one scene each for alpha = 0.02 (the velocity error's
@@ -223,7 +230,7 @@ def plan_arguments(entry: dict) -> list[str]:
             args += [option, f"{entry[key]:g}" if isinstance(entry[key], float) else str(entry[key])]
     for e in STUDY_TOLERANCES:
         args += ["--eps", f"{e:g}"]
-    return args
+    return args + ["--find", STUDY_GOAL, "--criteria", STUDY_CRITERIA]
 
 
 def plan_status(studies: list[Study]) -> list[dict]:

@@ -1,0 +1,99 @@
+"""The study figures README quotes are the committed results files' own (issue 18, item 8).
+
+Each figure is computed here from reports/tune/*.json (or from the time-step rule) and
+must appear in README, formatted as README prints it. A README sentence that drifts from
+the files fails this test.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from pathlib import Path
+
+
+from c0tool.engine.search import plateau_end
+from c0tool.engine.tune import TuneCase
+
+ROOT = Path(__file__).resolve().parents[1]
+TUNE = ROOT / "reports" / "tune"
+README = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+
+
+def study(stem: str) -> dict:
+    return json.loads((TUNE / f"{stem}.json").read_text())
+
+
+def at(doc: dict, eps_tol: float) -> dict:
+    return next(v for v in doc["summary"]["by_tolerance"] if math.isclose(v["eps_tol"], eps_tol))
+
+
+def run_at(doc: dict, c0: float) -> dict:
+    return next(r for r in doc["summary"]["runs"] if math.isclose(r["c0_over_U"], c0, rel_tol=1e-12))
+
+
+def quoted(text: str) -> None:
+    assert " ".join(text.split()) in README, text
+
+
+def test_the_plateau_ends_readme_gives():
+    c10 = plateau_end(1.0, TuneCase("morris", N=10, re=10.0).viscosity[0])
+    c16 = plateau_end(1.0, TuneCase("morris", N=16, re=10.0).viscosity[0])
+    quoted(f"{c10:.2f} U at N = 10 and {c16:.2f} U at N = 16")
+    # "the committed runs on both sides of c0x meet 1 %", in all four ideal Re = 10 scenes it names
+    for kernel in ("monaghan", "morris"):
+        for N in (10, 16):
+            doc = study(f"{kernel}_summation_N{N}_re10_a0.1_k1_j0_mrho0")
+            c0x = TuneCase(kernel, N=N, re=10.0).c0x
+            runs = sorted(doc["summary"]["runs"], key=lambda r: r["c0_over_U"])
+            below = max((r for r in runs if r["c0_over_U"] <= c0x), key=lambda r: r["c0_over_U"])
+            above = min((r for r in runs if r["c0_over_U"] > c0x), key=lambda r: r["c0_over_U"])
+            assert below["eps_max"] <= 0.01 and above["eps_max"] <= 0.01, (kernel, N)
+
+
+def test_the_re_100_and_jitter_figures_of_the_opening():
+    a01 = at(study("monaghan_summation_N10_re100_a0.1_k1_j0_mrho0"), 0.01)["cheapest"]
+    a002 = at(study("monaghan_summation_N10_re100_a0.02_k1_j0_mrho0"), 0.01)["cheapest"]
+    jit = at(study("monaghan_summation_N16_re10_a0.1_k1_j0.02s1_mrho0"), 0.01)["cheapest"]
+    quoted(f"{a01['c0_over_U']:.2g} U at Re = 100 (monaghan, N = 10) with a velocity error of "
+           f"{100 * a01['u_err_l2']:.0f} %")
+    quoted(f"{a002['c0_over_U']:.2g} U with {100 * a002['u_err_l2']:.2g} % at alpha = 0.02")
+    quoted(f"{jit['c0_over_U']:.0f} U from a start jittered by 2 % of d")
+
+
+def test_the_bands_of_the_re_100_scenes():
+    doc = study("monaghan_summation_N10_re100_a0.02_k1_j0_mrho0")
+    band = [r for r in doc["summary"]["runs"] if 0.1 <= r["c0_over_U"] <= 1.0]
+    lo, hi = min(r["c0_over_U"] for r in band), max(r["c0_over_U"] for r in band)
+    e_lo, e_hi = min(r["eps_max"] for r in band), max(r["eps_max"] for r in band)
+    quoted(f"the runs at {lo:.2f} to {hi:.2f} U compress by {100 * e_lo:.2g} to {100 * e_hi:.3g} %")
+    low = at(doc, 0.01)["feasible_ranges"][0]
+    quoted(f"a feasible band at {low[0]:.2g} to {low[1]:.2g} U lies below them")
+
+
+def test_the_worked_tune_of_the_first_scene():
+    doc = study("monaghan_summation_N16_re10_a0.1_k1_j0_mrho0")
+    v = at(doc, 0.01)
+    paper, ten = v["criteria"]["paper"], v["criteria"]["rule_10U"]
+    p_run, t_run = run_at(doc, paper["c0_over_U"]), run_at(doc, ten["c0_over_U"])
+    cheap = v["cheapest"]
+    quoted(f"PySPH 1.0b2; the numbers are in `reports/tune/monaghan_summation_N16_re10_a0.1_k1_j0_mrho0.json`): "
+           f"{len(doc['runs'])} runs.")
+    (lo, hi), = v["feasible_ranges"]
+    quoted(f"every c0 in [{lo:.3g}, {hi:.3g}] U passed")
+    quoted(f"the paper's c0 ({paper['c0_over_U']:.3g} U) gave {100 * p_run['eps_max']:.3g} %")
+    quoted(f"up to c0x = {TuneCase('monaghan', N=16, re=10.0).c0x:.3g} U")
+    quoted(f"took {cheap['c0_over_U']:.3g} U (max eps {100 * cheap['eps_max']:.2g} %, velocity error "
+           f"{100 * cheap['u_err_l2']:.2g} %)")
+    quoted(f"the same {1.0 / run_at(doc, cheap['c0_over_U'])['dt']:.3g} steps per unit time as c0x")
+    quoted(f"passed with {100 * t_run['eps_max']:.2g} % and a velocity error of {100 * t_run['u_err_l2']:.3g} %, "
+           f"at {ten['steps_vs_cheapest']:.3g} times the steps per unit time")
+    quoted(f"Wall time of that tune with `--jobs 2` on this 2-core machine: {doc['summary']['tune_wall_time_s']:.0f} s")
+
+
+def test_readme_no_longer_says_what_the_files_contradict():
+    for wrong in ("0.44 to 1.4 U", "near 0.2-2 U", "for the smallest tolerance)", "cases run in order of cost"):
+        assert wrong not in README, wrong
+    assert "cases run in order of cost" not in (TUNE / "study.sh").read_text()
+    assert re.search(r"smallest paper's c0 \(eq\. 34; the smallest is that of the largest tolerance\)", README)
