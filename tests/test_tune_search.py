@@ -416,3 +416,14 @@ def test_a_compile_leaves_the_process_its_stdout_and_stderr(tmp_path):
                           env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout == "out after\n" and proc.stderr == "err after\nfd2 after\n", (proc.stdout, proc.stderr)
+
+
+def test_solve_prints_an_engine_verdict_only_for_the_criteria_tune_ran(run_cli, tmp_path, monkeypatch):
+    import c0tool.study.calibration as calibration
+
+    tune(TuneCase("monaghan", eps_tols=(0.01,), N=16, re=10.0), engine=FakeEngine(), out_dir=tmp_path)  # 10 U only
+    monkeypatch.setattr(calibration, "TUNE_DIR", tmp_path)
+    out = " ".join(run_cli("solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "16", "--re", "10")[1].split())
+    assert "rule_10U: meets 0.01 in the engine" in out or "rule_10U: does not meet 0.01 in the engine" in out
+    for name in ("paper", "morris1997"):  # not run: no engine verdict printed beside them
+        assert f"{name}: meets" not in out and f"{name}: does not meet" not in out

@@ -117,9 +117,28 @@ def tune_cmd(
     ```
     """
     from ..engine.runner import Interrupted
-    from ..engine.tune import TuneCase, check_engine, default_engine, engine_from_env, pysph_available
 
     as_json = wants_json(ctx, as_json)
+    case, target = _case(kernel, eps, u_err, find, criteria, scheme, layers, re, nu, alpha, k, jitter, seed, mass,
+                         reference, points, bracket, c0_min, c0_max, window, columns, max_steps, out, build_dir)
+    engine = _engine(case, jobs, scheduler)
+    command = _command(case, jobs, scheduler, out, warm_start)
+    human = not as_json and not settings(ctx).quiet
+    try:
+        result = _run(ctx, case, engine, jobs, scheduler, target, build_dir, command, warm_start, as_json, human)
+    except Interrupted as exc:
+        where = f" in {exc.results_path}" if exc.results_path else ""
+        sys.stderr.write(f"c0tool: interrupted by {exc}: {exc.new_runs} new runs, {exc.runs_kept} runs kept{where}; "
+                         f"resume with: {command}\n")
+        raise typer.Exit(exc.exit_code) from None
+    _report(ctx, result, target, out, as_json)
+
+
+def _case(kernel, eps, u_err, find, criteria, scheme, layers, re, nu, alpha, k, jitter, seed, mass, reference,
+          points, bracket, c0_min, c0_max, window, columns, max_steps, out, build_dir):
+    """The case the options describe, and the output folder: every check before any engine work."""
+    from ..engine.tune import TuneCase
+
     if kernel is None:
         raise InputError(f"choose a kernel with --kernel NAME ({', '.join(k.value for k in EngineKernel)})")
     if not eps:
@@ -134,6 +153,13 @@ def tune_cmd(
                     jitter=jitter, seed=seed, mass=mass.value, reference=reference.value, points=points,
                     rel_tol=bracket, c0_min=c0_min, c0_max=c0_max, window_periods=window,
                     ncols=columns, max_steps=max_steps, find=find.value, criteria=criteria.value).validate()
+    return case, target
+
+
+def _engine(case, jobs: int, scheduler: Optional[str]):
+    """The engine (C0TOOL_TUNE_ENGINE or PySPH), refused before any work if the machine cannot run the case."""
+    from ..engine.tune import check_engine, default_engine, engine_from_env, pysph_available
+
     if jobs < 1:
         raise InputError(f"--jobs must be a positive integer, got {jobs}")
     if jobs > 1 and scheduler:
@@ -148,17 +174,8 @@ def tune_cmd(
         if not pysph_available():
             raise InputError(PYSPH_MISSING)
         engine = default_engine()
-    check_engine(engine, case, jobs, scheduler)  # refuse what this machine cannot run, before any work
-    command = _command(case, jobs, scheduler, out, warm_start)
-    human = not as_json and not settings(ctx).quiet
-    try:
-        result = _run(ctx, case, engine, jobs, scheduler, target, build_dir, command, warm_start, as_json, human)
-    except Interrupted as exc:
-        where = f" in {exc.results_path}" if exc.results_path else ""
-        sys.stderr.write(f"c0tool: interrupted by {exc}: {exc.new_runs} new runs, {exc.runs_kept} runs kept{where}; "
-                         f"resume with: {command}\n")
-        raise typer.Exit(exc.exit_code) from None
-    _report(ctx, result, target, out, as_json)
+    check_engine(engine, case, jobs, scheduler)  # the memory a run needs, against the machine's
+    return engine
 
 
 def _run(ctx, case, engine, jobs, scheduler, target, build_dir, command, warm_start, as_json, human):

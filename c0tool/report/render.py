@@ -183,7 +183,7 @@ def print_solve(sol: dict, verdict: dict | None, summary: str) -> None:
             f"cheapest c0 meeting {tol} = {best['c0_over_U']:.4g} U (max eps {best['eps_max']:.4g})" if best
             else f"no run of the scan met {tol}"))
         for name, v in (verdict.get("criteria") or {}).items():
-            if isinstance(v, dict) and "feasible" in v:
+            if isinstance(v, dict) and v.get("feasible") is not None:  # None: tune did not run it
                 line(con, f"  {name}: {'meets' if v['feasible'] else 'does not meet'} {tol} in the engine")
     line(con, UNITS)
     for w in sol["warnings"]:
