@@ -290,10 +290,12 @@ def test_the_wall_time_is_never_below_the_runs_time_over_the_jobs(tmp_path):
     assert res.tune_wall_time_s >= saved["runs_wall_time_s"] / 2 - 1e-9
     s = saved["sessions"][-1]
     assert s["jobs"] == 2 and s["runs_wall_time_s"] == pytest.approx(saved["runs_wall_time_s"])
-    # the committed morris N = 10 file: a first session of 122 s whose runs took 362 s on 2 jobs
+    # the committed morris N = 10 file: a first session of 122 s whose runs took 362 s on 2 jobs;
+    # its summary, rewritten by the study's resumed tune, now accounts for them
     committed = json.loads((ROOT / "reports/tune/morris_summation_N10_re10_a0.1_k1_j0_mrho0.json").read_text())
     total = session_wall_time(committed["sessions"], committed["runs_wall_time_s"])
-    assert total >= committed["runs_wall_time_s"] / 2 > committed["summary"]["tune_wall_time_s"]
+    assert total >= committed["runs_wall_time_s"] / 2
+    assert committed["summary"]["tune_wall_time_s"] >= committed["runs_wall_time_s"] / 2 - 1e-9
 
 
 # ------------------------------------------------------------------------------ the command line
@@ -392,3 +394,39 @@ def test_a_signal_stops_the_workers_keeps_the_runs_and_the_rerun_resumes(sig, co
     made = after["sessions"][-1]["new_runs"]
     assert made == len(after["runs"]) - len(kept)
     assert "summary" in after and after["summary"]["cheapest"] is not None
+
+
+def test_a_run_stopped_early_is_stored_with_its_unreached_periods_as_null():
+    res = FakeEngine(table=BAND)(TuneCase("monaghan", re=100.0).params(0.3, stop=True))
+    res = res.__class__(**{**res.__dict__, "eps_max_by_period": (0.2, math.nan, math.nan)})
+    text = json.dumps(res.to_dict(), allow_nan=False)  # the results file refuses NaN
+    back = type(res).from_dict(json.loads(text))
+    assert back.eps_max_by_period[0] == 0.2 and all(math.isnan(x) for x in back.eps_max_by_period[1:])
+    assert back.stopped_early == res.stopped_early
+
+
+@pytest.mark.slow  # compiles PySPH code (about 15 s)
+def test_a_compile_leaves_the_process_its_stdout_and_stderr(tmp_path):
+    pytest.importorskip("pysph")
+    code = ("import os, sys\n"
+            "from c0tool.engine import pysph_run\n"
+            "from c0tool.engine.spec import RunParams\n"
+            f"pysph_run.prepare(RunParams(kernel='monaghan', c0=1.0, N=6), {str(tmp_path / 'build')!r})\n"
+            "print('out after'); sys.stdout.flush(); print('err after', file=sys.stderr); sys.stderr.flush()\n"
+            "os.write(2, b'fd2 after\\n')\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout == "out after\n" and proc.stderr == "err after\nfd2 after\n", (proc.stdout, proc.stderr)
+
+
+def test_solve_prints_an_engine_verdict_only_for_the_criteria_tune_ran(run_cli, tmp_path, monkeypatch):
+    import c0tool.study.calibration as calibration
+
+    tune(TuneCase("monaghan", eps_tols=(0.01,), N=16, re=10.0), engine=FakeEngine(), out_dir=tmp_path)  # 10 U only
+    monkeypatch.setattr(calibration, "TUNE_DIR", tmp_path)
+    out = " ".join(run_cli("solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "16", "--re", "10")[1].split())
+    assert "10 U rule = 10 U: meets 0.01 in the engine" in out or "10 U rule = 10 U: does not meet 0.01" in out
+    for label in ("with the engine's Laplacian morris, as tune computes it", "Morris 1997"):  # not run: no verdict
+        after = out[out.index(label):]
+        assert after[:after.index(" U: ") + 40].split(" U: ", 1)[1].startswith("not run by that tune"), after[:120]

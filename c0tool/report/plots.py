@@ -285,6 +285,13 @@ def save(fig, path: Path) -> Path:
     return path
 
 
+def _standing(c: dict) -> str:
+    """A criterion's label in the tune figure: measured feasible, not feasible, or not run."""
+    if c.get("measured") is False or c.get("feasible") is None:
+        return "not run"
+    return "feasible" if c["feasible"] else "not feasible"
+
+
 def tune_figure(doc: dict, eps_tol: float | None = None):
     """Speed against error from the engine: one ``c0tool tune`` result (its ``--json`` document).
 
@@ -350,7 +357,7 @@ def tune_figure(doc: dict, eps_tol: float | None = None):
         also = [names.get(k, k) for k in same if k != key]
         ax.axvline(c["c0_over_U"], color=colour[key], lw=1.6, ls=ls,
                    label=f"{names.get(key, key)}: {c['c0_over_U']:.3g} U, "
-                         f"{'feasible' if c['feasible'] else 'not feasible'}"
+                         f"{_standing(c)}"
                          + (f" (= {', '.join(also)})" if also else ""))
     ax.set_ylim(ymin, ymax)
     ax.set_xlabel("c0 / U")

@@ -214,6 +214,10 @@ def engine_lines(sol: dict, verdict: dict | None, paper_engine: dict | None) -> 
         if name == "paper":
             label = ("paper's c0 (34) with the engine's Laplacian morris, as tune computes it"
                      + ("" if verdict["this_scene"] else " for that scene"))
+        if v.get("feasible") is None:  # the tune did not run this criterion (--criteria): no verdict to print
+            out.append(f"  {label} = {v['c0_over_U']:.4g} U: not run by that tune (c0tool tune --criteria all "
+                       "measures it)")
+            continue
         meas = "" if v.get("eps_max") is None else f" (max eps {_pc(v['eps_max'])})"
         out.append(f"  {label} = {v['c0_over_U']:.4g} U: {'meets' if v['feasible'] else 'does not meet'} {tol} "
                    f"in the engine{meas}")

@@ -336,7 +336,8 @@ def engine_paper_verdict(c0_over_U: float | None, verdict: dict | None, eps0: fl
     if c0_over_U is None or verdict is None or not verdict.get("this_scene"):
         return None
     c = (verdict.get("criteria") or {}).get("paper") or {}
-    if (c.get("c0_over_U") is None or not math.isclose(c["c0_over_U"], c0_over_U, rel_tol=1e-6)
+    if (c.get("c0_over_U") is None or c.get("feasible") is None  # None: that tune did not run it
+            or not math.isclose(c["c0_over_U"], c0_over_U, rel_tol=1e-6)
             or not math.isclose(verdict["eps_tol"], eps0, rel_tol=1e-9)):
         return None
     return {"feasible": bool(c["feasible"]), "eps_max": c.get("eps_max"), "u_err_l2": c.get("u_err_l2"),
