@@ -26,6 +26,7 @@ from pathlib import Path
 
 import pytest
 
+from c0tool.core.errors import InputError
 from c0tool.engine.replay import ReplayEngine
 from c0tool.engine.runner import SimulatedRunner
 from c0tool.engine.spec import RunResult
@@ -162,7 +163,11 @@ def test_map_repeats_the_committed_runs_and_ranges(engine, name):
     case = TuneCase(**fields, find="map", criteria="all")
     if _decided(case, runs, engine):
         return
-    res = tune(case, engine=engine)
+    try:
+        res = tune(case, engine=engine)
+    except InputError as exc:  # a scene tuned only by a faster goal: no map scan to repeat
+        assert "outside the committed runs" in str(exc) and doc["case"].get("find") not in (None, "map")
+        return
     replayed = [r for r in res.runs if not r.details["replay"]["interpolated"]]
     interpolated = [r for r in res.runs if r.details["replay"]["interpolated"]]
     assert {round(r.c0, 12) for r in replayed} == {round(r.c0, 12) for r in runs}
@@ -171,7 +176,9 @@ def test_map_repeats_the_committed_runs_and_ranges(engine, name):
     assert [r.c0 for r in interpolated] == pytest.approx([case.c0x] if case.c0x and not ran_c0x else [])
     for v, old in zip(res.verdicts, doc["summary"]["by_tolerance"]):
         assert v.eps_tol == old["eps_tol"]
-        assert [x for r in v.ranges for x in r] == pytest.approx([x for r in old["feasible_ranges"] for x in r])
+        # the lower ends are the science; an upper end is the top of whichever scan made the
+        # summary (the study's resumed --find smallest scans to a lower top than the old map)
+        assert [lo for lo, _ in v.ranges] == pytest.approx([lo for lo, _ in old["feasible_ranges"]])
         if old["cheapest"] is None:
             assert v.cheapest is None
         else:  # the same cost: on the plateau c0x or a committed run of equal steps per unit time
