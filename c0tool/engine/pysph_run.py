@@ -46,6 +46,7 @@ import shutil
 import tempfile
 import time
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
@@ -504,6 +505,90 @@ def memory_estimate(params: RunParams) -> float:
     return BASE_MEMORY + PAIR_BYTES * float(n) * float(n) + PARTICLE_BYTES * float(n)
 
 
+@dataclass(frozen=True)
+class _Simulation:
+    """What the time stepping leaves for the record: the window's accumulators, the end
+    state of both particle sets, the density checks and the times."""
+
+    meas: WindowMeasure
+    stable: bool
+    steps: int
+    stopped: Optional[dict]
+    fluid_end: tuple  # x, y, u, v, rho
+    wall_end: tuple
+    xw0: np.ndarray
+    yw0: np.ndarray
+    rho_init: np.ndarray
+    au0: np.ndarray
+    m_fluid: np.ndarray
+    m_wall: np.ndarray
+    check_start: dict
+    check_end: Optional[dict]
+    compile_s: float
+    run_s: float
+
+
+def _simulate(params: RunParams, parts, ph: Physics, eps_lattice: float, n_steps: int, build_dir,
+              initial_state) -> _Simulation:
+    """Set up PySPH (compiling in the build folder), step to the end of the window and read
+    the particles back: the part of :func:`run` that needs PySPH."""
+    with _build_root(build_dir):
+        t_c0 = time.perf_counter()
+        fluid, wall, nnps, integrator = _setup(params, parts, ph, initial_state)
+        compile_s = time.perf_counter() - t_c0
+        t_r0 = time.perf_counter()
+        nnps.update_domain()
+        integrator.compute_accelerations()
+        check_start = _density_check(params, parts, fluid, wall)
+        rho_init, au0 = _real(fluid, "rho", "au")
+        xw0, yw0 = _real(wall, "x", "y")
+        meas = WindowMeasure(parts.interior, rho0=parts.rho0, eps_lattice=eps_lattice,
+                             t_settle=ph.t_settle, T=ph.T, n_periods=ph.n_periods, B=ph.B, U=1.0)
+        stable, steps, stopped = _loop(integrator, fluid, meas, ph, n_steps,
+                                       stop_rule(params, ph, eps_lattice))
+        check_end = None
+        if stable:  # the arrays' p and arho of the last step are mid-step ones (wcsph): re-evaluate
+            integrator.compute_accelerations()
+            check_end = _density_check(params, parts, fluid, wall)
+        fluid_end = _real(fluid, "x", "y", "u", "v", "rho")
+        wall_end = _real(wall, "x", "y", "u", "v", "rho")
+        m_fluid, = _real(fluid, "m")
+        m_wall, = _real(wall, "m")
+        run_s = time.perf_counter() - t_r0
+    return _Simulation(meas, stable, steps, stopped, tuple(fluid_end), tuple(wall_end), xw0, yw0, rho_init, au0,
+                       m_fluid, m_wall, check_start, check_end, compile_s, run_s)
+
+
+def _details(s: dict, sim: _Simulation, parts, ph: Physics, initial_state, pysph) -> dict:
+    """A run's checks and diagnostics (JSON-able after :func:`_jsonable`): the density
+    checks, the masses, how far the walls moved, the start and end of the flow."""
+    interior = parts.interior
+    xf1, yf1, uf1, vf1, _ = sim.fluid_end
+    xw1, yw1, uw1, vw1, _ = sim.wall_end
+    dxw = (xw1 - sim.xw0 + 0.5 * parts.L) % parts.L - 0.5 * parts.L
+    l2_end, mx_end, _ = profile_error(uf1, yf1, ph.B, 1.0) if sim.stable else (math.nan,) * 3
+    return {
+        **s["details"],
+        "density_check": {"start": sim.check_start, "end": sim.check_end,
+                          "what": "max |rho_PySPH - direct numpy summation over the current positions|"
+                                  " (wall: the rows that reach the fluid); wcsph (continuity density, not a"
+                                  " summation): eos_rel = max |P - Tait(rho)| / (rho0 c0^2), arho_err ="
+                                  " max |arho_PySPH - numpy continuity sum|, arho_max = max |arho|"},
+        "mass": {"expected": parts.m, "fluid": [float(sim.m_fluid.min()), float(sim.m_fluid.max())],
+                 "wall": [float(sim.m_wall.min()), float(sim.m_wall.max())]},
+        "wall_max_displacement": float(max(np.max(np.abs(dxw)), np.max(np.abs(yw1 - sim.yw0)))),
+        "wall_max_speed": float(np.max(np.hypot(uw1, vw1))),
+        "eps_initial": [float(sim.rho_init[interior].min() - 1.0), float(sim.rho_init[interior].max() - 1.0)],
+        "au_initial_interior": [float(sim.au0[interior].min()), float(sim.au0[interior].max())],
+        "u_err_l2_end": l2_end, "u_err_max_end": mx_end,
+        "v_max_end": float(np.max(np.abs(vf1))) if sim.stable else math.nan,
+        "tau_visc": ph.tau_visc, "nu": ph.nu, "p": ph.p, "B": ph.B, "ncols": parts.ncols,
+        "n_fluid": int(parts.x_fluid.size), "n_interior": int(interior.sum()),
+        "restart": initial_state is not None,
+        "pysph_version": getattr(pysph, "__version__", "unknown"),
+    }
+
+
 def run(params: RunParams, *, build_dir=None, initial_state: dict | None = None,
         return_state: bool = False):
     """Run the channel in PySPH and measure it over the window.
@@ -556,54 +641,12 @@ def run(params: RunParams, *, build_dir=None, initial_state: dict | None = None,
     if params.max_steps is not None and n_steps > int(params.max_steps):
         n_steps, truncated = int(params.max_steps), True
 
-    with _build_root(build_dir):
-        t_c0 = time.perf_counter()
-        fluid, wall, nnps, integrator = _setup(params, parts, ph, initial_state)
-        compile_s = time.perf_counter() - t_c0
-        t_r0 = time.perf_counter()
-        nnps.update_domain()
-        integrator.compute_accelerations()
-        check_start = _density_check(params, parts, fluid, wall)
-        rho_init, au0 = _real(fluid, "rho", "au")
-        xw0, yw0 = _real(wall, "x", "y")
-        meas = WindowMeasure(parts.interior, rho0=parts.rho0, eps_lattice=eps_lattice,
-                             t_settle=ph.t_settle, T=ph.T, n_periods=ph.n_periods, B=ph.B, U=1.0)
-        stable, steps, stopped = _loop(integrator, fluid, meas, ph, n_steps,
-                                       stop_rule(params, ph, eps_lattice))
-        check_end = None
-        if stable:  # the arrays' p and arho of the last step are mid-step ones (wcsph): re-evaluate
-            integrator.compute_accelerations()
-            check_end = _density_check(params, parts, fluid, wall)
-        xf1, yf1, uf1, vf1, rhof1 = _real(fluid, "x", "y", "u", "v", "rho")
-        xw1, yw1, uw1, vw1, rhow1 = _real(wall, "x", "y", "u", "v", "rho")
-        m_fluid, = _real(fluid, "m")
-        m_wall, = _real(wall, "m")
-        run_s = time.perf_counter() - t_r0
+    sim = _simulate(params, parts, ph, eps_lattice, n_steps, build_dir, initial_state)
+    meas, stable, steps, stopped = sim.meas, sim.stable, sim.steps, sim.stopped
+    compile_s, run_s = sim.compile_s, sim.run_s
 
     s = meas.summary()
-    interior = parts.interior
-    dxw = (xw1 - xw0 + 0.5 * parts.L) % parts.L - 0.5 * parts.L
-    l2_end, mx_end, _ = profile_error(uf1, yf1, ph.B, 1.0) if stable else (math.nan,) * 3
-    details = {
-        **s["details"],
-        "density_check": {"start": check_start, "end": check_end,
-                          "what": "max |rho_PySPH - direct numpy summation over the current positions|"
-                                  " (wall: the rows that reach the fluid); wcsph (continuity density, not a"
-                                  " summation): eos_rel = max |P - Tait(rho)| / (rho0 c0^2), arho_err ="
-                                  " max |arho_PySPH - numpy continuity sum|, arho_max = max |arho|"},
-        "mass": {"expected": parts.m, "fluid": [float(m_fluid.min()), float(m_fluid.max())],
-                 "wall": [float(m_wall.min()), float(m_wall.max())]},
-        "wall_max_displacement": float(max(np.max(np.abs(dxw)), np.max(np.abs(yw1 - yw0)))),
-        "wall_max_speed": float(np.max(np.hypot(uw1, vw1))),
-        "eps_initial": [float(rho_init[interior].min() - 1.0), float(rho_init[interior].max() - 1.0)],
-        "au_initial_interior": [float(au0[interior].min()), float(au0[interior].max())],
-        "u_err_l2_end": l2_end, "u_err_max_end": mx_end,
-        "v_max_end": float(np.max(np.abs(vf1))) if stable else math.nan,
-        "tau_visc": ph.tau_visc, "nu": ph.nu, "p": ph.p, "B": ph.B, "ncols": parts.ncols,
-        "n_fluid": int(parts.x_fluid.size), "n_interior": int(interior.sum()),
-        "restart": initial_state is not None,
-        "pysph_version": getattr(pysph, "__version__", "unknown"),
-    }
+    details = _details(s, sim, parts, ph, initial_state, pysph)
     result = RunResult(
         params=params, stable=stable, truncated=truncated,
         **{k: s[k] for k in ("eps_max", "eps_max_rest", "eps_p99", "eps_min", "eps_mean", "compaction_max",
@@ -617,9 +660,9 @@ def run(params: RunParams, *, build_dir=None, initial_state: dict | None = None,
     )
     if not return_state:
         return result
-    state = {"fluid": {"x": xf1, "y": yf1, "u": uf1, "v": vf1, "rho": rhof1,
-                       "row": parts.row_fluid.copy()},
-             "wall": {"x": xw1, "y": yw1, "u": uw1, "v": vw1, "rho": rhow1}}
+    keys = ("x", "y", "u", "v", "rho")
+    state = {"fluid": {**dict(zip(keys, sim.fluid_end)), "row": parts.row_fluid.copy()},
+             "wall": dict(zip(keys, sim.wall_end))}
     return result, state
 
 

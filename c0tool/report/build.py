@@ -429,42 +429,10 @@ def engine_table_rows(rows: list[dict], eps0: float) -> dict:
     return {"header": header, "rows": body}
 
 
-def tables(data: dict) -> dict:
-    """The report's tables as header + rows of text, the one form both templates print."""
-    t1 = {"header": ["kernel", "eps(0)", "paper", "diff", "eps(T/2)", "paper", "diff", "mean over T", "paper",
-                     "diff"],
-          "rows": [[r["kernel"], _f6(r["eps_0"]), r["paper_0"], r["diff_0"], _f6(r["eps_half"]), r["paper_half"],
-                    r["diff_half"], _f6(r["eps_mean"]), r["paper_mean"], r["diff_mean"]] for r in data["table1"]]}
-    period = {"header": ["kernel", "eps max", "at t/T", "eps min", "at t/T", "fraction of T with P_i > 0 (13)"],
-              "rows": [[r["kernel"], _f6(r["eps_max"]), f"{r['t_max']:.9f}", _f6(r["eps_min"]), f"{r['t_min']:.6f}",
-                        f"{r['positive_fraction']:.4f}"] for r in data["period"]]}
-    s = data["summary"]
-    summary = {"header": ["choice", "c0 / U", "dt / (h/U)", "binding limit", "steps vs 10 U", "note"],
-               "rows": [[c["rule"], _fmt(c["c0"], ".4g"), _fmt(c["dt"], ".4g"), c["limit"] or "-",
-                         _fmt(c["steps_vs_10U"], ".3g"), c["note"]] for c in s["choices"]]}
-    engines = {"header": ["engine", "parameter", "where"],
-               "rows": [[e["engine"], e["name"], e["where"]] for e in data["engines"]]}
-    solves = {"header": ["kernel", "eps0", "a", "b", "c", "branch", "c0 / U", "steps vs 10 U rule"],
-              "rows": [[r["kernel"], f"{r['eps0']:.6g}", f"{r['a']:.6e}", f"{r['b']:.6e}", f"{r['c']:.6e}",
-                        r["branch"], f"{r['kappa']:.6g}", _fmt(r["dt_ratio_vs_10U"], ".3g") + " x"]
-                       for r in data["solves"]]}
-    t2 = {"header": ["kernel", "eps0", "paper eps0", "kappa", "value"],
-          "rows": [[r["kernel"], _fmt(r["eps0"], ".5f"), _fmt(r["paper_eps0"], ".5f"),
-                    r["closed_form"],
-                    _fmt(r["kappa"], ".6g")] for r in data["table2"]]}
-    cons = {"header": ["kernel", "arrangement", "neighbours", "V sum W", "grad f = x", "grad f = y", "lap y^2, seed",
-                       "lap y^2, morris", "lap x^2, morris"],
-            "rows": [[c["kernel"], c["arrangement"], str(c["neighbours"])] +
-                     [_f6(c[k]) for k in ("zeroth", "grad_x", "grad_y", "lap_y_seed", "lap_y_morris", "lap_x_morris")]
-                     for c in data["consistency"]]}
-    out = {"table1": t1, "period": period, "summary": summary, "engines": engines, "solves": solves, "table2": t2,
-           "consistency": cons}
-    if data.get("composite"):
-        ex = data["composite"]["exact"]
-        out["exact"] = {"header": ["quantity", "exact", "value"],
-                        "rows": [[k, ex[k]["exact"], f"{ex[k]['value']:.9f}"]
-                                 for k in ("eps_0", "eps_half", "eps_mean")]}
-    sp = data.get("speed")
+def _speed_tables(sp: dict | None) -> dict:
+    """The speed section's tables: the engine's c0 table, the scenes at the report's
+    tolerance, each tolerance, the rule checks and the plan."""
+    out = {}
     if sp and sp.get("engine_table"):
         out["engine_table"] = engine_table_rows(sp["engine_table"], sp["eps0"])
     if sp and sp["verdicts"]:
@@ -505,6 +473,45 @@ def tables(data: dict) -> dict:
     if sp:
         out["plan"] = {"header": ["done", "command"],
                        "rows": [["yes" if p["done"] else "not yet", f"`{p['command']}`"] for p in sp["plan"]]}
+    return out
+
+
+def tables(data: dict) -> dict:
+    """The report's tables as header + rows of text, the one form both templates print."""
+    t1 = {"header": ["kernel", "eps(0)", "paper", "diff", "eps(T/2)", "paper", "diff", "mean over T", "paper",
+                     "diff"],
+          "rows": [[r["kernel"], _f6(r["eps_0"]), r["paper_0"], r["diff_0"], _f6(r["eps_half"]), r["paper_half"],
+                    r["diff_half"], _f6(r["eps_mean"]), r["paper_mean"], r["diff_mean"]] for r in data["table1"]]}
+    period = {"header": ["kernel", "eps max", "at t/T", "eps min", "at t/T", "fraction of T with P_i > 0 (13)"],
+              "rows": [[r["kernel"], _f6(r["eps_max"]), f"{r['t_max']:.9f}", _f6(r["eps_min"]), f"{r['t_min']:.6f}",
+                        f"{r['positive_fraction']:.4f}"] for r in data["period"]]}
+    s = data["summary"]
+    summary = {"header": ["choice", "c0 / U", "dt / (h/U)", "binding limit", "steps vs 10 U", "note"],
+               "rows": [[c["rule"], _fmt(c["c0"], ".4g"), _fmt(c["dt"], ".4g"), c["limit"] or "-",
+                         _fmt(c["steps_vs_10U"], ".3g"), c["note"]] for c in s["choices"]]}
+    engines = {"header": ["engine", "parameter", "where"],
+               "rows": [[e["engine"], e["name"], e["where"]] for e in data["engines"]]}
+    solves = {"header": ["kernel", "eps0", "a", "b", "c", "branch", "c0 / U", "steps vs 10 U rule"],
+              "rows": [[r["kernel"], f"{r['eps0']:.6g}", f"{r['a']:.6e}", f"{r['b']:.6e}", f"{r['c']:.6e}",
+                        r["branch"], f"{r['kappa']:.6g}", _fmt(r["dt_ratio_vs_10U"], ".3g") + " x"]
+                       for r in data["solves"]]}
+    t2 = {"header": ["kernel", "eps0", "paper eps0", "kappa", "value"],
+          "rows": [[r["kernel"], _fmt(r["eps0"], ".5f"), _fmt(r["paper_eps0"], ".5f"),
+                    r["closed_form"],
+                    _fmt(r["kappa"], ".6g")] for r in data["table2"]]}
+    cons = {"header": ["kernel", "arrangement", "neighbours", "V sum W", "grad f = x", "grad f = y", "lap y^2, seed",
+                       "lap y^2, morris", "lap x^2, morris"],
+            "rows": [[c["kernel"], c["arrangement"], str(c["neighbours"])] +
+                     [_f6(c[k]) for k in ("zeroth", "grad_x", "grad_y", "lap_y_seed", "lap_y_morris", "lap_x_morris")]
+                     for c in data["consistency"]]}
+    out = {"table1": t1, "period": period, "summary": summary, "engines": engines, "solves": solves, "table2": t2,
+           "consistency": cons}
+    if data.get("composite"):
+        ex = data["composite"]["exact"]
+        out["exact"] = {"header": ["quantity", "exact", "value"],
+                        "rows": [[k, ex[k]["exact"], f"{ex[k]['value']:.9f}"]
+                                 for k in ("eps_0", "eps_half", "eps_mean")]}
+    out.update(_speed_tables(data.get("speed")))
     verdicts = data.get("engine_verdicts") or []
     if verdicts:
         out["verdicts"] = {"header": ["kernel", "eps0", "paper's c0 / U", "max eps / eps0 there", "max eps at 10 U",
