@@ -425,8 +425,11 @@ def test_solve_prints_an_engine_verdict_only_for_the_criteria_tune_ran(run_cli, 
 
     tune(TuneCase("monaghan", eps_tols=(0.01,), N=16, re=10.0), engine=FakeEngine(), out_dir=tmp_path)  # 10 U only
     monkeypatch.setattr(calibration, "TUNE_DIR", tmp_path)
+    monkeypatch.setenv("C0TOOL_TUNE_DIR", str(tmp_path))
     out = " ".join(run_cli("solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "16", "--re", "10")[1].split())
-    assert "10 U rule = 10 U: meets 0.01 in the engine" in out or "10 U rule = 10 U: does not meet 0.01" in out
-    for label in ("with the engine's Laplacian morris, as tune computes it", "Morris 1997"):  # not run: no verdict
-        after = out[out.index(label):]
-        assert after[:after.index(" U: ") + 40].split(" U: ", 1)[1].startswith("not run by that tune"), after[:120]
+    assert "10 U rule = 10 U: meets 0.01 in the engine" in out
+    # Morris 1997 is 10 U here: the 10 U run is its verdict too; the paper's c0 was not run: no verdict
+    assert "Morris 1997 = 10 U: meets 0.01 in the engine" in out
+    label = "with the engine's Laplacian morris, as tune computes it"
+    after = out[out.index(label):]
+    assert after[:after.index(" U: ") + 40].split(" U: ", 1)[1].startswith("not run by that tune"), after[:120]

@@ -589,7 +589,9 @@ def _verdict(case: TuneCase, runs: tuple, eps_tol: float, crit_c0: dict, measure
     crits = {}
     for name in CRITERIA:
         c0 = crit_c0[name]
-        run = by_c0.get(c0) if c0 is not None and name in measured else None
+        # a criterion not asked for still has its verdict where a run sits at its c0 (Morris
+        # 1997 is 10 U at Re = 10): what the engine measured there, and nothing where it did not
+        run = by_c0.get(c0) if c0 is not None else None
         feas = None if run is None else bool(case.passes(run, eps_tol))
         ratio = None
         if run is not None and cheapest is not None:
