@@ -1,8 +1,9 @@
-"""The study figures README quotes are the committed results files' own (issue 18, item 8).
+"""The study figures README and docs/engine.md quote are the committed results files' own
+(issue 18, item 8; README's longer text moved to docs/engine.md).
 
 Each figure is computed here from reports/tune/*.json (or from the time-step rule) and
-must appear in README, formatted as README prints it. A README sentence that drifts from
-the files fails this test.
+must appear in the text, formatted as it prints it. A sentence that drifts from the files
+fails this test.
 """
 
 from __future__ import annotations
@@ -13,13 +14,14 @@ import re
 from pathlib import Path
 
 
+import pytest
+
 from c0tool.engine.search import plateau_end
 from c0tool.engine.tune import TuneCase
 
 ROOT = Path(__file__).resolve().parents[1]
 TUNE = ROOT / "reports" / "tune"
-# README keeps one screen; the study's figures it used to quote live in docs/ now
-README = " ".join(" ".join(p.read_text(encoding="utf-8") for p in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]).split())
+README = " ".join(" ".join((ROOT / name).read_text(encoding="utf-8") for name in ("README.md", "docs/engine.md")).split())
 
 
 def study(stem: str) -> dict:
@@ -75,26 +77,34 @@ def test_the_bands_of_the_re_100_scenes():
 
 def test_the_worked_tune_of_the_first_scene():
     doc = study("monaghan_summation_N16_re10_a0.1_k1_j0_mrho0")
+    summary = doc["summary"]
     v = at(doc, 0.01)
     paper, ten = v["criteria"]["paper"], v["criteria"]["rule_10U"]
     p_run, t_run = run_at(doc, paper["c0_over_U"]), run_at(doc, ten["c0_over_U"])
     cheap = v["cheapest"]
-    quoted(f"PySPH 1.0b2; the numbers are in `reports/tune/monaghan_summation_N16_re10_a0.1_k1_j0_mrho0.json`): "
-           f"{len(doc['runs'])} runs.")
+    c0x = TuneCase("monaghan", N=16, re=10.0).c0x
+    assert cheap["c0_over_U"] == pytest.approx(c0x) and all(
+        t["cheapest"]["c0_over_U"] == pytest.approx(c0x) for t in summary["by_tolerance"])
+    quoted(f"`reports/tune/monaghan_summation_N16_re10_a0.1_k1_j0_mrho0.json`): {len(doc['runs'])} runs, "
+           f"{summary['runs_used']} of which the answer rests on")
     (lo, hi), = v["feasible_ranges"]
     quoted(f"every c0 in [{lo:.3g}, {hi:.3g}] U passed")
     quoted(f"the paper's c0 ({paper['c0_over_U']:.3g} U) gave {100 * p_run['eps_max']:.3g} %")
-    quoted(f"up to c0x = {TuneCase('monaghan', N=16, re=10.0).c0x:.3g} U")
-    quoted(f"took {cheap['c0_over_U']:.3g} U (max eps {100 * cheap['eps_max']:.2g} %, velocity error "
-           f"{100 * cheap['u_err_l2']:.2g} %)")
-    quoted(f"the same {1.0 / run_at(doc, cheap['c0_over_U'])['dt']:.3g} steps per unit time as c0x")
+    quoted(f"up to c0x = {c0x:.3g} U, which met all three tolerances: max eps {100 * cheap['eps_max']:.2g} %, "
+           f"velocity error {100 * cheap['u_err_l2']:.2g} %, at {1.0 / run_at(doc, c0x)['dt']:.3g} steps per unit time")
+    # the earlier search's answer: the largest plateau run below c0x
+    earlier = max((r for r in summary["runs"] if r["dt_limit"] == "viscous" and r["c0_over_U"] < c0x),
+                  key=lambda r: r["c0_over_U"])
+    quoted(f"had taken {earlier['c0_over_U']:.3g} U (max eps {100 * earlier['eps_max']:.2g} %, velocity error "
+           f"{100 * earlier['u_err_l2']:.2g} %)")
     quoted(f"passed with {100 * t_run['eps_max']:.2g} % and a velocity error of {100 * t_run['u_err_l2']:.3g} %, "
            f"at {ten['steps_vs_cheapest']:.3g} times the steps per unit time")
-    quoted(f"Wall time of that tune with `--jobs 2` on this 2-core machine: {doc['summary']['tune_wall_time_s']:.0f} s")
+    first, regen = doc["sessions"][0], next(x for x in doc["sessions"] if x.get("new_runs") == 1)
+    quoted(f"{first['wall_time_s']:.0f} s for the earlier search, {regen['wall_time_s']:.0f} s for the "
+           f"regeneration's c0x run")
 
 
 def test_readme_no_longer_says_what_the_files_contradict():
-    for wrong in ("0.44 to 1.4 U", "near 0.2-2 U", "for the smallest tolerance)", "cases run in order of cost"):
+    for wrong in ("0.44 to 1.4 U", "near 0.2-2 U", "for the smallest tolerance)", "`tune_wall_time_s` is their sum"):
         assert wrong not in README, wrong
-    assert "cases run in order of cost" not in (TUNE / "study.sh").read_text()
     assert re.search(r"smallest paper's c0 \(eq\. 34; the smallest is that of the largest tolerance\)", README)
