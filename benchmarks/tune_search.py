@@ -7,15 +7,16 @@ committed runs, interpolated in log c0 where a c0 was not run) and prints
 * the runs the answer rests on and the runs made, the steps simulated;
 * the modelled wall time with 2 workers: each run takes the committed run's own wall
   time (its compile removed: the new search compiles once, before the workers start,
-  modelled as the scene's longest committed compile); for today's scan the rounds of
+  modelled as the scene's shortest committed compile); for today's scan the rounds of
   the old search, its first run alone (it compiled), then FIFO on 2 workers with a
   barrier after each round;
 * the modelled time to the answer;
 * whether each tolerance's answer agrees with the committed one (see
   :func:`c0tool.engine.replay.agrees`).
 
-Today's scan is also given as measured (the committed ``tune_wall_time_s``, which
-understates a scene whose first session was not timed) and as its runs and steps.
+Today's scan is also given as measured (the wall time of the results file's first
+session, the one that ran it; later sessions regenerated the file) and as its runs and
+steps.
 The second table is the issue's target commands (one tolerance, 1 %).
 
     PYTHONPATH=. python benchmarks/tune_search.py [--jobs 2]
@@ -97,14 +98,20 @@ def scene(path: Path, engine, jobs: int, eps_tols=None) -> list[str]:
     base = TuneCase(**fields)
     name = path.stem.replace("_summation", "").replace("_k1", "")[:44]
     floor = lattice_floor(base)
-    compile_s = max((r.compile_time_s for r in runs if math.isfinite(r.compile_time_s)), default=0.0)
+    # the compile: the shortest committed run that compiled (a longer one also waited, e.g. on
+    # another scene's build in the same folder: wendland-c2 with the lattice mass, 110 s)
+    compile_s = min((r.compile_time_s for r in runs if math.isfinite(r.compile_time_s) and r.compile_time_s > 1),
+                    default=0.0)
     today = TuneCase(**fields, find="map", criteria="all")
     rounds = old_rounds(today, engine)
     n_old = sum(len(r) for r in rounds)
     steps_old = sum(r.steps for rr in rounds for r in rr)
-    measured = doc["summary"]["tune_wall_time_s"] if eps_tols is None else float("nan")
+    # today's scan as measured: the file's first session (later ones regenerated it), if timed
+    first = (doc.get("sessions") or [{}])[0].get("wall_time_s") if eps_tols is None else None
+    measured = "" if eps_tols is not None else (
+        f"measured {first:.0f} s" if isinstance(first, (int, float)) else "first session not timed")
     out = [f"{name:44s} {'today':9s} {n_old:4d} {n_old:4d} {steps_old:9d} {'':>7s} "
-           f"{old_wall(rounds, jobs, compile_s):7.0f}  measured {measured:.0f} s"]
+           f"{old_wall(rounds, jobs, compile_s):7.0f}  {measured}"]
     if floor is not None and all(e <= floor for e in base.eps_tols):
         return out + [f"{name:44s} {'all':9s}    0    0         0       0       0  infeasible by the lattice "
                       f"alone ({100 * floor:.3g} %): refused before any run; committed: nothing feasible"]
