@@ -78,7 +78,7 @@ def test_solve_answers_between_scenes_with_the_model_and_says_so(run_cli):
 
     pts = points(load_studies())
     worst = leave_one_out(pts)["by_regime"]["plateau"]["worst_factor"]
-    rec, eng = ask("--layers", "12", "--re", "10")
+    rec, eng = ask("--layers", "14", "--re", "10")  # no committed scene at N = 14 (nor in the plan)
     assert rec["basis"] == "model" and eng["source"] == "model" and rec["eps_max"] is None
     assert rec["model_error"] == pytest.approx(worst) and eng["model_error"] == pytest.approx(worst)
     assert "predicted, not measured" in rec["source"] and rec["tune_command"].startswith("c0tool tune")
