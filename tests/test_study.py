@@ -87,6 +87,7 @@ def test_a_study_runs_every_scene_and_a_rerun_runs_nothing(plan_file, tmp_path, 
     assert refused["case"].startswith("wendland-c2") and "lattice alone" in refused["note"]
     assert refused["runs_new"] == 0
     assert len(list(out.glob("*.json"))) == 3
+    assert sorted(p.stem for p in out.glob("*.png")) == sorted(p.stem for p in out.glob("*.json"))  # each figure
     again = _study([str(plan_file), "--out", str(out)], capsys)
     assert again["runs_new"] == 0 and again["scenes_done"] == 3
 

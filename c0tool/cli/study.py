@@ -115,6 +115,7 @@ def study_cmd(
         sys.stderr.write(f"c0tool: interrupted by {exc}: every finished run is kept in its scene's results file "
                          f"in {out}; resume with: {again}\n")
         raise typer.Exit(exc.exit_code) from None
+    _draw_figures(outcome, target, out)  # each tuned scene's figure, as c0tool tune draws it
     if as_json:
         emit_json(outcome.to_json())
         return
@@ -124,3 +125,18 @@ def study_cmd(
 
     print_study(outcome)
     sys.stdout.write(f"{target}\n")
+
+
+def _draw_figures(outcome, target: Path, out: str) -> None:
+    """``<case>.png`` beside each tuned scene's results file, from its summary."""
+    import json
+
+    from .tune import _write_figure
+
+    for scene in outcome.scenes:
+        path = target / f"{scene.case}.json"
+        if scene.status != "done" or not path.is_file():
+            continue
+        summary = json.loads(path.read_text(encoding="utf-8")).get("summary")
+        if summary:
+            _write_figure(summary, target / f"{scene.case}.png", out)
