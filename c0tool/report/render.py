@@ -201,7 +201,7 @@ def engine_lines(sol: dict, verdict: dict | None, paper_engine: dict | None) -> 
     best = verdict.get("cheapest")
     if best:
         top = verdict.get("scan_top")
-        ranges = ", ".join(f"[{lo:.3g}, {hi:.3g}" + (" = top of the scan]" if top and hi >= top else "]")
+        ranges = ", ".join(f"[{lo:.3g}, {hi:.3g}" + (" = the highest c0 run]" if top and hi >= top else "]")
                            for lo, hi in verdict["feasible_ranges"])
         out.append(f"  cheapest c0 meeting {tol} = {best['c0_over_U']:.4g} U (max eps {_pc(best['eps_max'])}, "
                    f"velocity error {_pc(best['u_err_l2'])}); feasible c0/U {ranges}")

@@ -77,9 +77,13 @@ def tune_command(sol: dict, eps0: float) -> str | None:
 
 def _steps(sol: dict, c0: float) -> tuple[float, str]:
     """Steps per unit time at c0 over those at c0 = 10 U (the real rule), and the limit at c0."""
+    from ..core.criteria import RULE_OF_THUMB_EPS, rule_10U
+
     U, h, nu = sol["U"], sol["k"] * sol["d"], sol["nu"]
     at = time_step(c0, U, h, nu)
-    return time_step(10 * U, U, h, nu).dt / at.dt, at.limit
+    # at c0x the two limits are equal (time_step counts the tie as cfl): say so
+    limit = "viscous = cfl" if math.isclose(at.dt_cfl, at.dt_visc, rel_tol=1e-9) else at.limit
+    return time_step(rule_10U(U, RULE_OF_THUMB_EPS), U, h, nu).dt / at.dt, limit
 
 
 def _case_c0x(case: dict) -> float | None:
