@@ -376,3 +376,17 @@ def test_a_resumed_tune_costs_the_sum_of_its_sessions(tmp_path, monkeypatch):
     assert again.tune_wall_time_s == pytest.approx(sum(s["wall_time_s"] for s in doc["sessions"]))
     assert again.tune_wall_time_s >= first.tune_wall_time_s
     assert doc["runs_wall_time_s"] == pytest.approx(sum(r["wall_time_s"] for r in doc["runs"]))
+
+
+def test_the_json_states_the_answer_as_solve_does(tmp_path):
+    """recommendation {c0_over_U, source, mach, eps_max, u_err_l2, steps_vs_10U} (issue 17):
+    the cheapest feasible run, and its cost against 10 U the inverse of 10 U's against it."""
+    from c0tool.engine.fake import FakeEngine
+
+    res = tune(TuneCase("monaghan", eps_tols=(0.01,), re=100.0), engine=FakeEngine(), out_dir=tmp_path)
+    doc = res.to_json()
+    rec, best, ten = doc["recommendation"], doc["cheapest"], doc["criteria"]["rule_10U"]
+    assert set(rec) == {"c0_over_U", "source", "mach", "eps_max", "u_err_l2", "steps_vs_10U"}
+    assert rec["c0_over_U"] == best["c0_over_U"] and rec["mach"] == pytest.approx(1 / best["c0_over_U"])
+    assert rec["source"].startswith("this scene, measured") and rec["eps_max"] == best["eps_max"]
+    assert rec["steps_vs_10U"] == pytest.approx(1 / ten["steps_vs_cheapest"], rel=1e-9)

@@ -114,7 +114,7 @@ def _tolerance_text(case, v) -> str:
 
 def _cheapest_line(con, case, result, v) -> None:
     """One tolerance's answer: the cheapest c0 with its evidence, or why there is none."""
-    from ..engine.tune import steps_per_time
+    from ..engine.tune import steps_per_time, steps_vs_10U
 
     tol = _tolerance_text(case, v)
     if v.by_lattice and v.cheapest is None:
@@ -132,8 +132,9 @@ def _cheapest_line(con, case, result, v) -> None:
     where = ""
     if case.c0x is not None and abs(c.c0 / case.c0x - 1) < 1e-9:
         where = " = c0x, the top of the viscous plateau (every c0 below it costs the same step)"
-    line(con, f": cheapest c0 = {c.c0:.4g} U{where} (max eps {_pct(c.eps_max)}, u err {_pct(c.u_err_l2)}, "
-              f"Mach {1.0 / c.c0:.3g}, dt limit {c.dt_limit}, {steps_per_time(case, c):.4g} steps per unit time)",
+    line(con, f": cheapest c0 = {c.c0:.4g} U{where}, measured in this scene (max eps {_pct(c.eps_max)}, "
+              f"u err {_pct(c.u_err_l2)}, Mach {1.0 / c.c0:.3g}, dt limit {c.dt_limit}, "
+              f"{steps_per_time(case, c):.4g} steps per unit time, {steps_vs_10U(case, c):.3g} x those of c0 = 10 U)",
          bold=tol)
 
 
