@@ -149,7 +149,7 @@ TOP_KEYS = {"kernel", "layers", "re", "nu", "p", "alpha", "k", "eps_tol", "u_err
             "cheapest", "criteria", "window_periods", "width_columns", "t_settle", "runs_used",
             "tune_wall_time_s", "command", "versions", "scheme", "by_tolerance"} | {
             "find", "c0x", "lattice_floor", "criteria_run", "time_to_answer_s", "runs_made", "runs_reused",
-            "steps_simulated", "complete"}
+            "steps_simulated", "complete"} | {"recommendation"}  # issue 17: the answer as solve states it
 
 
 def test_json_contract_has_exactly_the_issue_keys(tmp_path, capsys, monkeypatch):

@@ -348,13 +348,13 @@ def steps_vs_10U(case: TuneCase, r: RunResult) -> float:
     return steps_per_time(case, r) / ten
 
 
-def recommendation_json(case: TuneCase, r: Optional[RunResult], results_path: Optional[str]) -> Optional[dict]:
+def recommendation_json(case: TuneCase, r: Optional[RunResult]) -> Optional[dict]:
     """The answer as ``solve`` states it (issue 17's contract): the cheapest feasible c0 of
     the headline tolerance, measured in this scene, with its Mach number U/c0, compaction,
     velocity error and steps per unit time against 10 U; None where no c0 met it."""
     if r is None:
         return None
-    return {"c0_over_U": r.c0 / U, "source": "this scene, measured" + (f": {results_path}" if results_path else ""),
+    return {"c0_over_U": r.c0 / U, "source": "this scene, measured",
             "mach": U / r.c0, "eps_max": _num(r.eps_max), "u_err_l2": _num(r.u_err_l2),
             "steps_vs_10U": steps_vs_10U(case, r)}
 
@@ -657,7 +657,7 @@ class TuneResult:
             "runs": [_run_json(r, ok) for r, ok in zip(self.runs, head.feasible)],
             "feasible_ranges": head.ranges,
             "cheapest": _cheapest_json(head.cheapest),
-            "recommendation": recommendation_json(case, head.cheapest, self.results_path),
+            "recommendation": recommendation_json(case, head.cheapest),
             "criteria": _criteria_json(head.criteria),
             "window_periods": case.window_periods,
             "width_columns": min(cols) if len(cols) == 1 else (sorted(cols) or None),
