@@ -28,6 +28,7 @@ import pytest
 
 from c0tool.core.errors import InputError
 from c0tool.engine.replay import ReplayEngine
+from c0tool.engine.search import margin
 from c0tool.engine.runner import SimulatedRunner
 from c0tool.engine.spec import RunResult
 from c0tool.engine.tune import TuneCase, lattice_floor, steps_per_time, tune
@@ -87,7 +88,15 @@ def check(answer, expected, what, res=None, e=None, exact=True):
     if expected[0] == "none":
         assert answer is None, what
     elif expected[0] == "c0x" and exact:
-        assert answer is not None and answer.c0 == pytest.approx(expected[1], rel=1e-12), what
+        # c0x, unless another run the search made costs the same (the viscous plateau) and
+        # compresses less: the tie rule takes the smaller joint margin (at Re = 1 the 10 U run
+        # compressed 0.191 % against c0x's 0.199 %)
+        assert answer is not None, what
+        plateau = cost(res.case, expected[1])
+        tied = [r for r in res.runs if res.case.passes(r, e) and cost(res.case, r.c0) == pytest.approx(plateau, rel=1e-9)]
+        best = min(tied, key=lambda r: margin(r, e, res.case.u_err_tol, res.case.reference))
+        assert answer.c0 == pytest.approx(best.c0, rel=1e-12), what
+        assert any(r.c0 == pytest.approx(expected[1], rel=1e-12) for r in tied), what  # c0x was run and met it
     elif expected[0] == "c0x":  # a plateau run of the same cost and a smaller joint margin may win
         assert answer is not None and answer.c0 <= expected[1] * (1 + 1e-12), what
         assert cost(res.case, answer.c0) == pytest.approx(cost(res.case, expected[1]), rel=1e-9), what
