@@ -170,7 +170,10 @@ def c0x_lines(sol: dict, rec: dict | None = None) -> list[str]:
 
     U, h, nu, alpha = sol["U"], sol["k"] * sol["d"], sol["nu"], sol["alpha"]
     c0x = sol.get("c0x")
-    at, where = ((rec["c0"], "the recommended c0") if rec and rec.get("c0") is not None else (10 * U, "10 U"))
+    from ..core.criteria import RULE_OF_THUMB_EPS, rule_10U
+
+    at, where = ((rec["c0"], "the recommended c0") if rec and rec.get("c0") is not None
+                 else (rule_10U(U, RULE_OF_THUMB_EPS), "10 U"))
     cost = (f"a larger c0 buys less compaction (|rho/rho0 - 1| ~ (U/c0)^2) and costs artificial viscosity "
             f"alpha c0 h ({alpha * at * h:.3g} at {where}, {alpha * at * h / nu:.3g} x nu), which lowers the "
             "velocity's accuracy, and in schemes with a background pressure (p0 = rho0 c0^2 in PySPH's TVF) a "
