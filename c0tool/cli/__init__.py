@@ -9,7 +9,9 @@ Choices are ``str`` Enums and integer bounds are Typer's ``min=``/``max=``, so t
 checks them once, for every command alike (:mod:`c0tool.cli.common`).
 
 This module only builds the group and registers each command module's function on it
-(Typer's "one file per command"); the commands import nothing back from here.
+(Typer's "one file per command"); the commands import nothing back from here. A command
+function that runs past 60 lines does so in its signature: one option a line, with its
+help, which reads better whole than split.
 
 May import: every layer (core, engine, study, report), and those only inside the
 command functions, so that ``c0tool --help`` and a warm ``solve`` load little.
@@ -85,6 +87,7 @@ def _hoist_global_options(argv: list[str]) -> list[str]:
     command's options are, so ``--kernel-expr -q`` keeps ``-q`` as the expression. ``--json``
     needs no moving: every command has its own.
     """
+    # longer than 60 lines and read better whole: one left-to-right scan of argv with its state; split, the state would travel
     argv = list(argv)
     i = 0
     while i < len(argv) and argv[i].startswith("-") and argv[i] != "--":

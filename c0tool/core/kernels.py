@@ -463,6 +463,7 @@ def _check_shape_text(text: str) -> None:
     SHAPE_FUNCTIONS, no attribute access, subscripts, lambdas or strings, and exponents must be
     small constants or expressions without powers of constants (no 10**10**10).
     """
+    # longer than 60 lines and read better whole: one allow-list walk over the expression tree; the cases are the grammar
     import ast
 
     if len(text) > MAX_SHAPE_TEXT:

@@ -259,6 +259,7 @@ def solve_c0_many(a, b, c, scale) -> tuple[np.ndarray, np.ndarray]:
     Every root is substituted back; a residual above 1e-12 of the terms is an internal
     error (RuntimeError). Bad coefficients (non-finite, or a <= 0 anywhere) raise SolveError.
     """
+    # longer than 60 lines and read better whole: the vectorised twin of solve_c0, branch for branch; kept whole so the two can be read side by side
     a, b, c, scale = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (a, b, c, scale)))
     if not (np.isfinite(a).all() and np.isfinite(b).all() and np.isfinite(c).all()):
         raise SolveError("the c0 equation has non-finite coefficients")
@@ -448,6 +449,7 @@ def layers_to_solve(K: Kernel, k: float, N: int, layer: int | None = None) -> tu
 
 def solve(P: Problem, with_equation: bool = True) -> Solution:
     """c0 for the problem: the largest over the layers concerned, with the layer that sets it."""
+    # longer than 60 lines and read better whole: the checks of (34)'s inputs, then the layers, then the equation: one derivation read top to bottom
     K = P.kernel
     check_solvable(K)
     _positive(P.k, "k")

@@ -151,6 +151,7 @@ def build_particles(
     Interior layers are those of :func:`c0tool.core.lattice.is_interior`,
     ``|l| + row_reach(H/d) <= N``.
     """
+    # longer than 60 lines and read better whole: the lattice, the walls and the start state are one construction whose arrays index each other
     N = int(N)
     if N < 2:
         raise InputError.about("layers", f"must be >= 2, got {N}")

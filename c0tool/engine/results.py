@@ -288,6 +288,7 @@ def upgrade_v1(doc: dict, where: str = "the results") -> dict:
     Raises :class:`InputError` if the document is not format 1 or the cases disagree on
     what format 2 stores once.
     """
+    # longer than 60 lines and read better whole: one mapping from format 1 to 2, field by field
     if not isinstance(doc, dict) or doc.get("format") != V1_FORMAT:
         raise InputError(f"{where}: not a format-1 verify results file")
     kernels, classes, sweeps = {}, None, []

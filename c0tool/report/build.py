@@ -586,6 +586,7 @@ def speed_section(tune_dir: Path) -> dict:
     and the plan with what is done. ``figures``: file name -> (caption, tune summary) for
     the ideal reference scenes (N = 16, Re = 10).
     """
+    # longer than 60 lines and read better whole: every fact the speed prose states, computed in one place so that no template computes
     from ..study.calibration import load_studies
     from ..study.speed import STUDY_TOLERANCES, plan_status, rule_checks, scene_verdicts
 
@@ -732,6 +733,7 @@ def write_report(out_dir: str | Path, formats: tuple[str, ...] = ("md", "html"),
 
 
 def _write(out_dir: Path, formats, layers: int, alpha: float, step, verify, speed=None) -> list[Path]:
+    # longer than 60 lines and read better whole: the staging folder's life: write everything, then move it in at once; split, the cleanup would spread
     import jinja2
 
     if step:

@@ -307,6 +307,7 @@ def tune_figure(doc: dict, eps_tol: float | None = None):
     own figure shows. Criteria at the same c0 (the 10 U rule and Morris 1997 often
     coincide) are drawn as one line of alternating dashes in their colours, so both show.
     """
+    # longer than 60 lines and read better whole: one figure drawn layer by layer (runs, tolerances, ranges, criteria, cost axis); the layers share the axes
     plt = pyplot()
     runs = sorted(doc["runs"], key=lambda r: r["c0_over_U"])
     ok = [r for r in runs if r["stable"] and r["eps_max"] is not None]

@@ -222,6 +222,7 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
         measured or the engine cannot run it), ``reason`` (why there is no c0, or why a
         rule: None otherwise) and ``warnings``.
     """
+    # longer than 60 lines and read better whole: one decision in order (none, measured, model, nearest, rule): each branch returns, and split apart the order would hide
     eps0, U, mass = sol["eps0"], sol["U"], sol.get("mass", "rho0")
     rec = {"c0_over_U": None, "c0": None, "source": "", "basis": "rule", "this_scene": False, "measured": False,
            "file": None, "case": None, "scene_distance": None, "eps_tol": None, "mach": None, "eps_max": None,
