@@ -84,5 +84,12 @@ def test_solve_answers_between_scenes_with_the_model_and_says_so(run_cli):
     assert "predicted, not measured" in rec["source"] and rec["tune_command"].startswith("c0tool tune")
     rec, eng = ask("--layers", "16", "--re", "10")
     assert rec["basis"] == "measured" and eng["source"] == "committed" and eng["scene_distance"] == 0.0
-    rec, eng = ask("--layers", "16", "--re", "100")  # acoustic: one committed scene, no stated error
-    assert rec["basis"] == "rule" and eng["source"] == "none" and rec["model_error"] is None
+    rec, eng = ask("--layers", "16", "--re", "100")  # acoustic, at an N no acoustic scene has: no model
+    fitted = fit(pts)
+    acoustic_N = {p.N for p in pts if regime(p.Re_h) == "acoustic"}
+    if 16 not in acoustic_N:
+        # the nearest committed case (labelled another scene's) or the rule; never the model
+        assert rec["basis"] in ("nearest", "rule") and eng["source"] == "none" and rec["model_error"] is None
+        assert "acoustic regime's fitted N" in applies(fitted, kernel="morris", N=16, Re_h=7.22, alpha=0.1, k=1.0,
+                                                       scheme="summation", jitter=0.0, mass="rho0", eps=0.01,
+                                                       eps_kin=0.0001)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from typing import Optional
 
-from .table import SceneRow
+from .table import SceneRow, at_bottom
 
 __all__ = ["regime_lessons"]
 
@@ -39,11 +39,15 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
         met = [(r, c) for r, c in cells if c and c.feasible]
         both = [(r, _cell(r, eps, u_err)) for r in rs]
         at_c0x = [r.scene for r, c in met if r.c0x and math.isclose(c.cheapest_c0_over_U, r.c0x, rel_tol=1e-6)]
-        ratio = []
+        ratio, paper_met = [], []
         for r, c in met:
             p = (paper or {}).get(r.scene)
             if p and c.smallest_c0_over_U and r.searched_below:
-                ratio.append(c.smallest_c0_over_U / p)
+                if at_bottom(r, c):  # feasible down to the lowest run: the paper's c0 above it met the tolerance
+                    if p >= c.smallest_c0_over_U:
+                        paper_met.append(r.scene)
+                else:
+                    ratio.append(c.smallest_c0_over_U / p)
         out["regimes"][name] = {
             "scenes": len(rs), "met": len(met), "none": [r.scene for r, c in cells if not (c and c.feasible)],
             "cheapest": _span(c.cheapest_c0_over_U for _, c in met),
@@ -53,6 +57,7 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
             "u_err": _span(c.u_err_at for _, c in met),
             "met_both": len([1 for _, c in both if c and c.feasible]),
             "smallest_over_paper": _span(ratio),
+            "paper_met": paper_met,
         }
     for r in rows:
         if r.scheme != "summation" or r.mass != "rho0" or not math.isclose(r.k, 1.0):

@@ -101,6 +101,9 @@ class Fit:
     Re_h_range: tuple
     kernels: tuple
     eps_range: tuple = (0.0, 1.0)
+    #: per regime, the N and Re_h its scenes span: the model answers inside a regime's own
+    #: span only (an acoustic scene at N = 16 is not inside acoustic scenes all at N = 10)
+    regime_spans: tuple = ()  # ((regime, N_lo, N_hi, Re_h_lo, Re_h_hi), ...)
 
     def predict(self, N: int, Re_h: float, eps: float, eps_kin: float) -> float:
         margin = eps - eps_kin
@@ -140,7 +143,11 @@ def fit(pts: list[Point]) -> Fit:
     return Fit(f=math.exp(log_f), beta=float(beta), g=math.exp(log_g) if math.isfinite(log_g) else 0.0,
                sources=tuple(sorted({p.source for p in pts})), N_range=(int(N.min()), int(N.max())),
                Re_h_range=(float(Re_h.min()), float(Re_h.max())), kernels=tuple(sorted({p.kernel for p in pts})),
-               eps_range=(min(p.eps for p in pts), max(p.eps for p in pts)))
+               eps_range=(min(p.eps for p in pts), max(p.eps for p in pts)),
+               regime_spans=tuple((name, min(p.N for p in rp), max(p.N for p in rp), min(p.Re_h for p in rp),
+                                   max(p.Re_h for p in rp))
+                                  for name in ("plateau", "acoustic")
+                                  for rp in [[p for p in pts if regime(p.Re_h) == name]] if rp))
 
 
 def regime(Re_h: float) -> str:
@@ -203,6 +210,14 @@ def applies(model: Fit, *, kernel: str, N: int, Re_h: float, alpha: float, k: fl
     lo, hi = model.Re_h_range
     if not lo * (1 - 1e-9) <= Re_h <= hi * (1 + 1e-9):
         return f"Re_h = {Re_h:.3g} is outside the fitted {lo:.3g}..{hi:.3g}"
+    span = next((sp for sp in model.regime_spans if sp[0] == regime(Re_h)), None)
+    if model.regime_spans and span is None:
+        return f"no committed scene in the {regime(Re_h)} regime"
+    if span is not None:
+        name, n_lo, n_hi, r_lo, r_hi = span
+        if not (n_lo <= N <= n_hi and r_lo * (1 - 1e-9) <= Re_h <= r_hi * (1 + 1e-9)):
+            return (f"N = {N}, Re_h = {Re_h:.3g} is outside the {name} regime's fitted N = {n_lo}..{n_hi}, "
+                    f"Re_h = {r_lo:.3g}..{r_hi:.3g}")
     if eps <= eps_kin:
         return f"eps = {eps:g} is not above the lattice's own compaction {eps_kin:.4g}"
     if not model.eps_range[0] * (1 - 1e-9) <= eps <= model.eps_range[1] * (1 + 1e-9):
@@ -221,17 +236,18 @@ def _fitted(pts: list[Point]) -> tuple[Fit, dict]:
 def _fitted_memo(pts: tuple) -> tuple[Fit, dict]:
     from ..core import cache
 
-    key = {"formula": MODEL_FORMULA, "layout": 2, "points": [[p.source, p.kernel, p.N, p.Re_h, p.eps, p.eps_kin, p.c0_up]
+    key = {"formula": MODEL_FORMULA, "layout": 3, "points": [[p.source, p.kernel, p.N, p.Re_h, p.eps, p.eps_kin, p.c0_up]
                                                  for p in pts]}
     hit = cache.load("model", key)
     if hit is not None:
         f = hit["fit"]
         return Fit(f["f"], f["beta"], f["g"], tuple(f["sources"]), tuple(f["N_range"]), tuple(f["Re_h_range"]),
-                   tuple(f["kernels"]), tuple(f["eps_range"])), hit["loo"]
+                   tuple(f["kernels"]), tuple(f["eps_range"]), tuple(tuple(x) for x in f["regime_spans"])), hit["loo"]
     m, loo = fit(list(pts)), leave_one_out(list(pts))
     cache.store("model", key, {"fit": {"f": m.f, "beta": m.beta, "g": m.g, "sources": list(m.sources),
                                        "N_range": list(m.N_range), "Re_h_range": list(m.Re_h_range),
-                                       "kernels": list(m.kernels), "eps_range": list(m.eps_range)},
+                                       "kernels": list(m.kernels), "eps_range": list(m.eps_range),
+                                       "regime_spans": [list(x) for x in m.regime_spans]},
                                 "loo": loo})
     return m, loo
 

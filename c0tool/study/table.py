@@ -75,6 +75,8 @@ class SceneRow:
     searched_below: bool              # the search looked below the cheapest (find smallest or map)
     sources: tuple
     cells: tuple
+    lowest_c0: float = math.nan       # the lowest c0 run (the median over seeds): a smallest feasible c0
+                                      # there is the bottom of the scan, no measured threshold
 
 
 def _metric_value(run: dict, metric: str, reference: str) -> float:
@@ -173,8 +175,16 @@ def engine_table(studies: list[Study], eps_tols=(0.005, 0.01, 0.02), u_err_tols=
             c0x=c0x, regime="plateau" if c0x is not None else "acoustic", metric=metric,
             searched_below=all(s.case.get("find", "map") != "cheapest" for s in seeds),
             sources=tuple(s.source for s in seeds),
+            lowest_c0=statistics.median(min(r["params"]["c0"] for r in s.runs) for s in seeds if s.runs)
+            if any(s.runs for s in seeds) else math.nan,
             cells=tuple(_merged_cell(seeds, e, u, metric) for e in eps_tols for u in u_err_tols)))
     return rows
+
+
+def at_bottom(row: SceneRow, cell: Cell) -> bool:
+    """The smallest feasible c0 is the lowest c0 run: no failing run below it, no threshold."""
+    return (cell.smallest_c0_over_U is not None and math.isfinite(row.lowest_c0)
+            and cell.smallest_c0_over_U <= row.lowest_c0 * (1 + 1e-9))
 
 
 def _without_seed(name: str) -> str:
@@ -207,6 +217,8 @@ def table_rows(rows: list[SceneRow]) -> list[list[str]]:
                 cheapest = "none feasible"
             smallest = _g(c.smallest_c0_over_U, ".4g") if r.searched_below else (
                 f"<= {_g(c.smallest_c0_over_U, '.4g')} (not searched below)" if c.smallest_c0_over_U else "")
+            if c.smallest_c0_over_U is not None and at_bottom(r, c):
+                smallest += " (bottom of the scan)"
             out.append([r.scene, r.regime, _g(r.c0x, ".3g") or "-", _g(r.Re_h, ".3g"), r.metric, f"{c.eps_tol:g}",
                         "-" if c.u_err_tol is None else f"{c.u_err_tol:g}", cheapest,
                         "" if c.cheapest_range is None else f"{c.cheapest_range[0]:.4g}-{c.cheapest_range[1]:.4g}",
