@@ -108,3 +108,12 @@ def test_readme_no_longer_says_what_the_files_contradict():
     for wrong in ("0.44 to 1.4 U", "near 0.2-2 U", "for the smallest tolerance)", "`tune_wall_time_s` is their sum"):
         assert wrong not in README, wrong
     assert re.search(r"smallest paper's c0 \(eq\. 34; the smallest is that of the largest tolerance\)", README)
+
+
+def test_the_study_status_readme_gives_is_the_files():
+    """README's count of the study's done scenes is the plan's own status over reports/tune."""
+    from c0tool.study.calibration import load_studies
+    from c0tool.study.speed import plan_status
+
+    status = plan_status(load_studies(TUNE))
+    quoted(f"The committed study holds {sum(s['done'] for s in status)} of the {len(status)} scenes of its plan")
