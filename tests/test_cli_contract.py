@@ -204,9 +204,10 @@ def test_quiet_and_json_work_before_and_after_the_command(run_cli):
     args = ["solve", "--kernel", "morris", "--eps", "0.01"]
     before = run_cli("-q", *args)
     after = run_cli(*args, "-q")
-    # -q prints the recommended c0 (here the 10 U rule: no committed case in this regime);
-    # --c0 paper the paper's (34)
-    assert before == after and before[0] == 0 and before[1].strip() == "10"
+    # -q prints the recommended c0, the first line's (the nearest committed case of this regime,
+    # or the 10 U rule when there is none); --c0 paper the paper's (34)
+    rec = json.loads(run_cli(*args, "--json")[1])["recommendation"]
+    assert before == after and before[0] == 0 and before[1].strip() == f"{rec['c0']:.6g}"
     assert run_cli(*args, "--quiet")[1] == before[1]
     assert run_cli("-q", *args, "--c0", "paper")[1].strip() == "0.0230685"
     j1, j2 = run_cli("--json", *args), run_cli(*args, "--json")

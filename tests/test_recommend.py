@@ -207,7 +207,14 @@ def test_a_single_valued_option_given_twice_is_refused(run_cli):
 def test_the_summary_names_the_scene_it_answered(run_cli):
     out = run_cli("solve", "--kernel", "morris", "--eps", "0.01", env={"COLUMNS": "1000"})[1]
     assert out.startswith("Summary for eps0 = 0.01 (morris, N = 20, Re = 100, alpha = 0.1, k = 1): ")
-    assert "another time-step regime" in out.splitlines()[0]  # the nearest case (N = 16, Re = 10) is not used
+    # a committed case of another time-step regime (Re = 10: a viscous plateau) is never used;
+    # one of this regime (no plateau) may be, marked as another scene's
+    rec = json.loads(run_cli("solve", "--kernel", "morris", "--eps", "0.01", "--json")[1])["recommendation"]
+    first = out.splitlines()[0]
+    if rec["basis"] == "nearest":
+        assert rec["case"]["re"] >= 50 and "NOT this one" in first  # the acoustic regime, like Re = 100 here
+    else:
+        assert rec["basis"] == "rule" and "another time-step regime" in first
 
 
 def test_a_committed_verdict_answers_only_the_tolerances_it_covers(run_cli):

@@ -63,6 +63,7 @@ class ReplayEngine:
         if isinstance(sources, (str, Path)):
             sources = [sources]
         self.scenes: dict[str, list[RunResult]] = {}
+        self.stopped: dict[str, list[RunResult]] = {}  # runs stopped early: answered at their own c0 only
         self.files: dict[str, str] = {}
         for path in self._files(sources):
             self._load(path)
@@ -90,9 +91,11 @@ class ReplayEngine:
             if "+" in str(rec.get("key", "")):  # a warm-started run: another start, not this scene's
                 continue
             res = RunResult.from_dict(rec)
-            if res.stopped_early is not None:
-                continue
             key = scene_key(res.params)
+            if res.stopped_early is not None:  # an exact hit only: its numbers stop mid-window
+                self.stopped.setdefault(key, []).append(res)
+                self.files.setdefault(key, path.name)
+                continue
             self.scenes.setdefault(key, []).append(res)
             self.files[key] = path.name
 
@@ -107,6 +110,15 @@ class ReplayEngine:
     def __call__(self, params: RunParams, *, build_dir=None, initial_state=None, return_state: bool = False):
         if initial_state is not None:
             raise InputError("replay: runs from another run's state (--warm-start) were not committed")
+        key = scene_key(params)
+        same = lambda r: abs(r.c0 / params.c0 - 1) <= SAME_C0  # noqa: E731
+        stopped = next((r for r in self.stopped.get(key, []) if same(r)), None)
+        if stopped is not None and not any(same(r) for r in self.scenes.get(key, [])):
+            # the committed run at this c0 was stopped early (its window compaction passed the
+            # largest tolerance): it fails every tolerance it was stopped for, as it did then
+            res = dataclasses.replace(stopped, params=params, details={
+                **stopped.details, "replay": {"interpolated": False, "source": self.files[key]}})
+            return (res, {}) if return_state else res
         runs = self.runs(params)
         c0s = [r.c0 for r in runs]
         i = bisect.bisect_left(c0s, params.c0 * (1 - SAME_C0))
