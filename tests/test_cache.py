@@ -181,6 +181,7 @@ _PROBE = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow  # 1.7-3.7 s: the default suite stays under a minute; CI runs it with -m slow
 def test_warm_solve_json_imports_no_sympy_or_scipy(cache_dir):
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     args = [sys.executable, "-c", _PROBE, "solve", "--kernel", "morris", "--eps", "0.01", "--json"]

@@ -79,6 +79,7 @@ def test_kernel_and_number_errors_name_their_option(run_cli, args, option):
     assert len(err.strip().splitlines()) == 1 and option in err
 
 
+@pytest.mark.slow  # 1.7-3.7 s: the default suite stays under a minute; CI runs it with -m slow
 def test_a_real_process_gives_the_same_answer_and_exit_codes(run_cli, run_cli_process):
     args = ("solve", "--kernel", "morris", "--eps", "0.01", "--json")
     code, out, err = run_cli_process(*args)

@@ -143,6 +143,7 @@ KERNELS = ["monaghan", "morris", "wendland-c2"]
     N=st.integers(2, 30),
     data=st.data(),
 )
+@pytest.mark.slow  # 1.7-3.7 s: the default suite stays under a minute; CI runs it with -m slow
 def test_properties_periodic_mean_bounded_and_shift_invariant(name, k, N, data):
     n = data.draw(st.integers(0, N))
     c = Compaction(get_kernel(name), n, N, k)

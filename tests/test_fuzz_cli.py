@@ -206,6 +206,7 @@ def _kernel_argv(expr, support, command):
 @FUZZ_EXPR
 @given(expr_text(), st.sampled_from(["1", "2", "0.5", "1.5", "3", "0", "-1", "nan", "1e300", "x"]),
        st.sampled_from(["eps", "solve"]))
+@pytest.mark.slow  # 1.7-3.7 s: the default suite stays under a minute; CI runs it with -m slow
 def test_fuzz_kernel_expressions(expr, support, command):
     _solve_contract(_kernel_argv(expr, support, command))
 

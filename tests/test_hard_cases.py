@@ -284,6 +284,7 @@ def test_N2_morris_has_no_interior_layer_and_says_so():
     check_solution(sol, MORRIS, k=1, N=2, eps0=0.01)
 
 
+@pytest.mark.slow  # 1.7-3.7 s: the default suite stays under a minute; CI runs it with -m slow
 def test_N_million_k1_default_and_feasible_layers():
     N = 10**6
     sol = cli_json("solve", "--kernel", "morris", "--layers", str(N))
@@ -338,6 +339,7 @@ def test_k_half_monaghan_neighbours_on_the_edge_give_a_zero():
     cli_error("solve", "--kernel", "monaghan", "--k", "0.4", fragment="holds no neighbour")
 
 
+@pytest.mark.slow  # 1.7-3.7 s: the default suite stays under a minute; CI runs it with -m slow
 def test_k3_hundreds_of_neighbours_with_wall_rows():
     sol = cli_json("solve", "--kernel", "morris", "--k", "3", "--layer", "10", "--eps", "0.01")
     assert sum(1 for _ in _lattice(MORRIS, 3, 10, 20, Fraction(0))) > 250

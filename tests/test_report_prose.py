@@ -79,6 +79,7 @@ def rendered(tmp_path_factory):
     return (out / "report.md").read_text(), (out / "report.html").read_text(), out / "report.json"
 
 
+@pytest.mark.slow  # 1.7-3.7 s: the default suite stays under a minute; CI runs it with -m slow
 def test_every_heading_and_paragraph_of_the_markdown_is_in_the_html(rendered):
     _same_prose(*rendered[:2])
 

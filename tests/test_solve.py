@@ -98,6 +98,7 @@ def test_root_satisfies_its_equation(name, eps0):
     assert sol.dt_ratio_vs_10U == pytest.approx(11 * sol.U / (sol.c0 + sol.U))
 
 
+@pytest.mark.slow  # 1.7-3.7 s: the default suite stays under a minute; CI runs it with -m slow
 @pytest.mark.parametrize("name", ["monaghan", "morris"])
 def test_c0_does_not_depend_on_the_layer_for_k_1(name):
     K = get_kernel(name)

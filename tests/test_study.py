@@ -76,6 +76,7 @@ def test_the_committed_plan_reads_and_holds_every_planned_scene():
     assert [s["layers"] for s in plan.scenes][-9:] == [24] * 9  # N = 24 last
 
 
+@pytest.mark.slow  # 1.7-3.7 s: the default suite stays under a minute; CI runs it with -m slow
 def test_a_study_runs_every_scene_and_a_rerun_runs_nothing(plan_file, tmp_path, capsys, monkeypatch):
     monkeypatch.setenv(ENGINE_ENV, "fake")
     out = tmp_path / "study"
@@ -138,6 +139,7 @@ def test_bad_options_exit_2_before_any_run(plan_file, tmp_path, capsys, monkeypa
     assert not (tmp_path / "reports").exists()
 
 
+@pytest.mark.slow  # 1.7-3.7 s: the default suite stays under a minute; CI runs it with -m slow
 def test_sigterm_stops_the_study_with_143_and_a_rerun_resumes(plan_file, tmp_path):
     """A slow fake engine, SIGTERM mid-study: exit 143, one line with the resume command;
     the rerun keeps every finished run and makes no run twice."""

@@ -203,6 +203,7 @@ def _tune_cmd(out: Path) -> list[str]:
             "--out", str(out), "--json"]
 
 
+@pytest.mark.slow  # 1.7-3.7 s: the default suite stays under a minute; CI runs it with -m slow
 def test_killed_mid_scan_and_rerun_gives_the_same_result(tmp_path):
     # a SIGKILLed tune cannot remove its temporary build folder: keep it under tmp_path
     env = {**os.environ, ENGINE_ENV: "fake", "PYTHONPATH": str(ROOT), "TMPDIR": str(tmp_path)}

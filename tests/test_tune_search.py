@@ -310,6 +310,7 @@ def test_a_bad_out_is_refused_before_any_engine_work(out, tmp_path, capsys, monk
     assert code == 2 and err.count("\n") == 1 and "--out" in err, err
 
 
+@pytest.mark.slow  # 1.7-3.7 s: the default suite stays under a minute; CI runs it with -m slow
 def test_help_shows_the_choices_and_examples_that_run(run_cli, tmp_path, monkeypatch):
     import shlex
 
@@ -356,6 +357,7 @@ def _tune_argv(out: Path) -> list[str]:
             "--jobs", "2", "--out", str(out)]
 
 
+@pytest.mark.slow  # 1.7-3.7 s: the default suite stays under a minute; CI runs it with -m slow
 @pytest.mark.parametrize("sig, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
 def test_a_signal_stops_the_workers_keeps_the_runs_and_the_rerun_resumes(sig, code, tmp_path):
     tmp = tmp_path / "tmp"
