@@ -79,6 +79,7 @@ def test_a_tolerance_of_100_percent_or_more_is_refused(run_cli, eps):
 
 # -- time step, criteria, warnings -------------------------------------------------------------------
 
+@pytest.mark.slow  # 1.3-4.1 s: the default suite stays under a minute; CI runs it with -m slow
 def test_the_time_step_gain_uses_the_viscous_limit_too(run_cli):
     """Issue 12: with nu = 10 both c0 and 10 U are capped by 0.125 h^2/nu: the gain is 1x."""
     code, out, err = run_cli("solve", "--kernel", "morris", "--eps", "0.01", "--nu", "10", "--json")
@@ -291,6 +292,7 @@ def test_help_examples_survive_rendering_whole(run_cli, command):
         assert example in out, (example, out)
 
 
+@pytest.mark.slow  # 1.3-4.1 s: the default suite stays under a minute; CI runs it with -m slow
 def test_every_help_example_parses_and_runs(run_cli, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     seen = 0

@@ -176,6 +176,7 @@ def test_narrow_channel_without_interior_layer_is_a_clear_error():
     assert sol.c0 > 0
 
 
+@pytest.mark.slow  # 1.3-4.1 s: the default suite stays under a minute; CI runs it with -m slow
 def test_large_support_hundreds_of_neighbours():
     K = get_kernel("morris")
     assert len(neighbours(K, 10, 20, 3.0, Fraction(0))) > 250

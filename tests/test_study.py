@@ -9,6 +9,7 @@ import pytest
 
 from c0tool import cli
 from c0tool.core.errors import InputError
+from c0tool.engine.spec import RunResult
 from c0tool.engine.tune import ENGINE_ENV
 from c0tool.study.plan import PLAN_FORMAT, committed_plan_path, load_plan
 
@@ -61,6 +62,26 @@ def _runs(folder) -> dict:
     return out
 
 
+def _answers(folder) -> dict:
+    """Every results file's answer per tolerance: the smallest and the cheapest feasible c0."""
+    out = {}
+    for path in sorted(folder.glob("*.json")):
+        for t in json.loads(path.read_text())["summary"]["by_tolerance"]:
+            ranges, cheapest = t["feasible_ranges"], t["cheapest"]
+            out[(path.name, t["eps_tol"])] = (ranges[0][0] if ranges else None, cheapest and cheapest["c0"])
+    return out
+
+
+def _verdicts(folder, eps=(0.01, 0.02), u_err=0.05) -> dict:
+    """Every results file's runs, keyed by file and run key: c0 and pass/fail per tolerance."""
+    out = {}
+    for path in sorted(folder.glob("*.json")):
+        for r in json.loads(path.read_text())["runs"]:
+            run = RunResult.from_dict(r)
+            out[(path.name, r["key"])] = (run.c0, tuple(run.passes(e, u_err) for e in eps))
+    return out
+
+
 def test_the_committed_plan_reads_and_holds_every_planned_scene():
     plan = load_plan(committed_plan_path())
     assert plan.eps == (0.005, 0.01, 0.02) and plan.u_err == (0.01, 0.02, 0.05)
@@ -95,10 +116,16 @@ def test_a_study_runs_every_scene_and_a_rerun_runs_nothing(plan_file, tmp_path, 
 
 @pytest.mark.slow  # two worker processes per scene: about 2 s
 def test_two_processes_give_the_same_runs_as_one(plan_file, tmp_path, capsys, monkeypatch):
+    # Two workers may run a c0 ahead of need (no early stop then) and so record more
+    # runs, or more steps of a failing one; what must agree is the answer of every
+    # scene and each shared run's verdict at every tolerance of the plan.
     monkeypatch.setenv(ENGINE_ENV, "fake")
     _study([str(plan_file), "--out", str(tmp_path / "one")], capsys)
     _study([str(plan_file), "--out", str(tmp_path / "two"), "--jobs", "2"], capsys)
-    assert _runs(tmp_path / "one") == _runs(tmp_path / "two")
+    assert _answers(tmp_path / "one") == _answers(tmp_path / "two")
+    v1, v2 = _verdicts(tmp_path / "one"), _verdicts(tmp_path / "two")
+    assert set(v1) <= set(v2)
+    assert {k: v2[k] for k in v1} == v1
 
 
 @pytest.mark.slow  # a local Dask cluster: about 2 s; CI runs it with the dask extra

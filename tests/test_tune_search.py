@@ -360,6 +360,7 @@ def _tune_argv(out: Path) -> list[str]:
 @pytest.mark.slow  # 1.7-3.7 s: the default suite stays under a minute; CI runs it with -m slow
 @pytest.mark.parametrize("sig, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
 def test_a_signal_stops_the_workers_keeps_the_runs_and_the_rerun_resumes(sig, code, tmp_path):
+    pytest.importorskip("psutil")  # before the tune starts: a skip must not leave it running
     tmp = tmp_path / "tmp"
     tmp.mkdir()
     env = {**os.environ, ENGINE_ENV: "fake", "PYTHONPATH": str(ROOT), "TMPDIR": str(tmp)}
@@ -367,15 +368,20 @@ def test_a_signal_stops_the_workers_keeps_the_runs_and_the_rerun_resumes(sig, co
     results = out / "monaghan_summation_N16_re100_a0.1_k1_j0_mrho0.json"
     proc = subprocess.Popen(_tune_argv(out), env={**env, "C0TOOL_FAKE_DELAY": "0.3"},
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline, done, children = time.monotonic() + 60, 0, []
-    while time.monotonic() < deadline and done < 3:
-        time.sleep(0.05)
-        children = sorted(set(children) | set(_descendants(proc.pid)))
-        if results.exists():
-            done = len(json.loads(results.read_text())["runs"])
-    assert done >= 3 and len(children) >= 2, (done, children)
-    proc.send_signal(sig)
-    stdout, stderr = proc.communicate(timeout=30)
+    try:
+        deadline, done, children = time.monotonic() + 60, 0, []
+        while time.monotonic() < deadline and done < 3:
+            time.sleep(0.05)
+            children = sorted(set(children) | set(_descendants(proc.pid)))
+            if results.exists():
+                done = len(json.loads(results.read_text())["runs"])
+        assert done >= 3 and len(children) >= 2, (done, children)
+        proc.send_signal(sig)
+        stdout, stderr = proc.communicate(timeout=30)
+    finally:  # a failed assert above must not leave the tune running past the test
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
     assert proc.returncode == code, stderr
     lines = stderr.strip().splitlines()
     assert len(lines) == 1 and "interrupted by" in lines[0] and "runs kept" in lines[0], stderr

@@ -70,7 +70,8 @@ def test_a_wheel_installed_elsewhere_gets_the_committed_verdict(tmp_path):
     committed = json.loads((ROOT / "reports" / "tune" / "morris_summation_N16_re10_a0.1_k1_j0_mrho0.json").read_text())
     best = next(v for v in committed["summary"]["by_tolerance"] if v["eps_tol"] == 0.01)["cheapest"]
     assert sol["engine"]["exact"] and sol["engine"]["cheapest"] == best
-    assert sol["engine"]["source"] == "reports/tune/morris_summation_N16_re10_a0.1_k1_j0_mrho0.json"
+    assert sol["engine"]["file"] == "reports/tune/morris_summation_N16_re10_a0.1_k1_j0_mrho0.json"
+    assert sol["engine"]["source"] == "committed"
     assert sol["recommendation"]["basis"] == "measured" and sol["recommendation"]["c0_over_U"] == best["c0_over_U"]
     # $C0TOOL_TUNE_DIR stays an override: an empty folder has no verdict
     empty = tmp_path / "empty"
