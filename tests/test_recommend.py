@@ -226,3 +226,29 @@ def test_a_committed_verdict_answers_only_the_tolerances_it_covers(run_cli):
     rec = json.loads(run_cli(*args, "0.003")[1])["recommendation"]
     assert rec["basis"] == "rule" and rec["eps_max"] is None and "all above eps0" in rec["reason"]
     assert rec["tune_command"] == "c0tool tune --kernel morris --layers 16 --re 10 --eps 0.003"
+
+
+# -- the scheme the answer is for ----------------------------------------------------------------------
+
+def test_solve_answers_for_the_scheme_asked_and_never_with_the_others(run_cli, tmp_path):
+    """A wcsph scene answers ``--scheme wcsph`` only, and the summation scene the default only."""
+    wcsph = _fake_tune(tmp_path, kernel="monaghan", N=10, re=10.0, eps_tols=(0.01,), scheme="wcsph")
+    env = {"C0TOOL_TUNE_DIR": str(tmp_path), "COLUMNS": "1000"}
+    args = ["solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "10", "--re", "10"]
+    sol = json.loads(run_cli(*args, "--scheme", "wcsph", "--json", env=env)[1])
+    best = wcsph["summary"]["by_tolerance"][0]["cheapest"]
+    assert sol["scheme"] == "wcsph" and sol["engine"]["source"] == "committed"
+    assert sol["engine"]["case"]["scheme"] == "wcsph"
+    assert sol["recommendation"]["basis"] == "measured" and sol["recommendation"]["c0_over_U"] == best["c0_over_U"]
+    # the default (summation) has no committed case here: the rule, and the command that measures it
+    sol = json.loads(run_cli(*args, "--json", env=env)[1])
+    assert sol["scheme"] == "summation" and sol["engine"] is None and sol["recommendation"]["basis"] == "rule"
+    assert "--scheme" not in sol["recommendation"]["tune_command"]
+    # and the committed study (summation only, so far) does not answer wcsph with its summation scenes
+    sol = json.loads(run_cli(*args, "--scheme", "wcsph", "--json")[1])
+    assert sol["engine"] is None or sol["engine"]["case"]["scheme"] == "wcsph"
+    if sol["engine"] is None:
+        rec = sol["recommendation"]
+        assert rec["basis"] == "rule" and rec["tune_command"].endswith("--scheme wcsph")
+        out = _text(run_cli(*args, "--scheme", "wcsph", env=env | {"C0TOOL_TUNE_DIR": str(TUNE_DIR)})[1])
+        assert "with the wcsph scheme" in out and "--scheme wcsph" in out

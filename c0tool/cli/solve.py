@@ -19,6 +19,7 @@ from .common import (
     KOpt,
     LayersOpt,
     Mass,
+    Scheme,
     SupportOpt,
     emit_json,
     finite,
@@ -28,14 +29,14 @@ from .common import (
 )
 
 
-def _verdict(sol) -> dict | None:
+def _verdict(sol, scheme: str) -> dict | None:
     """The committed engine verdict for this solve (:func:`c0tool.study.calibration.engine_verdict`)."""
     from ..core.kernels import builtin_names
     from ..study.calibration import engine_verdict
 
     if sol.kernel not in builtin_names(solvable=True) or sol.gamma != 1.0:
         return None  # the engine runs the built-in kernels with the linear EOS only
-    return engine_verdict(sol.kernel, sol.layers, sol.re, sol.alpha, sol.k, sol.eps0, mass=sol.mass)
+    return engine_verdict(sol.kernel, sol.layers, sol.re, sol.alpha, sol.k, sol.eps0, mass=sol.mass, scheme=scheme)
 
 
 def _engine_json(verdict: dict | None, rec: dict) -> dict | None:
@@ -96,6 +97,7 @@ def solve_cmd(
     re: Optional[float] = typer.Option(None, "--re", help="Reynolds number U B / nu (as verify and tune take it); then nu = U B / Re."),
     layer: Optional[int] = typer.Option(None, "--layer", min=0, help="Solve for this layer only (default: the reference layer at k = 1, every interior layer otherwise)."),
     mass: Mass = typer.Option(Mass.RHO0, "--mass", help="Particle mass, as tune's: rho0, the paper's (11); lattice, the undisturbed lattice sums to rho0. Sets the kinematic compaction and which engine case answers, not the paper's c0."),
+    scheme: Scheme = typer.Option(Scheme.SUMMATION, "--scheme", help="The engine's scheme the answer is for, as tune's: summation (c0tool's set-up) or wcsph (PySPH's WCSPHScheme, what most PySPH users run). Sets which engine case answers, not the paper's c0."),
     u_err: Optional[float] = typer.Option(None, "--u-err", help="Velocity tolerance (relative L2 error against the exact profile) the recommended c0's measured error is warned against (default: 0.05)."),
     pick: C0Pick = typer.Option(C0Pick.RECOMMENDED, "--c0", help="Which c0 -q prints: recommended (the first line's) or paper (eq. 34 with this --laplacian)."),
     as_json: bool = JsonOpt,
@@ -144,8 +146,8 @@ def solve_cmd(
         return
     from ..study.recommend import recommend
 
-    out = sol.as_dict()
-    verdict = _verdict(sol)
+    out = {**sol.as_dict(), "scheme": scheme.value}
+    verdict = _verdict(sol, scheme.value)
     rec = recommend(out, verdict, u_err_tol=u_err)
     if quiet:  # just the answer, for shell scripts: c0=$(c0tool -q solve ...) is the first line's c0
         sys.stdout.write(("none" if rec["c0"] is None else f"{rec['c0']:.6g}") + "\n")

@@ -261,7 +261,10 @@ def print_solve(sol: dict, verdict: dict | None, rec: dict, paper_engine: dict |
     if verdict is None:
         from ..study.calibration import TUNE_DIR_ENV
 
-        line(con, "No committed engine case of this kernel, alpha, k and mass: only the engine tells which c0 keeps "
+        scheme = sol.get("scheme", "summation")
+        line(con, "No committed engine case of this kernel, alpha, k and mass"
+                  + ("" if scheme == "summation" else f" with the {scheme} scheme")
+                  + ": only the engine tells which c0 keeps "
                   "the compaction within eps0" + (f" (run {rec['tune_command']})" if rec["tune_command"] else "")
                   + f"; ${TUNE_DIR_ENV} names a folder of your own c0tool tune results.")
     line(con, f" (R = {sol['R']:g}, k = {sol['k']:g}), layer {sol['layer']}: {sol['layer_note']}",

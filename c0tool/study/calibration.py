@@ -147,11 +147,11 @@ def scene_distance(N: int, re: float, N_case: int, re_case: float) -> float:
     return abs(math.log(N / N_case)) + abs(math.log(re / re_case))
 
 
-def plain_setup(s: Study, mass: str) -> bool:
-    """The paper's engine set-up (summation scheme, lattice start, compaction against rho0)
-    with this particle mass."""
+def plain_setup(s: Study, mass: str, scheme: str = "summation") -> bool:
+    """The engine set-up solve answers for (lattice start, compaction against rho0) with this
+    particle mass and scheme (``summation``, the paper's; ``wcsph``, PySPH's WCSPHScheme)."""
     c = s.case
-    return (c.get("scheme") == "summation" and not c.get("jitter") and c.get("mass", "rho0") == mass
+    return (c.get("scheme") == scheme and not c.get("jitter") and c.get("mass", "rho0") == mass
             and c.get("reference", "rho0") == "rho0")
 
 
@@ -168,7 +168,7 @@ def _tolerance(study: Study, eps0: float) -> tuple[dict, bool]:
 
 
 def engine_verdict(kernel: str, N: int, re: float, alpha: float, k: float, eps0: float,
-                   folder: Path | None = None, mass: str = "rho0") -> dict | None:
+                   folder: Path | None = None, mass: str = "rho0", scheme: str = "summation") -> dict | None:
     """The committed engine verdict for the scene, or for the nearest committed case.
 
     Parameters
@@ -185,11 +185,13 @@ def engine_verdict(kernel: str, N: int, re: float, alpha: float, k: float, eps0:
         Where to look (default ``$C0TOOL_TUNE_DIR``, else :data:`TUNE_DIR`).
     mass : str
         The particle mass (``rho0`` or ``lattice``): only cases run with it count.
+    scheme : str
+        The engine's scheme (``summation`` or ``wcsph``): only cases run with it count.
 
     Returns
     -------
     dict or None
-        None when no ideal-lattice case of this kernel, alpha and k is committed. Else
+        None when no ideal-lattice case of this kernel, alpha, k, mass and scheme is committed. Else
         ``source`` (the file), ``exact`` (the case is this N, Re and tolerance), ``case``
         (its ``layers``, ``re``, ``alpha``, ``k``, ``scheme``, ``window_periods``),
         ``eps_tol`` (the committed tolerance used), ``cheapest`` (``c0``, ``c0_over_U``,
@@ -204,7 +206,7 @@ def engine_verdict(kernel: str, N: int, re: float, alpha: float, k: float, eps0:
         ``closest`` (the run nearest to passing, as ``cheapest``), ``scan_top`` (the largest
         c0/U run: a feasible range ending there means "and above").
     """
-    studies = [s for s in load_studies(folder) if plain_setup(s, mass) and s.summary.get("kernel") == kernel
+    studies = [s for s in load_studies(folder) if plain_setup(s, mass, scheme) and s.summary.get("kernel") == kernel
                and _close(s.summary.get("alpha"), alpha) and _close(s.summary.get("k"), k)]
     if not studies:
         return None

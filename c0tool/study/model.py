@@ -287,7 +287,7 @@ def answer(sol: dict, folder=None) -> dict:
     Re_h = sol["U"] * sol["k"] * sol["d"] / sol["nu"]
     eps_kin = kinematic(sol["kernel"], int(sol["layers"]), float(sol["k"])) if sol["kernel"] in m.kernels else 0.0
     why = applies(m, kernel=sol["kernel"], N=int(sol["layers"]), Re_h=Re_h, alpha=sol["alpha"], k=sol["k"],
-                  scheme="summation", jitter=0.0, mass=sol.get("mass", "rho0"), eps=sol["eps0"], eps_kin=eps_kin)
+                  scheme=sol.get("scheme", "summation"), jitter=0.0, mass=sol.get("mass", "rho0"), eps=sol["eps0"], eps_kin=eps_kin)
     name = regime(Re_h)
     err = loo["by_regime"][name]
     if why is None and err["worst_factor"] is None:

@@ -72,6 +72,8 @@ def tune_command(sol: dict, eps0: float) -> str | None:
         args.append(f"--k {sol['k']:g}")
     if sol.get("mass", "rho0") != "rho0":
         args.append(f"--mass {sol['mass']}")
+    if sol.get("scheme", "summation") != "summation":
+        args.append(f"--scheme {sol['scheme']}")
     return " ".join(args)
 
 
@@ -106,11 +108,12 @@ def _both(study: Study, eps_tol: float, u_err_tol: float) -> dict | None:
     return {"c0_over_U": best["params"]["c0"], "eps_max": best["eps_max"], "u_err_l2": best["u_err_l2"]}
 
 
-def _alpha_lever(case: dict, alpha: float, eps_tol: float, mass: str, folder) -> dict | None:
+def _alpha_lever(case: dict, alpha: float, eps_tol: float, mass: str, folder,
+                 scheme: str = "summation") -> dict | None:
     """What the committed study measured at another alpha: for this case's kernel, N, Re, k
     and mass if such a scene is committed, else for any committed pair of scenes that differ
     in alpha only (the pair named)."""
-    studies = [s for s in load_studies(folder) if any(plain_setup(s, m) for m in MASS_WORDS)]
+    studies = [s for s in load_studies(folder) if any(plain_setup(s, m, scheme) for m in MASS_WORDS)]
 
     def verdict_at(s):
         return next((v for v in s.summary["by_tolerance"] if math.isclose(v["eps_tol"], eps_tol)), None)
@@ -171,7 +174,7 @@ def _warnings(rec: dict, sol: dict, folder) -> list[str]:
         h, nu = sol["k"] * sol["d"], sol["nu"]
         av = sol["alpha"] * c0 * h
         lever = _alpha_lever(dict(rec["case"], kernel=sol["kernel"]), sol["alpha"], rec["eps_tol"],
-                             sol.get("mass", "rho0"), folder)
+                             sol.get("mass", "rho0"), folder, sol.get("scheme", "summation"))
         study = _study(rec["file"], folder) if rec.get("file") else None
         both = _both(study, rec["eps_tol"], tol) if study else None
         scan = (f"in the committed scan the cheapest c0 meeting both {rec['eps_tol']:g} and {tol:g} was "
@@ -199,7 +202,8 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
     ----------
     sol : dict
         :meth:`c0tool.core.solve.Solution.as_dict` (the scene: kernel, layers, re, alpha,
-        k, mass, U, d, nu, eps0, the criteria, c0x and the kinematic compaction).
+        k, mass, U, d, nu, eps0, the criteria, c0x and the kinematic compaction), with
+        ``scheme``, the engine's scheme the answer is for (default ``summation``).
     verdict : dict or None
         :func:`c0tool.study.calibration.engine_verdict` for the scene (None: no committed
         case of this kernel, alpha, k and mass, or a scene the engine does not run).
@@ -240,7 +244,7 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
         if other_floor is not None and other_floor < eps0:
             reason += f"; with {MASS_WORDS[other]} it compresses {_pct(other_floor)}"
             ov = engine_verdict(sol["kernel"], sol["layers"], sol["re"], sol["alpha"], sol["k"], eps0,
-                                folder=folder, mass=other) if sol.get("re") else None
+                                folder=folder, mass=other, scheme=sol.get("scheme", "summation")) if sol.get("re") else None
             if ov and ov["this_scene"] and ov["covers"] and ov["cheapest"]:
                 rng = min(lo for lo, _ in ov["feasible_ranges"])
                 reason += (f", and the engine measured this scene feasible from {rng:.3g} U, cheapest "
@@ -278,7 +282,8 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
                    source=f"another scene: the nearest committed case, {verdict['source']}")
     else:
         name, rule = _rule(sol)
-        why = "no committed engine case of this kernel, alpha, k and mass"
+        why = ("no committed engine case of this kernel, alpha, k and mass"
+               + ("" if sol.get("scheme", "summation") == "summation" else f" with --scheme {sol['scheme']}"))
         if verdict is not None:
             c = verdict["case"]
             where = f"N = {c['layers']}, Re = {c['re']:.3g}"
