@@ -1,11 +1,12 @@
 """The model between scenes against scenes it was not fitted on (issue 19).
 
-    python benchmarks/model_check.py --write   # before the check scenes run: freeze the predictions
-    python benchmarks/model_check.py           # after: measured against predicted, with the stated error
+    python benchmarks/model_check.py --write 2   # before round 2's scenes run: freeze its predictions
+    python benchmarks/model_check.py             # after: measured against predicted, with the stated error
 
-The predictions, the fit they came from and its leave-one-scene-out error are written to
-reports/model_check.json before the check scenes of reports/tune/plan.toml run; this
-script then reads their results files (when finished) and prints, per scene and
+Each round's predictions, the fit they came from and its leave-one-scene-out error are
+written to reports/model_check.json before that round's scenes of reports/tune/plan.toml
+run (the fit is on the scenes committed then; a later round's fit has more). This script
+then reads their results files (when finished) and prints, per round, scene and
 tolerance, the measured cheapest c0, the predicted one and whether the measured value lies
 within the stated error factor (or the model refused).
 """
@@ -24,14 +25,25 @@ from c0tool.study.table import engine_table
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "reports" / "model_check.json"
-#: the scenes of the plan placed inside the model's domain, not fitted on
-CHECK = [("morris", 12, 10.0), ("monaghan", 13, 10.0)]
+#: per round, scenes of the plan not fitted on when the round was frozen. Round 1: two
+#: placed inside the model's domain; round 2: the next ideal scenes of the plan, as they
+#: came (at N = 16 and Re = 1 or 100 the model was not fitted: it should refuse)
+CHECK = {1: [("morris", 12, 10.0), ("monaghan", 13, 10.0)],
+         2: [("morris", 10, 1.0), ("monaghan", 16, 100.0), ("morris", 16, 100.0), ("monaghan", 16, 1.0),
+             ("morris", 16, 1.0)]}
 TOLS = (0.005, 0.01, 0.02)
 
 
-def predictions() -> dict:
+def _rounds(doc) -> dict:
+    """The frozen rounds by number (the first file held round 1 alone, unnumbered)."""
+    if "rounds" not in doc:
+        return {1: doc}
+    return {int(k): v for k, v in doc["rounds"].items()}
+
+
+def predictions(round_: int) -> dict:
     rows = []
-    for kernel, N, re in CHECK:
+    for kernel, N, re in CHECK[round_]:
         for eps in TOLS:
             sol = dict(kernel=kernel, layers=N, U=1.0, k=1.0, d=1.0, nu=viscosity(re, N), alpha=0.1, eps0=eps,
                        mass="rho0")
@@ -58,17 +70,28 @@ def check(frozen: dict) -> list[dict]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--write", action="store_true", help="freeze the predictions (before the scenes run)")
+    ap.add_argument("--write", type=int, metavar="ROUND", choices=sorted(CHECK),
+                    help="freeze this round's predictions (before its scenes run; a frozen round is kept)")
     args = ap.parse_args()
+    rounds = _rounds(json.loads(OUT.read_text())) if OUT.exists() else {}
     if args.write:
-        OUT.write_text(json.dumps(predictions(), indent=1) + "\n")
-        print(f"wrote {OUT}")
+        if args.write in rounds:
+            raise SystemExit(f"round {args.write} is frozen already in {OUT}")
+        rounds[args.write] = predictions(args.write)
+        OUT.write_text(json.dumps({"rounds": {str(k): rounds[k] for k in sorted(rounds)}}, indent=1) + "\n")
+        print(f"wrote round {args.write} to {OUT}")
         return
-    for r in check(json.loads(OUT.read_text())):
-        pred = f"{r['c0_over_U']:.4g} U (error up to x{r['model_error']:.3g})" if r["applies"] else f"refused: {r['reason']}"
-        meas = "not measured yet" if r["measured"] is None else f"{r['measured']:.4g} U"
-        print(f"{r['kernel']} N = {r['N']} Re = {r['re']:g} eps = {r['eps']:g}: predicted {pred}; measured {meas}; "
-              f"within: {r['within_stated_error']}")
+    for n in sorted(rounds):
+        print(f"round {n} (fitted on {len(rounds[n]['fitted_on'])} scenes):")
+        for r in check(rounds[n]):
+            _print(r)
+
+
+def _print(r: dict) -> None:
+    pred = f"{r['c0_over_U']:.4g} U (error up to x{r['model_error']:.3g})" if r["applies"] else f"refused: {r['reason']}"
+    meas = "not measured yet" if r["measured"] is None else f"{r['measured']:.4g} U"
+    print(f"{r['kernel']} N = {r['N']} Re = {r['re']:g} eps = {r['eps']:g}: predicted {pred}; measured {meas}; "
+          f"within: {r['within_stated_error']}")
 
 
 if __name__ == "__main__":
