@@ -144,11 +144,11 @@ def test_velocity_tolerance_narrows_the_feasible_set():
 #: the contract's keys (README); the second set was added by issue 18 and kept apart so that
 #: a key of the first can never silently go
 RUN_KEYS = {"c0", "c0_over_U", "eps_max", "compaction_mean", "u_err_l2", "flow_rate_ratio", "steps", "dt",
-            "dt_limit", "stable", "feasible", "wall_time_s"} | {"stopped_early", "interpolated"}
+            "dt_limit", "stable", "feasible", "wall_time_s"} | {"stopped_early", "interpolated"} | {"eps_p99"}
 TOP_KEYS = {"kernel", "layers", "re", "nu", "p", "alpha", "k", "eps_tol", "u_err_tol", "runs", "feasible_ranges",
             "cheapest", "criteria", "window_periods", "width_columns", "t_settle", "runs_used",
             "tune_wall_time_s", "command", "versions", "scheme", "by_tolerance"} | {
-            "find", "c0x", "lattice_floor", "criteria_run", "time_to_answer_s", "runs_made", "runs_reused",
+            "find", "metric", "c0x", "lattice_floor", "criteria_run", "time_to_answer_s", "runs_made", "runs_reused",
             "steps_simulated", "complete"} | {"recommendation"}  # issue 17: the answer as solve states it
 
 
@@ -391,3 +391,43 @@ def test_the_json_states_the_answer_as_solve_does(tmp_path):
     assert rec["c0_over_U"] == best["c0_over_U"] and rec["mach"] == pytest.approx(1 / best["c0_over_U"])
     assert rec["source"].startswith("this scene, measured") and rec["eps_max"] == best["eps_max"]
     assert rec["steps_vs_10U"] == pytest.approx(1 / ten["steps_vs_cheapest"], rel=1e-9)
+
+
+def test_metric_picks_the_compaction_the_tolerance_bounds(tmp_path, capsys, monkeypatch):
+    """--metric mean bounds the mean |rho/rho0 - 1| (the fake engine's is half its max): a
+    smaller c0 meets it; its runs are not stopped on the running max; the table agrees."""
+    from c0tool.engine.spec import RunResult
+    from c0tool.study.calibration import load_studies
+    from c0tool.study.table import engine_table
+
+    monkeypatch.setenv(ENGINE_ENV, "fake")
+    best = {}
+    for metric in ("max", "mean"):
+        out = tmp_path / metric
+        code = cli.main(["tune", "--kernel", "monaghan", "--eps", "0.01", "--re", "100", "--metric", metric,
+                         "--out", str(out), "--json"])
+        doc = json.loads(capsys.readouterr().out)
+        assert code == 0 and doc["metric"] == metric
+        saved = json.loads(next(out.glob("*.json")).read_text())
+        assert saved["case"]["metric"] == metric
+        runs = sorted((RunResult.from_dict(r) for r in saved["runs"]), key=lambda r: r.c0)
+        best[metric] = doc["cheapest"]["c0"]
+        chosen = next(r for r in runs if r.c0 == best[metric])
+        assert chosen.compaction(metric=metric) <= 0.01
+        assert not any(r.passes(0.01, metric=metric) for r in runs if r.c0 < best[metric])  # acoustic: cost grows with c0
+        if metric == "mean":
+            assert chosen.compaction(metric="max") > 0.01  # its max is above the tolerance: the metric decided
+            assert all((r.stopped_early or {}).get("reason") != "eps" for r in runs)
+            assert "--metric mean" in doc["command"]
+    assert best["mean"] < best["max"]
+    rows = engine_table(load_studies(tmp_path / "mean"), (0.01,), (None,), "mean")
+    assert rows[0].metric == "mean" and rows[0].cells[0].cheapest_c0_over_U == pytest.approx(best["mean"])
+
+
+def test_metric_other_than_max_is_against_rho0(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv(ENGINE_ENV, "fake")
+    code = cli.main(["tune", "--kernel", "monaghan", "--eps", "0.01", "--metric", "p99", "--reference", "rest",
+                     "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 2 and "--metric p99" in err and "--reference rest" in err and len(err.strip().splitlines()) == 1
+    assert not list(tmp_path.iterdir())

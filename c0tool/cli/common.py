@@ -73,6 +73,14 @@ class Reference(str, Enum):
     REST = "rest"
 
 
+class Metric(str, Enum):
+    """The compaction a tolerance bounds (c0tool.engine.spec.METRICS), shared by tune and table."""
+
+    MAX = "max"
+    P99 = "p99"
+    MEAN = "mean"
+
+
 class Find(str, Enum):
     """What tune searches for (c0tool.engine.search.GOALS)."""
 
@@ -98,6 +106,7 @@ OPTION_OF = {
     "scheme": "--scheme", "reference": "--reference", "c0": "--c0", "ncols": "--columns",
     "window_periods": "--periods", "points": "--points", "bracket": "--bracket", "c0_min": "--c0-min",
     "c0_max": "--c0-max", "max_steps": "--max-steps", "jobs": "--jobs", "find": "--find", "criteria": "--criteria",
+    "metric": "--metric",
 }
 #: where a command calls a quantity by another option
 COMMAND_OPTION_OF = {"tune": {"window_periods": "--window"}}

@@ -9,7 +9,7 @@ import typer
 
 from ..core.assembly import Laplacian
 from ..core.errors import InputError
-from .common import JsonOpt, KOpt, LayersOpt, emit_json, finite, kernel_from_options, wants_json
+from .common import JsonOpt, KOpt, LayersOpt, Metric, emit_json, finite, kernel_from_options, wants_json
 
 
 def table_cmd(
@@ -23,7 +23,7 @@ def table_cmd(
     md: bool = typer.Option(False, "--md", help="Print a Markdown table."),
     engine: bool = typer.Option(False, "--engine", help="The engine's c0 table instead: per committed tune scene and tolerance pair, the cheapest feasible c0, its regime, its cost against 10 U, the velocity error there and the smallest feasible c0 (Markdown; --json, --csv)."),
     csv_out: bool = typer.Option(False, "--csv", help="With --engine: CSV instead of Markdown."),
-    metric: str = typer.Option("max", "--metric", help="With --engine: the compaction a tolerance bounds, max (default), p99 or mean over the interior particles."),
+    metric: Metric = typer.Option(Metric.MAX, "--metric", help="With --engine: the compaction a tolerance bounds, max (default), p99 or mean |rho/rho0 - 1| over the interior particles."),
     tune_dir: Optional[str] = typer.Option(None, "--tune-dir", help="With --engine: folder of tune results (default: the committed study)."),
     as_json: bool = JsonOpt,
 ):
@@ -45,9 +45,9 @@ def table_cmd(
     if md and as_json:
         raise InputError("--md and --json are mutually exclusive")
     if engine:
-        _engine_table(csv_out, as_json, metric, tune_dir)
+        _engine_table(csv_out, as_json, metric.value, tune_dir)
         return
-    if csv_out or tune_dir is not None or metric != "max":
+    if csv_out or tune_dir is not None or metric is not Metric.MAX:
         raise InputError("--csv, --metric and --tune-dir go with --engine")
     finite(k, "--k", positive=True)
     finite(alpha, "--alpha")
@@ -84,12 +84,10 @@ def _engine_table(csv_out: bool, as_json: bool, metric: str, tune_dir: Optional[
 
     from ..study.calibration import load_studies
     from ..study.plan import committed_plan_path, load_plan
-    from ..study.table import METRICS, engine_table, table_csv, table_json, table_markdown
+    from ..study.table import engine_table, table_csv, table_json, table_markdown
 
     if csv_out and as_json:
         raise InputError("--csv and --json are mutually exclusive")
-    if metric not in METRICS:
-        raise InputError(f"--metric must be one of {', '.join(METRICS)}, got {metric!r}")
     if tune_dir is not None and not Path(tune_dir).is_dir():
         raise InputError(f"--tune-dir {tune_dir}: no such folder")
     plan = load_plan(committed_plan_path())

@@ -16,7 +16,7 @@ import typer
 
 from ..core.errors import InputError
 from ..engine.spec import DEFAULT_WINDOW_PERIODS
-from .common import (Criteria, EngineKernel, Find, Mass, Reference, Scheme, Steps, emit_json, interactive,
+from .common import (Criteria, EngineKernel, Find, Mass, Metric, Reference, Scheme, Steps, emit_json, interactive,
                      output_folder, settings, wants_json)
 
 __all__ = ["tune_cmd", "DASK_MISSING", "MISSES"]
@@ -52,7 +52,8 @@ def _command(case, jobs: int, scheduler: Optional[str], out: str, warm_start: bo
                ("seed", "--seed"), ("mass", "--mass"), ("reference", "--reference"),
                ("points", "--points"), ("rel_tol", "--bracket"), ("c0_min", "--c0-min"),
                ("c0_max", "--c0-max"), ("window_periods", "--window"), ("ncols", "--columns"),
-               ("max_steps", "--max-steps"), ("find", "--find"), ("criteria", "--criteria")]
+               ("max_steps", "--max-steps"), ("find", "--find"), ("criteria", "--criteria"),
+               ("metric", "--metric")]
     for attr, opt in options:
         value = getattr(case, attr)
         if value is not None and (value != getattr(default, attr) or attr in ("N", "re", "nu")):
@@ -84,6 +85,7 @@ def tune_cmd(
     seed: int = typer.Option(0, "--seed", help="Seed of the --jitter displacements."),
     mass: Mass = typer.Option(Mass.RHO0, "--mass", help="rho0: m = sqrt(3)/2 d^2 rho0 (the paper's); lattice: m such that the rest lattice sums to rho0."),
     reference: Reference = typer.Option(Reference.RHO0, "--reference", help="Compaction against rho0 (the paper's) or rest (the rest lattice's own summation density)."),
+    metric: Metric = typer.Option(Metric.MAX, "--metric", help="The compaction --eps bounds: max over the interior particles and the window (the paper's; default), its 99th percentile p99, or the mean |rho/rho0 - 1|. On a disordered start a few particles set the max."),
     points: int = typer.Option(12, "--points", help="Log-spaced c0 values of the scan (a passing band narrower than its step can be missed)."),
     bracket: float = typer.Option(0.05, "--bracket", help="Refine each crossing the goal needs until hi/lo <= 1 + this."),
     c0_min: Optional[float] = typer.Option(None, "--c0-min", help="Lowest c0 of the scan, units of U (default: half the smallest paper's c0)."),
@@ -119,7 +121,7 @@ def tune_cmd(
 
     as_json = wants_json(ctx, as_json)
     case, target = _case(kernel, eps, u_err, find, criteria, scheme, layers, re, nu, alpha, k, jitter, seed, mass,
-                         reference, points, bracket, c0_min, c0_max, window, columns, max_steps, out, build_dir)
+                         reference, metric, points, bracket, c0_min, c0_max, window, columns, max_steps, out, build_dir)
     engine = _engine(case, jobs, scheduler)
     command = _command(case, jobs, scheduler, out, warm_start)
     human = not as_json and not settings(ctx).quiet
@@ -133,7 +135,7 @@ def tune_cmd(
     _report(ctx, result, target, out, as_json)
 
 
-def _case(kernel, eps, u_err, find, criteria, scheme, layers, re, nu, alpha, k, jitter, seed, mass, reference,
+def _case(kernel, eps, u_err, find, criteria, scheme, layers, re, nu, alpha, k, jitter, seed, mass, reference, metric,
           points, bracket, c0_min, c0_max, window, columns, max_steps, out, build_dir):
     """The case the options describe, and the output folder: every check before any engine work."""
     from ..engine.tune import TuneCase
@@ -151,7 +153,8 @@ def _case(kernel, eps, u_err, find, criteria, scheme, layers, re, nu, alpha, k, 
                     re=10.0 if re is None and nu is None else re, nu=nu, alpha=alpha, k=k,
                     jitter=jitter, seed=seed, mass=mass.value, reference=reference.value, points=points,
                     rel_tol=bracket, c0_min=c0_min, c0_max=c0_max, window_periods=window,
-                    ncols=columns, max_steps=max_steps, find=find.value, criteria=criteria.value).validate()
+                    ncols=columns, max_steps=max_steps, find=find.value, criteria=criteria.value,
+                    metric=metric.value).validate()
     return case, target
 
 

@@ -69,20 +69,22 @@ def plateau_end(h: float, nu: float, U: float = 1.0) -> Optional[float]:
     return viscous_crossover(U, h, nu)
 
 
-def margin(r: RunResult, eps_tol: float, u_err_tol: Optional[float], reference: str = "rho0") -> float:
+def margin(r: RunResult, eps_tol: float, u_err_tol: Optional[float], reference: str = "rho0",
+           metric: str = "max") -> float:
     """The joint margin max(eps/eps_tol, u_err/u_err_tol): <= 1 passes (inf if unstable)."""
     if not r.stable or r.truncated:
         return math.inf
-    eps = r.eps_max if reference == "rho0" else r.eps_max_rest
+    eps = r.compaction(reference, metric)
     m = eps / eps_tol if math.isfinite(eps) else math.inf
     if u_err_tol is not None:
         m = max(m, r.u_err_l2 / u_err_tol if math.isfinite(r.u_err_l2) else math.inf)
     return m
 
 
-def passes(r: RunResult, eps_tol: float, u_err_tol: Optional[float], reference: str = "rho0") -> bool:
+def passes(r: RunResult, eps_tol: float, u_err_tol: Optional[float], reference: str = "rho0",
+           metric: str = "max") -> bool:
     """The pass rule of a run, :meth:`c0tool.engine.spec.RunResult.passes`."""
-    return r.passes(eps_tol, u_err_tol, reference=reference)
+    return r.passes(eps_tol, u_err_tol, reference=reference, metric=metric)
 
 
 @dataclass(frozen=True)
@@ -103,12 +105,13 @@ class SearchSpec:
     goal: str = "cheapest"
     extra: tuple = ()
     refine: str = "secant"  # how cheapest and smallest refine a bracket: secant or bisect
+    metric: str = "max"  # the compaction a tolerance bounds (c0tool.engine.spec.METRICS)
 
     def ok(self, r: RunResult, eps_tol: float) -> bool:
-        return passes(r, eps_tol, self.u_err_tol, self.reference)
+        return passes(r, eps_tol, self.u_err_tol, self.reference, self.metric)
 
     def margin(self, r: RunResult, eps_tol: float) -> float:
-        return margin(r, eps_tol, self.u_err_tol, self.reference)
+        return margin(r, eps_tol, self.u_err_tol, self.reference, self.metric)
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,7 @@ from typing import Optional
 
 from ..core.lattice import MASS_CHOICES as _MASS_CHOICES
 
-__all__ = ["SCHEMES", "MASS_CHOICES", "DEFAULT_WINDOW_PERIODS", "STOP_FIELDS", "RunParams", "RunResult"]
+__all__ = ["SCHEMES", "MASS_CHOICES", "METRICS", "DEFAULT_WINDOW_PERIODS", "STOP_FIELDS", "RunParams", "RunResult"]
 
 #: the SPH schemes the engine runs: ``summation`` (c0tool's set-up: summation density,
 #: the paper's cut-off linear EOS, velocity Verlet) and ``wcsph`` (PySPH's standard
@@ -36,6 +36,11 @@ MASS_CHOICES = _MASS_CHOICES  # the core's tuple: one list of choices
 #: scheme with the cut-off (13), where it keeps growing, it has reached 85 % of it
 #: (docs/engine-convergence.md); ``eps_max_by_period`` shows which case a run is
 DEFAULT_WINDOW_PERIODS = 3.0
+#: the compaction a tolerance bounds -> the run's field: the max over the interior particles
+#: and the window (the default, the paper's quantity), its 99th percentile, or the mean
+#: |rho/rho0 - 1|. On a disordered start the max is set by a few particles; p99 and mean
+#: are what a user who cares about the bulk bounds. Only ``max`` has a rest-lattice twin.
+METRICS = {"max": "eps_max", "p99": "eps_p99", "mean": "compaction_mean"}
 #: the fields of :class:`RunParams` that only stop a failing run early (not in its key)
 STOP_FIELDS = ("stop_eps", "stop_u_err", "stop_reference")
 
@@ -179,33 +184,46 @@ class RunResult:
         return self.params.c0
 
     def fails_for_sure(self, eps_tols, u_err_tol: Optional[float] = None, *,
-                       reference: str = "rho0") -> bool:
+                       reference: str = "rho0", metric: str = "max") -> bool:
         """True if the run fails every tolerance in ``eps_tols`` whatever the rest of its
         window would have shown: unstable, capped, or stopped early with a running max
         above each tolerance (or a velocity-error bound above ``u_err_tol``).
 
         A run stopped early is usable for exactly these tolerances; for a larger one it
-        has to be run again in full.
+        has to be run again in full. The running max says nothing for sure about ``p99`` or
+        ``mean`` (a few particles set it), so a run stopped on it fails those only by its
+        velocity error.
         """
         if not self.stable or self.truncated:
             return True
         if self.stopped_early is None:
-            return not any(self.passes(e, u_err_tol, reference=reference) for e in eps_tols)
+            return not any(self.passes(e, u_err_tol, reference=reference, metric=metric) for e in eps_tols)
         bound = self.stopped_early.get("u_err_bound")
         if u_err_tol is not None and bound is not None and bound > u_err_tol:
             return True
+        if metric != "max":
+            return False
         eps = self.eps_max if reference == "rho0" else self.eps_max_rest
         return math.isfinite(eps) and all(eps > e for e in eps_tols)
 
+    def compaction(self, reference: str = "rho0", metric: str = "max") -> float:
+        """The compaction a tolerance bounds: ``metric`` (:data:`METRICS`) against
+        ``reference`` (``rho0``; ``rest``, the rest lattice's own density, for ``max`` only)."""
+        if reference == "rest":
+            return self.eps_max_rest
+        return getattr(self, METRICS[metric])
+
     def passes(self, eps_tol: float, u_err_tol: Optional[float] = None, *,
-               reference: str = "rho0") -> bool:
+               reference: str = "rho0", metric: str = "max") -> bool:
         """True if the run is complete and meets the tolerances.
 
-        ``reference`` ``rho0`` compares ``eps_max``, ``rest`` compares ``eps_max_rest``.
+        The compaction is :meth:`compaction` (``reference`` ``rho0`` and ``metric`` ``max``:
+        ``eps_max``; ``rest``: ``eps_max_rest``; ``p99``, ``mean``: ``eps_p99``,
+        ``compaction_mean``), the velocity error ``u_err_l2``.
         """
         if not self.stable or self.truncated or self.stopped_early is not None:
             return False  # a run is stopped early only when it fails
-        eps = self.eps_max if reference == "rho0" else self.eps_max_rest
+        eps = self.compaction(reference, metric)
         if not (math.isfinite(eps) and eps <= eps_tol):
             return False
         if u_err_tol is not None and not (math.isfinite(self.u_err_l2) and self.u_err_l2 <= u_err_tol):

@@ -60,7 +60,7 @@ from .results import versions
 from .spec import TUNE_FORMAT as RESULTS_FORMAT
 from .runner import Interrupted, Job, Runner, deferred_signals, interruptible
 from .search import GOALS, Oracle, Request, SearchSpec
-from .spec import DEFAULT_WINDOW_PERIODS, MASS_CHOICES, SCHEMES, RunParams, RunResult
+from .spec import DEFAULT_WINDOW_PERIODS, MASS_CHOICES, METRICS, SCHEMES, RunParams, RunResult
 
 __all__ = [
     "REFERENCES", "CRITERIA", "CRITERIA_CHOICES", "GOALS", "RESULTS_FORMAT", "ENGINE_ENV",
@@ -133,6 +133,7 @@ class TuneCase:
     max_steps: Optional[int] = None
     find: str = "cheapest"
     criteria: str = "10U"
+    metric: str = "max"  # the compaction the tolerances bound (c0tool.engine.spec.METRICS); changes no run
 
     def __post_init__(self):
         object.__setattr__(self, "eps_tols", tuple(float(e) for e in self.eps_tols))
@@ -149,9 +150,12 @@ class TuneCase:
         if len(set(self.eps_tols)) != len(self.eps_tols):
             raise _refuse("eps_tol", "is given twice")
         for name, allowed in (("scheme", SCHEMES), ("mass", MASS_CHOICES), ("reference", REFERENCES),
-                              ("find", GOALS), ("criteria", tuple(CRITERIA_CHOICES))):
+                              ("find", GOALS), ("criteria", tuple(CRITERIA_CHOICES)), ("metric", tuple(METRICS))):
             if getattr(self, name) not in allowed:
                 raise _refuse(name, f"must be one of {', '.join(allowed)}, got {getattr(self, name)!r}")
+        if self.metric != "max" and self.reference != "rho0":
+            raise InputError(f"{{0}} {self.metric} bounds the compaction against rho0; {{1}} rest is for the max only",
+                             "metric", "reference")
         if not (isinstance(self.N, int) and self.N >= 2):
             raise _refuse("layers", f"must be an integer >= 2, got {self.N}")
         if self.re is None and self.nu is None:
@@ -202,8 +206,9 @@ class TuneCase:
                       re=self.re, nu=self.nu, alpha=self.alpha, k=self.k, ncols=self.ncols,
                       jitter=self.jitter, seed=self.seed, mass=self.mass, t_settle=self.t_settle,
                       window_periods=self.window_periods, max_steps=self.max_steps)
-        if stop:
-            p = p.replace(stop_eps=max(self.eps_tols), stop_u_err=self.u_err_tol, stop_reference=self.reference)
+        if stop:  # the running max bounds only the max: p99 and mean are not stopped on it
+            p = p.replace(stop_eps=max(self.eps_tols) if self.metric == "max" else None,
+                          stop_u_err=self.u_err_tol, stop_reference=self.reference)
         return p
 
     def name(self) -> str:
@@ -223,7 +228,7 @@ class TuneCase:
         return "_".join(parts)
 
     def passes(self, res: RunResult, eps_tol: float) -> bool:
-        return res.passes(eps_tol, self.u_err_tol, reference=self.reference)
+        return res.passes(eps_tol, self.u_err_tol, reference=self.reference, metric=self.metric)
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
@@ -287,7 +292,7 @@ def search_spec(case: TuneCase, criteria: dict, eps_tols: Optional[Sequence[floa
     extra = [crit[n] for crit in criteria.values() for n in CRITERIA_CHOICES[case.criteria] if crit[n]]
     return SearchSpec(eps_tols=tuple(case.eps_tols if eps_tols is None else eps_tols), u_err_tol=case.u_err_tol,
                       reference=case.reference, grid=tuple(grid), c0x=c0x, rel_tol=case.rel_tol,
-                      goal=case.find, extra=tuple(search.distinct(extra)))
+                      goal=case.find, extra=tuple(search.distinct(extra)), metric=case.metric)
 
 
 def lattice_floor(case: TuneCase) -> Optional[float]:
@@ -299,8 +304,8 @@ def lattice_floor(case: TuneCase) -> Optional[float]:
     No committed run measured less than it (wendland-c2 with mass rho0: 2.955 %, every run
     3.0 % or more), so a tolerance at or below it is infeasible by the lattice alone.
     """
-    if case.jitter or case.scheme != "summation":
-        return None
+    if case.jitter or case.scheme != "summation" or case.metric != "max":
+        return None  # (the kinematic max bounds the max only)
     from ..core.compaction import layer_stats
     from ..core.kernels import get_kernel
     from ..core.solve import layers_to_solve
@@ -594,7 +599,7 @@ def _verdict(case: TuneCase, runs: tuple, eps_tol: float, crit_c0: dict, measure
              floor: Optional[float]) -> ToleranceVerdict:
     ok = tuple(case.passes(r, eps_tol) for r in runs)
     passing = [r for r, good in zip(runs, ok) if good]
-    margin = lambda r: search.margin(r, eps_tol, case.u_err_tol, case.reference)  # noqa: E731
+    margin = lambda r: search.margin(r, eps_tol, case.u_err_tol, case.reference, case.metric)  # noqa: E731
     cheapest, same = None, ()
     if passing:
         best = min(steps_per_time(case, r) for r in passing)
@@ -667,7 +672,7 @@ class TuneResult:
             "command": self.command,
             "versions": self.versions,
             "by_tolerance": [_verdict_json(v) for v in self.verdicts],
-            "find": case.find, "c0x": case.c0x, "lattice_floor": self.lattice_floor,
+            "find": case.find, "metric": case.metric, "c0x": case.c0x, "lattice_floor": self.lattice_floor,
             "criteria_run": list(self.criteria_run), "time_to_answer_s": self.time_to_answer_s,
             "runs_made": self.runs_new, "runs_reused": self.runs_reused,
             "steps_simulated": self.steps_simulated, "complete": self.complete,
@@ -675,7 +680,7 @@ class TuneResult:
 
 
 def _run_json(r: RunResult, feasible: bool) -> dict:
-    return {"c0": r.c0, "c0_over_U": r.c0 / U, "eps_max": _num(r.eps_max),
+    return {"c0": r.c0, "c0_over_U": r.c0 / U, "eps_max": _num(r.eps_max), "eps_p99": _num(r.eps_p99),
             "compaction_mean": _num(r.compaction_mean), "u_err_l2": _num(r.u_err_l2),
             "flow_rate_ratio": _num(r.flow_rate_ratio), "steps": int(r.steps), "dt": _num(r.dt),
             "dt_limit": r.dt_limit, "stable": bool(r.stable and not r.truncated),
@@ -812,7 +817,8 @@ class _Session:
 
     def _usable(self, r: RunResult) -> bool:
         c = self.case
-        return r.stopped_early is None or r.fails_for_sure(c.eps_tols, c.u_err_tol, reference=c.reference)
+        return r.stopped_early is None or r.fails_for_sure(c.eps_tols, c.u_err_tol, reference=c.reference,
+                                                            metric=c.metric)
 
     def _job(self, req: Request, kind: str) -> Job:
         stop = kind == "search" and self.case.find != "map"

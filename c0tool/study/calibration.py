@@ -19,6 +19,7 @@ reads ``reports/tune`` itself. ``$C0TOOL_TUNE_DIR`` names another folder.
 from __future__ import annotations
 
 import json
+import functools
 import math
 import os
 from dataclasses import dataclass
@@ -59,6 +60,13 @@ class Study:
     case: dict
     summary: dict
     runs: tuple = ()
+
+    @functools.cached_property
+    def results(self) -> tuple:
+        """Every run as a :class:`c0tool.engine.spec.RunResult`, for its one pass rule."""
+        from ..engine.spec import RunResult
+
+        return tuple(RunResult.from_dict(r) for r in self.runs)
 
     def run_at(self, c0_over_U: float) -> dict | None:
         """The full record of the run at this c0 (U = 1 in the engine), or None."""
@@ -152,6 +160,7 @@ def plain_setup(s: Study, mass: str, scheme: str = "summation") -> bool:
     particle mass and scheme (``summation``, the paper's; ``wcsph``, PySPH's WCSPHScheme)."""
     c = s.case
     return (c.get("scheme") == scheme and not c.get("jitter") and c.get("mass", "rho0") == mass
+            and c.get("metric", "max") == "max"
             and c.get("reference", "rho0") == "rho0")
 
 

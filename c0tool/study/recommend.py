@@ -99,13 +99,11 @@ def _study(source: str, folder) -> Study | None:
 
 def _both(study: Study, eps_tol: float, u_err_tol: float) -> dict | None:
     """The cheapest run of the committed scan that met both the compaction and the velocity tolerance."""
-    ok = [r for r in study.runs if r.get("stable") and not r.get("truncated")
-          and r.get("eps_max") is not None and r["eps_max"] <= eps_tol
-          and r.get("u_err_l2") is not None and r["u_err_l2"] <= u_err_tol]
+    ok = [r for r in study.results if r.passes(eps_tol, u_err_tol)]  # the engine's one pass rule
     if not ok:
         return None
-    best = min(ok, key=lambda r: (1.0 / r["dt"], r["eps_max"]))
-    return {"c0_over_U": best["params"]["c0"], "eps_max": best["eps_max"], "u_err_l2": best["u_err_l2"]}
+    best = min(ok, key=lambda r: (1.0 / r.dt, r.eps_max))
+    return {"c0_over_U": best.c0, "eps_max": best.eps_max, "u_err_l2": best.u_err_l2}
 
 
 def _alpha_lever(case: dict, alpha: float, eps_tol: float, mass: str, folder,

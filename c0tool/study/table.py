@@ -30,12 +30,11 @@ from typing import Optional
 
 from ..core.criteria import RULE_OF_THUMB_EPS, rule_10U
 from ..core.timestep import viscous_crossover, time_step
+from ..engine.search import margin
+from ..engine.spec import METRICS  # the metrics a tolerance may bound: the engine's, re-exported
 from .calibration import Study
 
 __all__ = ["METRICS", "Cell", "SceneRow", "engine_table", "table_markdown", "table_csv", "table_json"]
-
-#: the compaction metric a tolerance bounds -> the run's field (with --reference rest: _rest)
-METRICS = {"max": "eps_max", "p99": "eps_p99", "mean": "compaction_mean"}
 
 
 @dataclass(frozen=True)
@@ -79,21 +78,8 @@ class SceneRow:
                                       # there is the bottom of the scan, no measured threshold
 
 
-def _metric_value(run: dict, metric: str, reference: str) -> float:
-    key = METRICS[metric] + ("_rest" if reference == "rest" and metric == "max" else "")
-    v = run.get(key)
-    return math.nan if v is None else float(v)
-
-
-def _meets(run: dict, eps_tol: float, u_err_tol: Optional[float], metric: str, reference: str) -> bool:
-    """The pass rule of every engine verdict (RunResult.passes) on a stored run."""
-    if not run.get("stable") or run.get("truncated"):
-        return False
-    eps = _metric_value(run, metric, reference)
-    if not (math.isfinite(eps) and eps <= eps_tol):
-        return False
-    u = run.get("u_err_l2")
-    return u_err_tol is None or (u is not None and math.isfinite(u) and u <= u_err_tol)
+def _num(x: float) -> Optional[float]:
+    return float(x) if math.isfinite(x) else None
 
 
 def _scene_physics(study: Study) -> tuple[float, float]:
@@ -110,22 +96,18 @@ def _one_cell(study: Study, eps_tol: float, u_err_tol: Optional[float], metric: 
     """The cell of one seed: cheapest, its cost, what it measured, the smallest feasible c0."""
     h, nu = _scene_physics(study)
     reference = study.case.get("reference", "rho0")
-    ok = [r for r in study.runs if _meets(r, eps_tol, u_err_tol, metric, reference)]
+    # the engine's one pass rule and joint margin (RunResult.passes, search.margin)
+    ok = [r for r in study.results if r.passes(eps_tol, u_err_tol, reference=reference, metric=metric)]
     if not ok:
         return {"feasible": False}
-
-    def margin(r):
-        m = _metric_value(r, metric, reference) / eps_tol
-        return max(m, r["u_err_l2"] / u_err_tol) if u_err_tol else m
-
-    cost = {id(r): _steps_per_time(r["params"]["c0"], h, nu) for r in ok}
+    cost = {id(r): _steps_per_time(r.c0, h, nu) for r in ok}
     least = min(cost.values())
     tied = [r for r in ok if cost[id(r)] <= least * (1 + 1e-9)]
-    best = min(tied, key=margin)
+    best = min(tied, key=lambda r: margin(r, eps_tol, u_err_tol, reference, metric))
     ten = _steps_per_time(rule_10U(1.0, RULE_OF_THUMB_EPS), h, nu)
-    return {"feasible": True, "c0": best["params"]["c0"], "cost_vs_10U": least / ten,
-            "eps": _metric_value(best, metric, reference), "u_err": best.get("u_err_l2"),
-            "smallest": min(r["params"]["c0"] for r in ok)}
+    return {"feasible": True, "c0": best.c0, "cost_vs_10U": least / ten,
+            "eps": _num(best.compaction(reference, metric)), "u_err": _num(best.u_err_l2),
+            "smallest": min(r.c0 for r in ok)}
 
 
 def _median(values):
