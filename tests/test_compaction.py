@@ -108,6 +108,35 @@ def test_positive_fraction_against_dense_sampling():
     assert 0 < s.positive_fraction < 1
 
 
+@pytest.mark.parametrize("kernel, n, k", [("morris", 6, 1.0), ("monaghan", 4, 1.0)])
+def test_positive_fraction_roots_match_a_scalar_root_finder(kernel, n, k):
+    """The vectorised bisection locates every sign change where scipy's brentq does, one by
+    one, to the resolution round-off allows: a sum of ~100 terms near 1 is known to about
+    1e-14, which moves a root by 1e-14 / |d eps/d tau| (morris n = 6 has a crossing with
+    slope 2e-4: 5e-11). A wrong side of a bracket would be off by up to 1/M ~ 1e-3."""
+    from scipy.optimize import brentq
+
+    c = Compaction(get_kernel(kernel), n, 20, k)
+    M = c.samples_needed()
+    tau = np.arange(M) / M
+    e = c.eps(tau)
+    pos = e > 0
+    total = float(np.count_nonzero(pos & np.roll(pos, -1))) / M
+    changes = np.nonzero(pos != np.roll(pos, -1))[0]
+    assert changes.size >= 2
+    resolution = 0.0
+    for i in changes:
+        a, b = tau[i], tau[i] + 1.0 / M
+        fa, fb = float(c.eps_direct(a)), float(c.eps_direct(b))
+        if (fa > 0) == (fb > 0):
+            total += 1.0 / M if fa > 0 else 0.0
+            continue
+        root = brentq(lambda t: float(c.eps_direct(t)), a, b, xtol=1e-15)
+        total += (root - a) if fa > 0 else (b - root)
+        resolution += 2e-15 + 1e-14 / abs(float(c.deps(root)))
+    assert c._positive_fraction(tau, e) == pytest.approx(total, abs=resolution)
+
+
 def test_wall_layers_are_modelled_not_extrapolated():
     K = get_kernel("morris")
     H = support_radius(K.R, 1.0)

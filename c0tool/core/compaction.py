@@ -69,6 +69,8 @@ from .lattice import SQRT3_2, Row, layer_rows, support_radius
 #: evaluation chunk (points) for long time series, to bound memory
 _CHUNK = 1 << 15
 #: samples per cycle of the layer's fastest row when searching the period
+#: how finely a sign change of eps is located, in t/T (the positive fraction's resolution)
+_ROOT_XTOL = 1e-15
 SAMPLES_PER_CYCLE = 64
 #: at most this many samples in a period search; beyond it the layer is refused
 MAX_SAMPLES = 1 << 24
@@ -449,27 +451,38 @@ class Compaction:
         return best_t, sign * best_v
 
     def _positive_fraction(self, tau: np.ndarray, e: np.ndarray) -> float:
-        """Fraction of the period with eps > 0: sign changes refined by root finding."""
-        from scipy.optimize import brentq
+        """Fraction of the period with eps > 0: sign changes refined by root finding.
 
+        Every sign change of the samples is refined at once, by bisection to 1e-15 in tau
+        on the direct sums: one vectorised evaluation per halving for all of them (a wide
+        support near round-off has hundreds of sign changes: k = 25 has 424, which a
+        scalar root finder per change took 30 s to refine, this 0.3 s).
+        """
         M = tau.size
         step = 1.0 / M
         pos = e > 0
         nxt = np.roll(pos, -1)
         total = step * float(np.count_nonzero(pos & nxt))
-        for i in np.nonzero(pos != nxt)[0]:
-            a = tau[i]
+        idx = np.nonzero(pos != nxt)[0]
+        if idx.size:
+            a = tau[idx]
             b = a + step
-            fa, fb = float(self.eps_direct(a)), float(self.eps_direct(b))
-            if (fa > 0) == (fb > 0):
-                # the fast and the direct sums straddle 0 differently (|eps| at round-off, or a
-                # jump of eps exactly on a sample): the direct values decide
-                total += step if fa > 0 else 0.0
-                continue
-            if fa * fb > 0 or not (math.isfinite(fa) and math.isfinite(fb)):
-                continue  # pragma: no cover - excluded above
-            root = brentq(lambda t: float(self.eps_direct(t)), a, b, xtol=1e-15)
-            total += (root - a) if fa > 0 else (b - root)
+            fa, fb = self.eps_direct(a), self.eps_direct(b)
+            # the fast and the direct sums straddle 0 differently (|eps| at round-off, or a
+            # jump of eps exactly on a sample): the direct values decide
+            same = (fa > 0) == (fb > 0)
+            total += step * float(np.count_nonzero(same & (fa > 0)))
+            keep = ~same & np.isfinite(fa) & np.isfinite(fb)
+            a, b, starts_positive = a[keep], b[keep], fa[keep] > 0
+            lo, hi = a.copy(), b.copy()
+            for _ in range(64):  # 1/M to 1e-15 takes about 40 halvings
+                if lo.size == 0 or float(np.max(hi - lo)) <= _ROOT_XTOL:
+                    break
+                mid = 0.5 * (lo + hi)
+                beyond = (self.eps_direct(mid) > 0) == starts_positive  # the root is above mid
+                lo, hi = np.where(beyond, mid, lo), np.where(beyond, hi, mid)
+            root = 0.5 * (lo + hi)
+            total += float(np.sum(np.where(starts_positive, root - a, b - root)))
         return min(max(total, 0.0), 1.0)
 
 
