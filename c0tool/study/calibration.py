@@ -86,10 +86,6 @@ class Study:
             return float(s["re"])
         return reynolds(float(s["nu"]), s["layers"])  # U = d = 1
 
-    def verdict(self, eps_tol: float) -> dict:
-        """The verdict for the committed tolerance nearest to ``eps_tol`` (log distance)."""
-        return min(self.summary["by_tolerance"], key=lambda v: abs(math.log(v["eps_tol"] / eps_tol)))
-
 
 def _folder(folder) -> Path:
     if folder is not None:
