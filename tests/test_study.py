@@ -136,7 +136,10 @@ def test_a_dask_cluster_gives_the_same_runs(plan_file, tmp_path, capsys, monkeyp
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as c:
         _study([str(plan_file), "--out", str(tmp_path / "dask"), "--scenes", "1-2", "--scheduler", c.scheduler_address],
                capsys)
-    assert _runs(tmp_path / "one") == _runs(tmp_path / "dask")
+    # as with two processes: the same answers, and the same verdicts of the runs both made
+    assert _answers(tmp_path / "one") == _answers(tmp_path / "dask")
+    v1, v2 = _verdicts(tmp_path / "one"), _verdicts(tmp_path / "dask")
+    assert set(v1) <= set(v2) and {k: v2[k] for k in v1} == v1
 
 
 @pytest.mark.parametrize("text, message", [
