@@ -423,7 +423,7 @@ def engine_table_rows(rows: list[dict], eps0: float) -> dict:
         base = cell(r, None)
         smallest = "-" if not base or base["smallest_c0_over_U"] is None else (
             f"{base['smallest_c0_over_U']:.3g} U" + ("" if r["searched_below"] else " (not searched below)"))
-        body.append([r["scene"], r["regime"] + (f" ({r['c0x']:.3g} U)" if r["c0x"] else ""), f"{r['Re_h']:.3g}",
+        body.append([r["label"], r["regime"] + (f" ({r['c0x']:.3g} U)" if r["c0x"] else ""), f"{r['Re_h']:.3g}",
                      cheapest(base)] + [cheapest(cell(r, u), with_cost=False) for u in us]
                     + [smallest, str(r["cells"][0]["seeds"])])
     return {"header": header, "rows": body}
@@ -638,7 +638,7 @@ def speed_section(tune_dir: Path) -> dict:
     rows = engine_table(studies, STUDY_TOLERANCES, (None, *ENGINE_TABLE_U_ERR))
     paper_at = {Path(v.source).stem: v.criteria["paper"].c0_over_U for v in main}
     return {
-        "engine_table": [_asdict(r) for r in rows], "engine_rows": rows,
+        "engine_table": [{"label": r.label, **_asdict(r)} for r in rows], "engine_rows": rows,
         "lessons": regime_lessons(rows, SPEED_EPS0, ENGINE_TABLE_U_ERR[0], paper_at),
         "eps0": SPEED_EPS0, "tolerances": list(STUDY_TOLERANCES),
         "verdicts": [v.as_dict() for v in main],

@@ -30,7 +30,7 @@ from ..core.channel import reynolds
 from ..engine.spec import TUNE_FORMAT
 
 __all__ = ["TUNE_DIR", "TUNE_FORMAT", "TUNE_DIR_ENV", "Study", "load_studies", "engine_verdict", "scene_distance",
-           "committed_name", "plain_setup"]
+           "committed_name", "plain_setup", "scene_label"]
 
 #: the repository's folder of the committed study, as users and the report name it
 COMMITTED = "reports/tune"
@@ -140,6 +140,23 @@ def _close(a, b) -> bool:
         return math.isclose(float(a), float(b), rel_tol=1e-9, abs_tol=1e-12)
     except (TypeError, ValueError):
         return False
+
+
+def scene_label(kernel: str, N: int, re: float, *, alpha: float = 0.1, k: float = 1.0, scheme: str = "summation",
+                jitter: float = 0.0, mass: str = "rho0") -> str:
+    """A scene as the report names it: kernel, N and Re, then what differs from the ideal set-up.
+
+    >>> scene_label("morris", 10, 1.0)
+    'morris, N 10, Re 1'
+    >>> scene_label("monaghan", 16, 10.0, k=1.3, scheme="wcsph", jitter=0.02)
+    'monaghan, N 16, Re 10, k 1.3 (wcsph, jitter 0.02 d)'
+    """
+    extra = [scheme if scheme != "summation" else "", f"jitter {jitter:g} d" if jitter else "",
+             f"mass {mass}" if mass != "rho0" else ""]
+    extra = [e for e in extra if e]
+    head = (f"{kernel}, N {N}, Re {re:g}" + ("" if math.isclose(alpha, 0.1) else f", alpha {alpha:g}")
+            + ("" if math.isclose(k, 1.0) else f", k {k:g}"))
+    return head + (f" ({', '.join(extra)})" if extra else "")
 
 
 def scene_distance(N: int, re: float, N_case: int, re_case: float) -> float:

@@ -45,7 +45,7 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
             if p and c.smallest_c0_over_U and r.searched_below:
                 if at_bottom(r, c):  # feasible down to the lowest run: the paper's c0 above it met the tolerance
                     if p >= c.smallest_c0_over_U:
-                        paper_met.append(r.scene)
+                        paper_met.append(r.label)
                 else:
                     ratio.append(c.smallest_c0_over_U / p)
         out["regimes"][name] = {

@@ -16,7 +16,7 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Optional
 
-from .calibration import Study
+from .calibration import Study, scene_label
 
 __all__ = ["SceneVerdict", "scene_verdicts", "RuleCheck", "rule_checks",
            "STUDY_TOLERANCES", "plan_status"]
@@ -61,13 +61,8 @@ class SceneVerdict:
 
     @property
     def label(self) -> str:
-        extra = [] if self.ideal else [f"{self.scheme}" if self.scheme != "summation" else "",
-                                       f"jitter {self.jitter:g} d" if self.jitter else "",
-                                       f"mass {self.mass}" if self.mass != "rho0" else ""]
-        extra = [e for e in extra if e]
-        alpha = "" if self.alpha == 0.1 else f", alpha {self.alpha:g}"
-        return (f"{self.kernel}, N {self.layers}, Re {self.re:g}{alpha}"
-                + (f" ({', '.join(extra)})" if extra else ""))
+        return scene_label(self.kernel, self.layers, self.re, alpha=self.alpha, k=self.k, scheme=self.scheme,
+                           jitter=self.jitter, mass=self.mass)
 
     def as_dict(self) -> dict:
         d = asdict(self)

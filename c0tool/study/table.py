@@ -32,7 +32,7 @@ from ..core.criteria import RULE_OF_THUMB_EPS, rule_10U
 from ..core.timestep import viscous_crossover, time_step
 from ..engine.search import margin
 from ..engine.spec import METRICS  # the metrics a tolerance may bound: the engine's, re-exported
-from .calibration import Study
+from .calibration import Study, scene_label
 
 __all__ = ["METRICS", "Cell", "SceneRow", "engine_table", "table_markdown", "table_csv", "table_json"]
 
@@ -76,6 +76,12 @@ class SceneRow:
     cells: tuple
     lowest_c0: float = math.nan       # the lowest c0 run (the median over seeds): a smallest feasible c0
                                       # there is the bottom of the scan, no measured threshold
+
+    @property
+    def label(self) -> str:
+        """The scene as the report names it (:func:`c0tool.study.calibration.scene_label`)."""
+        return scene_label(self.kernel, self.N, self.re, alpha=self.alpha, k=self.k, scheme=self.scheme,
+                           jitter=self.jitter, mass=self.mass)
 
 
 def _num(x: float) -> Optional[float]:
