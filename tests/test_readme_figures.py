@@ -117,3 +117,31 @@ def test_the_study_status_readme_gives_is_the_files():
 
     status = plan_status(load_studies(TUNE))
     quoted(f"The committed study holds {sum(s['done'] for s in status)} of the {len(status)} scenes of its plan")
+
+
+def test_what_the_study_teaches_in_readme_is_the_files():
+    """README's lessons are the report's, computed from the committed results files."""
+    from c0tool.report.build import speed_section
+
+    L = speed_section(TUNE)["lessons"]
+    pl, ac = L["regimes"]["plateau"], L["regimes"]["acoustic"]
+
+    def span(v, unit="", scale=1.0):
+        a, b = (f"{scale * x:.3g}" for x in v)
+        return f"{a}{unit}" if a == b else f"{a} to {b}{unit}"
+
+    assert L["eps"] == 0.01
+    quoted(f"(c0x = 2 nu/h - U > 0; {pl['scenes']} scenes): the cheapest feasible c0 was {span(pl['cheapest'], ' U')}, "
+           f"exactly c0x in {pl['at_c0x']} of the {pl['met']} that met 1 %, at {span(pl['cost_vs_10U'])} times the "
+           f"steps of 10 U, with a velocity error of {span(pl['u_err'], ' %', 100)}.")
+    quoted(f"(the smallest feasible c0 was {span(pl['smallest_over_paper'])} times it)")
+    assert pl["paper_met"] and all(", Re 1" in s and s.endswith("Re 1") for s in pl["paper_met"])
+    quoted("except at Re = 1, where every c0 of the scan met 1 %.")
+    quoted(f"(c0x <= 0; {ac['scenes']} scenes): the cheapest was {span(ac['cheapest'], ' U')}, at "
+           f"{span(ac['cost_vs_10U'])} times the steps of 10 U, with a velocity error of {span(ac['u_err'], ' %', 100)}")
+    assert ac["met_both"] == 0  # no c0 met a 1 % velocity tolerance at alpha = 0.1
+    (low,) = [a for a in L["alpha"] if a["alpha"] == 0.02]
+    quoted(f"at alpha = 0.02 it was {low['cheapest']:.3g} U with {100 * low['u_err']:.2g} %")
+    (j,) = L["jitter"]
+    quoted(f"(2 % of d, {j['seeds']} seed so far): the cheapest was {j['cheapest']:.3g} U, against "
+           f"{j['base_cheapest']:.3g} U from the lattice.")
