@@ -15,13 +15,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 
 from c0tool.core.channel import viscosity
 from c0tool.study.calibration import load_studies
-from c0tool.study.model import answer
-from c0tool.study.table import engine_table
+from c0tool.study.model import answer, out_of_sample
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "reports" / "model_check.json"
@@ -53,19 +51,7 @@ def predictions(round_: int) -> dict:
 
 
 def check(frozen: dict) -> list[dict]:
-    studies = load_studies()
-    table = {(r.kernel, r.N, round(r.re, 9)): r for r in engine_table(studies, TOLS, (None,))
-             if r.scheme == "summation" and not r.jitter and r.mass == "rho0" and math.isclose(r.alpha, 0.1)}
-    out = []
-    for p in frozen["predictions"]:
-        row = table.get((p["kernel"], p["N"], round(p["re"], 9)))
-        cell = next((c for c in row.cells if c.eps_tol == p["eps"]), None) if row else None
-        measured = cell.cheapest_c0_over_U if cell and cell.feasible else None
-        within = None
-        if p["applies"] and measured:
-            within = math.exp(abs(math.log(p["c0_over_U"] / measured))) <= p["model_error"] * (1 + 1e-9)
-        out.append({**p, "measured": measured, "within_stated_error": within})
-    return out
+    return out_of_sample(frozen, load_studies())
 
 
 def main() -> None:
@@ -83,7 +69,7 @@ def main() -> None:
         return
     for n in sorted(rounds):
         print(f"round {n} (fitted on {len(rounds[n]['fitted_on'])} scenes):")
-        for r in check(rounds[n]):
+        for r in check({"rounds": {str(n): rounds[n]}}):
             _print(r)
 
 

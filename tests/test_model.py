@@ -93,3 +93,34 @@ def test_solve_answers_between_scenes_with_the_model_and_says_so(run_cli):
         assert "acoustic regime's fitted N" in applies(fitted, kernel="morris", N=16, Re_h=7.22, alpha=0.1, k=1.0,
                                                        scheme="summation", jitter=0.0, mass="rho0", eps=0.01,
                                                        eps_kin=0.0001)
+
+
+def test_the_reports_model_paragraph_is_the_fit_and_the_frozen_check():
+    """The committed report states the model's leave-one-scene-out error and the out-of-sample
+    tally as the committed files give them, and the tally adds up."""
+    import json
+    from pathlib import Path
+
+    from c0tool.study.model import model_summary, out_of_sample
+
+    root = Path(__file__).resolve().parents[1]
+    tune = root / "reports" / "tune"
+    text = " ".join((root / "reports" / "report.md").read_text(encoding="utf-8").split())
+    m = model_summary(tune)
+    checks = out_of_sample(json.loads((root / "reports" / "model_check.json").read_text()), load_studies(tune))
+    pl, ac = m["by_regime"]["plateau"], m["by_regime"]["acoustic"]
+    assert f"fitted on the {m['scenes']} committed ideal scenes" in text
+    assert (f"within x{pl['worst_factor']:.3g} (median x{pl['median_factor']:.3g}) on the viscous plateau "
+            f"({pl['scenes']} scenes)") in text
+    if ac["worst_factor"]:
+        assert f"within x{ac['worst_factor']:.3g} (median x{ac['median_factor']:.3g}) in the acoustic regime" in text
+    within = sum(c["within_stated_error"] is True for c in checks)
+    outside = sum(c["within_stated_error"] is False for c in checks)
+    refused = sum(not c["applies"] for c in checks)
+    pending = sum(c["applies"] and c["measured"] is None for c in checks)
+    assert within + outside + refused + pending == len(checks) > 0
+    assert (f"of {len(checks)} predictions (scene and tolerance) frozen in `reports/model_check.json`") in text
+    assert (f"{within} were within the stated error once measured, {outside} outside it, {refused} refused") in text
+    # a refusal names why; a prediction inside the fit states its error
+    assert all(c["reason"] for c in checks if not c["applies"])
+    assert all(c["model_error"] >= 1 for c in checks if c["applies"])

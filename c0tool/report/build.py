@@ -652,7 +652,30 @@ def speed_section(tune_dir: Path) -> dict:
         "rules": [r.as_dict() for r in rule_checks(main)],
         "plan": plan, "done": sum(p["done"] for p in plan),
         "figures": figures,
+        "model": _model_section(tune_dir, studies),
     }
+
+
+def _model_section(tune_dir: Path, studies) -> dict | None:
+    """The model between scenes as the report states it: its fit and leave-one-scene-out
+    error (:func:`c0tool.study.model.model_summary`) and, where the study keeps one
+    (``model_check.json`` beside its folder), the predictions frozen before their scenes
+    ran against what those scenes measured (:func:`c0tool.study.model.out_of_sample`)."""
+    import json
+
+    from ..study.model import model_summary, out_of_sample
+
+    summary = model_summary(tune_dir)
+    if summary is None:
+        return None
+    frozen = Path(tune_dir).parent / "model_check.json"
+    checks = out_of_sample(json.loads(frozen.read_text(encoding="utf-8")), studies) if frozen.is_file() else []
+    return {**summary, "check_file": frozen.name if checks else None, "checks": len(checks),
+            "check_rounds": len({c["round"] for c in checks}),
+            "check_within": sum(c["within_stated_error"] is True for c in checks),
+            "check_outside": sum(c["within_stated_error"] is False for c in checks),
+            "check_refused": sum(not c["applies"] for c in checks),
+            "check_pending": sum(c["applies"] and c["measured"] is None for c in checks)}
 
 
 #: progress steps of write_report (for a progress bar): the numbers, each figure, rendering

@@ -33,7 +33,7 @@ import numpy as np
 from .calibration import Study
 
 __all__ = ["Point", "Fit", "points", "fit", "leave_one_out", "kinematic", "applies", "regime", "cheapest",
-           "MODEL_FORMULA"]
+           "model_summary", "out_of_sample", "MODEL_FORMULA"]
 
 MODEL_FORMULA = "c0_up = max(f (2U/N) (eps - eps_kin)^-beta, g U/sqrt(eps - eps_kin) where Re_h > 2)"
 #: Re_h = U h / nu above which the acoustic term applies (the plateau ends near Re_h = 2)
@@ -306,3 +306,43 @@ def load_studies_for_model(folder=None) -> list[Study]:
     from .calibration import load_studies
 
     return load_studies(folder)
+
+
+def model_summary(folder=None) -> Optional[dict]:
+    """The model as the report states it: its formula and fitted constants, the scenes and
+    domain it was fitted on, and its leave-one-scene-out error per regime (the factor of the
+    cheapest c0: median and worst) and of c0_up overall. None with fewer than two scenes."""
+    pts = list(_points_of(folder))
+    if len({p.source for p in pts}) < 2:
+        return None
+    m, loo = _fitted(pts)
+    return {"formula": MODEL_FORMULA, "f": m.f, "beta": m.beta, "g": m.g, "scenes": len(m.sources),
+            "kernels": list(m.kernels), "N_range": list(m.N_range), "Re_h_range": list(m.Re_h_range),
+            "eps_range": list(m.eps_range), "by_regime": loo["by_regime"],
+            "c0_up_median_factor": loo["c0_up_median_factor"], "c0_up_worst_factor": loo["c0_up_worst_factor"]}
+
+
+def out_of_sample(frozen: dict, studies: list[Study]) -> list[dict]:
+    """Predictions frozen before their scenes ran (``reports/model_check.json``: ``rounds``,
+    each with ``predictions``; an older file is one round) against what those scenes
+    measured: per prediction ``round``, ``measured`` (the cheapest feasible c0/U, None
+    until the scene is committed or where none was feasible) and ``within_stated_error``
+    (None where the model refused or nothing was measured)."""
+    from .table import engine_table
+
+    rounds = frozen["rounds"] if "rounds" in frozen else {"1": frozen}
+    tols = sorted({p["eps"] for r in rounds.values() for p in r["predictions"]})
+    table = {(r.kernel, r.N, round(r.re, 9)): r for r in engine_table(studies, tuple(tols), (None,))
+             if r.scheme == "summation" and not r.jitter and r.mass == "rho0" and math.isclose(r.alpha, 0.1)
+             and math.isclose(r.k, 1.0)}
+    out = []
+    for name in sorted(rounds, key=int):
+        for p in rounds[name]["predictions"]:
+            row = table.get((p["kernel"], p["N"], round(p["re"], 9)))
+            cell = next((c for c in row.cells if c.eps_tol == p["eps"]), None) if row else None
+            measured = cell.cheapest_c0_over_U if cell and cell.feasible else None
+            within = None
+            if p["applies"] and measured:
+                within = _factor(p["c0_over_U"], measured) <= p["model_error"] * (1 + 1e-9)
+            out.append({**p, "round": int(name), "measured": measured, "within_stated_error": within})
+    return out
