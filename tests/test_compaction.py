@@ -77,7 +77,8 @@ def test_claim_maximum_at_half_period_for_k_1(name, n):
     assert s.eps_max == pytest.approx(s.eps_half, abs=1e-15)
 
 
-@pytest.mark.parametrize("name, k", [("morris", 1.2), ("monaghan", 1.5), ("morris", 2.0)])
+@pytest.mark.parametrize("name, k", [("morris", 1.2), ("monaghan", 1.5),
+                                     pytest.param("morris", 2.0, marks=pytest.mark.slow)])  # 1.3 s: slow set
 def test_for_k_not_1_the_maximum_is_elsewhere_and_depends_on_the_layer(name, k):
     K = get_kernel(name)
     found = {}

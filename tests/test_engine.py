@@ -245,6 +245,7 @@ def test_upgrade_v1_keeps_every_number():
     assert v2["upgraded_from"]["definitions"] == v1["sweeps"][0]["cases"][0]["definitions"]
 
 
+@pytest.mark.slow  # about 1 s: the default suite stays under a minute; CI runs it with -m slow
 def test_committed_results_are_format_2_and_round_trip(tmp_path):
     path = ROOT / "reports" / "verify" / "verify.json"
     doc = ER.load_results(path)

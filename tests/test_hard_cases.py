@@ -277,6 +277,7 @@ def test_N2_monaghan_only_layer_0_is_interior():
     assert sol["eps0"] == pytest.approx(float(brute_eps(MONAGHAN, 1, 0, 2, Fraction(1, 2))), abs=1e-13)
 
 
+@pytest.mark.slow  # about 1 s: the default suite stays under a minute; CI runs it with -m slow
 def test_N2_morris_has_no_interior_layer_and_says_so():
     cli_error("solve", "--kernel", "morris", "--layers", "2", fragment="no interior layer")
     # with a layer named, the wall rows are in its support and it works
@@ -438,6 +439,7 @@ def test_kernel_whose_derivative_vanishes_at_every_lattice_distance(support, k, 
     assert st["eps_0"] == pytest.approx(float(brute_eps(ref, Fraction(k), n, 20, Fraction(0))), abs=1e-12)
 
 
+@pytest.mark.slow  # about 1 s: the default suite stays under a minute; CI runs it with -m slow
 def test_derivative_vanishing_on_A_at_k2_where_the_maximum_is_A_itself():
     # k = 2: q^2 = (i^2 + ij + j^2)/4 keeps W' = 0 on all of A (not on the T/2 arrangement);
     # the maximum of eps is at t = 0, so B = A and a = 0 again

@@ -107,6 +107,7 @@ def test_c0_does_not_depend_on_the_layer_for_k_1(name):
     assert max(values) - min(values) < 1e-12 * max(values)
 
 
+@pytest.mark.slow  # about 1 s: the default suite stays under a minute; CI runs it with -m slow
 def test_k_not_1_searches_every_interior_layer_and_reports_the_largest():
     K = get_kernel("morris")
     sol = solve(Problem(K, k=1.2, layers=12), with_equation=False)

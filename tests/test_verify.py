@@ -57,6 +57,7 @@ def test_verify_without_pysph_exits_2_with_install_hint():
         assert "pip install '.[verify]'" in lines[0]
 
 
+@pytest.mark.slow  # about 1 s: the default suite stays under a minute; CI runs it with -m slow
 def test_input_errors_come_before_the_missing_pysph():
     """Without PySPH a bad option still names the option (exit 2), not the install hint."""
     for args, msg in [(["verify", "--kernel", "wendland-c4"], "--kernel wendland-c4"),
