@@ -13,7 +13,7 @@ import pytest
 from c0tool import cli
 from c0tool.core import solve as solve_mod
 from c0tool.report import render
-from c0tool.study.calibration import engine_verdict
+from c0tool.study.calibration import committed_case as engine_verdict
 
 
 def _one_error_line(code, out, err, exit_code=2):

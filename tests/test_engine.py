@@ -215,7 +215,7 @@ def test_upgrade_v1_keeps_every_number():
         for r1, r2 in zip(sw1["rows"], ER.table_rows(sw2)):
             for key, val in r1.items():
                 assert r2[key] == (pytest.approx(val, rel=1e-15) if isinstance(val, float) else val), key
-        assert ER.sweep_verdict(sw2) == (sw1["verdict"], sw1["within_eps0"])
+        assert ER.paper_run_outcome(sw2) == (sw1["verdict"], sw1["within_eps0"])
         for c, r in zip(sw1["cases"], sw2["runs"]):
             run = c["run"]
             # the window is each run's own (format 1's sweep-level one was the first case's)
@@ -348,7 +348,7 @@ def test_verify_uses_the_one_pass_rule_an_unfinished_run_meets_nothing():
     meet eps0 even when what it measured before stopping was small (issue 16)."""
     import dataclasses
 
-    from c0tool.engine.verify import verdict
+    from c0tool.engine.verify import judge as verdict
 
     prm = RunParams(kernel="monaghan", c0=0.2)
     done = RunResult(params=prm, stable=True, truncated=False, eps_max=0.005, eps_max_rest=0.006,

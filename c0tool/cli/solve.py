@@ -29,14 +29,14 @@ from .common import (
 )
 
 
-def _verdict(sol, scheme: str) -> dict | None:
-    """The committed engine verdict for this solve (:func:`c0tool.study.calibration.engine_verdict`)."""
+def _committed_case(sol, scheme: str) -> dict | None:
+    """The committed engine verdict for this solve (:func:`c0tool.study.calibration.committed_case`)."""
     from ..core.kernels import builtin_names
-    from ..study.calibration import engine_verdict
+    from ..study.calibration import committed_case
 
     if sol.kernel not in builtin_names(solvable=True) or sol.gamma != 1.0:
         return None  # the engine runs the built-in kernels with the linear EOS only
-    return engine_verdict(sol.kernel, sol.layers, sol.re, sol.alpha, sol.k, sol.eps0, mass=sol.mass, scheme=scheme)
+    return committed_case(sol.kernel, sol.layers, sol.re, sol.alpha, sol.k, sol.eps0, mass=sol.mass, scheme=scheme)
 
 
 def _engine_json(verdict: dict | None, rec: dict) -> dict | None:
@@ -61,7 +61,7 @@ def _paper_engine(problem, sol, verdict) -> dict | None:
 
     from ..core.solve import SolveError, solve
     from ..engine.verify import ENGINE_LAPLACIAN
-    from ..study.recommend import engine_paper_verdict
+    from ..study.recommend import paper_c0_measured
 
     if verdict is None:
         return None
@@ -76,7 +76,7 @@ def _paper_engine(problem, sol, verdict) -> dict | None:
     return {"c0": c0, "c0_over_U": kappa, "laplacian": ENGINE_LAPLACIAN,
             "what": "the paper's c0 (34) with the engine's viscous term (Laplacian morris), as tune and verify "
                     "compute it; verdict: the engine's, only where this c0 was measured in this scene",
-            "verdict": engine_paper_verdict(kappa, verdict, sol.eps0)}
+            "verdict": paper_c0_measured(kappa, verdict, sol.eps0)}
 
 
 def solve_cmd(
@@ -147,7 +147,7 @@ def solve_cmd(
     from ..study.recommend import recommend
 
     out = {**sol.as_dict(), "scheme": scheme.value}
-    verdict = _verdict(sol, scheme.value)
+    verdict = _committed_case(sol, scheme.value)
     rec = recommend(out, verdict, u_err_tol=u_err)
     if quiet:  # just the answer, for shell scripts: c0=$(c0tool -q solve ...) is the first line's c0
         sys.stdout.write(("none" if rec["c0"] is None else f"{rec['c0']:.6g}") + "\n")

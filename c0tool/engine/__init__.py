@@ -14,6 +14,10 @@ signal can end, Dask, or a simulated clock), ``tune`` (the session and its resul
 file), ``fake`` (an analytic stand-in for tests), ``replay`` (the committed runs as an
 engine, for benchmarks and tests).
 
+One word for one thing: a run *passes* a tolerance (:meth:`RunResult.passes`, the one pass
+rule; ``verify.judge`` words it for one run), and the layer's *verdict* is
+:class:`tune.ToleranceVerdict`, what a set of runs says at one tolerance.
+
 May import: the core, numpy, and PySPH inside functions only. Nothing of the study, the
 report or the CLI: a figure of the engine's results is drawn by the caller.
 """

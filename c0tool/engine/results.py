@@ -32,7 +32,7 @@ from ..core.jsonable import jsonable as _jsonable
 from .kernelmap import KERNELS
 
 __all__ = ["RESULTS_FORMAT", "V1_FORMAT", "DEFINITIONS", "results_document", "sweep_record",
-           "run_record", "table_rows", "sweep_verdict", "results_text", "load_results",
+           "run_record", "table_rows", "paper_run_outcome", "results_text", "load_results",
            "validate", "upgrade_v1"]
 
 RESULTS_FORMAT = "c0tool-verify/2"
@@ -173,8 +173,9 @@ def table_rows(sw: dict) -> list[dict]:
     return rows
 
 
-def sweep_verdict(sw: dict) -> tuple[str | None, bool | None]:
-    """(verdict, within_eps0) of the run with the tool's own c0 ("1 x tool"), if it was run."""
+def paper_run_outcome(sw: dict) -> tuple[str | None, bool | None]:
+    """(its verdict sentence, within_eps0) of the sweep's run at the paper's c0 ("1 x tool"),
+    if it was run (the results file's key stays ``tool``)."""
     r = next((r for r in sw["runs"] if r["label"] == "1 x tool"), None)
     return (r["verdict"], r["within_eps0"]) if r else (None, None)
 

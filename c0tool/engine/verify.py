@@ -113,8 +113,8 @@ class VerifyCase:
         return self.result.params.c0
 
 
-def verdict(res: RunResult, eps0: float, c0_label: str) -> tuple[bool, str]:
-    """(within, sentence): did the run meet eps0 by the pass rule of every engine verdict
+def judge(res: RunResult, eps0: float, c0_label: str) -> tuple[bool, str]:
+    """(within, sentence): did the run meet eps0, by the one pass rule
     (:meth:`RunResult.passes <c0tool.engine.spec.RunResult.passes>`: complete, stable and
     max(rho/rho0 - 1) <= eps0)?"""
     within = res.passes(eps0)
@@ -147,7 +147,7 @@ def verify_case(params: RunParams, paper: PaperSolution, *, label: str = "",
     ratio = params.c0 / paper.c0 if paper.c0 else None
     if ratio is not None:
         c0_label += f" ({ratio:.3g} x the tool's c0)"
-    within, text = verdict(res, paper.eps0, c0_label)
+    within, text = judge(res, paper.eps0, c0_label)
     notes = []
     if res.truncated or not res.stable:
         within = False

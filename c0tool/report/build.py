@@ -158,7 +158,7 @@ def _summary(layers: int, alpha: float, laplacian: str, p: float, nu: float, sta
             "paper_below_U": bool(paper) and max(paper) < 1.0}
 
 
-def engine_verdicts(verify: dict | None) -> list[dict]:
+def verify_rows(verify: dict | None) -> list[dict]:
     """Per kernel of the committed PySPH sweep: max eps / eps0 with the paper's c0 and with
     10 U, and the 10 U run's max eps (the report's summary reads only these)."""
     out = []
@@ -698,14 +698,14 @@ def verify_section(path: Path) -> dict | None:
     each sweep with its table (``rows``) and verdict derived from its runs, without the
     per-run checks and diagnostics. None when the file is absent; InputError naming the
     file when it is not a results file. Reading them needs no PySPH."""
-    from ..engine.results import load_results, sweep_verdict, table_rows
+    from ..engine.results import load_results, paper_run_outcome, table_rows
 
     doc = load_results(path)
     if doc is None:
         return None
     sweeps = []
     for sw in doc["sweeps"]:
-        verdict, within = sweep_verdict(sw)
+        verdict, within = paper_run_outcome(sw)
         sweeps.append({**{k: v for k, v in sw.items() if k != "runs"}, "rows": table_rows(sw),
                        "verdict": verdict, "within_eps0": within})
     return {"format": doc["format"], "command": doc["command"], "created_utc": doc["created_utc"],
@@ -769,7 +769,7 @@ def _write(out_dir: Path, formats, layers: int, alpha: float, step, verify, spee
     if speed:
         speed["figures"] = list(speed_figures)
     data["speed"] = speed
-    data["engine_verdicts"] = engine_verdicts(verify)
+    data["engine_verdicts"] = verify_rows(verify)
     data["engine_summary"] = engine_summary(data["engine_verdicts"], SUMMARY_EPS0)
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(_templates_dir())), autoescape=False,
                              undefined=jinja2.StrictUndefined, keep_trailing_newline=True)

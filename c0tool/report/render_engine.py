@@ -64,7 +64,7 @@ def print_verify_case(kernel: str, scheme: str, paper, r: dict) -> None:
 
 def print_sweeps(sweeps: list[dict]) -> None:
     """Each sweep of a verify results document: one table, then its verdict."""
-    from ..engine.results import sweep_verdict, table_rows
+    from ..engine.results import paper_run_outcome, table_rows
 
     con = console()
     for sw in sweeps:
@@ -78,7 +78,7 @@ def print_sweeps(sweeps: list[dict]) -> None:
                     f"{r['eps_max_over_eps0']:.3g}", f"{r['u_err_l2']:.4f}", f"{r['t_settle']:.4g}..{r['t_end']:.4g}",
                     f"{r['steps']}", f"{r['time_vs_10U']:.3g}")
         con.print(t)
-        text, _ = sweep_verdict(sw)
+        text, _ = paper_run_outcome(sw)
         if text:
             line(con, text)
 

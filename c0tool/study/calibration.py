@@ -5,7 +5,7 @@ engine tells which of them keeps the compaction within a tolerance. ``c0tool tun
 writes one results file per case (format ``c0tool-tune/1``: ``case``, ``runs`` and, when
 the search has finished, ``summary``, the ``--json`` document with one verdict per
 tolerance in ``by_tolerance``). This module reads the finished ones
-(:func:`load_studies`), and :func:`engine_verdict` picks the committed case nearest to a
+(:func:`load_studies`), and :func:`committed_case` picks the committed case nearest to a
 scene (same kernel, alpha and k; the nearest N and Re, in log distance; the nearest
 tolerance) and says whether it is the scene itself or only the nearest one. The report's
 "Speed against error" section reads the same studies.
@@ -29,7 +29,7 @@ from pathlib import Path
 from ..core.channel import reynolds
 from ..engine.spec import TUNE_FORMAT
 
-__all__ = ["TUNE_DIR", "TUNE_FORMAT", "TUNE_DIR_ENV", "Study", "load_studies", "engine_verdict", "scene_distance",
+__all__ = ["TUNE_DIR", "TUNE_FORMAT", "TUNE_DIR_ENV", "Study", "load_studies", "committed_case", "scene_distance",
            "committed_name", "plain_setup", "scene_label"]
 
 #: the repository's folder of the committed study, as users and the report name it
@@ -189,9 +189,13 @@ def _tolerance(study: Study, eps0: float) -> tuple[dict, bool]:
     return (below[-1], True) if below else (tols[0], False)
 
 
-def engine_verdict(kernel: str, N: int, re: float, alpha: float, k: float, eps0: float,
+def committed_case(kernel: str, N: int, re: float, alpha: float, k: float, eps0: float,
                    folder: Path | None = None, mass: str = "rho0", scheme: str = "summation") -> dict | None:
-    """The committed engine verdict for the scene, or for the nearest committed case.
+    """The committed case that answers for the scene: this scene's, or the nearest one
+    (same kernel, alpha, k, mass and scheme), with its answer at the tolerance.
+
+    The study layer's verdict type is :class:`c0tool.study.speed.SceneVerdict` (a scene at
+    a tolerance, for the report); this is the plain dict ``solve`` reads.
 
     Parameters
     ----------

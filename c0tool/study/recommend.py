@@ -7,7 +7,7 @@ it comes from, in this order:
    compresses that much moving exactly as the ideal flow, the c0 -> infinity limit), so
    no c0 can meet it; the other particle mass is named when it would;
 2. ``measured``: a committed ``c0tool tune`` case is this scene, and its tolerance
-   covers eps0 (:func:`c0tool.study.calibration.engine_verdict`): its cheapest feasible
+   covers eps0 (:func:`c0tool.study.calibration.committed_case`): its cheapest feasible
    c0, with the max compaction and velocity error measured there;
 3. ``model``: the scene lies inside what the model between scenes was fitted on, in a
    regime where its leave-one-scene-out error is measured (:func:`c0tool.study.model.answer`):
@@ -38,9 +38,9 @@ import math
 from ..core.channel import viscosity
 from ..core.criteria import LABELS
 from ..core.timestep import time_step, viscous_crossover
-from .calibration import Study, engine_verdict, load_studies, plain_setup
+from .calibration import Study, committed_case, load_studies, plain_setup
 
-__all__ = ["DEFAULT_U_ERR", "BASES", "recommend", "tune_command", "engine_paper_verdict", "expected_tune_time"]
+__all__ = ["DEFAULT_U_ERR", "BASES", "recommend", "tune_command", "paper_c0_measured", "expected_tune_time"]
 
 #: the velocity error above which the recommendation is warned when no --u-err is given
 DEFAULT_U_ERR = 0.05
@@ -203,7 +203,7 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
         k, mass, U, d, nu, eps0, the criteria, c0x and the kinematic compaction), with
         ``scheme``, the engine's scheme the answer is for (default ``summation``).
     verdict : dict or None
-        :func:`c0tool.study.calibration.engine_verdict` for the scene (None: no committed
+        :func:`c0tool.study.calibration.committed_case` for the scene (None: no committed
         case of this kernel, alpha, k and mass, or a scene the engine does not run).
     u_err_tol : float, optional
         The velocity tolerance (``--u-err``); default :data:`DEFAULT_U_ERR` for the warning.
@@ -241,7 +241,7 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
         other_floor = (sol.get("eps_kinematic_by_mass") or {}).get(other)
         if other_floor is not None and other_floor < eps0:
             reason += f"; with {MASS_WORDS[other]} it compresses {_pct(other_floor)}"
-            ov = engine_verdict(sol["kernel"], sol["layers"], sol["re"], sol["alpha"], sol["k"], eps0,
+            ov = committed_case(sol["kernel"], sol["layers"], sol["re"], sol["alpha"], sol["k"], eps0,
                                 folder=folder, mass=other, scheme=sol.get("scheme", "summation")) if sol.get("re") else None
             if ov and ov["this_scene"] and ov["covers"] and ov["cheapest"]:
                 rng = min(lo for lo, _ in ov["feasible_ranges"])
@@ -332,8 +332,8 @@ def _model(sol: dict, verdict: dict | None, folder) -> dict | None:
     return got if got["applies"] else None
 
 
-def engine_paper_verdict(c0_over_U: float | None, verdict: dict | None, eps0: float) -> dict | None:
-    """The engine's verdict on the paper's c0, only when the engine measured that very c0.
+def paper_c0_measured(c0_over_U: float | None, verdict: dict | None, eps0: float) -> dict | None:
+    """The engine's measurement of the paper's c0, only when the engine ran that very c0.
 
     ``c0_over_U`` is the paper's c0 (34) computed as the engine's (Laplacian ``morris``, the
     engine's viscous term, as ``tune`` and ``verify`` compute it) for this scene. The
