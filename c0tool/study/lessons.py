@@ -66,7 +66,7 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
         if base is None or r is base:
             continue
         mine, theirs = _cell(r, eps, None), _cell(base, eps, None)
-        entry = {"scene": r.scene, "base": base.scene,
+        entry = {"scene": r.label, "base": base.label,
                  "cheapest": mine.cheapest_c0_over_U if mine and mine.feasible_seeds else None,
                  "range": list(mine.cheapest_range) if mine and mine.cheapest_range else None,
                  "seeds": mine.seeds if mine else 0, "feasible_seeds": mine.feasible_seeds if mine else 0,
