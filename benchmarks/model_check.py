@@ -25,10 +25,14 @@ ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "reports" / "model_check.json"
 #: per round, scenes of the plan not fitted on when the round was frozen. Round 1: two
 #: placed inside the model's domain; round 2: the next ideal scenes of the plan, as they
-#: came (at N = 16 and Re = 1 or 100 the model was not fitted: it should refuse)
+#: came (at N = 16 and Re = 1 or 100 the model was not fitted: it should refuse); round 3:
+#: the next one inside the fit
 CHECK = {1: [("morris", 12, 10.0), ("monaghan", 13, 10.0)],
          2: [("morris", 10, 1.0), ("monaghan", 16, 100.0), ("morris", 16, 100.0), ("monaghan", 16, 1.0),
-             ("morris", 16, 1.0)]}
+             ("morris", 16, 1.0)],
+         # round 3, after monaghan N = 16, Re = 100 widened the acoustic regime's span to N = 10..16:
+         # morris there is now inside it (frozen while its scene was running, before any of it was committed)
+         3: [("morris", 16, 100.0)]}
 TOLS = (0.005, 0.01, 0.02)
 
 
