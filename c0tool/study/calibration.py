@@ -122,10 +122,7 @@ def load_studies(folder=None) -> list[Study]:
         return []
     out = []
     for path in files:
-        try:
-            doc = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            continue
+        doc = _read(path)
         if not (isinstance(doc, dict) and doc.get("format") == TUNE_FORMAT
                 and isinstance(doc.get("summary"), dict) and isinstance(doc.get("case"), dict)
                 and doc["summary"].get("by_tolerance")):
@@ -133,6 +130,26 @@ def load_studies(folder=None) -> list[Study]:
         runs = tuple(r for r in doc.get("runs", []) if isinstance(r, dict) and isinstance(r.get("params"), dict))
         out.append(Study(_shown(path), doc["case"], doc["summary"], runs))
     return out
+
+
+def _read(path: Path):
+    """The parsed JSON of a results file, read again only when the file changes: one solve
+    asks for the studies several times (its case, the model, the alpha lever), and parsing
+    the committed study's files was most of its run time. None if unreadable. Callers
+    must not modify what they get (it is shared)."""
+    try:
+        st = path.stat()
+    except OSError:
+        return None
+    return _read_memo(str(path), st.st_mtime_ns, st.st_size)
+
+
+@functools.lru_cache(maxsize=512)
+def _read_memo(path: str, mtime_ns: int, size: int):
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
 
 
 def _close(a, b) -> bool:
