@@ -71,11 +71,25 @@ def _markdown_blocks(md: str):
     return headings, paragraphs
 
 
+_PNG_1X1 = bytes.fromhex("89504e470d0a1a0a0000000d4948445200000001000000010806000000"
+                         "1f15c4890000000d49444154789c6360000002000154a24f5d0000000049454e44ae426082")
+
+
 @pytest.fixture(scope="module")
 def rendered(tmp_path_factory):
+    """The report's prose: rendered with a one-pixel stand-in for every paper figure (these
+    tests read text; drawing the figures took most of the fixture's 4 s; the figures have
+    their own tests) and no tune study (a folder that is not there)."""
+    from c0tool.report import build
+
+    def placeholders(folder, layers, alpha, step=None):
+        for name in build.figure_makers(layers, alpha):
+            (folder / name).write_bytes(_PNG_1X1)
+
     out = tmp_path_factory.mktemp("report")
-    # no tune study (a folder that is not there): the figures of the committed one cost seconds
-    write_report(out, verify_results=out / "none.json", tune_dir=out / "no-tune")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(build, "_figures", placeholders)
+        write_report(out, verify_results=out / "none.json", tune_dir=out / "no-tune")
     return (out / "report.md").read_text(), (out / "report.html").read_text(), out / "report.json"
 
 
