@@ -252,3 +252,16 @@ def test_solve_answers_for_the_scheme_asked_and_never_with_the_others(run_cli, t
         assert rec["basis"] == "rule" and rec["tune_command"].endswith("--scheme wcsph")
         out = _text(run_cli(*args, "--scheme", "wcsph", env=env | {"C0TOOL_TUNE_DIR": str(TUNE_DIR)})[1])
         assert "with the wcsph scheme" in out and "--scheme wcsph" in out
+
+
+def test_a_results_file_is_read_again_when_it_changes(tmp_path):
+    """load_studies parses each file once per process while it is unchanged (solve asks
+    several times); a rewritten file is read again."""
+    doc = _fake_tune(tmp_path, kernel="monaghan", N=10, re=10.0, eps_tols=(0.01,))
+    (first,) = load_studies(tmp_path)
+    assert load_studies(tmp_path)[0].summary is first.summary  # the same parse, not a new one
+    path = next(tmp_path.glob("*.json"))
+    doc["summary"]["alpha"] = 0.05
+    path.write_text(json.dumps(doc, indent=2))  # a different size, and a new mtime
+    (again,) = load_studies(tmp_path)
+    assert again.summary["alpha"] == 0.05 and first.summary["alpha"] == 0.1
