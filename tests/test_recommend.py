@@ -265,3 +265,22 @@ def test_a_results_file_is_read_again_when_it_changes(tmp_path):
     path.write_text(json.dumps(doc, indent=2))  # a different size, and a new mtime
     (again,) = load_studies(tmp_path)
     assert again.summary["alpha"] == 0.05 and first.summary["alpha"] == 0.1
+
+
+def test_a_prediction_warns_with_the_velocity_error_its_regime_measured(run_cli):
+    """The model gives no velocity error; where the committed scenes of the regime measured one
+    above the tolerance at their cheapest c0, solve says so, with their range."""
+    sol = json.loads(run_cli("solve", "--kernel", "morris", "--eps", "0.01", "--layers", "14", "--re", "100",
+                             "--json")[1])
+    rec = sol["recommendation"]
+    if rec["basis"] != "model":
+        pytest.skip("the committed study does not put this scene inside the model")  # it would be measured or refused
+    acoustic = [s for s in load_studies(TUNE_DIR) if s.ideal and s.summary["alpha"] == 0.1 and s.summary["k"] == 1
+                and s.summary.get("c0x") is None and s.summary["scheme"] == "summation"]
+    cheapest = [next(v for v in s.summary["by_tolerance"] if v["eps_tol"] == 0.01)["cheapest"] for s in acoustic]
+    errs = [c["u_err_l2"] for c in cheapest if c is not None]  # (wendland-c2 with mass rho0 meets nothing)
+    assert errs and max(errs) > 0.05
+    (w,) = [w for w in rec["warnings"] if "is not measured" in w]
+    assert f"in the {len(errs)} committed scene(s) of the acoustic regime" in w
+    assert f"{100 * min(errs):.3g} % to {100 * max(errs):.3g} %" in w
+    assert f"above 5 % (the default without --u-err) in {sum(e > 0.05 for e in errs)} of them" in w

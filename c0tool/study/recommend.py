@@ -152,6 +152,26 @@ def _alpha_words(lever: dict | None, sol: dict) -> str:
             f"{lever['source']}): {got} (at alpha = {lever['base_alpha']:g}: {base})")
 
 
+def _regime_u_err(sol: dict, eps0: float, folder) -> list[tuple[str, float]]:
+    """The velocity error at the cheapest feasible c0 of every committed scene in this
+    scene's time-step regime, with its alpha, k, mass and scheme (what a prediction there
+    cannot measure, but the committed scenes did), at their largest tolerance <= eps0."""
+    from .calibration import _tolerance
+
+    here = sol.get("c0x") is None
+    out = []
+    for s in load_studies(folder):
+        if not (plain_setup(s, sol.get("mass", "rho0"), sol.get("scheme", "summation"))
+                and math.isclose(s.summary["alpha"], sol["alpha"]) and math.isclose(s.summary["k"], sol["k"])):
+            continue
+        if (_case_c0x({"k": s.summary["k"], "re": s.re, "layers": s.summary["layers"]}) is None) != here:
+            continue
+        v, covers = _tolerance(s, eps0)
+        if covers and v["cheapest"] and v["cheapest"].get("u_err_l2") is not None:
+            out.append((s.source, v["cheapest"]["u_err_l2"]))
+    return out
+
+
 def _warnings(rec: dict, sol: dict, folder) -> list[str]:
     """Warnings on the recommended c0 itself (not on the paper's)."""
     out = []
@@ -168,6 +188,19 @@ def _warnings(rec: dict, sol: dict, folder) -> list[str]:
             "waves), where Mach <= 0.1 (c0 >= 10 U) is the usual margin.")
     u = rec.get("u_err_l2")
     tol = rec["u_err_tol"]
+    if u is None and rec["basis"] == "model":  # a prediction has no velocity error: say what the regime measured
+        seen = [e for _, e in _regime_u_err(sol, sol["eps0"], folder)]
+        if seen and max(seen) > tol:
+            regime = "acoustic regime" if sol.get("c0x") is None else "viscous plateau"
+            scene = {"kernel": sol["kernel"], "layers": sol["layers"], "re": sol["re"], "k": sol["k"]}
+            lever = _alpha_lever(scene, sol["alpha"], sol["eps0"], sol.get("mass", "rho0"), folder,
+                                 sol.get("scheme", "summation"))
+            above = f"--u-err {tol:g}" if rec["u_err_tol_given"] else f"{_pct(tol)} (the default without --u-err)"
+            out.append(
+                f"the velocity error at the predicted c0 is not measured; in the {len(seen)} committed scene(s) of the "
+                f"{regime} at alpha = {sol['alpha']:g} it was {_pct(min(seen))} to {_pct(max(seen))} at their "
+                f"cheapest c0, above {above} in {sum(e > tol for e in seen)} of them. {_alpha_words(lever, sol)}; "
+                "c0tool tune --u-err measures this scene.")
     if u is not None and u > tol:
         h, nu = sol["k"] * sol["d"], sol["nu"]
         av = sol["alpha"] * c0 * h
