@@ -365,7 +365,14 @@ def tune_figure(doc: dict, eps_tol: float | None = None):
     ax.set_ylabel("compaction and velocity error")
     ax.grid(True, which="both", alpha=0.25)
     cost = ax.twinx()
-    cost.plot(x, [1.0 / r["dt"] for r in ok], color="0.45", lw=1.5, alpha=0.8, label="cost: steps per unit time 1/dt")
+    # the rule's dt, not the run's: the engine shortens dt to end on a whole step, by parts in
+    # 10^5 that differ from run to run, and on a plateau of equal cost the log axis would zoom in on them
+    from ..core.timestep import time_step
+
+    steps = [1.0 / time_step(r["c0_over_U"], 1.0, doc["k"], doc["nu"]).dt for r in ok]
+    cost.plot(x, steps, color="0.45", lw=1.5, alpha=0.8, label="cost: steps per unit time 1/dt")
+    if max(steps) < min(steps) * 1.05:  # one cost for every run: show it as the flat line it is
+        cost.set_ylim(min(steps) / 1.5, max(steps) * 1.5)
     cost.set_yscale("log")
     cost.set_ylabel("steps per unit simulated time (1/dt)", color="0.35")
     where = f"Re = {doc['re']:.3g}" if doc.get("re") else f"nu = {doc['nu']:.3g}"
