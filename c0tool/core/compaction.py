@@ -68,9 +68,9 @@ from .lattice import SQRT3_2, Row, layer_rows, support_radius
 
 #: evaluation chunk (points) for long time series, to bound memory
 _CHUNK = 1 << 15
-#: samples per cycle of the layer's fastest row when searching the period
 #: how finely a sign change of eps is located, in t/T (the positive fraction's resolution)
 _ROOT_XTOL = 1e-15
+#: samples per cycle of the layer's fastest row when searching the period
 SAMPLES_PER_CYCLE = 64
 #: at most this many samples in a period search; beyond it the layer is refused
 MAX_SAMPLES = 1 << 24

@@ -203,7 +203,7 @@ class RunResult:
             return True
         if metric != "max":
             return False
-        eps = self.eps_max if reference == "rho0" else self.eps_max_rest
+        eps = self.compaction(reference)
         return math.isfinite(eps) and all(eps > e for e in eps_tols)
 
     def compaction(self, reference: str = "rho0", metric: str = "max") -> float:

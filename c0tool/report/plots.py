@@ -369,7 +369,7 @@ def tune_figure(doc: dict, eps_tol: float | None = None):
     # 10^5 that differ from run to run, and on a plateau of equal cost the log axis would zoom in on them
     from ..core.timestep import time_step
 
-    steps = [1.0 / time_step(r["c0_over_U"], 1.0, doc["k"], doc["nu"]).dt for r in ok]
+    steps = [time_step(r["c0_over_U"], 1.0, doc["k"], doc["nu"]).steps_per_time() for r in ok]
     cost.plot(x, steps, color="0.45", lw=1.5, alpha=0.8, label="cost: steps per unit time 1/dt")
     if max(steps) < min(steps) * 1.05:  # one cost for every run: show it as the flat line it is
         cost.set_ylim(min(steps) / 1.5, max(steps) * 1.5)

@@ -23,6 +23,7 @@ out (:func:`leave_one_out`), never assumed.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
 from functools import lru_cache
@@ -249,7 +250,9 @@ def _fitted_memo(pts: tuple) -> tuple[Fit, dict]:
                                        "kernels": list(m.kernels), "eps_range": list(m.eps_range),
                                        "regime_spans": [list(x) for x in m.regime_spans]},
                                 "loo": loo})
-    return m, loo
+    # as a cache hit returns it (JSON, keys sorted), so that the report's JSON is the same
+    # byte for byte whether or not the fit came from the cache
+    return m, json.loads(json.dumps(loo, sort_keys=True))
 
 
 def _points_of(folder) -> tuple:
@@ -332,9 +335,9 @@ def out_of_sample(frozen: dict, studies: list[Study]) -> list[dict]:
 
     rounds = frozen["rounds"] if "rounds" in frozen else {"1": frozen}
     tols = sorted({p["eps"] for r in rounds.values() for p in r["predictions"]})
-    table = {(r.kernel, r.N, round(r.re, 9)): r for r in engine_table(studies, tuple(tols), (None,))
-             if r.scheme == "summation" and not r.jitter and r.mass == "rho0" and math.isclose(r.alpha, 0.1)
-             and math.isclose(r.k, 1.0)}
+    # the scenes the model is fitted on and predicts: ideal, alpha = 0.1, k = 1 (the fit's own rule)
+    table = {(r.kernel, r.N, round(r.re, 9)): r
+             for r in engine_table([s for s in studies if _ideal_default(s)], tuple(tols), (None,))}
     out = []
     for name in sorted(rounds, key=int):
         for p in rounds[name]["predictions"]:
