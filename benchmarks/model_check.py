@@ -32,7 +32,10 @@ CHECK = {1: [("morris", 12, 10.0), ("monaghan", 13, 10.0)],
              ("morris", 16, 1.0)],
          # round 3, after monaghan N = 16, Re = 100 widened the acoustic regime's span to N = 10..16:
          # morris there is now inside it (frozen while its scene was running, before any of it was committed)
-         3: [("morris", 16, 100.0)]}
+         3: [("morris", 16, 100.0)],
+         # round 4, after monaghan N = 16, Re = 1 widened the plateau's span to Re_h = 0.0722: morris
+         # there is now inside it (frozen while its scene was running, before any of it was committed)
+         4: [("morris", 16, 1.0)]}
 TOLS = (0.005, 0.01, 0.02)
 
 

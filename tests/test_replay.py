@@ -70,7 +70,13 @@ def expected_cheapest(case: TuneCase, runs, e: float):
     """('c0x', c0x) or ('bracket', lo, hi) or ('none',): the answer the committed runs give."""
     ok = lambda r: case.passes(r, e)  # noqa: E731
     c0x = case.c0x
-    if c0x is not None:
+    if c0x is not None and c0x >= runs[-1].c0:
+        # the plateau holds the whole scan (Re = 1, N = 16: c0x = 26.7 U above the 25 U top):
+        # every c0 of it costs the same, and the search's plateau edge is the scan's top run
+        if ok(runs[-1]):
+            return ("c0x", runs[-1].c0)
+        found = lowest_pass_bracket(runs, ok)
+    elif c0x is not None:
         below = max((r for r in runs if r.c0 <= c0x), key=lambda r: r.c0)
         above = min((r for r in runs if r.c0 > c0x), key=lambda r: r.c0)
         if ok(below) and ok(above):
@@ -161,7 +167,9 @@ def test_smallest_gives_the_lower_end_of_the_committed_range(engine, name):
             start -= 1
         low = inside[start].c0 if start < len(inside) else v.cheapest.c0
         below = inside[start - 1].c0 if start > 0 else None
-        smallest = min(lo for lo, _ in v.ranges if lo <= v.cheapest.c0 * (1 + 1e-9))
+        # the range that holds the answer (a scene may have another feasible band below it:
+        # Re = 1, N = 16 meets 0.5 % at 0.051-0.090 U, fails up to 0.37 U and meets it again)
+        smallest = max(lo for lo, _ in v.ranges if lo <= v.cheapest.c0 * (1 + 1e-9))
         tol = 1 + case.rel_tol
         assert smallest <= low * tol and (below is None or smallest > below), (name, v.eps_tol, below, smallest, low)
 
@@ -177,17 +185,27 @@ def test_map_repeats_the_committed_runs_and_ranges(engine, name):
     except InputError as exc:  # a scene tuned only by a faster goal: no map scan to repeat
         assert "outside the committed runs" in str(exc) and doc["case"].get("find") not in (None, "map")
         return
-    replayed = [r for r in res.runs if not r.details["replay"]["interpolated"]]
-    interpolated = [r for r in res.runs if r.details["replay"]["interpolated"]]
-    assert {round(r.c0, 12) for r in replayed} == {round(r.c0, 12) for r in runs}
-    # the map adds c0x to the scan; it is interpolated unless the committed file has run it
-    ran_c0x = case.c0x is not None and any(math.isclose(r.c0, case.c0x, rel_tol=1e-9) for r in runs)
-    assert [r.c0 for r in interpolated] == pytest.approx([case.c0x] if case.c0x and not ran_c0x else [])
+    # a map repeats a map's runs exactly (bisection in log c0); a scene that only the faster
+    # goals made was refined by secant steps, so the map's bisection lands between its runs
+    mapped = any(s.get("find") in (None, "map") for s in doc["sessions"])
+    if mapped:
+        replayed = [r for r in res.runs if not r.details["replay"]["interpolated"]]
+        interpolated = [r for r in res.runs if r.details["replay"]["interpolated"]]
+        assert {round(r.c0, 12) for r in replayed} == {round(r.c0, 12) for r in runs}
+        # the map adds c0x to the scan; it is interpolated unless the committed file has run it
+        ran_c0x = case.c0x is not None and any(math.isclose(r.c0, case.c0x, rel_tol=1e-9) for r in runs)
+        assert [r.c0 for r in interpolated] == pytest.approx([case.c0x] if case.c0x and not ran_c0x else [])
     for v, old in zip(res.verdicts, doc["summary"]["by_tolerance"]):
         assert v.eps_tol == old["eps_tol"]
         # the lower ends are the science; an upper end is the top of whichever scan made the
         # summary (the study's resumed --find smallest scans to a lower top than the old map)
-        assert [lo for lo, _ in v.ranges] == pytest.approx([lo for lo, _ in old["feasible_ranges"]])
+        lows, old_lows = [lo for lo, _ in v.ranges], [lo for lo, _ in old["feasible_ranges"]]
+        if mapped:
+            assert lows == pytest.approx(old_lows)
+        else:  # the same crossings, each located by both searches to within rel_tol
+            assert len(lows) == len(old_lows), (name, v.eps_tol, lows, old_lows)
+            for a, b in zip(lows, old_lows):
+                assert abs(math.log(a / b)) <= math.log1p(case.rel_tol) * (1 + 1e-9), (name, v.eps_tol, a, b)
         if old["cheapest"] is None:
             assert v.cheapest is None
         else:  # the same cost: on the plateau c0x or a committed run of equal steps per unit time
