@@ -24,36 +24,57 @@ from typing import Optional
 
 import typer
 
+import importlib
+
 from .. import __version__
 from ..core.errors import InputError
-from .bench import bench_cmd
 from .common import Settings, option_of
-from .eps import eps_cmd
-from .kernels import kernels_cmd
-from .plot import plot_cmd
-from .report import report_cmd
-from .solve import solve_cmd
-from .study import study_cmd
-from .table import table_cmd
-from .tune import tune_cmd
-from .verify import verify_cmd
 
-app = typer.Typer(
-    name="c0tool",
-    help="The model sound speed c0 for weakly compressible SPH shear flow, derived rather than guessed.",
-    add_completion=False,
-    no_args_is_help=True,
-    pretty_exceptions_enable=False,
-    rich_markup_mode="markdown",  # docstring lines are joined into paragraphs; examples go in `code`
-)
-
-for _name, _command in (("kernels", kernels_cmd), ("eps", eps_cmd), ("solve", solve_cmd), ("table", table_cmd),
-                       ("bench", bench_cmd), ("plot", plot_cmd), ("verify", verify_cmd), ("report", report_cmd),
-                       ("tune", tune_cmd), ("study", study_cmd)):
-    app.command(_name)(_command)
+#: every command, in the order ``c0tool --help`` lists them: its name, then its module in
+#: this package and the function there (Typer's "one file per command")
+COMMANDS = (("kernels", "kernels", "kernels_cmd"), ("eps", "eps", "eps_cmd"), ("solve", "solve", "solve_cmd"),
+            ("table", "table", "table_cmd"), ("bench", "bench", "bench_cmd"), ("plot", "plot", "plot_cmd"),
+            ("verify", "verify", "verify_cmd"), ("report", "report", "report_cmd"), ("tune", "tune", "tune_cmd"),
+            ("study", "study", "study_cmd"))
 
 
-@app.callback(invoke_without_command=True)
+def build_app(only: Optional[str] = None) -> typer.Typer:
+    """The command group, with every command, or with ``only`` the one the command line names.
+
+    A run needs its own command alone: Typer builds the parser of every registered command
+    before it parses (about 20 ms for the ten), and importing the other command modules
+    costs more. The group's own help (no command, or an unknown one) registers them all.
+    """
+    group = typer.Typer(
+        name="c0tool",
+        help="The model sound speed c0 for weakly compressible SPH shear flow, derived rather than guessed.",
+        add_completion=False,
+        no_args_is_help=True,
+        pretty_exceptions_enable=False,
+        rich_markup_mode="markdown",  # docstring lines are joined into paragraphs; examples go in `code`
+    )
+    for name, module, function in COMMANDS:
+        if only is None or name == only:
+            group.command(name)(getattr(importlib.import_module(f".{module}", __name__), function))
+    group.callback(invoke_without_command=True)(_root)
+    return group
+
+
+def __getattr__(name: str):
+    if name == "app":  # the whole group, for whoever drives it directly (typer.testing.CliRunner)
+        return build_app()
+    for _, module, function in COMMANDS:  # each command's function, as before the lazy registration
+        if name == function:
+            return getattr(importlib.import_module(f".{module}", __name__), function)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def _command_of(argv: list[str]) -> Optional[str]:
+    """The command a command line names (the root options take no value), if it is one."""
+    word = next((a for a in argv if not a.startswith("-")), None)
+    return word if any(word == name for name, *_ in COMMANDS) else None
+
+
 def _root(
     ctx: typer.Context,
     version: bool = typer.Option(False, "--version", help="Print the version and exit.", is_eager=True),
@@ -100,7 +121,7 @@ def _hoist_global_options(argv: list[str]) -> list[str]:
         return argv  # nothing to rewrite: skip building the parser's view of the command
     import typer.main
 
-    command = typer.main.get_command(app).commands.get(argv[i])  # type: ignore[attr-defined]
+    command = typer.main.get_command(build_app(_command_of(argv))).commands.get(argv[i])  # type: ignore[attr-defined]
     if command is None:
         return argv  # an unknown command: the parser says so
     options, takes_arguments = {}, False
@@ -163,7 +184,7 @@ def _refuse_repeated(argv: list[str]) -> None:
         return
     import typer.main
 
-    command = typer.main.get_command(app).commands.get(argv[i])  # type: ignore[attr-defined]
+    command = typer.main.get_command(build_app(_command_of(argv))).commands.get(argv[i])  # type: ignore[attr-defined]
     if command is None:
         return
     options = {opt: param for param in command.params for opt in (*param.opts, *param.secondary_opts)}
@@ -199,7 +220,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     command = next((a for a in args if not a.startswith("-")), None)
     try:
         _refuse_repeated(args)
-        code = app(args=args, prog_name="c0tool", standalone_mode=False)
+        code = build_app(_command_of(args))(args=args, prog_name="c0tool", standalone_mode=False)
     except typer.Exit as exc:
         return exc.exit_code
     except (typer.Abort, KeyboardInterrupt):

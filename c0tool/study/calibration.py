@@ -18,7 +18,6 @@ reads ``reports/tune`` itself. ``$C0TOOL_TUNE_DIR`` names another folder.
 
 from __future__ import annotations
 
-import json
 import functools
 import math
 import os
@@ -98,10 +97,15 @@ def committed_name(path) -> str | None:
     """``reports/tune/NAME.json`` for a file of the committed study (wherever it is
     installed), else None."""
     try:
-        Path(path).resolve().relative_to(TUNE_DIR.resolve())
+        Path(path).resolve().relative_to(_committed_root())
     except (ValueError, OSError):
         return None
     return f"{COMMITTED}/{Path(path).name}"
+
+
+@functools.lru_cache(maxsize=1)
+def _committed_root() -> Path:
+    return TUNE_DIR.resolve()
 
 
 def _shown(path: Path) -> str:
@@ -120,36 +124,35 @@ def load_studies(folder=None) -> list[Study]:
         files = sorted(_folder(folder).glob("*.json"))
     except OSError:
         return []
-    out = []
+    stamps = []
     for path in files:
-        doc = _read(path)
+        try:
+            st = path.stat()
+        except OSError:
+            continue
+        stamps.append((str(path), st.st_mtime_ns, st.st_size))
+    return list(_studies(str(_folder(folder)), tuple(stamps)))
+
+
+@functools.lru_cache(maxsize=16)
+def _studies(folder: str, stamps: tuple) -> tuple[Study, ...]:
+    """The studies of these files as they are now: one solve asks for them several times
+    (its case, the model, the alpha lever), and a file is parsed again only when it
+    changes (:mod:`c0tool.study.index` keeps the parsed files between runs). Callers must
+    not modify what they get (it is shared)."""
+    from .index import parsed
+
+    docs = parsed(folder, stamps)
+    out = []
+    for path, *_ in stamps:
+        doc = docs[path]
         if not (isinstance(doc, dict) and doc.get("format") == TUNE_FORMAT
                 and isinstance(doc.get("summary"), dict) and isinstance(doc.get("case"), dict)
                 and doc["summary"].get("by_tolerance")):
             continue
         runs = tuple(r for r in doc.get("runs", []) if isinstance(r, dict) and isinstance(r.get("params"), dict))
-        out.append(Study(_shown(path), doc["case"], doc["summary"], runs))
-    return out
-
-
-def _read(path: Path):
-    """The parsed JSON of a results file, read again only when the file changes: one solve
-    asks for the studies several times (its case, the model, the alpha lever), and parsing
-    the committed study's files was most of its run time. None if unreadable. Callers
-    must not modify what they get (it is shared)."""
-    try:
-        st = path.stat()
-    except OSError:
-        return None
-    return _read_memo(str(path), st.st_mtime_ns, st.st_size)
-
-
-@functools.lru_cache(maxsize=512)
-def _read_memo(path: str, mtime_ns: int, size: int):
-    try:
-        return json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
+        out.append(Study(_shown(Path(path)), doc["case"], doc["summary"], runs))
+    return tuple(out)
 
 
 def _close(a, b) -> bool:
