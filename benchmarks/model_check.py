@@ -83,6 +83,8 @@ def main() -> None:
 def _print(r: dict) -> None:
     pred = f"{r['c0_over_U']:.4g} U (error up to x{r['model_error']:.3g})" if r["applies"] else f"refused: {r['reason']}"
     meas = "not measured yet" if r["measured"] is None else f"{r['measured']:.4g} U"
+    if r["measured"] is not None and r["compared"] != r["measured"]:
+        meas += f" (on the plateau below c0x: compared as c0x = {r['compared']:.4g} U)"
     print(f"{r['kernel']} N = {r['N']} Re = {r['re']:g} eps = {r['eps']:g}: predicted {pred}; measured {meas}; "
           f"within: {r['within_stated_error']}")
 

@@ -8,7 +8,7 @@ import math
 import pytest
 
 from c0tool.study.calibration import load_studies
-from c0tool.study.model import Point, applies, cheapest, fit, leave_one_out, points, regime
+from c0tool.study.model import Point, applies, cheapest, fit, leave_one_out, out_of_sample, points, regime
 
 
 def _synthetic(f=0.02, beta=1.2, g=0.5):
@@ -124,3 +124,22 @@ def test_the_reports_model_paragraph_is_the_fit_and_the_frozen_check():
     # a refusal names why; a prediction inside the fit states its error
     assert all(c["reason"] for c in checks if not c["applies"])
     assert all(c["model_error"] >= 1 for c in checks if c["applies"])
+
+
+def test_out_of_sample_compares_as_the_leave_one_out_does():
+    """A frozen prediction is judged on the cheapest c0 through the time-step rule, both sides:
+    at monaghan N = 16, Re = 1 the search's answer (14.1 U, a tie on the plateau) lies below
+    c0x = 26.7 U and costs the same step, so it counts as c0x; away from c0x the factor counts."""
+    from c0tool.core.channel import viscosity
+
+    studies = load_studies()
+    Re_h = 1.0 / viscosity(1.0, 16)
+    c0x = 2.0 / Re_h - 1.0
+    base = dict(kernel="monaghan", N=16, re=1.0, eps=0.01, applies=True, model_error=1.2)
+    preds = [dict(base, c0_over_U=c0x), dict(base, c0_over_U=1.19 * c0x), dict(base, c0_over_U=1.21 * c0x),
+             dict(base, c0_over_U=0.5 * c0x)]
+    got = out_of_sample({"rounds": {"1": {"predictions": preds}}}, studies)
+    measured = got[0]["measured"]
+    assert measured is not None and measured < 25.0 < c0x  # the premise: the answer lies below c0x
+    assert all(g["compared"] == pytest.approx(c0x) == cheapest(measured, Re_h) for g in got)
+    assert [g["within_stated_error"] for g in got] == [True, True, False, True]

@@ -31,6 +31,7 @@ from typing import Optional
 
 import numpy as np
 
+from ..core.channel import viscosity
 from .calibration import Study
 
 __all__ = ["Point", "Fit", "points", "fit", "leave_one_out", "kinematic", "applies", "regime", "cheapest",
@@ -329,8 +330,10 @@ def out_of_sample(frozen: dict, studies: list[Study]) -> list[dict]:
     """Predictions frozen before their scenes ran (``reports/model_check.json``: ``rounds``,
     each with ``predictions``; an older file is one round) against what those scenes
     measured: per prediction ``round``, ``measured`` (the cheapest feasible c0/U, None
-    until the scene is committed or where none was feasible) and ``within_stated_error``
-    (None where the model refused or nothing was measured)."""
+    until the scene is committed or where none was feasible), ``compared`` (that c0 through
+    the time-step rule, :func:`cheapest`, as the leave-one-out compares: c0x where it lies
+    on the plateau below c0x) and ``within_stated_error`` (None where the model refused or
+    nothing was measured)."""
     from .table import engine_table
 
     rounds = frozen["rounds"] if "rounds" in frozen else {"1": frozen}
@@ -344,8 +347,15 @@ def out_of_sample(frozen: dict, studies: list[Study]) -> list[dict]:
             row = table.get((p["kernel"], p["N"], round(p["re"], 9)))
             cell = next((c for c in row.cells if c.eps_tol == p["eps"]), None) if row else None
             measured = cell.cheapest_c0_over_U if cell and cell.feasible else None
+            # compared as the leave-one-out compares: both through the time-step rule, so that
+            # on the plateau a measured cheapest below c0x counts as c0x (every c0 up to c0x
+            # costs the same step; the search's tie rule picks one of them, at Re = 1 and
+            # N = 16 one below the 25 U top of the scan, where c0x = 26.7 U)
+            Re_h = p.get("k", 1.0) / viscosity(p["re"], p["N"])  # U h / nu with U = d = 1, h = k d
+            compared = cheapest(measured, Re_h) if measured else None
             within = None
             if p["applies"] and measured:
-                within = _factor(p["c0_over_U"], measured) <= p["model_error"] * (1 + 1e-9)
-            out.append({**p, "round": int(name), "measured": measured, "within_stated_error": within})
+                within = _factor(cheapest(p["c0_over_U"], Re_h), compared) <= p["model_error"] * (1 + 1e-9)
+            out.append({**p, "round": int(name), "measured": measured, "compared": compared,
+                        "within_stated_error": within})
     return out
