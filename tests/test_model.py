@@ -120,7 +120,9 @@ def test_the_reports_model_paragraph_is_the_fit_and_the_frozen_check():
     pending = sum(c["applies"] and c["measured"] is None for c in checks)
     assert within + outside + refused + pending == len(checks) > 0
     assert (f"of {len(checks)} predictions (scene and tolerance) frozen in `reports/model_check.json`") in text
-    assert (f"{within} were within the stated error once measured, {outside} outside it, {refused} refused") in text
+    assert (f"{within} were within the stated error once measured (compared as the leave-one-out compares: on the "
+            f"plateau a measured cheapest below c0x counts as c0x, which costs the same step), {outside} outside it, "
+            f"{refused} refused") in text
     # a refusal names why; a prediction inside the fit states its error
     assert all(c["reason"] for c in checks if not c["applies"])
     assert all(c["model_error"] >= 1 for c in checks if c["applies"])
