@@ -284,3 +284,21 @@ def test_a_prediction_warns_with_the_velocity_error_its_regime_measured(run_cli)
     assert f"in the {len(errs)} committed scene(s) of the acoustic regime" in w
     assert f"{100 * min(errs):.3g} % to {100 * max(errs):.3g} %" in w
     assert f"above 5 % (the default without --u-err) in {sum(e > 0.05 for e in errs)} of them" in w
+
+
+def test_the_expected_tune_time_comes_from_the_same_n_and_re_first():
+    """At Re = 1 a tune takes several times one at Re = 10: the estimate uses the committed
+    tunes of this N and Re where there are any, else this N, else every N."""
+    import statistics
+
+    from c0tool.study.recommend import expected_tune_time
+
+    timed = [(s.summary["layers"], s.re, s.summary["tune_wall_time_s"]) for s in load_studies(TUNE_DIR)
+             if s.summary.get("tune_wall_time_s")]
+    at_16_re_1 = [t for n, r, t in timed if n == 16 and r == 1.0]
+    got = expected_tune_time(16, TUNE_DIR, 1.0)
+    assert got["same_re"] and got["scenes"] == len(at_16_re_1) > 0
+    assert got["median_s"] == pytest.approx(statistics.median(at_16_re_1))
+    assert got["median_s"] > 2 * expected_tune_time(16, TUNE_DIR, 10.0)["median_s"]
+    other = expected_tune_time(16, TUNE_DIR, 3.0)  # no tune at Re = 3: this N's
+    assert other["same_N"] and not other["same_re"] and other["scenes"] == sum(n == 16 for n, *_ in timed)

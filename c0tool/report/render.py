@@ -124,7 +124,8 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
            else f", at the committed tolerance {rec['eps_tol']:g}")
     took = rec.get("tune_wall_time_s")
     expect = ("" if not took else f" (expected about {took['median_s'] / 60:.2g} min: the median wall time of the "
-              f"{took['scenes']} committed tunes at {'this N' if took['same_N'] else 'every N'})")
+              f"{took['scenes']} committed tune{'s' if took['scenes'] != 1 else ''} at "
+              f"{'this N and Re' if took.get('same_re') else 'this N' if took['same_N'] else 'every N'})")
     measure = (f" Measure this scene: {rec['tune_command']}{expect}." if rec["tune_command"]
                else "" if rec["basis"] in ("none", "measured") else
                " The engine does not run this scene (kernel or EOS), so c0tool tune cannot measure it.")

@@ -264,7 +264,7 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
            "u_err_l2": None, "steps_vs_10U": None, "dt_limit": None,
            "u_err_tol": DEFAULT_U_ERR if u_err_tol is None else u_err_tol, "u_err_tol_given": u_err_tol is not None,
            "tune_command": tune_command(sol, eps0), "reason": None, "warnings": [], "model_error": None,
-           "tune_wall_time_s": expected_tune_time(sol["layers"], folder)}
+           "tune_wall_time_s": expected_tune_time(sol["layers"], folder, sol.get("re"))}
     floor = sol["eps_kinematic"]
     if math.isfinite(floor) and eps0 <= floor * (1 + 1e-12):
         rec.update(basis="none", source="none: no c0 can meet eps0", tune_command=None)
@@ -340,18 +340,25 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
     return rec
 
 
-def expected_tune_time(N: int, folder=None) -> dict | None:
+def expected_tune_time(N: int, folder=None, re: float | None = None) -> dict | None:
     """What a ``c0tool tune`` of this scene is expected to take, from the committed study's own
-    timings: the median wall time of its scenes at this N (else at every N), with how many."""
+    timings: the median wall time of its scenes at this N and Re, else at this N, else at
+    every N, with how many (``same_N``, ``same_re``).
+
+    Re matters as much as N: the committed N = 16 tunes took 4.4 to 15 min at Re = 10 (5
+    tunes), 26 and 43 min at Re = 100 and 36 min at Re = 1 (monaghan), whose viscous limit
+    doubles the steps of a run."""
     import statistics
 
-    times = [(s.summary["layers"], s.summary.get("tune_wall_time_s")) for s in load_studies(folder)]
-    times = [(n, t) for n, t in times if isinstance(t, (int, float)) and t > 0]
-    same = [t for n, t in times if n == N]
-    pool = same or [t for _, t in times]
+    times = [(s.summary["layers"], s.re, s.summary.get("tune_wall_time_s")) for s in load_studies(folder)]
+    times = [(n, r, t) for n, r, t in times if isinstance(t, (int, float)) and t > 0]
+    same_n = [(r, t) for n, r, t in times if n == N]
+    same_re = [t for r, t in same_n if re is not None and math.isclose(r, re, rel_tol=1e-9)]
+    pool = same_re or [t for _, t in same_n] or [t for *_, t in times]
     if not pool:
         return None
-    return {"median_s": statistics.median(pool), "scenes": len(pool), "same_N": bool(same)}
+    return {"median_s": statistics.median(pool), "scenes": len(pool), "same_N": bool(same_n),
+            "same_re": bool(same_re)}
 
 
 def _model(sol: dict, verdict: dict | None, folder) -> dict | None:
