@@ -110,3 +110,24 @@ def test_the_command(capsys, tmp_path):
         assert cli.main(args) == 2
         err = capsys.readouterr().err
         assert err.startswith("c0tool: error: ") and err.count("\n") == 1
+
+
+def test_a_split_feasible_set_is_said_beside_the_smallest():
+    """monaghan N = 16, Re = 1 meets 0.5 % at 0.051-0.090 U, fails up to 0.37 U and meets it
+    again: the smallest feasible c0 alone would read as one range. The failing span is the
+    committed runs' own, and no other committed cell has one unless its runs show it."""
+    studies = load_studies()
+    rows = engine_table(studies, (0.005, 0.01), (None,))
+    (row,) = [r for r in rows if r.kernel == "monaghan" and r.N == 16 and r.re == 1.0]
+    split, whole = row.cells
+    study = next(s for s in studies if s.source in row.sources)
+    failing = [r.c0 for r in study.results if not r.passes(0.005, None)]
+    assert split.failed_between == (min(c for c in failing if c > split.smallest_c0_over_U),
+                                    max(c for c in failing if c < split.cheapest_c0_over_U))
+    assert whole.failed_between is None
+    assert "(runs at 0.103 to 0.367 failed)" in table_markdown([row])
+    for r in rows:
+        for c in r.cells:
+            if c.failed_between:
+                lo, hi = c.failed_between
+                assert c.smallest_c0_over_U < lo <= hi < c.cheapest_c0_over_U

@@ -422,7 +422,9 @@ def engine_table_rows(rows: list[dict], eps0: float) -> dict:
     for r in rows:
         base = cell(r, None)
         smallest = "-" if not base or base["smallest_c0_over_U"] is None else (
-            f"{base['smallest_c0_over_U']:.3g} U" + ("" if r["searched_below"] else " (not searched below)"))
+            f"{base['smallest_c0_over_U']:.3g} U" + ("" if r["searched_below"] else " (not searched below)")
+            + ("" if not base.get("failed_between") else
+               f" (runs at {base['failed_between'][0]:.3g} to {base['failed_between'][1]:.3g} U failed)"))
         body.append([r["label"], r["regime"] + (f" ({r['c0x']:.3g} U)" if r["c0x"] else ""), f"{r['Re_h']:.3g}",
                      cheapest(base)] + [cheapest(cell(r, u), with_cost=False) for u in us]
                     + [smallest, str(r["cells"][0]["seeds"])])

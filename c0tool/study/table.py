@@ -52,6 +52,10 @@ class Cell:
     smallest_c0_over_U: Optional[float]
     feasible_seeds: int
     seeds: int
+    # (lowest, highest) c0 of the runs that failed between the smallest feasible c0 and the
+    # cheapest (over the seeds): the feasible c0 are not one range there (Re = 1, N = 16
+    # meets 0.5 % at 0.051-0.090 U, fails from 0.10 to 0.37 U and meets it above); None if none
+    failed_between: Optional[tuple] = None
 
 
 @dataclass(frozen=True)
@@ -111,9 +115,12 @@ def _one_cell(study: Study, eps_tol: float, u_err_tol: Optional[float], metric: 
     tied = [r for r in ok if cost[id(r)] <= least * (1 + 1e-9)]
     best = min(tied, key=lambda r: margin(r, eps_tol, u_err_tol, reference, metric))
     ten = _steps_per_time(rule_10U(1.0, RULE_OF_THUMB_EPS), h, nu)
+    smallest = min(r.c0 for r in ok)
+    passed = {id(r) for r in ok}
+    failed = [r.c0 for r in study.results if id(r) not in passed and smallest < r.c0 < best.c0]
     return {"feasible": True, "c0": best.c0, "cost_vs_10U": least / ten,
             "eps": _num(best.compaction(reference, metric)), "u_err": _num(best.u_err_l2),
-            "smallest": min(r.c0 for r in ok)}
+            "smallest": smallest, "failed_between": (min(failed), max(failed)) if failed else None}
 
 
 def _median(values):
@@ -129,7 +136,12 @@ def _merged_cell(seeds: list[Study], eps_tol: float, u_err_tol: Optional[float],
                 cost_vs_10U=_median([c["cost_vs_10U"] for c in good]), eps_at=_median([c["eps"] for c in good]),
                 u_err_at=_median([c["u_err"] for c in good if c["u_err"] is not None]),
                 smallest_c0_over_U=_median([c["smallest"] for c in good]),
-                feasible_seeds=len(good), seeds=len(cells))
+                feasible_seeds=len(good), seeds=len(cells),
+                failed_between=_span([c["failed_between"] for c in good if c["failed_between"]]))
+
+
+def _span(spans: list) -> Optional[tuple]:
+    return (min(a for a, _ in spans), max(b for _, b in spans)) if spans else None
 
 
 def _seedless(study: Study) -> tuple:
@@ -207,6 +219,8 @@ def table_rows(rows: list[SceneRow]) -> list[list[str]]:
                 f"<= {_g(c.smallest_c0_over_U, '.4g')} (not searched below)" if c.smallest_c0_over_U else "")
             if c.smallest_c0_over_U is not None and at_bottom(r, c):
                 smallest += " (bottom of the scan)"
+            if c.failed_between:
+                smallest += f" (runs at {c.failed_between[0]:.3g} to {c.failed_between[1]:.3g} failed)"
             out.append([r.scene, r.regime, _g(r.c0x, ".3g") or "-", _g(r.Re_h, ".3g"), r.metric, f"{c.eps_tol:g}",
                         "-" if c.u_err_tol is None else f"{c.u_err_tol:g}", cheapest,
                         "" if c.cheapest_range is None else f"{c.cheapest_range[0]:.4g}-{c.cheapest_range[1]:.4g}",
@@ -237,5 +251,7 @@ def table_json(rows: list[SceneRow]) -> dict:
                               "0.125 h^2/nu)); ties: the smallest max(eps/eps_tol, u_err/u_err_tol)",
         "cost_vs_10U": "steps per unit time of the cheapest against c0 = 10 U, by the same rule",
         "c0x": "2 nu/h - U, the end of the viscous plateau (null: the acoustic limit binds for every c0)",
-        "seeds": "scenes that differ only in the seed of the disordered start: medians over the seeds"},
+        "seeds": "scenes that differ only in the seed of the disordered start: medians over the seeds",
+        "failed_between": "the lowest and highest c0 of the runs that failed between the smallest feasible c0 "
+                          "and the cheapest (the feasible c0 are not one range there), or null"},
         "scenes": [asdict(r) for r in rows]}
