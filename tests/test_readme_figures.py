@@ -117,6 +117,8 @@ def test_the_study_status_readme_gives_is_the_files():
 
     status = plan_status(load_studies(TUNE))
     quoted(f"The committed study holds {sum(s['done'] for s in status)} of the {len(status)} scenes of its plan")
+    refused = sum(s["refused"] is not None for s in status)
+    quoted(f"and {refused} more need no run (the lattice alone compresses at least every tolerance")
 
 
 def test_what_the_study_teaches_in_readme_is_the_files():

@@ -66,7 +66,7 @@ __all__ = [
     "REFERENCES", "CRITERIA", "CRITERIA_CHOICES", "GOALS", "RESULTS_FORMAT", "ENGINE_ENV",
     "TuneCase", "Criterion", "ToleranceVerdict", "TuneResult", "ResultsFile", "Interrupted",
     "engine_from_env", "default_engine", "check_engine", "engine_kernels", "pysph_available", "paper_c0",
-    "criteria_c0", "scan_points", "search_spec", "lattice_floor", "brackets", "feasible_ranges",
+    "criteria_c0", "scan_points", "search_spec", "lattice_floor", "open_tolerances", "brackets", "feasible_ranges",
     "steps_per_time", "session_wall_time", "tune", "versions",
 ]
 
@@ -317,6 +317,13 @@ def lattice_floor(case: TuneCase) -> Optional[float]:
     if case.mass == "lattice" or case.reference == "rest":  # against the rest lattice's own density
         eps = (1.0 + eps) / lattice_density(case.kernel, case.k) - 1.0
     return float(eps)
+
+
+def open_tolerances(case: TuneCase, floor: Optional[float]) -> list[float]:
+    """The tolerances of ``case`` a run may meet: those above the lattice's own compaction
+    ``floor`` (:func:`lattice_floor`; None bounds nothing). Empty: tune refuses the case
+    before any run, and the study counts the scene as decided."""
+    return [e for e in case.eps_tols if floor is None or e > floor]
 
 
 def brackets(results: Sequence[RunResult], case: TuneCase) -> list[tuple[float, float]]:
@@ -786,7 +793,7 @@ class _Session:
         self.engine = engine or engine_from_env() or default_engine()
         check_engine(self.engine, case, jobs, scheduler)
         self.floor = lattice_floor(case)
-        open_tols = [e for e in case.eps_tols if self.floor is None or e > self.floor]
+        open_tols = open_tolerances(case, self.floor)
         if not open_tols:
             tols = ", ".join(f"{e:g}" for e in case.eps_tols)
             raise InputError(f"{{0}} {tols}: infeasible by the lattice alone: the undisturbed lattice compresses "

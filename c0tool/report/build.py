@@ -474,7 +474,10 @@ def _speed_tables(sp: dict | None) -> dict:
                                   _factor(r["test_error"])] for r in sp["rules"]]}
     if sp:
         out["plan"] = {"header": ["done", "command"],
-                       "rows": [["yes" if p["done"] else "not yet", f"`{p['command']}`"] for p in sp["plan"]]}
+                       "rows": [["yes" if p["done"] else (
+                                     f"refused: the lattice alone compresses {100 * p['refused']:.3g} %"
+                                     if p.get("refused") is not None else "not yet"), f"`{p['command']}`"]
+                                for p in sp["plan"]]}
     return out
 
 
@@ -652,7 +655,9 @@ def speed_section(tune_dir: Path) -> dict:
                   "none_feasible": none_feasible, "viscous": viscous, "growing": growing,
                   "variants": variants, "answer": answer, "answer_scene": dict(SPEED_FIGURE_SCENE)},
         "rules": [r.as_dict() for r in rule_checks(main)],
-        "plan": plan, "done": sum(p["done"] for p in plan),
+        "plan": plan, "done": sum(p["done"] for p in plan), "refused": sum(p["refused"] is not None for p in plan),
+        "refused_why": sorted({f"{p['kernel']} with the mass of {p['mass']} at k = {p['k']:g}: {100 * p['refused']:.3g} %"
+                               for p in plan if p["refused"] is not None}),
         "figures": figures,
         "model": _model_section(tune_dir, studies),
     }

@@ -188,10 +188,12 @@ STUDY_TOLERANCES = (0.005, 0.01, 0.02)
 
 def plan_status(studies: list[Study], plan=None) -> list[dict]:
     """Each scene of the plan (default: the committed one) with ``done`` (a finished study of
-    that case is committed) and the ``c0tool tune`` command that runs it alone."""
+    that case is committed), ``refused`` (not done, and tune refuses it before any run: the
+    lattice alone compresses at least every tolerance; the lattice's compaction, else None)
+    and the ``c0tool tune`` command that runs it alone."""
     from pathlib import Path
 
-    from ..engine.tune import TuneCase
+    from ..engine.tune import TuneCase, lattice_floor, open_tolerances
     from .plan import committed_plan_path, load_plan
     from .run import scene_command
 
@@ -200,6 +202,9 @@ def plan_status(studies: list[Study], plan=None) -> list[dict]:
     out = []
     for i in range(len(plan.scenes)):
         case = TuneCase(**plan.case_arguments(i))
-        out.append({"case": case.name(), "done": case.name() in finished,
+        done = case.name() in finished
+        floor = None if done else lattice_floor(case)
+        out.append({"case": case.name(), "kernel": case.kernel, "k": case.k, "mass": case.mass, "done": done,
+                    "refused": floor if floor is not None and not open_tolerances(case, floor) else None,
                     "command": scene_command(plan, i, "reports/tune")})
     return out
