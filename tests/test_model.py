@@ -120,6 +120,8 @@ def test_the_reports_model_paragraph_is_the_fit_and_the_frozen_check():
     pending = sum(c["applies"] and c["measured"] is None for c in checks)
     assert within + outside + refused + pending == len(checks) > 0
     assert (f"of {len(checks)} predictions (scene and tolerance) frozen in `reports/model_check.json`") in text
+    assert (f"c0_up itself, the lower end of the feasible range that reaches the top of the scan, it predicted within "
+            f"x{m['c0_up_worst_factor']:.3g} (median x{m['c0_up_median_factor']:.3g})") in text
     assert (f"{within} were within the stated error once measured (compared as the leave-one-out compares: on the "
             f"plateau a measured cheapest below c0x counts as c0x, which costs the same step), {outside} outside it, "
             f"{refused} refused") in text
