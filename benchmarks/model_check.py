@@ -85,8 +85,10 @@ def _print(r: dict) -> None:
     meas = "not measured yet" if r["measured"] is None else f"{r['measured']:.4g} U"
     if r["measured"] is not None and r["compared"] != r["measured"]:
         meas += f" (on the plateau below c0x: compared as c0x = {r['compared']:.4g} U)"
+    up = "" if r["c0_up_factor"] is None else (f"; c0_up predicted {r['c0_up']:.4g} U, measured "
+                                               f"{r['c0_up_measured']:.4g} U (x{r['c0_up_factor']:.3g})")
     print(f"{r['kernel']} N = {r['N']} Re = {r['re']:g} eps = {r['eps']:g}: predicted {pred}; measured {meas}; "
-          f"within: {r['within_stated_error']}")
+          f"within: {r['within_stated_error']}{up}")
 
 
 if __name__ == "__main__":

@@ -99,6 +99,7 @@ def test_the_reports_model_paragraph_is_the_fit_and_the_frozen_check():
     """The committed report states the model's leave-one-scene-out error and the out-of-sample
     tally as the committed files give them, and the tally adds up."""
     import json
+    import statistics
     from pathlib import Path
 
     from c0tool.study.model import model_summary, out_of_sample
@@ -120,6 +121,9 @@ def test_the_reports_model_paragraph_is_the_fit_and_the_frozen_check():
     pending = sum(c["applies"] and c["measured"] is None for c in checks)
     assert within + outside + refused + pending == len(checks) > 0
     assert (f"of {len(checks)} predictions (scene and tolerance) frozen in `reports/model_check.json`") in text
+    ups = [c["c0_up_factor"] for c in checks if c["applies"] and c["c0_up_factor"]]
+    assert (f"was off the measured one by x{statistics.median(ups):.3g} (median; worst x{max(ups):.3g}) over the "
+            f"{len(ups)} predictions where both exist") in text
     assert (f"c0_up itself, the lower end of the feasible range that reaches the top of the scan, it predicted within "
             f"x{m['c0_up_worst_factor']:.3g} (median x{m['c0_up_median_factor']:.3g})") in text
     assert (f"{within} were within the stated error once measured (compared as the leave-one-out compares: on the "

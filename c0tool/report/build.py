@@ -682,7 +682,15 @@ def _model_section(tune_dir: Path, studies) -> dict | None:
             "check_within": sum(c["within_stated_error"] is True for c in checks),
             "check_outside": sum(c["within_stated_error"] is False for c in checks),
             "check_refused": sum(not c["applies"] for c in checks),
-            "check_pending": sum(c["applies"] and c["measured"] is None for c in checks)}
+            "check_pending": sum(c["applies"] and c["measured"] is None for c in checks),
+            "check_c0_up": _spread([c["c0_up_factor"] for c in checks if c["applies"] and c["c0_up_factor"]])}
+
+
+def _spread(values: list) -> dict | None:
+    """How many, their median and worst (None when there are none)."""
+    import statistics
+
+    return {"n": len(values), "median": statistics.median(values), "worst": max(values)} if values else None
 
 
 #: progress steps of write_report (for a progress bar): the numbers, each figure, rendering

@@ -332,8 +332,9 @@ def out_of_sample(frozen: dict, studies: list[Study]) -> list[dict]:
     measured: per prediction ``round``, ``measured`` (the cheapest feasible c0/U, None
     until the scene is committed or where none was feasible), ``compared`` (that c0 through
     the time-step rule, :func:`cheapest`, as the leave-one-out compares: c0x where it lies
-    on the plateau below c0x) and ``within_stated_error`` (None where the model refused or
-    nothing was measured)."""
+    on the plateau below c0x), ``within_stated_error`` (None where the model refused or
+    nothing was measured), and ``c0_up_measured`` with ``c0_up_factor`` (the prediction's
+    c0_up against the scene's, where both exist)."""
     from .table import engine_table
 
     rounds = frozen["rounds"] if "rounds" in frozen else {"1": frozen}
@@ -341,6 +342,7 @@ def out_of_sample(frozen: dict, studies: list[Study]) -> list[dict]:
     # the scenes the model is fitted on and predicts: ideal, alpha = 0.1, k = 1 (the fit's own rule)
     table = {(r.kernel, r.N, round(r.re, 9)): r
              for r in engine_table([s for s in studies if _ideal_default(s)], tuple(tols), (None,))}
+    measured_up = points(studies)
     out = []
     for name in sorted(rounds, key=int):
         for p in rounds[name]["predictions"]:
@@ -356,6 +358,12 @@ def out_of_sample(frozen: dict, studies: list[Study]) -> list[dict]:
             within = None
             if p["applies"] and measured:
                 within = _factor(cheapest(p["c0_over_U"], Re_h), compared) <= p["model_error"] * (1 + 1e-9)
+            # c0_up itself, the threshold below the answer, against the scene's measured one: no
+            # stated error goes with it (the leave-one-out's worst is the report's), but it says
+            # whether a check "within" tested the formula or only the time-step rule's c0x
+            up = next((q.c0_up for q in measured_up if q.kernel == p["kernel"] and q.N == p["N"]
+                       and math.isclose(q.Re_h, Re_h, rel_tol=1e-9) and math.isclose(q.eps, p["eps"])), None)
             out.append({**p, "round": int(name), "measured": measured, "compared": compared,
-                        "within_stated_error": within})
+                        "within_stated_error": within, "c0_up_measured": up,
+                        "c0_up_factor": _factor(p["c0_up"], up) if up and p.get("c0_up") else None})
     return out
