@@ -131,3 +131,22 @@ def test_a_split_feasible_set_is_said_beside_the_smallest():
             if c.failed_between:
                 lo, hi = c.failed_between
                 assert c.smallest_c0_over_U < lo <= hi < c.cheapest_c0_over_U
+
+
+def test_the_lessons_set_a_wcsph_scene_beside_its_summation_scene(tmp_path):
+    """A scene run with PySPH's WCSPHScheme is a lesson beside the same scene with the paper's
+    summation density: both cheapest c0 and velocity errors, each from its own row."""
+    from c0tool.study.lessons import regime_lessons
+
+    for scheme in ("summation", "wcsph"):
+        tune(TuneCase(kernel="monaghan", N=10, re=10.0, eps_tols=(0.01,), scheme=scheme), engine=FakeEngine(),
+             out_dir=tmp_path)
+    rows = engine_table(load_studies(tmp_path), (0.01,), (None, 0.01))
+    lessons = regime_lessons(rows, eps=0.01)
+    (w,) = lessons["scheme"]
+    by_scheme = {r.scheme: next(c for c in r.cells if c.u_err_tol is None) for r in rows}
+    assert w["scheme"] == "wcsph" and "wcsph" in w["scene"] and "wcsph" not in w["base"]
+    assert w["cheapest"] == by_scheme["wcsph"].cheapest_c0_over_U
+    assert w["base_cheapest"] == by_scheme["summation"].cheapest_c0_over_U
+    assert not lessons["alpha"] and not lessons["jitter"]
+    assert lessons["regimes"]["plateau"]["scenes"] + lessons["regimes"]["acoustic"]["scenes"] == 1  # summation only

@@ -28,9 +28,9 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
     """Per regime (``plateau``, ``acoustic``) over the ideal scenes (summation, lattice start,
     mass rho0) at the tolerance ``eps``: how many scenes, how many met it, the cheapest c0
     against c0x, its cost against 10 U and the velocity error there, which met ``u_err`` too;
-    and the variants (alpha, disordered start) beside their ideal scene. ``paper`` maps a
+    and the variants (alpha, disordered start, PySPH's ``wcsph`` scheme) beside their ideal scene. ``paper`` maps a
     scene to its paper's c0 (units U), for how far below the smallest feasible c0 it lay."""
-    out = {"eps": eps, "u_err": u_err, "regimes": {}, "alpha": [], "jitter": []}
+    out = {"eps": eps, "u_err": u_err, "regimes": {}, "alpha": [], "jitter": [], "scheme": []}
     ideal = [r for r in rows if r.scheme == "summation" and not r.jitter and r.mass == "rho0"
              and math.isclose(r.alpha, 0.1) and math.isclose(r.k, 1.0)]
     for name in ("plateau", "acoustic"):
@@ -60,7 +60,8 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
             "paper_met": paper_met,
         }
     for r in rows:
-        if r.scheme != "summation" or r.mass != "rho0" or not math.isclose(r.k, 1.0):
+        if r.mass != "rho0" or not math.isclose(r.k, 1.0) or (r.scheme != "summation" and (
+                r.jitter or not math.isclose(r.alpha, 0.1))):
             continue
         base = next((b for b in ideal if (b.kernel, b.N, b.re) == (r.kernel, r.N, r.re)), None)
         if base is None or r is base:
@@ -73,7 +74,9 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
                  "u_err": mine.u_err_at if mine else None,
                  "base_cheapest": theirs.cheapest_c0_over_U if theirs and theirs.feasible else None,
                  "base_u_err": theirs.u_err_at if theirs and theirs.feasible else None}
-        if not math.isclose(r.alpha, 0.1) and not r.jitter:
+        if r.scheme != "summation":  # PySPH's WCSPHScheme beside the paper's summation density
+            out["scheme"].append({**entry, "scheme": r.scheme, "regime": r.regime})
+        elif not math.isclose(r.alpha, 0.1) and not r.jitter:
             out["alpha"].append({**entry, "alpha": r.alpha})
         elif r.jitter and math.isclose(r.alpha, 0.1):
             out["jitter"].append({**entry, "jitter": r.jitter})
