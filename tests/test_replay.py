@@ -37,7 +37,7 @@ ROOT = Path(__file__).resolve().parents[1]
 FOLDER = ROOT / "reports" / "tune"
 CASE_FIELDS = ("kernel", "scheme", "N", "re", "nu", "alpha", "k", "jitter", "seed", "mass", "reference", "points",
                "rel_tol", "c0_min", "c0_max", "window_periods", "ncols", "t_settle", "max_steps", "u_err_tol",
-               "eps_tols")
+               "eps_tols", "criteria")  # the criteria's c0 are scan points: the replay searches as the study did
 SCENES = sorted(p.name for p in FOLDER.glob("*.json") if "summary" in json.loads(p.read_text()))
 
 
@@ -177,7 +177,7 @@ def test_smallest_gives_the_lower_end_of_the_committed_range(engine, name):
 @pytest.mark.parametrize("name", SCENES)
 def test_map_repeats_the_committed_runs_and_ranges(engine, name):
     doc, fields, runs = committed(name)
-    case = TuneCase(**fields, find="map", criteria="all")
+    case = TuneCase(**{**fields, "criteria": "all"}, find="map")
     if _decided(case, runs, engine):
         return
     try:
@@ -250,7 +250,7 @@ def test_the_morris_target_on_the_replay_clock(engine):
     compile of 12 s): the answer c0x after one run; smallest within 5 % of 0.0945 U in at
     most half of the committed 26 runs."""
     doc, fields, runs = committed("morris_summation_N16_re10_a0.1_k1_j0_mrho0.json")
-    fields = {**fields, "eps_tols": (0.01,)}
+    fields = {**{k: v for k, v in fields.items() if k != "criteria"}, "eps_tols": (0.01,)}  # the command's own criteria
     res = tune(TuneCase(**fields), engine=engine, runner=SimulatedRunner(engine, jobs=2, compile_s=12.0))
     assert res.headline.cheapest.c0 == pytest.approx(1.7713, abs=1e-4)
     assert res.time_to_answer_s <= 60 and len(res.runs) == 2  # c0x and the 10 U rule
