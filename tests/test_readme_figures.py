@@ -150,17 +150,19 @@ def test_what_the_study_teaches_in_readme_is_the_files():
 
 
 def test_the_wcsph_lessons_in_readme_are_the_files():
-    """README's WCSPHScheme bullet: each figure from the lessons over the committed table."""
+    """README's WCSPHScheme bullet: each scene's cheapest beside the summation density's, from
+    the lessons over the committed table."""
     from c0tool.study.calibration import load_studies
     from c0tool.study.lessons import regime_lessons
     from c0tool.study.table import engine_table
 
     rows = engine_table(load_studies(TUNE), (0.005, 0.01), (None, 0.01))
     at1 = regime_lessons(rows, eps=0.01)["scheme"]
-    cheapest = {f"{w['cheapest']:.3g}" for w in at1}
-    assert len(cheapest) == 1 and all(w["cheapest"] == w["base_cheapest"] for w in at1 if w["base_cheapest"])
-    quoted(f"Tait EOS; {len(at1)} scenes so far, N = 10, Re = 10): the cheapest was {cheapest.pop()} U in all {len(at1)}")
-    assert [w["scene"].split(",")[0] for w in at1 if w["base_cheapest"] is None] == ["wendland-c2"]
-    (mon,) = [w for w in regime_lessons(rows, eps=0.005)["scheme"] if w["scene"].startswith("monaghan")]
-    quoted(f"At 0.5 % monaghan needed {mon['cheapest']:.3g} U, against {mon['base_cheapest']:.3g} U with the "
-           f"summation density.")
+    assert {r.re for r in rows if r.scheme == "wcsph"} == {10.0}
+    quoted(f"Tait EOS; {len(at1)} scenes so far, Re = 10), its cheapest")
+    for w in at1:
+        name = w["scene"].removesuffix(" (wcsph)").removesuffix(", Re 10")
+        base = f"{w['base_cheapest']:.3g} U" if w["base_cheapest"] else "none"
+        quoted(f"{name}: {w['cheapest']:.3g} U ({base}")
+    (mon,) = [w for w in regime_lessons(rows, eps=0.005)["scheme"] if w["scene"].startswith("monaghan, N 10")]
+    quoted(f"At 0.5 % monaghan, N 10 needed {mon['cheapest']:.3g} U, against {mon['base_cheapest']:.3g} U.")

@@ -12,6 +12,8 @@ from the search under test:
   the answer passes, lies above the committed failing run and at most ``rel_tol`` above
   the committed passing one, and the new search has a failing run within ``rel_tol``
   below it;
+* cheapest on a plateau whose c0x fails, where a criterion's c0 below c0x (which every
+  search runs) passes: a passing c0 at c0x's cost;
 * cheapest without a plateau: in the committed bracket of the lowest passing run;
 * smallest: the lower end of the committed feasible range that holds c0x, in its bracket;
 * map: the committed runs themselves (bisection repeats them exactly), so the committed
@@ -31,7 +33,7 @@ from c0tool.engine.replay import ReplayEngine
 from c0tool.engine.search import margin
 from c0tool.engine.runner import SimulatedRunner
 from c0tool.engine.spec import RunResult
-from c0tool.engine.tune import TuneCase, lattice_floor, steps_per_time, tune
+from c0tool.engine.tune import TuneCase, criteria_c0, lattice_floor, steps_per_time, tune
 
 ROOT = Path(__file__).resolve().parents[1]
 FOLDER = ROOT / "reports" / "tune"
@@ -67,7 +69,7 @@ def lowest_pass_bracket(runs, ok, above: float = 0.0):
 
 
 def expected_cheapest(case: TuneCase, runs, e: float):
-    """('c0x', c0x) or ('bracket', lo, hi) or ('none',): the answer the committed runs give."""
+    """('c0x', c0x), ('plateau', c0x), ('bracket', lo, hi) or ('none',): the answer the committed runs give."""
     ok = lambda r: case.passes(r, e)  # noqa: E731
     c0x = case.c0x
     if c0x is not None and c0x >= runs[-1].c0:
@@ -81,6 +83,11 @@ def expected_cheapest(case: TuneCase, runs, e: float):
         above = min((r for r in runs if r.c0 > c0x), key=lambda r: r.c0)
         if ok(below) and ok(above):
             return ("c0x", c0x)
+        # every search runs the criteria's c0; one on the plateau that passes costs what c0x
+        # costs (monaghan wcsph N = 16, Re = 10: c0x = 1.77 U fails 2 %, the paper's 0.0634 U meets it)
+        crit = [c for tol in case.eps_tols for c in criteria_c0(case, tol).values() if c]
+        if any(r.c0 <= c0x and ok(r) and any(math.isclose(r.c0, c, rel_tol=1e-9) for c in crit) for r in runs):
+            return ("plateau", c0x)
         found = lowest_pass_bracket(runs, ok, above=c0x)
     else:
         found = lowest_pass_bracket(runs, ok)
@@ -93,6 +100,9 @@ def expected_cheapest(case: TuneCase, runs, e: float):
 def check(answer, expected, what, res=None, e=None, exact=True):
     if expected[0] == "none":
         assert answer is None, what
+    elif expected[0] == "plateau":  # a passing run below c0x, at c0x's cost
+        assert answer is not None and answer.c0 <= expected[1] * (1 + 1e-12) and res.case.passes(answer, e), what
+        assert cost(res.case, answer.c0) == pytest.approx(cost(res.case, expected[1]), rel=1e-9), what
     elif expected[0] == "c0x" and exact:
         # c0x, unless another run the search made costs the same (the viscous plateau) and
         # compresses less: the tie rule takes the smaller joint margin (at Re = 1 the 10 U run

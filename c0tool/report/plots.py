@@ -322,6 +322,10 @@ def tune_figure(doc: dict, eps_tol: float | None = None):
     x = [r["c0_over_U"] for r in ok]
     ax.plot(x, [r["eps_max"] for r in ok], "o-", color="C0", ms=4, label="max(rho/rho0 - 1), interior")
     ax.plot(x, [r["u_err_l2"] for r in ok], "s-", color="C1", ms=4, label="velocity error vs (7), rel. L2")
+    stopped = [r for r in ok if r.get("stopped_early")]
+    if stopped:  # its eps is where the run stopped (past the largest tolerance): a lower bound, not a measure
+        ax.plot([r["c0_over_U"] for r in stopped], [r["eps_max"] for r in stopped], "^", color="C0", mfc="w",
+                ms=8, mew=1.5, zorder=4, label="stopped early: eps passed the largest tolerance (at least this)")
     ax.set_xscale("log")
     ax.set_yscale("log")
     styles = ("--", "-.", ":", (0, (5, 1, 1, 1)))
