@@ -145,8 +145,9 @@ def test_what_the_study_teaches_in_readme_is_the_files():
     (low,) = [a for a in L["alpha"] if a["alpha"] == 0.02]
     quoted(f"at alpha = 0.02 it was {low['cheapest']:.3g} U with {100 * low['u_err']:.2g} %")
     (j,) = L["jitter"]
-    quoted(f"(2 % of d, {j['seeds']} seed so far): the cheapest was {j['cheapest']:.3g} U, against "
-           f"{j['base_cheapest']:.3g} U from the lattice.")
+    spread = "" if not j["range"] else f" (the median; seeds {j['range'][0]:.3g} to {j['range'][1]:.3g} U)"
+    quoted(f"(2 % of d, {j['seeds']} seed{'s' if j['seeds'] > 1 else ''} so far): the cheapest was "
+           f"{j['cheapest']:.3g} U{spread}, against {j['base_cheapest']:.3g} U from the lattice.")
 
 
 def test_the_wcsph_lessons_in_readme_are_the_files():

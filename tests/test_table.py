@@ -7,6 +7,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import statistics
 
 import pytest
 
@@ -41,13 +42,18 @@ def test_the_table_gives_each_search_its_own_answer_on_the_committed_study():
     assert len(studies) >= 10
     rows = engine_table(studies, (0.005, 0.01, 0.02), (None,))
     for row in rows:
-        (study,) = [s for s in studies if s.source in row.sources]
+        seeds = [s for s in studies if s.source in row.sources]  # a disordered start's seeds are one row
+        assert len(seeds) == len(row.sources) >= 1
         for cell in row.cells:
-            tol = next(t for t in study.summary["by_tolerance"] if t["eps_tol"] == cell.eps_tol)
-            if tol["cheapest"] is None:
-                assert not cell.feasible
-            else:
-                assert cell.cheapest_c0_over_U == pytest.approx(tol["cheapest"]["c0_over_U"], rel=1e-12)
+            answers = []
+            for study in seeds:
+                tol = next(t for t in study.summary["by_tolerance"] if t["eps_tol"] == cell.eps_tol)
+                answers.append(None if tol["cheapest"] is None else tol["cheapest"]["c0_over_U"])
+            met = [a for a in answers if a is not None]
+            assert cell.feasible == (len(met) == len(answers)) and cell.feasible_seeds == len(met)
+            if met:  # the median over the seeds, with their range
+                assert cell.cheapest_c0_over_U == pytest.approx(statistics.median(met), rel=1e-12)
+                assert cell.cheapest_range == (None if len(met) == 1 else pytest.approx((min(met), max(met))))
 
 
 def test_a_velocity_tolerance_moves_the_cheapest_to_a_run_that_meets_both(fake_studies):
