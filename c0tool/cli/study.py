@@ -137,6 +137,6 @@ def _draw_figures(outcome, target: Path, out: str) -> None:
         path = target / f"{scene.case}.json"
         if scene.status != "done" or not path.is_file():
             continue
-        summary = json.loads(path.read_text(encoding="utf-8")).get("summary")
-        if summary:
-            _write_figure(summary, target / f"{scene.case}.png", out)
+        doc = json.loads(path.read_text(encoding="utf-8"))
+        if doc.get("summary"):
+            _write_figure(doc["summary"], target / f"{scene.case}.png", out, doc.get("case"))

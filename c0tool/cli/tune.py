@@ -7,6 +7,8 @@ the table and writes the figure). Registered on the group by :mod:`c0tool.cli`.
 
 from __future__ import annotations
 
+import dataclasses
+
 import shlex
 import sys
 from pathlib import Path
@@ -208,7 +210,7 @@ def _print_answer(result, bar) -> None:
 
 def _report(ctx, result, target: Path, out: str, as_json: bool) -> None:
     doc = result.to_json()
-    figure = _write_figure(doc, target / f"{result.case.name()}.png", out)
+    figure = _write_figure(doc, target / f"{result.case.name()}.png", out, dataclasses.asdict(result.case))
     if as_json:
         emit_json(doc)
         return
@@ -221,10 +223,10 @@ def _report(ctx, result, target: Path, out: str, as_json: bool) -> None:
     sys.stdout.write(f"{result.results_path}\n{figure}\n")
 
 
-def _write_figure(doc: dict, path: Path, out: str) -> Path:
+def _write_figure(doc: dict, path: Path, out: str, case: dict | None = None) -> Path:
     from ..report import plots
 
     try:
-        return plots.save(plots.tune_figure(doc), path)
+        return plots.save(plots.tune_figure(doc, case=case), path)
     except OSError as exc:
         raise InputError(f"--out {out}: cannot write the figure ({exc.strerror or exc})") from None

@@ -292,7 +292,7 @@ def _standing(c: dict) -> str:
     return "feasible" if c["feasible"] else "not feasible"
 
 
-def tune_figure(doc: dict, eps_tol: float | None = None):
+def tune_figure(doc: dict, eps_tol: float | None = None, case: dict | None = None):
     """Speed against error from the engine: one ``c0tool tune`` result (its ``--json`` document).
 
     Left axis (log-log against c0/U): max(rho/rho0 - 1) and the velocity error of every
@@ -380,8 +380,11 @@ def tune_figure(doc: dict, eps_tol: float | None = None):
     cost.set_yscale("log")
     cost.set_ylabel("steps per unit simulated time (1/dt)", color="0.35")
     where = f"Re = {doc['re']:.3g}" if doc.get("re") else f"nu = {doc['nu']:.3g}"
+    case = case or {}  # what the summary does not repeat: the disordered start and the mass
+    variant = ((f", jitter {case['jitter']:g} d (seed {case.get('seed', 0)})" if case.get("jitter") else "")
+               + (f", mass {case['mass']}" if case.get("mass", "rho0") != "rho0" else ""))
     ax.set_title(f"{doc['kernel']} ({doc.get('scheme', 'summation')}), N = {doc['layers']}, {where}, "
-                 f"alpha = {doc['alpha']:g}, k = {doc['k']:g}: speed against error", fontsize=10)
+                 f"alpha = {doc['alpha']:g}, k = {doc['k']:g}{variant}: speed against error", fontsize=10)
     handles, labels = ax.get_legend_handles_labels()
     h2, l2 = cost.get_legend_handles_labels()
     fig.legend(handles + h2, labels + l2, loc="lower center", ncol=2, fontsize=8, frameon=False)
