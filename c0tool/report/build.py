@@ -442,7 +442,7 @@ def _speed_tables(sp: dict | None) -> dict:
             c = v["criteria"][name]
             if c["c0_over_U"] is None:
                 return "none"
-            return (f"{c['c0_over_U']:.3g} U: {_pct(c['eps_max'])}, u {_pct(c['u_err_l2'])}, "
+            return (f"{c['c0_over_U']:.3g} U: {'>= ' if c.get('stopped_early') else ''}{_pct(c['eps_max'])}, u {_pct(c['u_err_l2'])}, "
                     f"{'meets' if c['feasible'] else 'fails'}" + (f", {c['steps_vs_cheapest']:.3g} x" if c["steps_vs_cheapest"] else ""))
 
         out["speed"] = {"header": ["scene", "runs", "cheapest feasible c0 (dt limit)",

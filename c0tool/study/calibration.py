@@ -163,16 +163,19 @@ def _close(a, b) -> bool:
 
 
 def scene_label(kernel: str, N: int, re: float, *, alpha: float = 0.1, k: float = 1.0, scheme: str = "summation",
-                jitter: float = 0.0, mass: str = "rho0") -> str:
-    """A scene as the report names it: kernel, N and Re, then what differs from the ideal set-up.
+                jitter: float = 0.0, mass: str = "rho0", seed: int | None = None) -> str:
+    """A scene as the report names it: kernel, N and Re, then what differs from the ideal set-up
+    (with ``seed``, the one disordered start; without, the scene of every seed).
 
     >>> scene_label("morris", 10, 1.0)
     'morris, N 10, Re 1'
     >>> scene_label("monaghan", 16, 10.0, k=1.3, scheme="wcsph", jitter=0.02)
     'monaghan, N 16, Re 10, k 1.3 (wcsph, jitter 0.02 d)'
+    >>> scene_label("monaghan", 16, 10.0, jitter=0.02, seed=2)
+    'monaghan, N 16, Re 10 (jitter 0.02 d, seed 2)'
     """
-    extra = [scheme if scheme != "summation" else "", f"jitter {jitter:g} d" if jitter else "",
-             f"mass {mass}" if mass != "rho0" else ""]
+    disorder = "" if not jitter else f"jitter {jitter:g} d" + ("" if seed is None else f", seed {seed}")
+    extra = [scheme if scheme != "summation" else "", disorder, f"mass {mass}" if mass != "rho0" else ""]
     extra = [e for e in extra if e]
     head = (f"{kernel}, N {N}, Re {re:g}" + ("" if math.isclose(alpha, 0.1) else f", alpha {alpha:g}")
             + ("" if math.isclose(k, 1.0) else f", k {k:g}"))

@@ -30,6 +30,7 @@ class CriterionResult:
     eps_max: Optional[float]
     u_err_l2: Optional[float]
     steps_vs_cheapest: Optional[float]
+    stopped_early: bool = False  # the run stopped past the largest tolerance: eps_max is a lower bound
 
 
 @dataclass(frozen=True)
@@ -58,11 +59,12 @@ class SceneVerdict:
     cheapest_growth: Optional[float]  # the rise of its running max eps in the last period of the window
     closest: Optional[dict]
     criteria: dict  # name -> CriterionResult
+    seed: int = 0  # of a disordered start (each seed is its own file and verdict)
 
     @property
     def label(self) -> str:
         return scene_label(self.kernel, self.layers, self.re, alpha=self.alpha, k=self.k, scheme=self.scheme,
-                           jitter=self.jitter, mass=self.mass)
+                           jitter=self.jitter, mass=self.mass, seed=self.seed if self.jitter else None)
 
     def as_dict(self) -> dict:
         d = asdict(self)
@@ -107,12 +109,12 @@ def scene_verdicts(studies: list[Study], eps_tol: float = 0.01) -> list[SceneVer
             run = _run_at(s, cv["c0_over_U"])
             crits[name] = CriterionResult(cv["c0_over_U"], bool(cv["feasible"]),
                                           run["eps_max"] if run else None, run["u_err_l2"] if run else None,
-                                          cv["steps_vs_cheapest"])
+                                          cv["steps_vs_cheapest"], bool(run and run.get("stopped_early")))
         cheap_run = _run_at(s, v["cheapest"]["c0_over_U"]) if v["cheapest"] else None
         out.append(SceneVerdict(
             source=st.source, kernel=s["kernel"], layers=s["layers"], re=st.re, alpha=s["alpha"], k=s["k"],
             scheme=s.get("scheme", "summation"), jitter=float(c.get("jitter") or 0.0), mass=c.get("mass", "rho0"),
-            ideal=st.ideal, window_periods=s.get("window_periods"), runs=s.get("runs_used", len(s["runs"])),
+            seed=int(c.get("seed") or 0), ideal=st.ideal, window_periods=s.get("window_periods"), runs=s.get("runs_used", len(s["runs"])),
             eps_tol=v["eps_tol"], cheapest=v["cheapest"],
             smallest_feasible=min((lo for lo, _ in v["feasible_ranges"]), default=None),
             smallest_at_scan_bottom=bool(v["feasible_ranges"]) and math.isclose(
