@@ -19,12 +19,11 @@ command functions, so that ``c0tool --help`` and a warm ``solve`` load little.
 
 from __future__ import annotations
 
+import importlib
 import sys
 from typing import Optional
 
 import typer
-
-import importlib
 
 from .. import __version__
 from ..core.errors import InputError

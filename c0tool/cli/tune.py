@@ -8,7 +8,6 @@ the table and writes the figure). Registered on the group by :mod:`c0tool.cli`.
 from __future__ import annotations
 
 import dataclasses
-
 import shlex
 import sys
 from pathlib import Path

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from .lattice import SQRT3_2, period
 
-__all__ = ["half_width", "viscosity", "reynolds", "driving_force_of", "period"]
+__all__ = ["half_width", "viscosity", "reynolds", "cell_reynolds", "driving_force_of", "period"]
 
 
 def half_width(N: int, d: float = 1.0) -> float:
@@ -32,6 +32,12 @@ def viscosity(re: float, N: int, d: float = 1.0, U: float = 1.0) -> float:
 def reynolds(nu: float, N: int, d: float = 1.0, U: float = 1.0) -> float:
     """Re = U B / nu."""
     return U * half_width(N, d) / nu
+
+
+def cell_reynolds(nu: float, k: float = 1.0, d: float = 1.0, U: float = 1.0) -> float:
+    """Re_h = U h / nu with h = k d: the Reynolds number of one smoothing length. The viscous
+    time-step limit binds up to c0x = 2 nu/h - U, so below Re_h = 2 (c0x > 0)."""
+    return U * k * d / nu
 
 
 def driving_force_of(nu: float, N: int, d: float = 1.0, U: float = 1.0) -> float:

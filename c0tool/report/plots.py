@@ -380,9 +380,11 @@ def tune_figure(doc: dict, eps_tol: float | None = None, case: dict | None = Non
     cost.set_yscale("log")
     cost.set_ylabel("steps per unit simulated time (1/dt)", color="0.35")
     where = f"Re = {doc['re']:.3g}" if doc.get("re") else f"nu = {doc['nu']:.3g}"
+    from ..study.calibration import setup_words
+
     case = case or {}  # what the summary does not repeat: the disordered start and the mass
-    variant = ((f", jitter {case['jitter']:g} d (seed {case.get('seed', 0)})" if case.get("jitter") else "")
-               + (f", mass {case['mass']}" if case.get("mass", "rho0") != "rho0" else ""))
+    variant = "".join(", " + w for w in setup_words(jitter=case.get("jitter") or 0.0, mass=case.get("mass", "rho0"),
+                                                    seed=case.get("seed", 0)))
     ax.set_title(f"{doc['kernel']} ({doc.get('scheme', 'summation')}), N = {doc['layers']}, {where}, "
                  f"alpha = {doc['alpha']:g}, k = {doc['k']:g}{variant}: speed against error", fontsize=10)
     handles, labels = ax.get_legend_handles_labels()

@@ -29,7 +29,7 @@ from ..core.channel import reynolds
 from ..engine.spec import TUNE_FORMAT
 
 __all__ = ["TUNE_DIR", "TUNE_FORMAT", "TUNE_DIR_ENV", "Study", "load_studies", "committed_case", "scene_distance",
-           "committed_name", "plain_setup", "scene_label"]
+           "committed_name", "plain_setup", "scene_label", "setup_words"]
 
 #: the repository's folder of the committed study, as users and the report name it
 COMMITTED = "reports/tune"
@@ -120,8 +120,9 @@ def load_studies(folder=None) -> list[Study]:
     Files that are not tune results, or whose search has not finished (no ``summary``),
     are skipped: a half-done case gives no verdict.
     """
+    where = _folder(folder)
     try:
-        files = sorted(_folder(folder).glob("*.json"))
+        files = sorted(where.glob("*.json"))
     except OSError:
         return []
     stamps = []
@@ -131,7 +132,7 @@ def load_studies(folder=None) -> list[Study]:
         except OSError:
             continue
         stamps.append((str(path), st.st_mtime_ns, st.st_size))
-    return list(_studies(str(_folder(folder)), tuple(stamps)))
+    return list(_studies(str(where), tuple(stamps)))
 
 
 @functools.lru_cache(maxsize=16)
@@ -174,12 +175,20 @@ def scene_label(kernel: str, N: int, re: float, *, alpha: float = 0.1, k: float 
     >>> scene_label("monaghan", 16, 10.0, jitter=0.02, seed=2)
     'monaghan, N 16, Re 10 (jitter 0.02 d, seed 2)'
     """
-    disorder = "" if not jitter else f"jitter {jitter:g} d" + ("" if seed is None else f", seed {seed}")
-    extra = [scheme if scheme != "summation" else "", disorder, f"mass {mass}" if mass != "rho0" else ""]
-    extra = [e for e in extra if e]
+    extra = ([scheme] if scheme != "summation" else []) + setup_words(jitter=jitter, mass=mass, seed=seed)
     head = (f"{kernel}, N {N}, Re {re:g}" + ("" if math.isclose(alpha, 0.1) else f", alpha {alpha:g}")
             + ("" if math.isclose(k, 1.0) else f", k {k:g}"))
     return head + (f" ({', '.join(extra)})" if extra else "")
+
+
+def setup_words(*, jitter: float = 0.0, mass: str = "rho0", seed: int | None = None) -> list[str]:
+    """How a scene's start differs from the ideal lattice, in the words every label and title uses.
+
+    >>> setup_words(jitter=0.02, seed=3, mass="lattice")
+    ['jitter 0.02 d, seed 3', 'mass lattice']
+    """
+    out = [f"jitter {jitter:g} d" + ("" if seed is None else f", seed {seed}")] if jitter else []
+    return out + ([f"mass {mass}"] if mass != "rho0" else [])
 
 
 def scene_distance(N: int, re: float, N_case: int, re_case: float) -> float:

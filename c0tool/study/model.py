@@ -31,7 +31,7 @@ from typing import Optional
 
 import numpy as np
 
-from ..core.channel import viscosity
+from ..core.channel import cell_reynolds, viscosity
 from .calibration import Study
 
 __all__ = ["Point", "Fit", "points", "fit", "leave_one_out", "kinematic", "applies", "regime", "cheapest",
@@ -86,7 +86,8 @@ def points(studies: list[Study]) -> list[Point]:
             ranges = tol["feasible_ranges"]
             if not ranges or ranges[-1][1] < top * (1 - 1e-9) or tol["eps_tol"] <= eps_kin:
                 continue
-            out.append(Point(s.source, summ["kernel"], int(summ["layers"]), float(summ["k"]) / float(summ["nu"]),
+            Re_h = cell_reynolds(float(summ["nu"]), float(summ["k"]))
+            out.append(Point(s.source, summ["kernel"], int(summ["layers"]), Re_h,
                              float(tol["eps_tol"]), eps_kin, float(ranges[-1][0])))
     return out
 
@@ -288,7 +289,7 @@ def answer(sol: dict, folder=None) -> dict:
         out["reason"] = "fewer than two committed ideal scenes to fit the model on"
         return out
     m, loo = _fitted(pts)
-    Re_h = sol["U"] * sol["k"] * sol["d"] / sol["nu"]
+    Re_h = cell_reynolds(sol["nu"], sol["k"], sol["d"], sol["U"])
     eps_kin = kinematic(sol["kernel"], int(sol["layers"]), float(sol["k"])) if sol["kernel"] in m.kernels else 0.0
     why = applies(m, kernel=sol["kernel"], N=int(sol["layers"]), Re_h=Re_h, alpha=sol["alpha"], k=sol["k"],
                   scheme=sol.get("scheme", "summation"), jitter=0.0, mass=sol.get("mass", "rho0"), eps=sol["eps0"], eps_kin=eps_kin)
@@ -353,7 +354,7 @@ def out_of_sample(frozen: dict, studies: list[Study]) -> list[dict]:
             # on the plateau a measured cheapest below c0x counts as c0x (every c0 up to c0x
             # costs the same step; the search's tie rule picks one of them, at Re = 1 and
             # N = 16 one below the 25 U top of the scan, where c0x = 26.7 U)
-            Re_h = p.get("k", 1.0) / viscosity(p["re"], p["N"])  # U h / nu with U = d = 1, h = k d
+            Re_h = cell_reynolds(viscosity(p["re"], p["N"]), p.get("k", 1.0))  # U = d = 1
             compared = cheapest(measured, Re_h) if measured else None
             within = None
             if p["applies"] and measured:

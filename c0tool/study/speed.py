@@ -114,7 +114,8 @@ def scene_verdicts(studies: list[Study], eps_tol: float = 0.01) -> list[SceneVer
         out.append(SceneVerdict(
             source=st.source, kernel=s["kernel"], layers=s["layers"], re=st.re, alpha=s["alpha"], k=s["k"],
             scheme=s.get("scheme", "summation"), jitter=float(c.get("jitter") or 0.0), mass=c.get("mass", "rho0"),
-            seed=int(c.get("seed") or 0), ideal=st.ideal, window_periods=s.get("window_periods"), runs=s.get("runs_used", len(s["runs"])),
+            seed=int(c.get("seed") or 0), ideal=st.ideal, window_periods=s.get("window_periods"),
+            runs=s.get("runs_used", len(s["runs"])),
             eps_tol=v["eps_tol"], cheapest=v["cheapest"],
             smallest_feasible=min((lo for lo, _ in v["feasible_ranges"]), default=None),
             smallest_at_scan_bottom=bool(v["feasible_ranges"]) and math.isclose(

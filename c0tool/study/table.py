@@ -28,6 +28,7 @@ import statistics
 from dataclasses import asdict, dataclass
 from typing import Optional
 
+from ..core.channel import cell_reynolds
 from ..core.criteria import RULE_OF_THUMB_EPS, rule_10U
 from ..core.timestep import viscous_crossover, time_step
 from ..engine.search import margin
@@ -171,7 +172,7 @@ def engine_table(studies: list[Study], eps_tols=(0.005, 0.01, 0.02), u_err_tols=
             name = _without_seed(name)
         rows.append(SceneRow(
             scene=name, kernel=c["kernel"], scheme=c["scheme"], N=int(c["N"]), re=first.re, alpha=float(c["alpha"]),
-            k=float(c["k"]), jitter=float(c.get("jitter") or 0.0), mass=c.get("mass", "rho0"), Re_h=h / nu,
+            k=float(c["k"]), jitter=float(c.get("jitter") or 0.0), mass=c.get("mass", "rho0"), Re_h=cell_reynolds(nu, h),
             c0x=c0x, regime="plateau" if c0x is not None else "acoustic", metric=metric,
             searched_below=all(s.case.get("find", "map") != "cheapest" for s in seeds),
             sources=tuple(s.source for s in seeds),
