@@ -29,16 +29,6 @@ from .common import (
 )
 
 
-def _committed_case(sol, scheme: str) -> dict | None:
-    """The committed engine verdict for this solve (:func:`c0tool.study.calibration.committed_case`)."""
-    from ..core.kernels import builtin_names
-    from ..study.calibration import committed_case
-
-    if sol.kernel not in builtin_names(solvable=True) or sol.gamma != 1.0:
-        return None  # the engine runs the built-in kernels with the linear EOS only
-    return committed_case(sol.kernel, sol.layers, sol.re, sol.alpha, sol.k, sol.eps0, mass=sol.mass, scheme=scheme)
-
-
 def _engine_json(verdict: dict | None, rec: dict) -> dict | None:
     """The engine's answer for --json: the committed verdict (``file``: its results file) with
     ``source``: ``committed`` (this scene is measured), ``model`` (predicted between the
@@ -49,34 +39,6 @@ def _engine_json(verdict: dict | None, rec: dict) -> dict | None:
     source = {"measured": "committed", "model": "model"}.get(rec["basis"], "none")
     return {**verdict, "file": verdict["source"], "source": source, "scene_distance": verdict.get("scene_distance"),
             "model_error": rec.get("model_error")}
-
-
-def _paper_engine(problem, sol, verdict) -> dict | None:
-    """The paper's c0 as the engine computes it (Laplacian ``morris``, its viscous term; what
-    tune and verify compute), with the engine's verdict only where that c0 was measured.
-
-    None when no engine verdict is shown: then there is nothing to attach it to.
-    """
-    import dataclasses
-
-    from ..core.solve import SolveError, solve
-    from ..engine.verify import ENGINE_LAPLACIAN
-    from ..study.recommend import paper_c0_measured
-
-    if verdict is None:
-        return None
-    if sol.laplacian == ENGINE_LAPLACIAN:
-        c0 = sol.c0
-    else:
-        try:
-            c0 = solve(dataclasses.replace(problem, laplacian=ENGINE_LAPLACIAN), with_equation=False).c0
-        except SolveError:  # (34) has no solution with the factor-2 Laplacian here
-            c0 = None
-    kappa = None if c0 is None else c0 / sol.U
-    return {"c0": c0, "c0_over_U": kappa, "laplacian": ENGINE_LAPLACIAN,
-            "what": "the paper's c0 (34) with the engine's viscous term (Laplacian morris), as tune and verify "
-                    "compute it; verdict: the engine's, only where this c0 was measured in this scene",
-            "verdict": paper_c0_measured(kappa, verdict, sol.eps0)}
 
 
 def solve_cmd(
@@ -144,17 +106,16 @@ def solve_cmd(
     if quiet and pick is C0Pick.PAPER:  # the paper's c0, for scripts that want it: --c0 paper
         sys.stdout.write(("none" if sol.c0 is None else f"{sol.c0:.6g}") + "\n")
         return
-    from ..study.recommend import recommend
+    from ..study.answer import engine_answer
 
     out = {**sol.as_dict(), "scheme": scheme.value}
-    verdict = _committed_case(sol, scheme.value)
-    rec = recommend(out, verdict, u_err_tol=u_err)
+    answer = engine_answer(problem, sol, out, u_err)
+    verdict, rec, paper_engine = answer["verdict"], answer["recommendation"], answer["paper_engine"]
     if quiet:  # just the answer, for shell scripts: c0=$(c0tool -q solve ...) is the first line's c0
         sys.stdout.write(("none" if rec["c0"] is None else f"{rec['c0']:.6g}") + "\n")
         return
     from ..report.render import UNITS, solve_summary
 
-    paper_engine = _paper_engine(problem, sol, verdict)
     if as_json:
         emit_json({**out, "summary": solve_summary(out, verdict, rec, paper_engine), "engine": _engine_json(verdict, rec),
                    "units": UNITS, "recommendation": rec, "paper_engine": paper_engine})

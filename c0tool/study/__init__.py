@@ -4,6 +4,9 @@
   and matched to the scene a user asks about (``committed_case``).
 - ``recommend``: the one c0 ``solve`` answers first for a scene, with its evidence (this
   scene measured, the nearest committed case in the same regime, or a rule, not measured).
+- ``answer``: the engine's whole answer to one ``solve`` (verdict, recommendation, the
+  paper's c0 in the engine), kept on disk per question; ``index``: the parsed results
+  files, kept on disk per folder.
 - ``speed``: speed against error over the committed study: the layer's verdict type,
   ``SceneVerdict`` (one committed scene at one tolerance), the practitioners' rules checked
   in the same scans, the study's plan.

@@ -26,9 +26,8 @@ from importlib import resources
 from pathlib import Path
 
 from ..core.channel import reynolds
-from ..engine.spec import TUNE_FORMAT
 
-__all__ = ["TUNE_DIR", "TUNE_FORMAT", "TUNE_DIR_ENV", "Study", "load_studies", "committed_case", "scene_distance",
+__all__ = ["TUNE_DIR", "TUNE_FORMAT", "TUNE_DIR_ENV", "Study", "load_studies", "folder_stamps", "committed_case", "scene_distance",
            "committed_name", "plain_setup", "scene_label", "setup_words"]
 
 #: the repository's folder of the committed study, as users and the report name it
@@ -120,11 +119,18 @@ def load_studies(folder=None) -> list[Study]:
     Files that are not tune results, or whose search has not finished (no ``summary``),
     are skipped: a half-done case gives no verdict.
     """
+    return list(_studies(*folder_stamps(folder)))
+
+
+def folder_stamps(folder=None) -> tuple[str, tuple[tuple[str, int, int], ...]]:
+    """The folder :func:`load_studies` reads (``folder``, else ``$C0TOOL_TUNE_DIR``, else
+    :data:`TUNE_DIR`) and its results files as ``(path, mtime_ns, size)``, in name order:
+    what the studies read from it are a function of (a file that changes changes its stamp)."""
     where = _folder(folder)
     try:
         files = sorted(where.glob("*.json"))
     except OSError:
-        return []
+        return str(where), ()
     stamps = []
     for path in files:
         try:
@@ -132,7 +138,7 @@ def load_studies(folder=None) -> list[Study]:
         except OSError:
             continue
         stamps.append((str(path), st.st_mtime_ns, st.st_size))
-    return list(_studies(str(where), tuple(stamps)))
+    return str(where), tuple(stamps)
 
 
 @functools.lru_cache(maxsize=16)
@@ -141,6 +147,7 @@ def _studies(folder: str, stamps: tuple) -> tuple[Study, ...]:
     (its case, the model, the alpha lever), and a file is parsed again only when it
     changes (:mod:`c0tool.study.index` keeps the parsed files between runs). Callers must
     not modify what they get (it is shared)."""
+    from ..engine.spec import TUNE_FORMAT  # here, not at the top: a solve answered from its memo needs only the stamps
     from .index import parsed
 
     docs = parsed(folder, stamps)
@@ -287,3 +294,13 @@ def committed_case(kernel: str, N: int, re: float, alpha: float, k: float, eps0:
             "this_scene": bool(this_scene), "scene_distance": scene_distance(N, re, s["layers"], best.re),
             "covers": bool(covers), "mass": mass, "closest": v.get("closest"),
             "scan_top": max((r["c0_over_U"] for r in s.get("runs", [])), default=None)}
+
+
+def __getattr__(name: str):
+    # TUNE_FORMAT is the engine's (c0tool.engine.spec), read lazily: importing it costs a warm
+    # solve some 3 ms of dataclass creation, and one answered from its memo never needs it
+    if name == "TUNE_FORMAT":
+        from ..engine.spec import TUNE_FORMAT
+
+        return TUNE_FORMAT
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,0 +1,149 @@
+"""The engine's answer to one ``solve``, and its memo on disk.
+
+After the paper's c0, ``solve`` answers from the committed study: the committed case that
+answers for the scene (:func:`committed_verdict`), the one c0 to type
+(:func:`c0tool.study.recommend.recommend`) and the paper's c0 as the engine computes it
+(:func:`paper_engine`). :func:`engine_answer` gives the three together.
+
+They are a pure function of four things: the solve's result (its ``as_dict()``, with the
+scheme), the velocity tolerance, the results files of the tune folder, and c0tool's own
+code. Reading and matching the study is most of what a warm ``solve`` does after its
+imports, so the three are kept in the cache folder (:func:`c0tool.core.cache.cache_dir`,
+``answers/``), one pickle per question, under a key of all four:
+
+- the solve's result and the tolerance, as canonical JSON;
+- the tune folder (:func:`c0tool.study.calibration.folder_stamps`: its path and each
+  results file's modification time and size, so a new or changed run is a new key);
+- every ``c0tool/**/*.py`` file's relative path, size and modification time, c0tool's
+  version and Python's (an edit to any layer is a new key; the core cache keys on the
+  core alone, because nothing above the core computes what it stores).
+
+The stored key is compared whole on reading; an entry that cannot be read, or holds
+another key, is computed again and overwritten (atomically). A failure to read or write
+falls back on computing: the memo is never a reason to fail, nor a reason for another
+answer (``tests/test_answer.py`` checks a warm answer against a computed one). A kernel
+given by its expression is not memoised (its name, ``user``, does not say which).
+It is a pickle, so it is read only from the user's own cache folder, as the study's
+index is (:mod:`c0tool.study.index`).
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+import os
+import pickle
+import sys
+from pathlib import Path
+from typing import Optional
+
+from .. import __version__
+from ..core.cache import cache_dir
+from ..core.fileio import atomic_write_bytes
+from ..core.kernels import builtin_names
+from .calibration import folder_stamps
+
+__all__ = ["committed_verdict", "paper_engine", "engine_answer"]
+
+#: bumped whenever the layout of an entry changes
+FORMAT_VERSION = 1
+
+
+def committed_verdict(sol, scheme: str) -> dict | None:
+    """The committed engine verdict for this solve (:func:`c0tool.study.calibration.committed_case`),
+    None where the engine does not run the scene's kernel or EOS."""
+    from .calibration import committed_case
+
+    if sol.kernel not in builtin_names(solvable=True) or sol.gamma != 1.0:
+        return None  # the engine runs the built-in kernels with the linear EOS only
+    return committed_case(sol.kernel, sol.layers, sol.re, sol.alpha, sol.k, sol.eps0, mass=sol.mass, scheme=scheme)
+
+
+def paper_engine(problem, sol, verdict) -> dict | None:
+    """The paper's c0 as the engine computes it (Laplacian ``morris``, its viscous term; what
+    tune and verify compute), with the engine's verdict only where that c0 was measured.
+
+    None when no engine verdict is shown: then there is nothing to attach it to.
+    """
+    import dataclasses
+
+    from ..core.solve import SolveError, solve
+    from ..engine.verify import ENGINE_LAPLACIAN
+    from .recommend import paper_c0_measured
+
+    if verdict is None:
+        return None
+    if sol.laplacian == ENGINE_LAPLACIAN:
+        c0 = sol.c0
+    else:
+        try:
+            c0 = solve(dataclasses.replace(problem, laplacian=ENGINE_LAPLACIAN), with_equation=False).c0
+        except SolveError:  # (34) has no solution with the factor-2 Laplacian here
+            c0 = None
+    kappa = None if c0 is None else c0 / sol.U
+    return {"c0": c0, "c0_over_U": kappa, "laplacian": ENGINE_LAPLACIAN,
+            "what": "the paper's c0 (34) with the engine's viscous term (Laplacian morris), as tune and verify "
+                    "compute it; verdict: the engine's, only where this c0 was measured in this scene",
+            "verdict": paper_c0_measured(kappa, verdict, sol.eps0)}
+
+
+def _computed(problem, sol, out: dict, u_err: Optional[float]) -> dict:
+    from .recommend import recommend
+
+    verdict = committed_verdict(sol, out["scheme"])
+    return {"verdict": verdict, "recommendation": recommend(out, verdict, u_err_tol=u_err),
+            "paper_engine": paper_engine(problem, sol, verdict)}
+
+
+@functools.lru_cache(maxsize=1)
+def _code_stamp() -> tuple:
+    """Every source file of the installed package as (relative path, size, mtime_ns)."""
+    root = Path(__file__).resolve().parents[1]
+    stamps = []
+    for folder, dirs, files in os.walk(root):
+        dirs[:] = sorted(d for d in dirs if d != "__pycache__")
+        for name in sorted(files):
+            if name.endswith(".py"):
+                path = os.path.join(folder, name)
+                try:
+                    st = os.stat(path)
+                except OSError:
+                    continue
+                stamps.append((os.path.relpath(path, root), st.st_size, st.st_mtime_ns))
+    return (__version__, sys.version, tuple(stamps))
+
+
+def _key(out: dict, u_err: Optional[float]) -> Optional[bytes]:
+    try:
+        question = json.dumps({"solve": out, "u_err": u_err}, sort_keys=True, separators=(",", ":"), allow_nan=True)
+    except (TypeError, ValueError):  # a result JSON cannot hold: not memoised
+        return None
+    return pickle.dumps((FORMAT_VERSION, _code_stamp(), folder_stamps(), question), protocol=pickle.HIGHEST_PROTOCOL)
+
+
+def engine_answer(problem, sol, out: dict, u_err: Optional[float] = None) -> dict:
+    """The engine's answer to a solve: ``verdict`` (:func:`committed_verdict`), ``recommendation``
+    (:func:`c0tool.study.recommend.recommend`) and ``paper_engine`` (:func:`paper_engine`), from
+    the memo when this question was answered before with the same study and code.
+
+    ``out`` is ``sol.as_dict()`` with the engine's ``scheme``; ``u_err`` the velocity tolerance
+    (None: the recommendation's default). Callers must not modify what they get."""
+    root = cache_dir()
+    key = _key(out, u_err) if root is not None and out.get("kernel") in builtin_names(solvable=True) else None
+    if key is None:
+        return _computed(problem, sol, out, u_err)
+    path = root / "answers" / (hashlib.sha256(key).hexdigest()[:40] + ".pickle")
+    try:
+        held = pickle.loads(path.read_bytes())
+        if isinstance(held, dict) and held.get("key") == key and isinstance(held.get("answer"), dict):
+            return held["answer"]
+    except Exception:  # missing, truncated, or another key: computed again
+        pass
+    answer = _computed(problem, sol, out, u_err)
+    try:
+        atomic_write_bytes(path, pickle.dumps({"key": key, "answer": answer}, protocol=pickle.HIGHEST_PROTOCOL),
+                           make_parents=True)
+    except Exception:  # a read-only or full disk: computed again next time
+        pass
+    return answer
