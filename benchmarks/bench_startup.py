@@ -47,6 +47,8 @@ def main() -> None:
     print(f"  python -c 'import numpy': {st['import_numpy_s']:.3f} s   (baseline 1.0)")
     print(f"  c0tool solve --json:      {st['solve_json_s']:.3f} s   ratio {st['ratio']:.2f}, paired {st['ratio_paired_median']:.2f}  "
           f"(target <= {st['target_ratio']:g})")
+    print(f"  the same with an eps0 not asked before: {st['new_question_s']:.3f} s   "
+          f"paired {st['new_question_ratio_paired_median']:.2f}  (the engine's answer computed, not read back)")
     print(f"  (python -c 'import numpy, typer': {st['import_numpy_typer_s']:.3f} s, "
           f"ratio {st['import_numpy_typer_s'] / st['import_numpy_s']:.2f})")
     print(f"sweep of kappa, {args.kernel}, {sw['points']} points "

@@ -23,6 +23,7 @@ independently of the double-precision paths:
 from __future__ import annotations
 
 import os
+import random
 import statistics
 import subprocess
 import sys
@@ -343,6 +344,13 @@ STARTUP_COMMAND = ("solve", "--kernel", "morris", "--eps", "0.01", "--json")
 STARTUP_TARGET = 2.0
 
 
+def _new_question() -> tuple[str, ...]:
+    """STARTUP_COMMAND with an eps0 no run has asked (a random one in [0.01, 0.011))."""
+    eps = 0.01 * (1 + 0.1 * random.random())
+    i = STARTUP_COMMAND.index("--eps")
+    return (*STARTUP_COMMAND[:i + 1], f"{eps:.15g}", *STARTUP_COMMAND[i + 2:])
+
+
 def startup(runs: int = 10, python: str | None = None, bytecode: bool = True) -> dict:
     """Median wall time of ``c0tool solve --kernel morris --eps 0.01 --json`` (warm cache)
     against ``python -c "import numpy"``, both as subprocesses started here.
@@ -352,9 +360,15 @@ def startup(runs: int = 10, python: str | None = None, bytecode: bool = True) ->
     With bytecode=True, PYTHONDONTWRITEBYTECODE is dropped from the environment, so that
     the modules run from compiled bytecode as an installed tool does (pip compiles on
     install); with False the environment is left as it is.
+
+    Also timed, interleaved with them: the same command with an eps0 not asked before
+    (``new_question_s``), whose engine answer is computed rather than read from the memo
+    of answers given (:mod:`c0tool.study.answer`); the layer's statistics still come from
+    the cache.
     """
     python = python or sys.executable
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    # the folder that holds this copy of the c0tool package (this file is c0tool/study/bench.py)
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     env = dict(os.environ, PYTHONPATH=root + os.pathsep + os.environ.get("PYTHONPATH", ""))
     if bytecode:
         env.pop("PYTHONDONTWRITEBYTECODE", None)
@@ -372,14 +386,19 @@ def startup(runs: int = 10, python: str | None = None, bytecode: bool = True) ->
     # for the record: the floor that the command line library sets (typer parses options)
     floor_cmd = [python, "-c", "import numpy, typer"]
     wall(tool)  # warm-up: fills the cache
-    base, times, floor = [], [], []
-    for _ in range(runs):  # interleaved, so that a busy spell hits all three
+    base, times, floor, fresh = [], [], [], []
+    for i in range(runs):  # interleaved, so that a busy spell hits all four
         base.append(wall(numpy_cmd))
         times.append(wall(tool))
         floor.append(wall(floor_cmd))
+        # a question not asked before (another eps0 each run): the layer's statistics come from
+        # the cache, the engine's answer is computed (c0tool.study.answer keeps only answers given)
+        fresh.append(wall([python, "-m", "c0tool", *_new_question()]))
     b, t = statistics.median(base), statistics.median(times)
     return {"command": "c0tool " + " ".join(STARTUP_COMMAND), "runs": runs, "import_numpy_s": b,
             "solve_json_s": t, "ratio": t / b, "target_ratio": STARTUP_TARGET,
+            "new_question_s": statistics.median(fresh),
+            "new_question_ratio_paired_median": statistics.median(x / y for x, y in zip(fresh, base)),
             # each solve run against the numpy run just before it: robust to a drifting machine
             "ratio_paired_median": statistics.median(x / y for x, y in zip(times, base)),
             "import_numpy_typer_s": statistics.median(floor),
