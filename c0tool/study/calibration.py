@@ -12,7 +12,7 @@ tolerance) and says whether it is the scene itself or only the nearest one. The 
 
 The committed study ships with the tool: a wheel holds ``reports/tune/*.json`` as the
 package data ``c0tool/study/data/`` (pyproject.toml maps the folder, so the repository
-keeps one copy), read with :mod:`importlib.resources`; a clone or an editable install
+keeps one copy), read from the package's folder; a clone or an editable install
 reads ``reports/tune`` itself. ``$C0TOOL_TUNE_DIR`` names another folder.
 """
 
@@ -22,7 +22,6 @@ import functools
 import math
 import os
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 from ..core.channel import reynolds
@@ -38,9 +37,12 @@ TUNE_DIR_ENV = "C0TOOL_TUNE_DIR"
 
 def _committed_dir() -> Path:
     """The committed study: the package data of a wheel, else the repository's reports/tune."""
-    packaged = resources.files(__package__) / "data"
+    # the package's own folder, as importlib.resources.files(__package__) gives it for an
+    # installed package (pip installs files, never a zip); importing importlib.resources
+    # cost a warm solve some 3 ms
+    packaged = Path(__file__).resolve().parent / "data"
     if packaged.is_dir():  # an installed wheel: reports/tune/*.json copied in at build time
-        return Path(str(packaged))
+        return packaged
     return Path(__file__).resolve().parents[2] / COMMITTED
 
 
