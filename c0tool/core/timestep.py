@@ -28,12 +28,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["CFL", "VISCOUS", "TimeStep", "time_step", "viscous_crossover"]
+__all__ = ["CFL", "VISCOUS", "RE_H_PLATEAU", "TimeStep", "time_step", "viscous_crossover", "crossover_over_U"]
 
 #: the CFL number of the acoustic limit dt = CFL h / (c0 + U)
 CFL = 0.25
 #: the coefficient of the viscous limit dt = VISCOUS h^2 / nu
 VISCOUS = 0.125
+#: the cell Reynolds number Re_h = U h / nu at which c0x = 0: below it the viscous limit
+#: binds for every c0 up to c0x > 0 (a plateau of equal cost), at and above it for none
+RE_H_PLATEAU = CFL / VISCOUS
 
 
 @dataclass(frozen=True)
@@ -120,3 +123,13 @@ def viscous_crossover(U: float, h: float, nu: float | None, signed: bool = False
         return None
     c0x = CFL / VISCOUS * nu / h - U
     return c0x if c0x > 0 or signed else None
+
+
+def crossover_over_U(Re_h: float, signed: bool = False) -> float | None:
+    """c0x / U = (C_CFL / C_nu) / Re_h - 1 = 2 / Re_h - 1: :func:`viscous_crossover` in the
+    scene's dimensionless variable, the cell Reynolds number Re_h = U h / nu.
+
+    >>> crossover_over_U(1.0), crossover_over_U(4.0) is None, crossover_over_U(4.0, signed=True)
+    (1.0, True, -0.5)
+    """
+    return viscous_crossover(1.0, 1.0, 1.0 / Re_h, signed=signed)

@@ -19,6 +19,7 @@ from ..core.errors import InputError
 from ..core.kernels import Kernel
 from ..core.lattice import support_radius
 from ..core.solve import DEFAULT_REYNOLDS
+from ..core.timestep import RE_H_PLATEAU, crossover_over_U
 
 #: samples over one period for a curve: enough for the fastest row, capped for drawing
 PLOT_MIN_SAMPLES = 2048
@@ -428,12 +429,15 @@ def engine_table_figure(rows, eps_tols=(0.005, 0.01, 0.02)):
     lo, hi = (min(xs) / 1.5, max(xs) * 1.5) if xs else (0.1, 20.0)
     floor = min(ys) / 3 if ys else 1e-2
     # c0x falls to 0 at Re_h = 2: drawn down to a third of the lowest measured c0
-    grid = [x for x in (lo * (min(hi, 1.999) / lo) ** (j / 200) for j in range(201)) if 2.0 / x - 1.0 >= floor]
+    end = RE_H_PLATEAU * (1 - 5e-4)
+    grid = [x for x in (lo * (min(hi, end) / lo) ** (j / 200) for j in range(201))
+            if crossover_over_U(x, signed=True) >= floor]
     if grid:
-        ax.plot(grid, [2.0 / x - 1.0 for x in grid], color="0.4", ls=(0, (5, 3)), lw=1.2,
-                label="c0x = (2/Re_h - 1) U, end of the viscous plateau")
-    ax.axvline(2.0, color="0.2", lw=1.0)
-    ax.text(2.05, 0.97, "Re_h = 2: c0x = 0", transform=ax.get_xaxis_transform(), va="top", fontsize=8)
+        ax.plot(grid, [crossover_over_U(x, signed=True) for x in grid], color="0.4", ls=(0, (5, 3)), lw=1.2,
+                label=f"c0x = ({RE_H_PLATEAU:g}/Re_h - 1) U, end of the viscous plateau")
+    ax.axvline(RE_H_PLATEAU, color="0.2", lw=1.0)
+    ax.text(RE_H_PLATEAU * 1.025, 0.97, f"Re_h = {RE_H_PLATEAU:g}: c0x = 0", transform=ax.get_xaxis_transform(),
+            va="top", fontsize=8)
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("Re_h = U h / nu")

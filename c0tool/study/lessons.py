@@ -14,7 +14,8 @@ from .table import SceneRow, at_bottom
 __all__ = ["regime_lessons"]
 
 
-def _span(values) -> Optional[list]:
+def _range_of(values) -> Optional[list]:
+    """[min, max] of the finite values, None for none."""
     values = [v for v in values if v is not None and math.isfinite(v)]
     return [min(values), max(values)] if values else None
 
@@ -50,13 +51,13 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
                     ratio.append(c.smallest_c0_over_U / p)
         out["regimes"][name] = {
             "scenes": len(rs), "met": len(met), "none": [r.scene for r, c in cells if not (c and c.feasible)],
-            "cheapest": _span(c.cheapest_c0_over_U for _, c in met),
-            "cheapest_over_c0x": _span(c.cheapest_c0_over_U / r.c0x for r, c in met if r.c0x),
+            "cheapest": _range_of(c.cheapest_c0_over_U for _, c in met),
+            "cheapest_over_c0x": _range_of(c.cheapest_c0_over_U / r.c0x for r, c in met if r.c0x),
             "at_c0x": len(at_c0x),
-            "cost_vs_10U": _span(c.cost_vs_10U for _, c in met),
-            "u_err": _span(c.u_err_at for _, c in met),
+            "cost_vs_10U": _range_of(c.cost_vs_10U for _, c in met),
+            "u_err": _range_of(c.u_err_at for _, c in met),
             "met_both": len([1 for _, c in both if c and c.feasible]),
-            "smallest_over_paper": _span(ratio),
+            "smallest_over_paper": _range_of(ratio),
             "paper_met": paper_met,
         }
     for r in rows:

@@ -32,6 +32,7 @@ from typing import Optional
 import numpy as np
 
 from ..core.channel import cell_reynolds, viscosity
+from ..core.timestep import RE_H_PLATEAU, crossover_over_U
 from .calibration import Study
 
 __all__ = ["Point", "Fit", "points", "fit", "leave_one_out", "kinematic", "applies", "regime", "cheapest",
@@ -39,7 +40,7 @@ __all__ = ["Point", "Fit", "points", "fit", "leave_one_out", "kinematic", "appli
 
 MODEL_FORMULA = "c0_up = max(f (2U/N) (eps - eps_kin)^-beta, g U/sqrt(eps - eps_kin) where Re_h > 2)"
 #: Re_h = U h / nu above which the acoustic term applies (the plateau ends near Re_h = 2)
-RE_H_ACOUSTIC = 2.0
+RE_H_ACOUSTIC = RE_H_PLATEAU
 
 
 @dataclass(frozen=True)
@@ -161,8 +162,8 @@ def regime(Re_h: float) -> str:
 def cheapest(c0_up: float, Re_h: float) -> float:
     """The cheapest feasible c0 that c0_up implies by the time-step rule: on the plateau no
     c0 below c0x = 2 nu/h - U = 2/Re_h - 1 (units U) costs less, so max(c0_up, c0x)."""
-    c0x = 2.0 / Re_h - 1.0
-    return max(c0_up, c0x) if regime(Re_h) == "plateau" else c0_up
+    c0x = crossover_over_U(Re_h)
+    return c0_up if c0x is None else max(c0_up, c0x)
 
 
 def _factor(pred: float, measured: float) -> float:

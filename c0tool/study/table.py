@@ -138,10 +138,11 @@ def _merged_cell(seeds: list[Study], eps_tol: float, u_err_tol: Optional[float],
                 u_err_at=_median([c["u_err"] for c in good if c["u_err"] is not None]),
                 smallest_c0_over_U=_median([c["smallest"] for c in good]),
                 feasible_seeds=len(good), seeds=len(cells),
-                failed_between=_span([c["failed_between"] for c in good if c["failed_between"]]))
+                failed_between=_hull([c["failed_between"] for c in good if c["failed_between"]]))
 
 
-def _span(spans: list) -> Optional[tuple]:
+def _hull(spans: list) -> Optional[tuple]:
+    """The smallest interval holding every (lo, hi) of ``spans``, None for none."""
     return (min(a for a, _ in spans), max(b for _, b in spans)) if spans else None
 
 
