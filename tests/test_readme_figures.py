@@ -144,10 +144,17 @@ def test_what_the_study_teaches_in_readme_is_the_files():
     assert ac["met_both"] == 0  # no c0 met a 1 % velocity tolerance at alpha = 0.1
     (low,) = [a for a in L["alpha"] if a["alpha"] == 0.02]
     quoted(f"at alpha = 0.02 it was {low['cheapest']:.3g} U with {100 * low['u_err']:.2g} %")
-    (j,) = L["jitter"]
-    spread = "" if not j["range"] else f" (the median; seeds {j['range'][0]:.3g} to {j['range'][1]:.3g} U)"
-    quoted(f"(2 % of d, {j['seeds']} seed{'s' if j['seeds'] > 1 else ''} so far): the cheapest was "
-           f"{j['cheapest']:.3g} U{spread}, against {j['base_cheapest']:.3g} U from the lattice.")
+    jit = sorted(L["jitter"], key=lambda j: -j["jitter"])  # the largest amplitude first, as README lists them
+    assert jit and {j["base"] for j in jit} == {"monaghan, N 16, Re 10"}
+
+    def amplitude(j, first):
+        seeds = f"{j['seeds']} seed{'s' if j['seeds'] > 1 else ''}"
+        spread = "" if not j["range"] else f" (the median; seeds {j['range'][0]:.3g} to {j['range'][1]:.3g} U)"
+        return (f"at {100 * j['jitter']:g} % of d, {seeds}, " + ("the cheapest was " if first else "")
+                + f"{j['cheapest']:.3g} U{spread}")
+
+    quoted("(monaghan, N = 16, Re = 10, so far): " + "; ".join(amplitude(j, i == 0) for i, j in enumerate(jit))
+           + f"; against {jit[0]['base_cheapest']:.3g} U from the lattice.")
 
 
 def test_the_wcsph_lessons_in_readme_are_the_files():
