@@ -118,6 +118,15 @@ def test_without_a_committed_case_the_rule_is_marked_not_measured(run_cli, tmp_p
     assert "not measured" in out.split(" Free range")[0] and rec["tune_command"] in out
 
 
+#: how the warning that a recommendation is a lattice start's begins (tested on its own below)
+DISORDER = "this c0 is for particles started on the perfect lattice (the start of every scene"
+
+
+def _own(warnings: list[str]) -> list[str]:
+    """The warnings on this recommendation's own numbers (not the disordered-start one)."""
+    return [w for w in warnings if not w.startswith(DISORDER)]
+
+
 def test_supersonic_and_velocity_error_warnings_are_on_the_recommendation(run_cli):
     """Issue 17's quoted cases: monaghan N = 10, Re = 100 recommends 6.6 U at a velocity error of
     37 % (warned, with the study's alpha = 0.02 figure read from its file); at alpha = 0.02 it
@@ -127,11 +136,11 @@ def test_supersonic_and_velocity_error_warnings_are_on_the_recommendation(run_cl
     low = next(s for s in load_studies(TUNE_DIR) if s.summary["alpha"] == 0.02 and s.summary["layers"] == 10)
     low_best = next(v for v in low.summary["by_tolerance"] if v["eps_tol"] == 0.01)["cheapest"]
     assert rec["u_err_l2"] > 0.05 and not rec["u_err_tol_given"]
-    (w,) = rec["warnings"]
+    (w,) = _own(rec["warnings"])
     assert "above 5 %" in w and "alpha c0 h" in w and low.source in w
     assert f"{low_best['c0_over_U']:.3g} U with a velocity error of {100 * low_best['u_err_l2']:.3g} %" in w
     # --u-err moves the threshold: above the measured error there is no warning
-    assert json.loads(run_cli(*args, "--u-err", "0.5", "--json")[1])["recommendation"]["warnings"] == []
+    assert _own(json.loads(run_cli(*args, "--u-err", "0.5", "--json")[1])["recommendation"]["warnings"]) == []
     assert run_cli(*args, "--u-err", "-1")[0] == 2
     rec = json.loads(run_cli(*args, "--alpha", "0.02", "--json")[1])["recommendation"]
     assert rec["c0_over_U"] == low_best["c0_over_U"] and rec["mach"] > 1
@@ -302,3 +311,39 @@ def test_the_expected_tune_time_comes_from_the_same_n_and_re_first():
     assert got["median_s"] > 2 * expected_tune_time(16, TUNE_DIR, 10.0)["median_s"]
     other = expected_tune_time(16, TUNE_DIR, 3.0)  # no tune at Re = 3: this N's
     assert other["same_N"] and not other["same_re"] and other["scenes"] == sum(n == 16 for n, *_ in timed)
+
+
+def test_the_disordered_starts_are_the_files_and_warned_on_every_recommendation(run_cli, tmp_path):
+    """What the committed disordered starts needed at a tolerance, computed here from their
+    files and their lattice twin's, is what solve reports beside every recommended c0."""
+    from c0tool.study.recommend import disordered_starts
+
+    jittered = [s for s in load_studies(TUNE_DIR) if s.case.get("jitter")]
+    assert jittered  # the committed study has disordered starts
+    for eps0 in (0.01, 0.015, 0.02):
+        tol = max(t for t in (0.005, 0.01, 0.02) if t <= eps0)
+        (e,) = [e for e in disordered_starts(eps0, TUNE_DIR) if e["scene"] == "monaghan, N 16, Re 10"]
+        mine = [s for s in jittered if s.summary["kernel"] == "monaghan" and s.summary["layers"] == 16]
+        verdicts = [next(v for v in s.summary["by_tolerance"] if v["eps_tol"] == tol) for s in mine]
+        cheap = [v["cheapest"]["c0_over_U"] for v in verdicts if v["cheapest"]]
+        base = next(s for s in load_studies(TUNE_DIR) if s.source == e["base_source"])
+        assert not base.case.get("jitter") and base.summary["kernel"] == "monaghan" and base.summary["layers"] == 16
+        b = next(v for v in base.summary["by_tolerance"] if v["eps_tol"] == tol)["cheapest"]["c0_over_U"]
+        assert e["eps_tol"] == tol and e["seeds"] == len(mine) and e["feasible"] == len(cheap)
+        assert e["cheapest"] == [min(cheap), max(cheap)] and e["base_cheapest"] == b
+        assert e["factor"] == [min(cheap) / b, max(cheap) / b]
+        assert e["rule_10U_met"] == sum(v["criteria"]["rule_10U"]["feasible"] for v in verdicts)
+        assert sorted(e["jitters"]) == sorted({s.case["jitter"] for s in mine})
+    assert disordered_starts(0.004, TUNE_DIR) == []  # below every committed tolerance: nothing measured
+    # the warning, on a measured answer, on another scene's and on a rule
+    for args in (("--layers", "16", "--re", "10"), ("--layers", "20", "--re", "100"), ("--alpha", "0.05")):
+        rec = json.loads(run_cli("solve", "--kernel", "morris", "--eps", "0.01", *args, "--json")[1])["recommendation"]
+        (w,) = [w for w in rec["warnings"] if w.startswith(DISORDER)]
+        e = next(e for e in rec["disordered_start"] if e["scene"] == "monaghan, N 16, Re 10")
+        assert f"{e['cheapest'][0]:.3g} to {e['cheapest'][1]:.3g} U" in w and "c0tool tune --jitter" in w
+    # no disordered start committed: no such warning
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    rec = json.loads(run_cli("solve", "--kernel", "morris", "--eps", "0.01", "--json",
+                             env={"C0TOOL_TUNE_DIR": str(empty)})[1])["recommendation"]
+    assert rec["disordered_start"] == [] and _own(rec["warnings"]) == rec["warnings"]

@@ -38,9 +38,10 @@ import math
 from ..core.channel import viscosity
 from ..core.criteria import LABELS
 from ..core.timestep import time_step, viscous_crossover
-from .calibration import Study, committed_case, load_studies, plain_setup
+from .calibration import Study, committed_case, load_studies, plain_setup, scene_label
 
-__all__ = ["DEFAULT_U_ERR", "BASES", "recommend", "tune_command", "paper_c0_measured", "expected_tune_time"]
+__all__ = ["DEFAULT_U_ERR", "BASES", "recommend", "tune_command", "paper_c0_measured", "expected_tune_time",
+           "disordered_starts"]
 
 #: the velocity error above which the recommendation is warned when no --u-err is given
 DEFAULT_U_ERR = 0.05
@@ -172,6 +173,91 @@ def _regime_u_err(sol: dict, eps0: float, folder) -> list[tuple[str, float]]:
     return out
 
 
+def disordered_starts(eps0: float, folder=None) -> list[dict]:
+    """What the committed study measured from disordered starts, beside the same scene
+    started on the lattice: one entry per scene (kernel, N, Re, alpha, k, scheme, mass) with
+    a disordered start, over all its amplitudes and seeds, at its largest committed
+    tolerance not above eps0 (scenes with none are left out).
+
+    Every scene ``solve`` answers for starts on the perfect lattice; a real simulation's
+    particles rarely do. Each entry: ``scene`` and ``base`` (labels), ``base_source``,
+    ``sources``, ``eps_tol``, ``jitters`` (the amplitudes, in d), ``seeds`` (runs of tune),
+    ``feasible`` (how many found a c0 meeting eps_tol), ``cheapest`` ([min, max] over those,
+    in U, or None), ``base_cheapest`` (the lattice start's, or None), ``factor`` ([min, max]
+    of cheapest over base_cheapest, or None), ``rule_10U_c0`` (the 10 U rule's c0 at eps_tol, in
+    U) and ``rule_10U_met`` (in how many runs of tune it met eps_tol).
+    """
+    from .calibration import _tolerance
+
+    studies = load_studies(folder)
+
+    def scene(s: Study) -> tuple:
+        m = s.summary
+        return (m["kernel"], m["layers"], round(s.re, 9), m["alpha"], m["k"], s.case.get("scheme"),
+                s.case.get("mass", "rho0"))
+
+    groups: dict[tuple, list[Study]] = {}
+    for s in studies:
+        if s.case.get("jitter") and s.case.get("metric", "max") == "max" and s.case.get("reference", "rho0") == "rho0":
+            groups.setdefault(scene(s), []).append(s)
+    out = []
+    for key, members in groups.items():
+        base = next((b for b in studies if scene(b) == key and plain_setup(b, key[6], key[5])), None)
+        got = [(s, v) for s in members for v, covers in [_tolerance(s, eps0)] if covers]
+        if base is None or not got:
+            continue
+        eps_tol = min(v["eps_tol"] for _, v in got)  # one tolerance for all (the seeds share their plan)
+        got = [(s, v) for s, v in got if math.isclose(v["eps_tol"], eps_tol)]
+        vb = next((v for v in base.summary["by_tolerance"] if math.isclose(v["eps_tol"], eps_tol)
+                   and v.get("u_err_tol") is None), None)
+        if vb is None:
+            continue
+        cheap = [v["cheapest"]["c0_over_U"] for _, v in got if v["cheapest"]]
+        b = vb["cheapest"]["c0_over_U"] if vb["cheapest"] else None
+        kernel, N, re, alpha, k, scheme, mass = key
+        out.append({
+            "scene": scene_label(kernel, N, re, alpha=alpha, k=k, scheme=scheme, mass=mass),
+            "base": scene_label(kernel, N, re, alpha=alpha, k=k, scheme=scheme, mass=mass),
+            "base_source": base.source, "sources": sorted(s.source for s, _ in got), "eps_tol": eps_tol,
+            "jitters": sorted({float(s.case["jitter"]) for s, _ in got}), "seeds": len(got), "feasible": len(cheap),
+            "cheapest": [min(cheap), max(cheap)] if cheap else None, "base_cheapest": b,
+            "factor": [min(cheap) / b, max(cheap) / b] if cheap and b else None,
+            "rule_10U_c0": next((v["criteria"]["rule_10U"]["c0_over_U"] for _, v in got if "rule_10U" in v["criteria"]),
+                                None),
+            "rule_10U_met": sum(bool(v["criteria"].get("rule_10U", {}).get("feasible")) for _, v in got)})
+    return sorted(out, key=lambda e: e["scene"])
+
+
+def _span(lo: float, hi: float, unit: str = "") -> str:
+    a, b = f"{lo:.3g}", f"{hi:.3g}"
+    return f"{a}{unit}" if a == b else f"{a} to {b}{unit}"
+
+
+def _disorder_words(entries: list[dict]) -> str | None:
+    """The warning that the recommended c0 is a lattice start's, with what disorder measured."""
+    if not entries:
+        return None
+    parts = []
+    for e in entries:
+        amps = _span(100 * min(e["jitters"]), 100 * max(e["jitters"]), " % of d")
+        runs = f"{e['seeds']} seed{'s' if e['seeds'] != 1 else ''}"
+        if e["cheapest"] is None:
+            got = f"no c0 of the scans met {e['eps_tol']:g}"
+        else:
+            got = f"the cheapest c0 meeting {e['eps_tol']:g} was {_span(*e['cheapest'], ' U')}"
+            if e["factor"]:
+                got += f", {_span(*e['factor'])} times the lattice start's {e['base_cheapest']:.3g} U"
+            if e["feasible"] < e["seeds"]:
+                got += f" ({e['seeds'] - e['feasible']} found none)"
+        if e["rule_10U_c0"] is not None:
+            got += (f"; the 10 U rule (U/sqrt(eps0) = {e['rule_10U_c0']:.3g} U) met it in {e['rule_10U_met']} of "
+                    f"{e['seeds']}")
+        parts.append(f"{e['scene']}, disordered by {amps} ({runs}): {got}")
+    return ("this c0 is for particles started on the perfect lattice (the start of every scene solve answers "
+            "for); from a disordered start the committed study measured: " + "; ".join(parts)
+            + ". c0tool tune --jitter A --seed S measures your scene from a disordered start.")
+
+
 def _warnings(rec: dict, sol: dict, folder) -> list[str]:
     """Warnings on the recommended c0 itself (not on the paper's)."""
     out = []
@@ -217,6 +303,8 @@ def _warnings(rec: dict, sol: dict, folder) -> list[str]:
             + (f"--u-err {tol:g}" if rec["u_err_tol_given"] else f"{_pct(tol)} (the default without --u-err)")
             + f": the artificial viscosity alpha c0 h = {av:.3g} is {av / nu:.3g} x nu = {nu:.3g} here"
             + (f"; {scan}" if scan else "") + f". {_alpha_words(lever, sol)}.")
+    if c0 is not None and (words := _disorder_words(rec["disordered_start"])):
+        out.append(words)
     return out
 
 
@@ -255,7 +343,9 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
         time over those of c0 = 10 U, this scene's rule) and ``dt_limit``, ``u_err_tol``
         and ``u_err_tol_given``, ``tune_command`` (measures this scene; None when it is
         measured or the engine cannot run it), ``reason`` (why there is no c0, or why a
-        rule: None otherwise) and ``warnings``.
+        rule: None otherwise), ``warnings``, and ``disordered_start``
+        (:func:`disordered_starts`: what the committed disordered starts needed, beside the
+        lattice start every answer is for; a warning says it wherever a c0 is recommended).
     """
     # longer than 60 lines and read better whole: one decision in order (none, measured, model, nearest, rule): each branch returns, and split apart the order would hide
     eps0, U, mass = sol["eps0"], sol["U"], sol.get("mass", "rho0")
@@ -264,7 +354,8 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
            "u_err_l2": None, "steps_vs_10U": None, "dt_limit": None,
            "u_err_tol": DEFAULT_U_ERR if u_err_tol is None else u_err_tol, "u_err_tol_given": u_err_tol is not None,
            "tune_command": tune_command(sol, eps0), "reason": None, "warnings": [], "model_error": None,
-           "tune_wall_time_s": expected_tune_time(sol["layers"], folder, sol.get("re"))}
+           "tune_wall_time_s": expected_tune_time(sol["layers"], folder, sol.get("re")),
+           "disordered_start": disordered_starts(sol["eps0"], folder)}
     floor = sol["eps_kinematic"]
     if math.isfinite(floor) and eps0 <= floor * (1 + 1e-12):
         rec.update(basis="none", source="none: no c0 can meet eps0", tune_command=None)
@@ -331,6 +422,7 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
         steps, limit = _steps(sol, c0)
         rec.update(c0_over_U=c0 / U, c0=c0, basis="rule", source=f"{LABELS[name]}, not measured", reason=why,
                    mach=U / c0, steps_vs_10U=steps, dt_limit=limit)
+        rec["warnings"] = _warnings(rec, sol, folder)
         return rec
     c0 = best["c0_over_U"] * U
     steps, limit = _steps(sol, c0)
