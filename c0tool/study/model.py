@@ -261,14 +261,9 @@ def _fitted_memo(pts: tuple) -> tuple[Fit, dict]:
 def _points_of(folder) -> tuple:
     """The points of the tune results in ``folder`` (default: as load_studies finds it),
     read again only when the folder's files change."""
-    from .calibration import _folder
+    from .calibration import folder_stamps
 
-    where = _folder(folder)
-    try:
-        stamp = tuple(sorted((f.name, f.stat().st_mtime_ns, f.stat().st_size) for f in where.glob("*.json")))
-    except OSError:
-        stamp = ()
-    return _points_memo(str(where), stamp)
+    return _points_memo(*folder_stamps(folder))
 
 
 @lru_cache(maxsize=8)
