@@ -58,11 +58,22 @@ def test_the_plateau_ends_readme_gives():
 def test_the_re_100_and_jitter_figures_of_the_opening():
     a01 = at(study("monaghan_summation_N10_re100_a0.1_k1_j0_mrho0"), 0.01)["cheapest"]
     a002 = at(study("monaghan_summation_N10_re100_a0.02_k1_j0_mrho0"), 0.01)["cheapest"]
-    jit = at(study("monaghan_summation_N16_re10_a0.1_k1_j0.02s1_mrho0"), 0.01)["cheapest"]
     quoted(f"{a01['c0_over_U']:.2g} U at Re = 100 (monaghan, N = 10) with a velocity error of "
            f"{100 * a01['u_err_l2']:.0f} %")
     quoted(f"{a002['c0_over_U']:.2g} U with {100 * a002['u_err_l2']:.2g} % at alpha = 0.02")
-    quoted(f"{jit['c0_over_U']:.0f} U from a start jittered by 2 % of d")
+    # every committed seed of the disordered starts at 1 and 2 % of d, never one seed alone
+    import statistics
+
+    seeds = [json.loads(f.read_text()) for f in sorted(TUNE.glob("monaghan_summation_N16_re10_a0.1_k1_j0.0[12]s*_mrho0.json"))]
+    cheap = [at(d, 0.01)["cheapest"]["c0_over_U"] for d in seeds]
+    quoted(f"about {statistics.median(cheap):.0f} U ({min(cheap):.3g} to {max(cheap):.3g} U over {len(seeds)} seeds) "
+           "from starts disordered by 1 or 2 % of d")
+    ten = [next(r for r in d["runs"] if math.isclose(r["params"]["c0"], 10.0)) for d in seeds]
+    measured = sorted(r["eps_max"] for r in ten if not r.get("stopped_early"))
+    assert all(e > 0.01 for e in measured) and all(r["eps_max"] > 0.02 * (1 - 1e-3) for r in ten if r.get("stopped_early"))
+    words = {2: "two", 3: "three", 4: "four"}
+    quoted(f"from every disordered start ({' and '.join(f'{100 * e:.3g} %' for e in measured)} for "
+           f"{words[len(measured)]} seeds; the other {words[len(ten) - len(measured)]} were stopped early past 2 %)")
 
 
 def test_the_bands_of_the_re_100_scenes():

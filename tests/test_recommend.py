@@ -347,3 +347,103 @@ def test_the_disordered_starts_are_the_files_and_warned_on_every_recommendation(
     rec = json.loads(run_cli("solve", "--kernel", "morris", "--eps", "0.01", "--json",
                              env={"C0TOOL_TUNE_DIR": str(empty)})[1])["recommendation"]
     assert rec["disordered_start"] == [] and _own(rec["warnings"]) == rec["warnings"]
+
+
+# -- a new user's review (session 7): what the first lines must not get wrong ---------------------------
+
+def _solve(run_cli, *args):
+    code, out, err = run_cli("solve", *args, "--json")
+    assert code == 0, err
+    return json.loads(out)
+
+
+def _committed(stem: str):
+    return next(s for s in load_studies(TUNE_DIR) if s.source.endswith(stem + ".json"))
+
+
+def test_wcsph_is_not_refused_by_the_summation_densitys_lattice_limit(run_cli):
+    """wendland-c2's lattice alone compresses 2.96 % under a summation density; PySPH's
+    WCSPHScheme runs met 1 % anyway, and that measured answer is the one given."""
+    for N in (10, 16):
+        s = _committed(f"wendland-c2_wcsph_N{N}_re10_a0.1_k1_j0_mrho0")
+        best = next(v for v in s.summary["by_tolerance"] if v["eps_tol"] == 0.01)["cheapest"]
+        args = ("--kernel", "wendland-c2", "--eps", "0.01", "--layers", str(N), "--re", "10")
+        rec = _solve(run_cli, *args, "--scheme", "wcsph")["recommendation"]
+        assert rec["basis"] == "measured" and rec["c0_over_U"] == best["c0_over_U"]
+        assert run_cli("-q", "solve", *args, "--scheme", "wcsph")[1].strip() == f"{best['c0_over_U']:.6g}"
+        assert _solve(run_cli, *args)["recommendation"]["basis"] == "none"  # the summation density: refused
+
+
+def test_a_tolerance_above_the_committed_ones_is_judged_on_the_runs_themselves(run_cli):
+    """eps0 = 5 % for wendland-c2 N16 Re10: no c0 met the committed 2 %, but its runs met 5 %;
+    the answer is the run of its scan cheapest by the time step among those, said to be unrefined."""
+    s = _committed("wendland-c2_summation_N16_re10_a0.1_k1_j0_mrho0")
+    h, nu = s.summary["k"], s.summary["nu"]
+    ok = [r for r in s.runs if r["eps_max"] < 0.05 and r["stable"] and r.get("stopped_early") in (None, False)]
+    cost = lambda r: 1 / time_step(r["params"]["c0"], 1.0, h, nu).dt  # noqa: E731
+    cheapest = min(cost(r) for r in ok)
+    tied = [r for r in ok if cost(r) <= cheapest * (1 + 1e-9)]
+    args = ("--kernel", "wendland-c2", "--eps", "0.05", "--layers", "16", "--re", "10")
+    out = _solve(run_cli, *args)
+    rec = out["recommendation"]
+    assert rec["basis"] == "measured" and rec["refined_at"] == 0.02 and rec["eps_tol"] == 0.05
+    assert rec["c0_over_U"] in {r["params"]["c0"] for r in tied} and rec["eps_max"] < 0.05
+    assert "its search refined the tolerance 0.02, not this one" in out["summary"]
+    assert rec["tune_command"] and "--eps 0.05" in rec["tune_command"]
+
+
+def test_the_nearest_cases_runs_are_ranked_by_this_scenes_time_step(run_cli):
+    """morris N40 Re3 borrows morris N16 Re1, whose cheapest (25 U) was free below its own
+    c0x = 26.7 U but costs more than 10 U here (c0x = 22.1 U): the run cheapest here is given."""
+    out = _solve(run_cli, "--kernel", "morris", "--eps", "0.05", "--layers", "40", "--re", "3")
+    rec = out["recommendation"]
+    assert rec["basis"] == "nearest" and rec["case_cheapest_c0_over_U"] == 25.0
+    assert rec["c0_over_U"] <= out["c0x"] and rec["steps_vs_10U"] <= 1.0 + 1e-9
+    assert "lies above this scene's c0x" in out["summary"]
+    near = next(s for s in load_studies(TUNE_DIR) if s.source == rec["file"])
+    assert rec["c0_over_U"] in {r["params"]["c0"] for r in near.runs}  # a measured run, not an interpolation
+
+
+def test_alpha_is_called_the_lever_only_where_the_study_shows_it(run_cli):
+    # wendland-c2 WCSPH N16: alpha c0 h is 0.6 % of nu and a larger c0 met both tolerances
+    ws = _solve(run_cli, "--kernel", "wendland-c2", "--eps", "0.01", "--layers", "16", "--re", "10", "--scheme",
+                "wcsph")["recommendation"]["warnings"]
+    (w,) = [w for w in ws if "velocity error at the recommended" in w]
+    assert "a larger c0 met both here" in w and "lever" not in w and "Lower --alpha" not in w
+    # monaghan N10 Re100: alpha = 0.02 met 5 % (2.4 %): the lever; at --u-err 0.01 it did not
+    args = ("--kernel", "monaghan", "--eps", "0.01", "--layers", "10", "--re", "100")
+    (w,) = [w for w in _solve(run_cli, *args)["recommendation"]["warnings"] if "velocity error at" in w]
+    assert "Alpha is the lever" in w
+    (w,) = [w for w in _solve(run_cli, *args, "--u-err", "0.01")["recommendation"]["warnings"] if "velocity error at" in w]
+    assert "Alpha is the lever" not in w and "A lower alpha lowers alpha c0 h" in w and "still above 1 %" in w
+
+
+def test_the_review_wording(run_cli):
+    # the disordered starts' 10 U rule is named at their tolerance, not at eps0
+    rec = _solve(run_cli, "--kernel", "monaghan", "--eps", "0.05", "--layers", "16", "--re", "10")["recommendation"]
+    (w,) = [w for w in rec["warnings"] if w.startswith("this c0 is for particles started")]
+    assert "the 10 U rule at 0.02 (U/sqrt(0.02) = 7.07 U)" in w and "U/sqrt(eps0)" not in w
+    # the regime sentence names both sides
+    code, out, _ = run_cli("solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "16", "--re", "10",
+                           "--alpha", "0.02")
+    assert "this scene has a plateau of equal cost below c0x = 2 nu/h - U; that case has none" in _text(out)
+    # a tune outside the committed N says so
+    rec = _solve(run_cli, "--kernel", "morris", "--eps", "0.05", "--layers", "40", "--re", "3")["recommendation"]
+    lo, hi = rec["tune_wall_time_s"]["N_range"]
+    assert (lo, hi) == (min(s.summary["layers"] for s in load_studies(TUNE_DIR)),
+                        max(s.summary["layers"] for s in load_studies(TUNE_DIR)))
+    code, out, _ = run_cli("solve", "--kernel", "morris", "--eps", "0.05", "--layers", "40", "--re", "3")
+    assert f"all at N = {lo} to {hi}: at N = 40 expect longer" in _text(out)
+    # the runs a verdict rests on against those the file holds
+    out = _solve(run_cli, "--kernel", "morris", "--eps", "0.01", "--layers", "16", "--re", "10")
+    s = _committed("morris_summation_N16_re10_a0.1_k1_j0_mrho0")
+    assert out["engine"]["runs_in_file"] == len(s.runs) > out["engine"]["runs"] == s.summary["runs_used"]
+    code, text, _ = run_cli("solve", "--kernel", "morris", "--eps", "0.01", "--layers", "16", "--re", "10")
+    assert f"{s.summary['runs_used']} runs of its search ({len(s.runs)} in the file)" in _text(text)
+    assert "the viscous and cfl limits are equal there" in _text(text) and "viscous = cfl limit" not in text
+
+
+@pytest.mark.parametrize("fmt", [("--md", "--csv"), ("--md", "--json"), ("--csv", "--json")])
+def test_the_engine_table_takes_one_format(run_cli, fmt):
+    code, out, err = run_cli("table", "--engine", *fmt)
+    assert code == 2 and out == "" and "mutually exclusive" in err and len(err.strip().splitlines()) == 1

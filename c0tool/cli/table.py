@@ -42,8 +42,8 @@ def table_cmd(
     from ..core.solve import PAPER_TABLE2_EPS0, Problem, Table2Row, kappa_closed_form, table2_row
 
     as_json = wants_json(ctx, as_json)
-    if md and as_json:
-        raise InputError("--md and --json are mutually exclusive")
+    if sum((md, csv_out, as_json)) > 1:  # one output format
+        raise InputError("--md, --csv and --json are mutually exclusive")
     if engine:
         _engine_table(csv_out, as_json, metric.value, tune_dir)
         return
@@ -86,8 +86,6 @@ def _engine_table(csv_out: bool, as_json: bool, metric: str, tune_dir: Optional[
     from ..study.plan import committed_plan_path, load_plan
     from ..study.table import engine_table, table_csv, table_json, table_markdown
 
-    if csv_out and as_json:
-        raise InputError("--csv and --json are mutually exclusive")
     if tune_dir is not None and not Path(tune_dir).is_dir():
         raise InputError(f"--tune-dir {tune_dir}: no such folder")
     plan = load_plan(committed_plan_path())

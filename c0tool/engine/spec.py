@@ -19,12 +19,22 @@ from typing import Optional
 
 from ..core.lattice import MASS_CHOICES as _MASS_CHOICES
 
-__all__ = ["SCHEMES", "MASS_CHOICES", "METRICS", "DEFAULT_WINDOW_PERIODS", "STOP_FIELDS", "RunParams", "RunResult"]
+__all__ = ["SCHEMES", "lattice_bounds", "MASS_CHOICES", "METRICS", "DEFAULT_WINDOW_PERIODS", "STOP_FIELDS", "RunParams", "RunResult"]
 
 #: the SPH schemes the engine runs: ``summation`` (c0tool's set-up: summation density,
 #: the paper's cut-off linear EOS, velocity Verlet) and ``wcsph`` (PySPH's standard
 #: ``WCSPHScheme``: continuity density, Tait EOS, its wall equations and integrator)
 SCHEMES = ("summation", "wcsph")
+
+
+def lattice_bounds(scheme: str, jitter: float = 0.0, metric: str = "max") -> bool:
+    """Whether the undisturbed lattice's own kinematic compaction (the c0 -> infinity limit
+    of the paper's summation density) bounds what a run can reach: only where the density
+    is a kernel summation over particles that start on the lattice, for the max metric.
+    PySPH's WCSPHScheme integrates the continuity equation instead (its runs met tolerances
+    below that compaction), and a disordered start has another one."""
+    return scheme == "summation" and not jitter and metric == "max"
+
 #: the particle mass: ``rho0`` (m = sqrt(3)/2 d^2 rho0, the paper's eq. 11, so the
 #: undisturbed lattice sums to rho0 (1 + eps_rho(0))) or ``lattice`` (m chosen so that
 #: the undisturbed lattice sums to exactly rho0, what a user who sets the mass from the

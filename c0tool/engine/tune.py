@@ -60,7 +60,7 @@ from .results import versions
 from .spec import TUNE_FORMAT as RESULTS_FORMAT
 from .runner import Interrupted, Job, Runner, deferred_signals, interruptible
 from .search import GOALS, Oracle, Request, SearchSpec
-from .spec import DEFAULT_WINDOW_PERIODS, MASS_CHOICES, METRICS, SCHEMES, RunParams, RunResult
+from .spec import DEFAULT_WINDOW_PERIODS, MASS_CHOICES, METRICS, SCHEMES, RunParams, RunResult, lattice_bounds
 
 __all__ = [
     "REFERENCES", "CRITERIA", "CRITERIA_CHOICES", "GOALS", "RESULTS_FORMAT", "ENGINE_ENV",
@@ -304,8 +304,8 @@ def lattice_floor(case: TuneCase) -> Optional[float]:
     No committed run measured less than it (wendland-c2 with mass rho0: 2.955 %, every run
     3.0 % or more), so a tolerance at or below it is infeasible by the lattice alone.
     """
-    if case.jitter or case.scheme != "summation" or case.metric != "max":
-        return None  # (the kinematic max bounds the max only)
+    if not lattice_bounds(case.scheme, case.jitter, case.metric):
+        return None
     from ..core.compaction import layer_stats
     from ..core.kernels import get_kernel
     from ..core.solve import layers_to_solve

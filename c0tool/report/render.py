@@ -112,9 +112,20 @@ def _evidence(rec: dict, here: str = "") -> str:
         parts += [f"max compaction {_pc(rec['eps_max'])}", f"velocity error {_pc(rec['u_err_l2'])}"]
     else:
         parts += ["compaction and velocity error not measured"]
-    parts.append(f"{here}{rec['steps_vs_10U']:.3g} x the steps per unit time of c0 = 10 U "
-                 f"({rec['dt_limit']} limit binds)")
+    binds = ("the viscous and cfl limits are equal there" if rec["dt_limit"] == "viscous = cfl"
+             else f"{rec['dt_limit']} limit binds")
+    parts.append(f"{here}{rec['steps_vs_10U']:.3g} x the steps per unit time of c0 = 10 U ({binds})")
     return ", ".join(parts)
+
+
+def _outside_n(N: int, span) -> str:
+    """What the committed tunes' N range says of a tune at N outside it (more particles and more
+    steps per period take longer; no more than that is measured)."""
+    if not span or span[0] <= N <= span[1]:
+        return ""
+    lo, hi = span
+    more = "longer" if N > hi else "less"
+    return f", all at N = {lo} to {hi}: at N = {N} expect {more}"
 
 
 def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
@@ -125,13 +136,19 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
     took = rec.get("tune_wall_time_s")
     expect = ("" if not took else f" (expected about {took['median_s'] / 60:.2g} min: the median wall time of the "
               f"{took['scenes']} committed tune{'s' if took['scenes'] != 1 else ''} at "
-              f"{'this N and Re' if took.get('same_re') else 'this N' if took['same_N'] else 'every N'})")
-    measure = (f" Measure this scene: {rec['tune_command']}{expect}." if rec["tune_command"]
+              f"{'this N and Re' if took.get('same_re') else 'this N' if took['same_N'] else 'every N'}"
+              + _outside_n(sol["layers"], took.get("N_range")) + ")")
+    measure = (f" Refine it at this tolerance: {rec['tune_command']}{expect}." if rec.get("refined_at")
+               else f" Measure this scene: {rec['tune_command']}{expect}." if rec["tune_command"]
                else "" if rec["basis"] in ("none", "measured") else
                " The engine does not run this scene (kernel or EOS), so c0tool tune cannot measure it.")
     if rec["c0"] is None:
         return head + f"no c0 to recommend: {rec['reason']}." + measure
     c0 = f"use c0 = {rec['c0_over_U']:.4g} U"
+    if rec["basis"] == "measured" and rec.get("refined_at"):
+        return (head + f"{c0}, measured in this scene ({rec['file']}: the cheapest of its runs meeting eps0 = "
+                f"{sol['eps0']:.4g} itself; its search refined the tolerance {rec['refined_at']:g}, not this one): "
+                f"{_evidence(rec)}." + measure)
     if rec["basis"] == "measured":
         tied = (verdict or {}).get("same_cost_c0_over_U") or []
         same = (f" Every feasible c0 from {min(tied):.3g} U to {max(tied):.3g} U costs the same steps (the viscous "
@@ -142,6 +159,10 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
     if rec["basis"] == "nearest":
         return (head + f"{c0}, from another scene, NOT this one: the nearest committed case ({_distance_words(rec, sol)}; "
                 f"{rec['file']}{tol}), where it gave {_evidence(rec, here='and in this scene ')}."
+                + ("" if rec.get("case_cheapest_c0_over_U") is None else
+                   f" Of that case's runs meeting {rec['eps_tol']:g} it is the one cheapest in this scene's time step: "
+                   f"its own cheapest, {rec['case_cheapest_c0_over_U']:.4g} U, lies above this scene's c0x, where it "
+                   "costs more.")
                 + measure)
     return head + f"{c0} ({rec['source']}: {rec['reason']}): {_evidence(rec)}." + measure
 
@@ -195,7 +216,9 @@ def engine_lines(sol: dict, verdict: dict | None, paper_engine: dict | None) -> 
         return []
     c = verdict["case"]
     tol = f"{verdict['eps_tol']:.4g}"
-    runs = f"{verdict['runs']} runs, tolerance {tol}"
+    extra = verdict.get("runs_in_file")
+    runs = (f"{verdict['runs']} runs" + (f" of its search ({extra} in the file)" if extra and extra > verdict["runs"] else "")
+            + f", tolerance {tol}")
     if verdict["this_scene"]:
         head = f"Engine verdict, this scene ({verdict['source']}, {runs}):"
     else:
@@ -205,7 +228,7 @@ def engine_lines(sol: dict, verdict: dict | None, paper_engine: dict | None) -> 
     best = verdict.get("cheapest")
     if best:
         top = verdict.get("scan_top")
-        ranges = ", ".join(f"[{lo:.3g}, {hi:.3g}" + (" = the highest c0 run]" if top and hi >= top else "]")
+        ranges = ", ".join(f"[{lo:.3g}, {hi:.3g}" + (" = the highest c0 its search ran]" if top and hi >= top else "]")
                            for lo, hi in verdict["feasible_ranges"])
         out.append(f"  cheapest c0 meeting {tol} = {best['c0_over_U']:.4g} U (max eps {_pc(best['eps_max'])}, "
                    f"velocity error {_pc(best['u_err_l2'])}); feasible c0/U {ranges}")
@@ -233,7 +256,7 @@ def engine_lines(sol: dict, verdict: dict | None, paper_engine: dict | None) -> 
     if sol["laplacian"] != "morris" and paper["c0"] is not None:
         x = paper["c0_over_U"]
         inside = [r for r in verdict["feasible_ranges"] if r[0] <= x <= r[1]] if verdict["this_scene"] else []
-        where = f"; it lies between runs that met {tol}, in [{inside[0][0]:.3g}, {inside[0][1]:.3g}]" if inside else ""
+        where = f"; it lies between runs that met {tol}, in [{inside[0][0]:.4g}, {inside[0][1]:.4g}]" if inside else ""
         out.append(f"  solve's paper's c0 (Laplacian {sol['laplacian']}, eq. 14 as printed) = {x:.4g} U: not run by "
                    f"the engine{where}")
     return out

@@ -268,6 +268,7 @@ def committed_case(kernel: str, N: int, re: float, alpha: float, k: float, eps0:
         ``rule_10U``, ``morris1997``: ``c0_over_U``, ``feasible``, ``steps_vs_cheapest``, and
         ``eps_max``, ``u_err_l2`` of that criterion's run). Also ``this_scene`` (the case has
         this N and Re, whatever the tolerance), ``scene_distance`` (:func:`scene_distance`),
+        ``runs_in_file`` (every run the results file holds: a search may have used fewer),
         ``covers`` (the committed tolerance used is not above eps0, so its verdict holds for
         eps0: the largest such is used, else the smallest committed one), ``mass``, and
         ``closest`` (the run nearest to passing, as ``cheapest``), ``scan_top`` (the largest
@@ -292,7 +293,7 @@ def committed_case(kernel: str, N: int, re: float, alpha: float, k: float, eps0:
                      "scheme": s.get("scheme"), "window_periods": s.get("window_periods"), "mass": mass},
             "eps_tol": v["eps_tol"], "cheapest": v["cheapest"], "feasible_ranges": v["feasible_ranges"],
             "same_cost_c0_over_U": v.get("same_cost_c0_over_U", []),
-            "runs": s.get("runs_used", len(s.get("runs", []))), "criteria": criteria,
+            "runs": s.get("runs_used", len(s.get("runs", []))), "runs_in_file": len(best.runs), "criteria": criteria,
             "this_scene": bool(this_scene), "scene_distance": scene_distance(N, re, s["layers"], best.re),
             "covers": bool(covers), "mass": mass, "closest": v.get("closest"),
             "scan_top": max((r["c0_over_U"] for r in s.get("runs", [])), default=None)}

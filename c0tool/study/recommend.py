@@ -38,6 +38,7 @@ import math
 from ..core.channel import viscosity
 from ..core.criteria import LABELS
 from ..core.timestep import time_step, viscous_crossover
+from ..engine.spec import lattice_bounds
 from .calibration import Study, committed_case, load_studies, plain_setup, scene_label
 
 __all__ = ["DEFAULT_U_ERR", "BASES", "recommend", "tune_command", "paper_c0_measured", "expected_tune_time",
@@ -98,6 +99,17 @@ def _study(source: str, folder) -> Study | None:
     return next((s for s in load_studies(folder) if s.source == source), None)
 
 
+def _runs_at(study: Study, eps_tol: float, sol: dict) -> dict | None:
+    """The run of a committed scan that meets eps_tol and costs least in this scene's time step
+    (:func:`c0tool.study.table.cell_at` with the scene's h and nu), as ``cheapest`` is written."""
+    from .table import cell_at
+
+    cell = cell_at(study, eps_tol, physics=(sol["k"], sol["nu"] / (sol["U"] * sol["d"])))
+    if not cell["feasible"]:
+        return None
+    return {"c0_over_U": cell["c0"], "eps_max": cell["eps"], "u_err_l2": cell["u_err"]}
+
+
 def _both(study: Study, eps_tol: float, u_err_tol: float) -> dict | None:
     """The cheapest run of the committed scan that met both the compaction and the velocity tolerance."""
     ok = [r for r in study.results if r.passes(eps_tol, u_err_tol)]  # the engine's one pass rule
@@ -138,9 +150,11 @@ def _alpha_lever(case: dict, alpha: float, eps_tol: float, mass: str, folder,
             "base_cheapest": vb["cheapest"], "this_case": key(s) == here}
 
 
-def _alpha_words(lever: dict | None, sol: dict) -> str:
+def _alpha_words(lever: dict | None, sol: dict, u_err_tol: float) -> str:
+    """What the committed study says alpha does: "the lever" only where its other alpha met the
+    velocity tolerance; otherwise the measurement, and that it did not."""
     if lever is None:
-        return (f"Lower --alpha (now {sol['alpha']:g}), the lever on alpha c0 h; no other alpha is committed, so "
+        return (f"A lower --alpha (now {sol['alpha']:g}) lowers alpha c0 h; no other alpha is committed, so "
                 "measure it with c0tool tune")
     scene = f"{lever['kernel']}, N = {lever['layers']}, Re = {lever['re']:.3g}"
     here = lever["cheapest"]
@@ -149,8 +163,11 @@ def _alpha_words(lever: dict | None, sol: dict) -> str:
            f"{_pct(here['u_err_l2'])}" if here else f"no c0 of its scan met {lever['eps_tol']:g}")
     base = (f"{there['c0_over_U']:.3g} U and {_pct(there['u_err_l2'])}" if there else "none feasible")
     where = "this case's scene" if lever["this_case"] else "another scene of the study"
-    return (f"Alpha is the lever: the committed study at alpha = {lever['alpha']:g} ({where}: {scene}, "
-            f"{lever['source']}): {got} (at alpha = {lever['base_alpha']:g}: {base})")
+    met = here is not None and here.get("u_err_l2") is not None and here["u_err_l2"] <= u_err_tol
+    head = "Alpha is the lever" if met else "A lower alpha lowers alpha c0 h"
+    tail = "" if met or here is None else f", still above {_pct(u_err_tol)}"
+    return (f"{head}: the committed study at alpha = {lever['alpha']:g} ({where}: {scene}, "
+            f"{lever['source']}): {got}{tail} (at alpha = {lever['base_alpha']:g}: {base})")
 
 
 def _regime_u_err(sol: dict, eps0: float, folder) -> list[tuple[str, float]]:
@@ -250,8 +267,8 @@ def _disorder_words(entries: list[dict]) -> str | None:
             if e["feasible"] < e["seeds"]:
                 got += f" ({e['seeds'] - e['feasible']} found none)"
         if e["rule_10U_c0"] is not None:
-            got += (f"; the 10 U rule (U/sqrt(eps0) = {e['rule_10U_c0']:.3g} U) met it in {e['rule_10U_met']} of "
-                    f"{e['seeds']}")
+            got += (f"; the 10 U rule at {e['eps_tol']:g} (U/sqrt({e['eps_tol']:g}) = {e['rule_10U_c0']:.3g} U) met it "
+                    f"in {e['rule_10U_met']} of {e['seeds']}")
         parts.append(f"{e['scene']}, disordered by {amps} ({runs}): {got}")
     return ("this c0 is for particles started on the perfect lattice (the start of every scene solve answers "
             "for); from a disordered start the committed study measured: " + "; ".join(parts)
@@ -285,7 +302,7 @@ def _warnings(rec: dict, sol: dict, folder) -> list[str]:
             out.append(
                 f"the velocity error at the predicted c0 is not measured; in the {len(seen)} committed scene(s) of the "
                 f"{regime} at alpha = {sol['alpha']:g} it was {_pct(min(seen))} to {_pct(max(seen))} at their "
-                f"cheapest c0, above {above} in {sum(e > tol for e in seen)} of them. {_alpha_words(lever, sol)}; "
+                f"cheapest c0, above {above} in {sum(e > tol for e in seen)} of them. {_alpha_words(lever, sol, tol)}; "
                 "c0tool tune --u-err measures this scene.")
     if u is not None and u > tol:
         h, nu = sol["k"] * sol["d"], sol["nu"]
@@ -294,15 +311,25 @@ def _warnings(rec: dict, sol: dict, folder) -> list[str]:
                              sol.get("mass", "rho0"), folder, sol.get("scheme", "summation"))
         study = _study(rec["file"], folder) if rec.get("file") else None
         both = _both(study, rec["eps_tol"], tol) if study else None
-        scan = (f"in the committed scan the cheapest c0 meeting both {rec['eps_tol']:g} and {tol:g} was "
+        above = f"--u-err {tol:g}" if rec["u_err_tol_given"] else f"{_pct(tol)} (the default without --u-err)"
+        if both and both["c0_over_U"] * U > c0 * (1 + 1e-9):
+            # a larger c0 met both: the error falls with c0 here, so it is not alpha c0 h that sets it
+            steps, _ = _steps(sol, both["c0_over_U"] * U)
+            out.append(
+                f"the velocity error at the recommended c0 is {_pct(u)}, above {above}; a larger c0 met both "
+                f"here: in the committed scan the cheapest c0 meeting both eps {rec['eps_tol']:g} and u-err {tol:g} was "
                 f"{both['c0_over_U']:.4g} U (max eps {_pct(both['eps_max'])}, velocity error "
-                f"{_pct(both['u_err_l2'])})" if both else
-                f"no c0 of the committed scan met both {rec['eps_tol']:g} and {tol:g}") if study else ""
-        out.append(
-            f"the velocity error at the recommended c0 is {_pct(u)}, above "
-            + (f"--u-err {tol:g}" if rec["u_err_tol_given"] else f"{_pct(tol)} (the default without --u-err)")
-            + f": the artificial viscosity alpha c0 h = {av:.3g} is {av / nu:.3g} x nu = {nu:.3g} here"
-            + (f"; {scan}" if scan else "") + f". {_alpha_words(lever, sol)}.")
+                f"{_pct(both['u_err_l2'])}), at {steps:.3g} x the steps per unit time of c0 = 10 U; the artificial "
+                f"viscosity alpha c0 h is {av / nu:.3g} x nu at the recommended c0.")
+        else:
+            scan = (f"in the committed scan the cheapest c0 meeting both eps {rec['eps_tol']:g} and u-err {tol:g} was "
+                    f"{both['c0_over_U']:.4g} U (max eps {_pct(both['eps_max'])}, velocity error "
+                    f"{_pct(both['u_err_l2'])})" if both else
+                    f"no c0 of the committed scan met both eps {rec['eps_tol']:g} and u-err {tol:g}") if study else ""
+            out.append(
+                f"the velocity error at the recommended c0 is {_pct(u)}, above {above}: the artificial viscosity "
+                f"alpha c0 h = {av:.3g} is {av / nu:.3g} x nu = {nu:.3g} here"
+                + (f"; {scan}" if scan else "") + f". {_alpha_words(lever, sol, tol)}.")
     if c0 is not None and (words := _disorder_words(rec["disordered_start"])):
         out.append(words)
     return out
@@ -343,7 +370,11 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
         time over those of c0 = 10 U, this scene's rule) and ``dt_limit``, ``u_err_tol``
         and ``u_err_tol_given``, ``tune_command`` (measures this scene; None when it is
         measured or the engine cannot run it), ``reason`` (why there is no c0, or why a
-        rule: None otherwise), ``warnings``, and ``disordered_start``
+        rule: None otherwise), ``refined_at`` (set where eps0 lies above the committed
+        tolerance and a run of this scene's scan meets eps0 itself more cheaply: the tolerance
+        the search refined, the answer being that run), ``case_cheapest_c0_over_U`` (set where
+        the nearest case's own cheapest costs more in this scene than another run of its scan
+        meeting the tolerance: that cheapest; the answer is the run cheapest here), ``warnings``, and ``disordered_start``
         (:func:`disordered_starts`: what the committed disordered starts needed, beside the
         lattice start every answer is for; a warning says it wherever a c0 is recommended).
     """
@@ -355,8 +386,10 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
            "u_err_tol": DEFAULT_U_ERR if u_err_tol is None else u_err_tol, "u_err_tol_given": u_err_tol is not None,
            "tune_command": tune_command(sol, eps0), "reason": None, "warnings": [], "model_error": None,
            "tune_wall_time_s": expected_tune_time(sol["layers"], folder, sol.get("re")),
-           "disordered_start": disordered_starts(sol["eps0"], folder)}
-    floor = sol["eps_kinematic"]
+           "disordered_start": disordered_starts(sol["eps0"], folder), "refined_at": None,
+           "case_cheapest_c0_over_U": None}
+    # the lattice's kinematic compaction bounds a summation density only (engine.spec.lattice_bounds)
+    floor = sol["eps_kinematic"] if lattice_bounds(sol.get("scheme", "summation")) else math.nan
     if math.isfinite(floor) and eps0 <= floor * (1 + 1e-12):
         rec.update(basis="none", source="none: no c0 can meet eps0", tune_command=None)
         reason = (f"no c0 can meet eps0 = {eps0:.4g} with {sol['kernel']} and {MASS_WORDS[mass]}: the lattice alone "
@@ -378,14 +411,26 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
         rec.update(this_scene=True, file=verdict["source"], case=verdict["case"], scene_distance=0.0,
                    eps_tol=verdict["eps_tol"], tune_command=None)
         best = verdict["cheapest"]
-        if best is None:
+        study = _study(verdict["source"], folder)
+        own = _runs_at(study, eps0, sol) if study is not None and eps0 > verdict["eps_tol"] * (1 + 1e-9) else None
+        if own is not None and (best is None or _steps(sol, own["c0_over_U"] * U)[0]
+                                < _steps(sol, best["c0_over_U"] * U)[0] * (1 - 1e-9)):
+            # eps0 lies above the committed tolerance used: a run of the scan meets eps0 itself, cheaper
+            rec.update(basis="measured", measured=True, eps_tol=eps0, tune_command=tune_command(sol, eps0),
+                       refined_at=verdict["eps_tol"],
+                       source=(f"this scene, measured: {verdict['source']}, the cheapest of its runs meeting eps0 = "
+                               f"{eps0:g} itself (its search refined the tolerance {verdict['eps_tol']:g}, not "
+                               f"eps0: the tune command refines it)"))
+            best = own
+        elif best is None:
             closest = verdict.get("closest")
             rec.update(basis="measured", source=f"this scene, measured: {verdict['source']}",
                        reason=f"no c0 of the committed scan met {verdict['eps_tol']:g}"
                        + (f" (closest: c0 = {closest['c0_over_U']:.4g} U, max eps {_pct(closest['eps_max'])})"
                           if closest else "") + ": loosen the tolerance")
             return rec
-        rec.update(basis="measured", measured=True, source=f"this scene, measured: {verdict['source']}")
+        else:
+            rec.update(basis="measured", measured=True, source=f"this scene, measured: {verdict['source']}")
     elif (model := _model(sol, verdict, folder)) is not None:
         c0 = model["c0_over_U"] * U
         steps, limit = _steps(sol, c0)
@@ -399,9 +444,18 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
     elif (case_ok and verdict["cheapest"] is not None
           and (sol.get("c0x") is None) == (_case_c0x(verdict["case"]) is None)):
         best = verdict["cheapest"]
+        source = f"another scene: the nearest committed case, {verdict['source']}"
+        study = _study(verdict["source"], folder)
+        here = _runs_at(study, verdict["eps_tol"], sol) if study is not None else None
+        if here is not None and _steps(sol, here["c0_over_U"] * U)[0] < _steps(sol, best["c0_over_U"] * U)[0] * (1 - 1e-9):
+            # its cheapest was free there (below its c0x) but not here: the run that is cheapest in this scene
+            source += (f", the run of its scan meeting {verdict['eps_tol']:g} that costs least in this scene's time "
+                       f"step (its own cheapest, {best['c0_over_U']:.4g} U, lies above this scene's c0x, where it "
+                       f"would cost {_steps(sol, best['c0_over_U'] * U)[0]:.3g} x the steps of 10 U)")
+            rec["case_cheapest_c0_over_U"] = best["c0_over_U"]
+            best = here
         rec.update(basis="nearest", measured=True, file=verdict["source"], case=verdict["case"],
-                   scene_distance=verdict["scene_distance"], eps_tol=verdict["eps_tol"],
-                   source=f"another scene: the nearest committed case, {verdict['source']}")
+                   scene_distance=verdict["scene_distance"], eps_tol=verdict["eps_tol"], source=source)
     else:
         name, rule = _rule(sol)
         why = ("no committed engine case of this kernel, alpha, k and mass"
@@ -416,8 +470,8 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
             else:
                 plateau = "a plateau of equal cost below c0x = 2 nu/h - U"
                 why = (f"the nearest committed case ({where}) is in another time-step regime ("
-                       + (f"it has {plateau}, this scene none" if sol.get("c0x") is None
-                          else f"this scene has {plateau}, it none") + ")")
+                       + (f"that case has {plateau}; this scene has none" if sol.get("c0x") is None
+                          else f"this scene has {plateau}; that case has none") + ")")
         c0 = rule["c0"]
         steps, limit = _steps(sol, c0)
         rec.update(c0_over_U=c0 / U, c0=c0, basis="rule", source=f"{LABELS[name]}, not measured", reason=why,
@@ -435,7 +489,7 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
 def expected_tune_time(N: int, folder=None, re: float | None = None) -> dict | None:
     """What a ``c0tool tune`` of this scene is expected to take, from the committed study's own
     timings: the median wall time of its scenes at this N and Re, else at this N, else at
-    every N, with how many (``same_N``, ``same_re``).
+    every N, with how many (``same_N``, ``same_re``) and the committed tunes' ``N_range``.
 
     Re matters as much as N: the committed N = 16 tunes took 4.4 to 15 min at Re = 10 (5
     tunes), 26 and 43 min at Re = 100 and 36 min at Re = 1 (monaghan), whose viscous limit
@@ -450,7 +504,7 @@ def expected_tune_time(N: int, folder=None, re: float | None = None) -> dict | N
     if not pool:
         return None
     return {"median_s": statistics.median(pool), "scenes": len(pool), "same_N": bool(same_n),
-            "same_re": bool(same_re)}
+            "same_re": bool(same_re), "N_range": [min(n for n, *_ in times), max(n for n, *_ in times)]}
 
 
 def _model(sol: dict, verdict: dict | None, folder) -> dict | None:

@@ -35,7 +35,7 @@ from ..engine.search import margin
 from ..engine.spec import METRICS  # the metrics a tolerance may bound: the engine's, re-exported
 from .calibration import Study, scene_label
 
-__all__ = ["METRICS", "Cell", "SceneRow", "engine_table", "table_markdown", "table_csv", "table_json"]
+__all__ = ["METRICS", "Cell", "SceneRow", "cell_at", "engine_table", "table_markdown", "table_csv", "table_json"]
 
 
 @dataclass(frozen=True)
@@ -103,9 +103,16 @@ def _steps_per_time(c0: float, h: float, nu: float) -> float:
     return 1.0 / time_step(c0, 1.0, h, nu).dt
 
 
-def _one_cell(study: Study, eps_tol: float, u_err_tol: Optional[float], metric: str) -> dict:
-    """The cell of one seed: cheapest, its cost, what it measured, the smallest feasible c0."""
-    h, nu = _scene_physics(study)
+def cell_at(study: Study, eps_tol: float, u_err_tol: Optional[float] = None, metric: str = "max",
+            physics: Optional[tuple[float, float]] = None) -> dict:
+    """The cell of one seed at any tolerance pair, from its runs: ``feasible``, and where it is,
+    the cheapest run's ``c0`` (U), its ``cost_vs_10U``, the ``eps`` and ``u_err`` it measured,
+    the ``smallest`` feasible c0 and ``failed_between``.
+
+    The cost is that of the scene's own time step, or of ``physics`` = (h, nu) in units of d
+    and U d: the run of this scan that is cheapest in another scene (a nearest case's runs,
+    ranked by the scene a user asked about)."""
+    h, nu = _scene_physics(study) if physics is None else physics
     reference = study.case.get("reference", "rho0")
     # the engine's one pass rule and joint margin (RunResult.passes, search.margin)
     ok = [r for r in study.results if r.passes(eps_tol, u_err_tol, reference=reference, metric=metric)]
@@ -129,7 +136,7 @@ def _median(values):
 
 
 def _merged_cell(seeds: list[Study], eps_tol: float, u_err_tol: Optional[float], metric: str) -> Cell:
-    cells = [_one_cell(s, eps_tol, u_err_tol, metric) for s in seeds]
+    cells = [cell_at(s, eps_tol, u_err_tol, metric) for s in seeds]
     good = [c for c in cells if c["feasible"]]
     c0s = [c["c0"] for c in good]
     return Cell(eps_tol=eps_tol, u_err_tol=u_err_tol, feasible=len(good) == len(cells),
