@@ -68,12 +68,15 @@ def test_the_re_100_and_jitter_figures_of_the_opening():
     cheap = [at(d, 0.01)["cheapest"]["c0_over_U"] for d in seeds]
     quoted(f"about {statistics.median(cheap):.0f} U ({min(cheap):.3g} to {max(cheap):.3g} U over {len(seeds)} seeds) "
            "from starts disordered by 1 or 2 % of d")
-    ten = [next(r for r in d["runs"] if math.isclose(r["params"]["c0"], 10.0)) for d in seeds]
-    measured = sorted(r["eps_max"] for r in ten if not r.get("stopped_early"))
-    assert all(e > 0.01 for e in measured) and all(r["eps_max"] > 0.02 * (1 - 1e-3) for r in ten if r.get("stopped_early"))
-    words = {2: "two", 3: "three", 4: "four"}
-    quoted(f"from every disordered start ({' and '.join(f'{100 * e:.3g} %' for e in measured)} for "
-           f"{words[len(measured)]} seeds; the other {words[len(ten) - len(measured)]} were stopped early past 2 %)")
+    every = [json.loads(f.read_text()) for f in sorted(TUNE.glob("*_j0.0*s*_mrho0.json"))]  # every disordered start
+    ten = [next(r for r in d["runs"] if math.isclose(r["params"]["c0"], 10.0)) for d in every]
+    measured = [f"{100 * e:.3g} %" for e in sorted(r["eps_max"] for r in ten if not r.get("stopped_early"))]
+    assert all(r["eps_max"] > 0.01 for r in ten)  # 10 U missed 1 % in every one
+    assert all(r["eps_max"] > 0.02 * (1 - 1e-3) for r in ten if r.get("stopped_early"))
+    words = dict(enumerate("zero one two three four five six seven eight nine ten eleven twelve".split()))
+    listed = ", ".join(measured[:-1]) + (" and " if len(measured) > 1 else "") + measured[-1]
+    quoted(f"from every disordered start ({listed} for {words[len(measured)]} of the {words[len(ten)]} seeds; the "
+           f"other {words[len(ten) - len(measured)]} were stopped early past 2 %)")
 
 
 def test_the_bands_of_the_re_100_scenes():
@@ -160,9 +163,12 @@ def test_what_the_study_teaches_in_readme_is_the_files():
 
     def amplitude(j, first):
         seeds = f"{j['seeds']} seed{'s' if j['seeds'] > 1 else ''}"
+        if j["cheapest"] is None:
+            return f"at {100 * j['jitter']:g} % of d, {seeds}, no c0 of {'their scans' if j['seeds'] > 1 else 'its scan'} met 1 %"
         spread = "" if not j["range"] else f" (the median; seeds {j['range'][0]:.3g} to {j['range'][1]:.3g} U)"
+        short = "" if j["feasible_seeds"] == j["seeds"] else f" ({j['seeds'] - j['feasible_seeds']} found none)"
         return (f"at {100 * j['jitter']:g} % of d, {seeds}, " + ("the cheapest was " if first else "")
-                + f"{j['cheapest']:.3g} U{spread}")
+                + f"{j['cheapest']:.3g} U{spread}{short}")
 
     quoted("(monaghan, N = 16, Re = 10, so far): " + "; ".join(amplitude(j, i == 0) for i, j in enumerate(jit))
            + f"; against {jit[0]['base_cheapest']:.3g} U from the lattice.")

@@ -202,7 +202,8 @@ def disordered_starts(eps0: float, folder=None) -> list[dict]:
     ``feasible`` (how many found a c0 meeting eps_tol), ``cheapest`` ([min, max] over those,
     in U, or None), ``base_cheapest`` (the lattice start's, or None), ``factor`` ([min, max]
     of cheapest over base_cheapest, or None), ``rule_10U_c0`` (the 10 U rule's c0 at eps_tol, in
-    U) and ``rule_10U_met`` (in how many runs of tune it met eps_tol).
+    U), ``rule_10U_met`` (in how many runs of tune it met eps_tol) and ``none_up_to`` (the lowest
+    scan top of the runs of tune that found no c0: none met eps_tol up to there; None if all did).
     """
     from .calibration import _tolerance
 
@@ -239,6 +240,8 @@ def disordered_starts(eps0: float, folder=None) -> list[dict]:
             "jitters": sorted({float(s.case["jitter"]) for s, _ in got}), "seeds": len(got), "feasible": len(cheap),
             "cheapest": [min(cheap), max(cheap)] if cheap else None, "base_cheapest": b,
             "factor": [min(cheap) / b, max(cheap) / b] if cheap and b else None,
+            "none_up_to": min((max(r["params"]["c0"] for r in s.runs) for s, v in got if not v["cheapest"] and s.runs),
+                              default=None),
             "rule_10U_c0": next((v["criteria"]["rule_10U"]["c0_over_U"] for _, v in got if "rule_10U" in v["criteria"]),
                                 None),
             "rule_10U_met": sum(bool(v["criteria"].get("rule_10U", {}).get("feasible")) for _, v in got)})
@@ -265,7 +268,9 @@ def _disorder_words(entries: list[dict]) -> str | None:
             if e["factor"]:
                 got += f", {_span(*e['factor'])} times the lattice start's {e['base_cheapest']:.3g} U"
             if e["feasible"] < e["seeds"]:
-                got += f" ({e['seeds'] - e['feasible']} found none)"
+                got += (f" ({e['seeds'] - e['feasible']} found none" + ("" if e["none_up_to"] is None else
+                        f" up to {e['none_up_to']:.3g} U, the top of {'its' if e['seeds'] - e['feasible'] == 1 else 'their'} scan")
+                        + ")")
         if e["rule_10U_c0"] is not None:
             got += (f"; the 10 U rule at {e['eps_tol']:g} (U/sqrt({e['eps_tol']:g}) = {e['rule_10U_c0']:.3g} U) met it "
                     f"in {e['rule_10U_met']} of {e['seeds']}")
