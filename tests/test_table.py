@@ -156,3 +156,43 @@ def test_the_lessons_set_a_wcsph_scene_beside_its_summation_scene(tmp_path):
     assert w["base_cheapest"] == by_scheme["summation"].cheapest_c0_over_U
     assert not lessons["alpha"] and not lessons["jitter"]
     assert lessons["regimes"]["plateau"]["scenes"] + lessons["regimes"]["acoustic"]["scenes"] == 1  # summation only
+
+
+def test_a_velocity_column_keeps_the_compaction_columns_c0_where_it_meets_both():
+    """Equally cheap runs on a plateau: a column with a velocity tolerance names the same c0 as the
+    compaction-only column wherever that c0 meets both (it used to name another c0 of the same
+    cost, read as '10 U misses a 1 % velocity error' when 10 U had 0.957 %)."""
+    from c0tool.study.calibration import TUNE_DIR
+
+    rows = engine_table(load_studies(TUNE_DIR), (0.01,), (None, 0.01, 0.02, 0.05))
+    checked = 0
+    for row in rows:
+        alone = next(c for c in row.cells if c.u_err_tol is None)
+        if not alone.feasible or alone.u_err_at is None or alone.seeds != 1:
+            continue
+        for c in row.cells:
+            if c.u_err_tol is not None and alone.u_err_at <= c.u_err_tol:
+                assert c.cheapest_c0_over_U == alone.cheapest_c0_over_U, (row.label, c.u_err_tol)
+                checked += 1
+    assert checked >= 10
+    (re1,) = [r for r in rows if r.label == "monaghan, N 10, Re 1"]
+    assert [c.cheapest_c0_over_U for c in re1.cells] == [10.0] * 4  # 0.957 % meets 1 %
+
+
+def test_the_disordered_starts_scatter_at_the_top_of_their_scans_is_the_files():
+    from c0tool.study.calibration import TUNE_DIR
+    from c0tool.study.lessons import TOP_OF_SCAN, regime_lessons
+
+    studies = load_studies(TUNE_DIR)
+    L = regime_lessons(engine_table(studies, (0.01,), (None, 0.01)), 0.01, 0.01, None, studies)
+    assert L["jitter"]
+    for j in L["jitter"]:
+        seeds = [s for s in studies if s.case.get("jitter") == j["jitter"] and s.case["kernel"] == "monaghan"]
+        eps, steady = [], True
+        for s in seeds:
+            runs = sorted((r for r in s.runs if r["stable"] and not r.get("stopped_early")), key=lambda r: r["params"]["c0"])
+            top = runs[-1]["params"]["c0"]
+            e = [r["eps_max"] for r in runs if r["params"]["c0"] >= top / TOP_OF_SCAN * (1 - 1e-9)]
+            eps += e
+            steady = steady and e == sorted(e, reverse=True)
+        assert j["top"]["eps"] == [min(eps), max(eps)] and j["top"]["steady"] == steady

@@ -442,7 +442,8 @@ def _speed_tables(sp: dict | None) -> dict:
             c = v["criteria"][name]
             if c["c0_over_U"] is None:
                 return "none"
-            return (f"{c['c0_over_U']:.3g} U: {'>= ' if c.get('stopped_early') else ''}{_pct(c['eps_max'])}, u {_pct(c['u_err_l2'])}, "
+            return (f"{c['c0_over_U']:.3g} U: {'>= ' if c.get('stopped_early') else ''}{_pct(c['eps_max'])}, u {_pct(c['u_err_l2'])}"
+                    f"{' (part of the window)' if c.get('stopped_early') else ''}, "
                     f"{'meets' if c['feasible'] else 'fails'}" + (f", {c['steps_vs_cheapest']:.3g} x" if c["steps_vs_cheapest"] else ""))
 
         out["speed"] = {"header": ["scene", "runs", "cheapest feasible c0 (dt limit)",
@@ -644,7 +645,7 @@ def speed_section(tune_dir: Path) -> dict:
     paper_at = {Path(v.source).stem: v.criteria["paper"].c0_over_U for v in main}
     return {
         "engine_table": [{"label": r.label, **_asdict(r)} for r in rows], "engine_rows": rows,
-        "lessons": regime_lessons(rows, SPEED_EPS0, ENGINE_TABLE_U_ERR[0], paper_at),
+        "lessons": regime_lessons(rows, SPEED_EPS0, ENGINE_TABLE_U_ERR[0], paper_at, studies),
         "eps0": SPEED_EPS0, "tolerances": list(STUDY_TOLERANCES),
         "verdicts": [v.as_dict() for v in main],
         "by_tolerance": {f"{tol:g}": [v.as_dict() for v in vs] for tol, vs in by_tol.items()},

@@ -24,13 +24,39 @@ def _cell(row: SceneRow, eps: float, u_err: Optional[float]):
     return next((c for c in row.cells if math.isclose(c.eps_tol, eps) and c.u_err_tol == u_err), None)
 
 
+#: the top part of a scan whose runs say how sharp a threshold near the top is: from the scan's
+#: largest criterion to its top, 1.25 x that (c0tool.engine.tune.scan_points)
+TOP_OF_SCAN = 1.25
+
+
+def _top_scatter(studies: list) -> Optional[dict]:
+    """Over the seeds' scans, the compaction of the runs from the top / 1.25 to the top of each
+    scan: its range, and whether it fell steadily with c0 in every seed (``steady``). Where a
+    disordered start's answer lies near the top, this says how sharp its threshold is."""
+    eps, steady, lo_c0, top = [], True, math.inf, math.inf
+    for s in studies:
+        runs = [r for r in s.runs if r.get("stable", True) and not r.get("stopped_early")]
+        if not runs:
+            continue
+        t = max(r["params"]["c0"] for r in runs)
+        near = sorted((r for r in runs if r["params"]["c0"] >= t / TOP_OF_SCAN * (1 - 1e-9)), key=lambda r: r["params"]["c0"])
+        e = [r["eps_max"] for r in near]
+        eps += e
+        steady &= all(b <= a for a, b in zip(e, e[1:]))
+        lo_c0, top = min(lo_c0, t / TOP_OF_SCAN), min(top, t)
+    if not eps:
+        return None
+    return {"from": lo_c0, "top": top, "eps": [min(eps), max(eps)], "steady": steady}
+
+
 def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
-                   paper: Optional[dict] = None) -> dict:
+                   paper: Optional[dict] = None, studies: Optional[list] = None) -> dict:
     """Per regime (``plateau``, ``acoustic``) over the ideal scenes (summation, lattice start,
     mass rho0) at the tolerance ``eps``: how many scenes, how many met it, the cheapest c0
     against c0x, its cost against 10 U and the velocity error there, which met ``u_err`` too;
     and the variants (alpha, disordered start, PySPH's ``wcsph`` scheme) beside their ideal scene. ``paper`` maps a
-    scene to its paper's c0 (units U), for how far below the smallest feasible c0 it lay."""
+    scene to its paper's c0 (units U), for how far below the smallest feasible c0 it lay; with
+    ``studies`` (the committed ones), each disordered start also gets ``top`` (:func:`_top_scatter`)."""
     out = {"eps": eps, "u_err": u_err, "regimes": {}, "alpha": [], "jitter": [], "scheme": []}
     ideal = [r for r in rows if r.scheme == "summation" and not r.jitter and r.mass == "rho0"
              and math.isclose(r.alpha, 0.1) and math.isclose(r.k, 1.0)]
@@ -80,5 +106,6 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
         elif not math.isclose(r.alpha, 0.1) and not r.jitter:
             out["alpha"].append({**entry, "alpha": r.alpha})
         elif r.jitter and math.isclose(r.alpha, 0.1):
-            out["jitter"].append({**entry, "jitter": r.jitter})
+            seeds = [x for x in (studies or []) if x.source in r.sources]
+            out["jitter"].append({**entry, "jitter": r.jitter, "top": _top_scatter(seeds) if seeds else None})
     return out

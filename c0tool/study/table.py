@@ -104,14 +104,17 @@ def _steps_per_time(c0: float, h: float, nu: float) -> float:
 
 
 def cell_at(study: Study, eps_tol: float, u_err_tol: Optional[float] = None, metric: str = "max",
-            physics: Optional[tuple[float, float]] = None) -> dict:
+            physics: Optional[tuple[float, float]] = None, prefer: Optional[float] = None) -> dict:
     """The cell of one seed at any tolerance pair, from its runs: ``feasible``, and where it is,
     the cheapest run's ``c0`` (U), its ``cost_vs_10U``, the ``eps`` and ``u_err`` it measured,
     the ``smallest`` feasible c0 and ``failed_between``.
 
     The cost is that of the scene's own time step, or of ``physics`` = (h, nu) in units of d
     and U d: the run of this scan that is cheapest in another scene (a nearest case's runs,
-    ranked by the scene a user asked about)."""
+    ranked by the scene a user asked about). Among runs of equal cost the one with the smallest
+    joint margin is taken, except that ``prefer`` (a c0: the compaction-only cell's) is kept
+    where it is one of them, so that a column with a velocity tolerance names the same c0 as
+    the column without one wherever that c0 meets both."""
     h, nu = _scene_physics(study) if physics is None else physics
     reference = study.case.get("reference", "rho0")
     # the engine's one pass rule and joint margin (RunResult.passes, search.margin)
@@ -121,7 +124,8 @@ def cell_at(study: Study, eps_tol: float, u_err_tol: Optional[float] = None, met
     cost = {id(r): _steps_per_time(r.c0, h, nu) for r in ok}
     least = min(cost.values())
     tied = [r for r in ok if cost[id(r)] <= least * (1 + 1e-9)]
-    best = min(tied, key=lambda r: margin(r, eps_tol, u_err_tol, reference, metric))
+    kept = [r for r in tied if prefer is not None and math.isclose(r.c0, prefer, rel_tol=1e-12)]
+    best = kept[0] if kept else min(tied, key=lambda r: margin(r, eps_tol, u_err_tol, reference, metric))
     ten = _steps_per_time(rule_10U(1.0, RULE_OF_THUMB_EPS), h, nu)
     smallest = min(r.c0 for r in ok)
     passed = {id(r) for r in ok}
@@ -136,7 +140,8 @@ def _median(values):
 
 
 def _merged_cell(seeds: list[Study], eps_tol: float, u_err_tol: Optional[float], metric: str) -> Cell:
-    cells = [cell_at(s, eps_tol, u_err_tol, metric) for s in seeds]
+    alone = [cell_at(s, eps_tol, None, metric) for s in seeds] if u_err_tol is not None else [{}] * len(seeds)
+    cells = [cell_at(s, eps_tol, u_err_tol, metric, prefer=a.get("c0")) for s, a in zip(seeds, alone)]
     good = [c for c in cells if c["feasible"]]
     c0s = [c["c0"] for c in good]
     return Cell(eps_tol=eps_tol, u_err_tol=u_err_tol, feasible=len(good) == len(cells),
