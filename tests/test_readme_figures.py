@@ -152,7 +152,12 @@ def test_what_the_study_teaches_in_readme_is_the_files():
            f"steps of 10 U, with a velocity error of {span(pl['u_err'], ' %', 100)}.")
     quoted(f"(the smallest feasible c0 was {span(pl['smallest_over_paper'])} times it)")
     assert pl["paper_met"] and all(", Re 1" in s and s.endswith("Re 1") for s in pl["paper_met"])
-    quoted("except at Re = 1, where every c0 of the scan met 1 %.")
+    rising = pl["paper_rising"]
+    assert [g["scene"] for g in rising] == pl["paper_met"]  # every one of them still rising at the paper's c0
+    (periods,) = {g["periods"] for g in rising}
+    last = [g["peaks"][1] for g in rising]
+    quoted(f"except at Re = 1, where every c0 of the scan met 1 % over the window, though at the paper's c0 the "
+           f"compaction was still rising (to {span([min(last), max(last)], ' %', 100)} in the last of {periods} periods).")
     quoted(f"(c0x <= 0; {ac['scenes']} scenes): the cheapest was {span(ac['cheapest'], ' U')}, at "
            f"{span(ac['cost_vs_10U'])} times the steps of 10 U, with a velocity error of {span(ac['u_err'], ' %', 100)}")
     assert ac["met_both"] == 0  # no c0 met a 1 % velocity tolerance at alpha = 0.1

@@ -66,13 +66,17 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
         met = [(r, c) for r, c in cells if c and c.feasible]
         both = [(r, _cell(r, eps, u_err)) for r in rs]
         at_c0x = [r.scene for r, c in met if r.c0x and math.isclose(c.cheapest_c0_over_U, r.c0x, rel_tol=1e-6)]
-        ratio, paper_met = [], []
+        ratio, paper_met, paper_rising = [], [], []
         for r, c in met:
             p = (paper or {}).get(r.scene)
             if p and c.smallest_c0_over_U and r.searched_below:
                 if at_bottom(r, c):  # feasible down to the lowest run: the paper's c0 above it met the tolerance
                     if p >= c.smallest_c0_over_U:
                         paper_met.append(r.label)
+                        run = next((x.run_at(p) for x in (studies or []) if x.source in r.sources), None)
+                        peaks = (run or {}).get("eps_max_by_period") or []
+                        if len(peaks) > 1 and peaks[-1] > peaks[0]:  # met over the window, but still rising
+                            paper_rising.append({"scene": r.label, "peaks": [peaks[0], peaks[-1]], "periods": len(peaks)})
                 else:
                     ratio.append(c.smallest_c0_over_U / p)
         out["regimes"][name] = {
@@ -85,6 +89,7 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
             "met_both": len([1 for _, c in both if c and c.feasible]),
             "smallest_over_paper": _range_of(ratio),
             "paper_met": paper_met,
+            "paper_rising": paper_rising,
         }
     for r in rows:
         if r.mass != "rho0" or not math.isclose(r.k, 1.0) or (r.scheme != "summation" and (
