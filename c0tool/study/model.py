@@ -75,17 +75,24 @@ def _ideal_default(study: Study) -> bool:
 
 
 def points(studies: list[Study]) -> list[Point]:
-    """The measured c0_up of every ideal default scene and tolerance (where it exists)."""
+    """The measured c0_up of every ideal default scene and tolerance (where it exists).
+
+    Where the feasible range reaching the top starts at the lowest c0 the search ran, c0_up
+    is not measured, only bounded above (every c0 of the scan met the tolerance): such a
+    point is left out, not fitted as if it were a threshold."""
     out = []
     for s in studies:
         if not _ideal_default(s):
             continue
         summ = s.summary
         top = max(r["c0_over_U"] for r in summ["runs"])
+        bottom = min(r["c0_over_U"] for r in summ["runs"])
         eps_kin = kinematic(summ["kernel"], int(summ["layers"]), float(summ["k"]))
         for tol in summ["by_tolerance"]:
             ranges = tol["feasible_ranges"]
             if not ranges or ranges[-1][1] < top * (1 - 1e-9) or tol["eps_tol"] <= eps_kin:
+                continue
+            if ranges[-1][0] <= bottom * (1 + 1e-9):  # the bottom of the scan: a bound, no threshold
                 continue
             Re_h = cell_reynolds(float(summ["nu"]), float(summ["k"]))
             out.append(Point(s.source, summ["kernel"], int(summ["layers"]), Re_h,
