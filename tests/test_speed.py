@@ -99,3 +99,21 @@ def test_the_plan_status_counts_a_scene_tune_refuses_as_decided():
         assert all(e <= status[i]["refused"] for e in plan.eps)
     # and the scenes it does not refuse would run: a wcsph one (no lattice floor) and monaghan
     assert all(s["refused"] is None for s in status if "wcsph" in s["case"] or s["kernel"] == "monaghan")
+
+
+def test_a_cheapest_c0_at_c0x_is_on_the_plateau_not_the_cfl_side():
+    """At c0x the two limits give the same step; the run's record counts the tie as cfl, the
+    verdict says both, so the report lists the scene among those where the viscous limit binds."""
+    from c0tool.core.timestep import viscous_crossover
+    from c0tool.study.calibration import TUNE_DIR
+
+    ties = 0
+    for v in scene_verdicts(load_studies(TUNE_DIR), 0.01):
+        if not v.cheapest:
+            continue
+        h, nu = v.k, next(s for s in load_studies(TUNE_DIR) if s.source == v.source).summary["nu"]
+        c0x = viscous_crossover(1.0, h, nu)
+        at_c0x = c0x is not None and math.isclose(v.cheapest["c0_over_U"], c0x, rel_tol=1e-9)
+        assert (v.cheapest_limit == "viscous = cfl") == at_c0x, v.label
+        ties += at_c0x
+    assert ties >= 5

@@ -609,7 +609,7 @@ def speed_section(tune_dir: Path) -> dict:
     ten_ok = [v for v in ten if v.criteria["rule_10U"].feasible]
     cost_10 = [v.criteria["rule_10U"].steps_vs_cheapest for v in ten_ok if v.criteria["rule_10U"].steps_vs_cheapest]
     none_feasible = [v.label for v in main if v.cheapest is None]
-    viscous = [v.label for v in main if v.cheapest_limit == "viscous"]
+    viscous = [v.label for v in main if v.cheapest_limit in ("viscous", "viscous = cfl")]
     # the compaction of the cut-off EOS can keep rising with time (docs/engine-convergence.md):
     # which cheapest runs still rose by more than 0.01 % of rho0 in their last period
     growing = [{"label": v.label, "growth": v.cheapest_growth} for v in main

@@ -83,6 +83,16 @@ def _full(st: Study, cheapest: Optional[dict], key: str) -> Optional[float]:
     return None if run is None else run.get(key)
 
 
+def _limit(run: Optional[dict]) -> Optional[str]:
+    """The dt limit that binds at a run: ``viscous = cfl`` where the two are equal (at c0x;
+    the run's own record counts that tie as cfl), so that a cheapest c0 at c0x is on the plateau."""
+    if run is None:
+        return None
+    if run.get("dt_cfl") and run.get("dt_visc") and math.isclose(run["dt_cfl"], run["dt_visc"], rel_tol=1e-9):
+        return "viscous = cfl"
+    return run["dt_limit"]
+
+
 def _growth(st: Study, cheapest: Optional[dict]) -> Optional[float]:
     """Rise of the running maximum over the last period: 0 when the compaction has saturated."""
     run = st.run_at(cheapest["c0_over_U"]) if cheapest else None
@@ -120,7 +130,8 @@ def scene_verdicts(studies: list[Study], eps_tol: float = 0.01) -> list[SceneVer
             smallest_feasible=min((lo for lo, _ in v["feasible_ranges"]), default=None),
             smallest_at_scan_bottom=bool(v["feasible_ranges"]) and math.isclose(
                 min(lo for lo, _ in v["feasible_ranges"]), min(r["c0_over_U"] for r in s["runs"]), rel_tol=1e-12),
-            feasible_ranges=v["feasible_ranges"], cheapest_limit=cheap_run["dt_limit"] if cheap_run else None,
+            feasible_ranges=v["feasible_ranges"], cheapest_limit=_limit(st.run_at(v["cheapest"]["c0_over_U"]) if v["cheapest"] else None) or (
+                cheap_run["dt_limit"] if cheap_run else None),
             cheapest_eps_rest=_full(st, v["cheapest"], "eps_max_rest"),
             cheapest_growth=_growth(st, v["cheapest"]),
             closest=v.get("closest"), criteria=crits))
