@@ -442,8 +442,10 @@ def _speed_tables(sp: dict | None) -> dict:
             c = v["criteria"][name]
             if c["c0_over_U"] is None:
                 return "none"
-            return (f"{c['c0_over_U']:.3g} U: {'>= ' if c.get('stopped_early') else ''}{_pct(c['eps_max'])}, u {_pct(c['u_err_l2'])}"
-                    f"{' (part of the window)' if c.get('stopped_early') else ''}, "
+            # a density above 2 rho0 is no compaction to tune: the fluid collapsed at that c0
+            collapsed = f" (rho = {1 + c['eps_max']:.2g} rho0: collapsed)" if (c.get("eps_max") or 0) > 1 else ""
+            return (f"{c['c0_over_U']:.3g} U: {'>= ' if c.get('stopped_early') else ''}{_pct(c['eps_max'])}{collapsed}, "
+                    f"u {_pct(c['u_err_l2'])}{' (part of the window)' if c.get('stopped_early') else ''}, "
                     f"{'meets' if c['feasible'] else 'fails'}" + (f", {c['steps_vs_cheapest']:.3g} x" if c["steps_vs_cheapest"] else ""))
 
         out["speed"] = {"header": ["scene", "runs", "cheapest feasible c0 (dt limit)",
