@@ -2,7 +2,8 @@
 
 A warm ``c0tool solve`` reads every committed results file for the verdicts in it (this
 scene's, the nearest case, the model between scenes, the alpha lever). The committed
-study is 1.8 MB of JSON in 18 files, and parsing it took about a fifth of a warm solve;
+study was 1.8 MB of JSON in 18 files when this index was written (2.8 MB in 32 now), and
+parsing it took about a fifth of a warm solve;
 the parsed documents, pickled in one file, load in about a third of that time.
 
 One index per folder, in the tool's cache folder (:func:`c0tool.core.cache.cache_dir`,
