@@ -135,6 +135,27 @@ def test_the_study_status_readme_gives_is_the_files():
     quoted(f"and {refused} more need no run (the lattice alone compresses at least every tolerance")
 
 
+def disorder_text(L: dict) -> str:
+    """README's disordered-start bullet as the lessons give it: per lattice scene, each
+    amplitude (largest first) with its seeds' median and range at 1 %, or that none met it."""
+    def amplitude(j):
+        seeds = f"{j['seeds']} seed{'s' if j['seeds'] > 1 else ''}"
+        if j["cheapest"] is None:
+            return f"at {100 * j['jitter']:g} % of d, {seeds}, no c0 of {'their scans' if j['seeds'] > 1 else 'its scan'} met 1 %"
+        some = "" if j["feasible_seeds"] == j["seeds"] else f" of the {j['feasible_seeds']} that met it"
+        spread = "" if not j["range"] else f" (the median{some}; seeds {j['range'][0]:.3g} to {j['range'][1]:.3g} U)"
+        short = "" if j["feasible_seeds"] == j["seeds"] else f", {j['seeds'] - j['feasible_seeds']} found none"
+        return f"at {100 * j['jitter']:g} % of d, {seeds}, {j['cheapest']:.3g} U{spread}{short}"
+
+    groups = {}
+    for j in L["jitter"]:
+        groups.setdefault(j["base"], []).append(j)
+    parts = [f"{base} (lattice start {js[0]['base_cheapest']:.3g} U): "
+             + "; ".join(amplitude(j) for j in sorted(js, key=lambda j: -j["jitter"]))
+             for base, js in sorted(groups.items())]
+    return "- **Disordered start**, the cheapest c0 at 1 % (so far): " + "; ".join(parts) + "."
+
+
 def test_what_the_study_teaches_in_readme_is_the_files():
     """README's lessons are the report's, computed from the committed results files."""
     from c0tool.report.build import speed_section
@@ -163,20 +184,8 @@ def test_what_the_study_teaches_in_readme_is_the_files():
     assert ac["met_both"] == 0  # no c0 met a 1 % velocity tolerance at alpha = 0.1
     (low,) = [a for a in L["alpha"] if a["alpha"] == 0.02]
     quoted(f"at alpha = 0.02 it was {low['cheapest']:.3g} U with {100 * low['u_err']:.2g} %")
-    jit = sorted(L["jitter"], key=lambda j: -j["jitter"])  # the largest amplitude first, as README lists them
-    assert jit and {j["base"] for j in jit} == {"monaghan, N 16, Re 10"}
-
-    def amplitude(j, first):
-        seeds = f"{j['seeds']} seed{'s' if j['seeds'] > 1 else ''}"
-        if j["cheapest"] is None:
-            return f"at {100 * j['jitter']:g} % of d, {seeds}, no c0 of {'their scans' if j['seeds'] > 1 else 'its scan'} met 1 %"
-        spread = "" if not j["range"] else f" (the median; seeds {j['range'][0]:.3g} to {j['range'][1]:.3g} U)"
-        short = "" if j["feasible_seeds"] == j["seeds"] else f" ({j['seeds'] - j['feasible_seeds']} found none)"
-        return (f"at {100 * j['jitter']:g} % of d, {seeds}, " + ("the cheapest was " if first else "")
-                + f"{j['cheapest']:.3g} U{spread}{short}")
-
-    quoted("(monaghan, N = 16, Re = 10, so far): " + "; ".join(amplitude(j, i == 0) for i, j in enumerate(jit))
-           + f"; against {jit[0]['base_cheapest']:.3g} U from the lattice.")
+    assert L["jitter"]
+    quoted(disorder_text(L))
 
 
 def test_the_wcsph_lessons_in_readme_are_the_files():
