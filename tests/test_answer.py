@@ -92,3 +92,20 @@ def test_a_broken_or_foreign_entry_is_computed_again(run_cli, tmp_path, study, c
     entry.write_bytes(content)
     assert run_cli(*ARGS, env=env)[1] == first[1]
     assert pickle.loads(entry.read_bytes())["answer"]["recommendation"] == json.loads(first[1])["recommendation"]
+
+
+def test_the_memo_keeps_at_most_its_cap(run_cli, tmp_path, study, monkeypatch):
+    """A script sweeping eps0 asks a new question per value: the oldest entries go beyond the cap."""
+    from c0tool.study import answer
+
+    monkeypatch.setattr(answer, "MAX_ENTRIES", 3)
+    env = _env(tmp_path, study)
+    for i in range(6):
+        assert run_cli("solve", "--kernel", "morris", "--eps", f"0.01{i}", "--json", env=env)[0] == 0
+        assert len(_memo(tmp_path)) == min(i + 1, 3)
+    # the newest question is still answered from the memo
+    newest = max(_memo(tmp_path), key=lambda e: e.stat().st_mtime_ns)
+    held = pickle.loads(newest.read_bytes())
+    held["answer"]["recommendation"]["c0"] = 42.0
+    newest.write_bytes(pickle.dumps(held))
+    assert json.loads(run_cli("solve", "--kernel", "morris", "--eps", "0.015", "--json", env=env)[1])["recommendation"]["c0"] == 42.0

@@ -18,7 +18,7 @@ imports, so the three are kept in the cache folder (:func:`c0tool.core.cache.cac
   version and Python's (an edit to any layer is a new key; the core cache keys on the
   core alone, because nothing above the core computes what it stores).
 
-The stored key is compared whole on reading; an entry that cannot be read, or holds
+At most :data:`MAX_ENTRIES` are kept (the oldest written go first). The stored key is compared whole on reading; an entry that cannot be read, or holds
 another key, is computed again and overwritten (atomically). A failure to read or write
 falls back on computing: the memo is never a reason to fail, nor a reason for another
 answer (``tests/test_answer.py`` checks a warm answer against a computed one). A kernel
@@ -48,6 +48,9 @@ __all__ = ["committed_verdict", "paper_engine", "engine_answer"]
 
 #: bumped whenever the layout of an entry changes
 FORMAT_VERSION = 1
+#: the most entries kept (about 10 to 30 kB each): a script that sweeps eps0 over thousands of
+#: values asks as many questions, and the oldest written are removed beyond this
+MAX_ENTRIES = 1000
 
 
 def committed_verdict(sol, scheme: str) -> dict | None:
@@ -144,6 +147,20 @@ def engine_answer(problem, sol, out: dict, u_err: Optional[float] = None) -> dic
     try:
         atomic_write_bytes(path, pickle.dumps({"key": key, "answer": answer}, protocol=pickle.HIGHEST_PROTOCOL),
                            make_parents=True)
+        _prune(path.parent)
     except Exception:  # a read-only or full disk: computed again next time
         pass
     return answer
+
+
+def _prune(folder: Path) -> None:
+    """Keep the :data:`MAX_ENTRIES` most recently written entries of the memo."""
+    entries = [e for e in os.scandir(folder) if e.name.endswith(".pickle")]
+    if len(entries) <= MAX_ENTRIES:
+        return
+    entries.sort(key=lambda e: e.stat().st_mtime_ns)
+    for e in entries[:len(entries) - MAX_ENTRIES]:
+        try:
+            os.unlink(e.path)
+        except OSError:  # removed by another process meanwhile
+            pass
