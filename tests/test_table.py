@@ -187,7 +187,8 @@ def test_the_disordered_starts_scatter_at_the_top_of_their_scans_is_the_files():
     L = regime_lessons(engine_table(studies, (0.01,), (None, 0.01)), 0.01, 0.01, None, studies)
     assert L["jitter"]
     for j in L["jitter"]:
-        seeds = [s for s in studies if s.case.get("jitter") == j["jitter"] and s.case["kernel"] == "monaghan"]
+        kernel = j["base"].split(",")[0]  # "monaghan, N 16, Re 10"
+        seeds = [s for s in studies if s.case.get("jitter") == j["jitter"] and s.case["kernel"] == kernel]
         eps, steady = [], True
         for s in seeds:
             runs = sorted((r for r in s.runs if r["stable"] and not r.get("stopped_early")), key=lambda r: r["params"]["c0"])
