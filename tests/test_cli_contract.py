@@ -177,6 +177,7 @@ def test_report_under_a_file_says_it_is_a_file(run_cli, tmp_path):
     assert "is a file" in line
 
 
+@pytest.mark.slow  # builds a whole report (5 s): run by .ci/run's slow step, keeping the default suite under a minute
 def test_a_failed_report_write_leaves_no_folder_behind(run_cli, tmp_path, monkeypatch):
     import c0tool.report.build as report
 
