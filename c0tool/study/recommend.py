@@ -110,6 +110,32 @@ def _runs_at(study: Study, eps_tol: float, sol: dict) -> dict | None:
     return {"c0_over_U": cell["c0"], "eps_max": cell["eps"], "u_err_l2": cell["u_err"]}
 
 
+def _cheaper(sol: dict, run: dict | None, than: dict | None) -> bool:
+    """``run`` costs fewer steps per unit time than ``than`` in this scene (None costs nothing less)."""
+    U = sol["U"]
+    return run is not None and (than is None or _steps(sol, run["c0_over_U"] * U)[0]
+                                < _steps(sol, than["c0_over_U"] * U)[0] * (1 - 1e-9))
+
+
+def _unrefined(sol: dict, verdict: dict, folder) -> dict | None:
+    """Where eps0 lies above the committed tolerance used: the run of this scene's scan that meets
+    eps0 itself, where it is cheaper than the committed cheapest (or there is none)."""
+    if sol["eps0"] <= verdict["eps_tol"] * (1 + 1e-9):
+        return None
+    study = _study(verdict["source"], folder)
+    own = _runs_at(study, sol["eps0"], sol) if study is not None else None
+    return own if _cheaper(sol, own, verdict["cheapest"]) else None
+
+
+def _cheaper_here(sol: dict, verdict: dict, folder) -> dict | None:
+    """Of the nearest case's runs that met its tolerance, the one cheapest in this scene's time
+    step, where it is cheaper here than the case's own cheapest (which may have been free below
+    that case's c0x, and lie above this scene's)."""
+    study = _study(verdict["source"], folder)
+    here = _runs_at(study, verdict["eps_tol"], sol) if study is not None else None
+    return here if _cheaper(sol, here, verdict["cheapest"]) and verdict["cheapest"] is not None else None
+
+
 def _both(study: Study, eps_tol: float, u_err_tol: float) -> dict | None:
     """The cheapest run of the committed scan that met both the compaction and the velocity tolerance."""
     ok = [r for r in study.results if r.passes(eps_tol, u_err_tol)]  # the engine's one pass rule
@@ -416,11 +442,8 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
         rec.update(this_scene=True, file=verdict["source"], case=verdict["case"], scene_distance=0.0,
                    eps_tol=verdict["eps_tol"], tune_command=None)
         best = verdict["cheapest"]
-        study = _study(verdict["source"], folder)
-        own = _runs_at(study, eps0, sol) if study is not None and eps0 > verdict["eps_tol"] * (1 + 1e-9) else None
-        if own is not None and (best is None or _steps(sol, own["c0_over_U"] * U)[0]
-                                < _steps(sol, best["c0_over_U"] * U)[0] * (1 - 1e-9)):
-            # eps0 lies above the committed tolerance used: a run of the scan meets eps0 itself, cheaper
+        own = _unrefined(sol, verdict, folder)
+        if own is not None:
             rec.update(basis="measured", measured=True, eps_tol=eps0, tune_command=tune_command(sol, eps0),
                        refined_at=verdict["eps_tol"],
                        source=(f"this scene, measured: {verdict['source']}, the cheapest of its runs meeting eps0 = "
@@ -450,10 +473,8 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
           and (sol.get("c0x") is None) == (_case_c0x(verdict["case"]) is None)):
         best = verdict["cheapest"]
         source = f"another scene: the nearest committed case, {verdict['source']}"
-        study = _study(verdict["source"], folder)
-        here = _runs_at(study, verdict["eps_tol"], sol) if study is not None else None
-        if here is not None and _steps(sol, here["c0_over_U"] * U)[0] < _steps(sol, best["c0_over_U"] * U)[0] * (1 - 1e-9):
-            # its cheapest was free there (below its c0x) but not here: the run that is cheapest in this scene
+        here = _cheaper_here(sol, verdict, folder)
+        if here is not None:
             source += (f", the run of its scan meeting {verdict['eps_tol']:g} that costs least in this scene's time "
                        f"step (its own cheapest, {best['c0_over_U']:.4g} U, lies above this scene's c0x, where it "
                        f"would cost {_steps(sol, best['c0_over_U'] * U)[0]:.3g} x the steps of 10 U)")
