@@ -99,6 +99,7 @@ def test_no_cache_and_an_unwritable_cache_parse(tmp_path, monkeypatch):
     assert index.parsed("f", _stamps(paths)) == _parsed_directly(paths)
 
 
+@pytest.mark.slow  # two solve processes (2 s); tests/test_answer.py checks warm = computed in-process
 def test_solve_gives_the_same_answer_cold_and_warm(run_cli_process, tmp_path):
     """Two processes: the first parses the study and writes the index, the second reads it."""
     env = {"C0TOOL_CACHE_DIR": str(tmp_path / "c")}
