@@ -28,7 +28,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["CFL", "VISCOUS", "RE_H_PLATEAU", "TimeStep", "time_step", "viscous_crossover", "crossover_over_U"]
+__all__ = ["CFL", "VISCOUS", "RE_H_PLATEAU", "TIED", "TimeStep", "time_step", "binding", "viscous_crossover",
+           "crossover_over_U"]
 
 #: the CFL number of the acoustic limit dt = CFL h / (c0 + U)
 CFL = 0.25
@@ -37,6 +38,9 @@ VISCOUS = 0.125
 #: the cell Reynolds number Re_h = U h / nu at which c0x = 0: below it the viscous limit
 #: binds for every c0 up to c0x > 0 (a plateau of equal cost), at and above it for none
 RE_H_PLATEAU = CFL / VISCOUS
+#: the binding limit's name where both limits give the same step (at c0x); a step's own
+#: ``limit`` counts that tie as ``"cfl"``
+TIED = "viscous = cfl"
 
 
 @dataclass(frozen=True)
@@ -51,6 +55,18 @@ class TimeStep:
     def steps_per_time(self) -> float:
         """Steps per unit simulated time, 1/dt: the cost of a run of fixed length."""
         return 1.0 / self.dt
+
+
+def binding(dt_cfl: float | None, dt_visc: float | None, limit: str) -> str:
+    """The limit that binds, ``limit``, or :data:`TIED` where the two limits are equal (to
+    1e-9): a c0 at c0x lies at the end of the viscous plateau, not past it.
+
+    >>> binding(0.5, 0.5, "cfl"), binding(0.4, 0.5, "cfl")
+    ('viscous = cfl', 'cfl')
+    """
+    if dt_cfl and dt_visc and math.isclose(dt_cfl, dt_visc, rel_tol=1e-9):
+        return TIED
+    return limit
 
 
 def time_step(c0: float, U: float, h: float, nu: float | None) -> TimeStep:

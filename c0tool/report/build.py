@@ -32,7 +32,7 @@ from ..core.kernels import builtin_names, get_kernel, user_kernel
 from ..core.channel import half_width
 from ..core.lattice import interior_layers, period, support_radius
 from ..core.solve import PAPER_TABLE2_EPS0, Problem, driving_force, solve, table2_row
-from ..core.timestep import time_step
+from ..core.timestep import TIED, time_step
 
 #: docs/method.md sec. 3, the paper's Table 1 (k = 1, interior layer): eps(0), eps(T/2), mean
 PAPER_TABLE_1 = {
@@ -611,7 +611,7 @@ def speed_section(tune_dir: Path) -> dict:
     ten_ok = [v for v in ten if v.criteria["rule_10U"].feasible]
     cost_10 = [v.criteria["rule_10U"].steps_vs_cheapest for v in ten_ok if v.criteria["rule_10U"].steps_vs_cheapest]
     none_feasible = [v.label for v in main if v.cheapest is None]
-    viscous = [v.label for v in main if v.cheapest_limit in ("viscous", "viscous = cfl")]
+    viscous = [v.label for v in main if v.cheapest_limit in ("viscous", TIED)]
     # the compaction of the cut-off EOS can keep rising with time (docs/engine-convergence.md):
     # which cheapest runs still rose by more than 0.01 % of rho0 in their last period
     growing = [{"label": v.label, "growth": v.cheapest_growth} for v in main

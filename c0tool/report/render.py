@@ -112,7 +112,9 @@ def _evidence(rec: dict, here: str = "") -> str:
         parts += [f"max compaction {_pc(rec['eps_max'])}", f"velocity error {_pc(rec['u_err_l2'])}"]
     else:
         parts += ["compaction and velocity error not measured"]
-    binds = ("the viscous and cfl limits are equal there" if rec["dt_limit"] == "viscous = cfl"
+    from ..core.timestep import TIED
+
+    binds = ("the viscous and cfl limits are equal there" if rec["dt_limit"] == TIED
              else f"{rec['dt_limit']} limit binds")
     parts.append(f"{here}{rec['steps_vs_10U']:.3g} x the steps per unit time of c0 = 10 U ({binds})")
     return ", ".join(parts)

@@ -37,7 +37,7 @@ import math
 
 from ..core.channel import viscosity
 from ..core.criteria import LABELS
-from ..core.timestep import time_step, viscous_crossover
+from ..core.timestep import binding, time_step, viscous_crossover
 from ..engine.spec import lattice_bounds
 from .calibration import Study, committed_case, load_studies, plain_setup, scene_label
 
@@ -85,8 +85,7 @@ def _steps(sol: dict, c0: float) -> tuple[float, str]:
 
     U, h, nu = sol["U"], sol["k"] * sol["d"], sol["nu"]
     at = time_step(c0, U, h, nu)
-    # at c0x the two limits are equal (time_step counts the tie as cfl): say so
-    limit = "viscous = cfl" if math.isclose(at.dt_cfl, at.dt_visc, rel_tol=1e-9) else at.limit
+    limit = binding(at.dt_cfl, at.dt_visc, at.limit)  # the tie at c0x named as such
     return time_step(rule_10U(U, RULE_OF_THUMB_EPS), U, h, nu).dt / at.dt, limit
 
 

@@ -16,6 +16,7 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Optional
 
+from ..core.timestep import binding
 from .calibration import Study, scene_label
 
 __all__ = ["SceneVerdict", "scene_verdicts", "RuleCheck", "rule_checks",
@@ -84,13 +85,10 @@ def _full(st: Study, cheapest: Optional[dict], key: str) -> Optional[float]:
 
 
 def _limit(run: Optional[dict]) -> Optional[str]:
-    """The dt limit that binds at a run: ``viscous = cfl`` where the two are equal (at c0x;
-    the run's own record counts that tie as cfl), so that a cheapest c0 at c0x is on the plateau."""
-    if run is None:
-        return None
-    if run.get("dt_cfl") and run.get("dt_visc") and math.isclose(run["dt_cfl"], run["dt_visc"], rel_tol=1e-9):
-        return "viscous = cfl"
-    return run["dt_limit"]
+    """The dt limit that binds at a run (:func:`c0tool.core.timestep.binding`: the tie at c0x,
+    which the run's own record counts as cfl, named as such), so that a cheapest c0 at c0x is on
+    the plateau."""
+    return None if run is None else binding(run.get("dt_cfl"), run.get("dt_visc"), run["dt_limit"])
 
 
 def _growth(st: Study, cheapest: Optional[dict]) -> Optional[float]:
