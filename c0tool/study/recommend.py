@@ -222,7 +222,7 @@ def disordered_starts(eps0: float, folder=None) -> list[dict]:
     tolerance not above eps0 (scenes with none are left out).
 
     Every scene ``solve`` answers for starts on the perfect lattice; a real simulation's
-    particles rarely do. Each entry: ``scene`` and ``base`` (labels), ``base_source``,
+    particles rarely do. Each entry: ``scene`` (the lattice scene's label), ``base_source``,
     ``sources``, ``eps_tol``, ``jitters`` (the amplitudes, in d), ``seeds`` (runs of tune),
     ``feasible`` (how many found a c0 meeting eps_tol), ``cheapest`` ([min, max] over those,
     in U, or None), ``base_cheapest`` (the lattice start's, or None), ``factor`` ([min, max]
@@ -260,7 +260,6 @@ def disordered_starts(eps0: float, folder=None) -> list[dict]:
         kernel, N, re, alpha, k, scheme, mass = key
         out.append({
             "scene": scene_label(kernel, N, re, alpha=alpha, k=k, scheme=scheme, mass=mass),
-            "base": scene_label(kernel, N, re, alpha=alpha, k=k, scheme=scheme, mass=mass),
             "base_source": base.source, "sources": sorted(s.source for s, _ in got), "eps_tol": eps_tol,
             "jitters": sorted({float(s.case["jitter"]) for s, _ in got}), "seeds": len(got), "feasible": len(cheap),
             "cheapest": [min(cheap), max(cheap)] if cheap else None, "base_cheapest": b,
