@@ -182,8 +182,11 @@ def test_what_the_study_teaches_in_readme_is_the_files():
     quoted(f"(c0x <= 0; {ac['scenes']} scenes): the cheapest was {span(ac['cheapest'], ' U')}, at "
            f"{span(ac['cost_vs_10U'])} times the steps of 10 U, with a velocity error of {span(ac['u_err'], ' %', 100)}")
     assert ac["met_both"] == 0  # no c0 met a 1 % velocity tolerance at alpha = 0.1
-    (low,) = [a for a in L["alpha"] if a["alpha"] == 0.02]
-    quoted(f"at alpha = 0.02 it was {low['cheapest']:.3g} U with {100 * low['u_err']:.2g} %")
+    # every committed alpha = 0.02 scene (the plan runs one per kernel and N at Re = 100), none left out
+    lows = [a for a in L["alpha"] if a["alpha"] == 0.02]
+    assert lows and all(", Re 100," in a["scene"] for a in lows)
+    said = [f"{a['cheapest']:.3g} U with {100 * a['u_err']:.2g} % ({', '.join(a['scene'].split(', ')[:2])})" for a in lows]
+    quoted("at alpha = 0.02 it was " + (", ".join(said[:-1]) + " and " if len(said) > 1 else "") + said[-1])
     assert L["jitter"]
     quoted(disorder_text(L))
 

@@ -133,7 +133,8 @@ def test_supersonic_and_velocity_error_warnings_are_on_the_recommendation(run_cl
     recommends 0.053 U, Mach 19 (warned as supersonic)."""
     args = ["solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "10", "--re", "100"]
     rec = json.loads(run_cli(*args, "--json")[1])["recommendation"]
-    low = next(s for s in load_studies(TUNE_DIR) if s.summary["alpha"] == 0.02 and s.summary["layers"] == 10)
+    low = next(s for s in load_studies(TUNE_DIR) if s.summary["alpha"] == 0.02 and s.summary["layers"] == 10
+               and s.summary["kernel"] == "monaghan")
     low_best = next(v for v in low.summary["by_tolerance"] if v["eps_tol"] == 0.01)["cheapest"]
     assert rec["u_err_l2"] > 0.05 and not rec["u_err_tol_given"]
     (w,) = _own(rec["warnings"])
@@ -447,3 +448,4 @@ def test_the_review_wording(run_cli):
 def test_the_engine_table_takes_one_format(run_cli, fmt):
     code, out, err = run_cli("table", "--engine", *fmt)
     assert code == 2 and out == "" and "mutually exclusive" in err and len(err.strip().splitlines()) == 1
+

@@ -212,16 +212,28 @@ def test_map_repeats_the_committed_runs_and_ranges(engine, name):
         lows, old_lows = [lo for lo, _ in v.ranges], [lo for lo, _ in old["feasible_ranges"]]
         if mapped:
             assert lows == pytest.approx(old_lows)
-        else:  # the same crossings, each located by both searches to within rel_tol
+        else:  # the same crossings, each inside the bracket the committed runs give it
             assert len(lows) == len(old_lows), (name, v.eps_tol, lows, old_lows)
             for a, b in zip(lows, old_lows):
-                assert abs(math.log(a / b)) <= math.log1p(case.rel_tol) * (1 + 1e-9), (name, v.eps_tol, a, b)
+                below = [r.c0 for r in runs if r.c0 < b * (1 - 1e-9)]
+                if below and b / below[-1] > (1 + case.rel_tol) * (1 + 1e-9):
+                    # a crossing the committed search did not refine (--find smallest refines the
+                    # band holding the answer only; morris N10 Re100 alpha 0.02 has a second band
+                    # from 14.1 U): the map refines it, inside (failing run, committed lower end]
+                    assert below[-1] < a <= b * (1 + 1e-9), (name, v.eps_tol, a, below[-1], b)
+                else:  # refined by both searches: the same crossing to within rel_tol
+                    assert abs(math.log(a / b)) <= math.log1p(case.rel_tol) * (1 + 1e-9), (name, v.eps_tol, a, b)
         if old["cheapest"] is None:
             assert v.cheapest is None
         else:  # the same cost: on the plateau c0x or a committed run of equal steps per unit time
             cost = steps_per_time(case, v.cheapest)
             old_run = min(runs, key=lambda r: abs(r.c0 - old["cheapest"]["c0"]))
-            assert cost == pytest.approx(steps_per_time(case, old_run), rel=1e-9)
+            if mapped or not any(math.isclose(old_run.c0, b, rel_tol=1e-9) for b in old_lows):
+                assert cost == pytest.approx(steps_per_time(case, old_run), rel=1e-9)
+            else:  # a committed crossing where the cost rises with c0 (c0x <= 0): the map's cheapest
+                # is the same crossing, which the map located (checked above) between the committed runs
+                i = next(i for i, b in enumerate(old_lows) if math.isclose(old_run.c0, b, rel_tol=1e-9))
+                assert v.cheapest.c0 == pytest.approx(lows[i], rel=1e-12), (name, v.eps_tol, v.cheapest.c0, lows)
 
 
 @pytest.mark.parametrize("name, expected", [
