@@ -449,3 +449,28 @@ def test_the_engine_table_takes_one_format(run_cli, fmt):
     code, out, err = run_cli("table", "--engine", *fmt)
     assert code == 2 and out == "" and "mutually exclusive" in err and len(err.strip().splitlines()) == 1
 
+
+def test_a_recommended_c0_whose_larger_c0_failed_says_so(run_cli):
+    """morris N10 Re100 at alpha = 0.02 meets 1 % at 0.035 U, then every run from 0.15 to 10 U
+    fails: solve's c0 is not a floor, and solve says so (JSON and text); the committed runs
+    give the numbers. A scene whose runs above its c0 all pass gets no such warning."""
+    from c0tool.engine.spec import RunResult
+
+    args = ("solve", "--kernel", "morris", "--eps", "0.01", "--layers", "10", "--re", "100", "--alpha", "0.02")
+    code, out, _ = run_cli(*args, "--json")
+    assert code == 0
+    rec = json.loads(out)["recommendation"]
+    doc = json.loads((TUNE_DIR / "morris_summation_N10_re100_a0.02_k1_j0_mrho0.json").read_text())
+    runs = sorted((RunResult.from_dict(r) for r in doc["runs"]), key=lambda r: r.c0)
+    failing = [r.c0 for r in runs if r.c0 > rec["c0_over_U"] and not r.passes(0.01, None)]
+    f = rec["failed_above"]
+    assert rec["basis"] == "measured" and f["c0_over_U"] == pytest.approx([min(failing), max(failing)])
+    assert f["count"] == f["runs"] == len(failing)
+    assert f["again_from"] == pytest.approx(min(r.c0 for r in runs if r.c0 > max(failing)))
+    code, text, _ = run_cli(*args)
+    assert f"all {len(failing)} runs from {min(failing):.3g} to {max(failing):.3g} U failed eps 0.01" in _text(text)
+    assert "Do not round this c0 up" in _text(text)
+    code, out, _ = run_cli("solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "16", "--re", "10", "--json")
+    rec = json.loads(out)["recommendation"]
+    assert rec["basis"] == "measured" and rec["failed_above"] is None
+    assert not any("not safe" in w for w in rec["warnings"])

@@ -188,3 +188,11 @@ def test_with_the_committed_study_the_report_opens_with_the_answer(tmp_path):
     assert "With the mass of (11), wendland-c2 (2.96 %)" in text and "With the lattice mass" in text
     assert "reports/tune/study.sh" not in md  # the resume command is c0tool's own, as from a wheel
     assert "c0tool study --jobs 2" in text and "each scene is also one c0tool tune command" in text
+    # an alpha = 0.02 cheapest with failing runs above it says so (the committed runs' own span)
+    from c0tool.engine.spec import RunResult
+
+    doc = json.loads((root / "reports" / "tune" / "morris_summation_N10_re100_a0.02_k1_j0_mrho0.json").read_text())
+    best = next(v for v in doc["summary"]["by_tolerance"] if v["eps_tol"] == 0.01)["cheapest"]["c0_over_U"]
+    failing = [r.c0 for r in map(RunResult.from_dict, doc["runs"]) if r.c0 > best and not r.passes(0.01, None)]
+    assert (f"the cheapest c0 was {best:.3g} U with a velocity error of 4.06 % (a larger c0 is not safe: the runs at "
+            f"{min(failing):.3g} to {max(failing):.3g} U above it failed)") in text

@@ -197,3 +197,31 @@ def test_the_disordered_starts_scatter_at_the_top_of_their_scans_is_the_files():
             eps += e
             steady = steady and e == sorted(e, reverse=True)
         assert j["top"]["eps"] == [min(eps), max(eps)] and j["top"]["steady"] == steady
+
+
+def test_the_runs_that_failed_above_the_cheapest_are_said():
+    """At alpha = 0.02 the feasible c0 are two bands (morris N10 Re100 meets 1 % at 0.035-0.066 U,
+    fails from 0.15 to 10 U, meets it again from 14.1 U): a cheapest alone reads as a floor.
+    The failing span is the committed runs' own; a cell without failures above has none."""
+    from c0tool.study.table import failures_above
+
+    studies = load_studies()
+    rows = engine_table(studies, (0.01,), (None,))
+    (row,) = [r for r in rows if r.kernel == "morris" and r.N == 10 and r.re == 100.0 and r.alpha == 0.02]
+    (cell,) = row.cells
+    study = next(s for s in studies if s.source in row.sources)
+    runs = sorted(study.results, key=lambda r: r.c0)
+    above = [r for r in runs if r.c0 > cell.cheapest_c0_over_U]
+    failing = [r.c0 for r in above if not r.passes(0.01, None)]
+    assert failing and cell.failed_above == (min(failing), max(failing))
+    f = failures_above(study, cell.cheapest_c0_over_U, 0.01)
+    assert f["count"] == len(failing) and f["band_top"] < min(failing) < max(failing) < f["again_from"]
+    # the band's top and the next band's start are passing runs with no run between them and the failures
+    assert [r.c0 for r in runs if f["band_top"] < r.c0 < f["again_from"]] == failing
+    assert all(r.passes(0.01, None) for r in runs if r.c0 in (f["band_top"], f["again_from"]))
+    assert f"(runs at {min(failing):.3g} to {max(failing):.3g} above it failed)" in table_markdown([row])
+    # a lattice scene at alpha = 0.1 whose compaction falls with c0 above its cheapest has none
+    (plain,) = [r for r in engine_table(studies, (0.01,), (None,)) if r.scene == "monaghan_summation_N16_re10_a0.1_k1_j0_mrho0"]
+    assert plain.cells[0].failed_above is None
+    assert failures_above(next(s for s in studies if s.source in plain.sources), plain.cells[0].cheapest_c0_over_U,
+                          0.01) is None

@@ -396,8 +396,10 @@ def _factor(x) -> str:
 
 def engine_table_rows(rows: list[dict], eps0: float) -> dict:
     """The engine's c0 table at the report's tolerance: per scene its regime, the cheapest
-    feasible c0 (its cost against 10 U and its velocity error), the cheapest that also meets
-    each velocity tolerance, and the smallest feasible c0."""
+    feasible c0 (its cost against 10 U, its velocity error, and the runs above it that failed),
+    the cheapest that also meets each velocity tolerance, and the smallest feasible c0."""
+    from ..study.table import runs_at
+
     def cell(r, u):
         return next((c for c in r["cells"] if abs(c["eps_tol"] - eps0) < 1e-12 and c["u_err_tol"] == u), None)
 
@@ -413,6 +415,8 @@ def engine_table_rows(rows: list[dict], eps0: float) -> dict:
             txt += f" ({c['feasible_seeds']} of {c['seeds']} seeds)"
         if with_cost:
             txt += f": {c['cost_vs_10U']:.3g} x 10 U's steps, u error {_pct(c['u_err_at'])}"
+            if c.get("failed_above"):  # a larger c0 is not safe: two bands, or scatter at the top
+                txt += f"; {runs_at(c['failed_above'], ' U')} above it failed"
         return txt
 
     us = sorted({c["u_err_tol"] for r in rows for c in r["cells"] if c["u_err_tol"] is not None})
@@ -423,8 +427,7 @@ def engine_table_rows(rows: list[dict], eps0: float) -> dict:
         base = cell(r, None)
         smallest = "-" if not base or base["smallest_c0_over_U"] is None else (
             f"{base['smallest_c0_over_U']:.3g} U" + ("" if r["searched_below"] else " (not searched below)")
-            + ("" if not base.get("failed_between") else
-               f" (runs at {base['failed_between'][0]:.3g} to {base['failed_between'][1]:.3g} U failed)"))
+            + ("" if not base.get("failed_between") else f" ({runs_at(base['failed_between'], ' U')} failed)"))
         body.append([r["label"], r["regime"] + (f" ({r['c0x']:.3g} U)" if r["c0x"] else ""), f"{r['Re_h']:.3g}",
                      cheapest(base)] + [cheapest(cell(r, u), with_cost=False) for u in us]
                     + [smallest, str(r["cells"][0]["seeds"])])

@@ -104,6 +104,7 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
                  "range": list(mine.cheapest_range) if mine and mine.cheapest_range else None,
                  "seeds": mine.seeds if mine else 0, "feasible_seeds": mine.feasible_seeds if mine else 0,
                  "u_err": mine.u_err_at if mine else None,
+                 "failed_above": list(mine.failed_above) if mine and mine.failed_above else None,
                  "base_cheapest": theirs.cheapest_c0_over_U if theirs and theirs.feasible else None,
                  "base_u_err": theirs.u_err_at if theirs and theirs.feasible else None}
         if r.scheme != "summation":  # PySPH's WCSPHScheme beside the paper's summation density

@@ -109,6 +109,16 @@ def _runs_at(study: Study, eps_tol: float, sol: dict) -> dict | None:
     return {"c0_over_U": cell["c0"], "eps_max": cell["eps"], "u_err_l2": cell["u_err"]}
 
 
+def _larger_failed(study: Study | None, c0_over_U: float, eps_tol: float) -> dict | None:
+    """The committed runs above the recommended c0 that failed eps_tol (:func:`c0tool.study.table.failures_above`),
+    as ``failed_above`` is written; None if every run above it passed."""
+    from .table import failures_above
+
+    f = failures_above(study, c0_over_U, eps_tol) if study is not None else None
+    return None if f is None else {"c0_over_U": list(f["failed"]), "count": f["count"], "runs": f["runs"],
+                                   "band_top": f["band_top"], "again_from": f["again_from"]}
+
+
 def _cheaper(sol: dict, run: dict | None, than: dict | None) -> bool:
     """``run`` costs fewer steps per unit time than ``than`` in this scene (None costs nothing less)."""
     U = sol["U"]
@@ -359,6 +369,17 @@ def _warnings(rec: dict, sol: dict, folder) -> list[str]:
                 f"the velocity error at the recommended c0 is {_pct(u)}, above {above}: the artificial viscosity "
                 f"alpha c0 h = {av:.3g} is {av / nu:.3g} x nu = {nu:.3g} here"
                 + (f"; {scan}" if scan else "") + f". {_alpha_words(lever, sol, tol)}.")
+    if (f := rec.get("failed_above")) is not None:
+        lo, hi = f["c0_over_U"]
+        where = "this scene's committed scan" if rec["this_scene"] else "the committed scan of the case named"
+        runs = (f"the run at {lo:.3g} U" if f["runs"] == 1 else
+                f"all {f['runs']} runs from {lo:.3g} to {hi:.3g} U" if f["count"] == f["runs"] else
+                f"{f['count']} of the {f['runs']} runs from {lo:.3g} to {hi:.3g} U")
+        again = (f"; it met it again from {f['again_from']:.3g} U" if f["again_from"] is not None else
+                 ", and no run above them met it")
+        out.append(f"a larger c0 is not safe here: in {where}, {runs} failed eps {rec['eps_tol']:g} "
+                   f"(the band holding this c0 ends at {f['band_top']:.3g} U{again}). Do not round this c0 up; "
+                   "c0tool tune measures the c0 you mean to use.")
     if c0 is not None and (words := _disorder_words(rec["disordered_start"])):
         out.append(words)
     return out
@@ -403,7 +424,10 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
         tolerance and a run of this scene's scan meets eps0 itself more cheaply: the tolerance
         the search refined, the answer being that run), ``case_cheapest_c0_over_U`` (set where
         the nearest case's own cheapest costs more in this scene than another run of its scan
-        meeting the tolerance: that cheapest; the answer is the run cheapest here), ``warnings``, and ``disordered_start``
+        meeting the tolerance: that cheapest; the answer is the run cheapest here), ``failed_above``
+        (measured or nearest: the committed runs above the recommended c0 that failed its tolerance,
+        ``c0_over_U`` [lowest, highest], ``count`` of ``runs``, ``band_top``, ``again_from``; None if
+        every run above it passed), ``warnings``, and ``disordered_start``
         (:func:`disordered_starts`: what the committed disordered starts needed, beside the
         lattice start every answer is for; a warning says it wherever a c0 is recommended).
     """
@@ -416,7 +440,7 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
            "tune_command": tune_command(sol, eps0), "reason": None, "warnings": [], "model_error": None,
            "tune_wall_time_s": expected_tune_time(sol["layers"], folder, sol.get("re")),
            "disordered_start": disordered_starts(sol["eps0"], folder), "refined_at": None,
-           "case_cheapest_c0_over_U": None}
+           "case_cheapest_c0_over_U": None, "failed_above": None}
     # the lattice's kinematic compaction bounds a summation density only (engine.spec.lattice_bounds)
     floor = sol["eps_kinematic"] if lattice_bounds(sol.get("scheme", "summation")) else math.nan
     if math.isfinite(floor) and eps0 <= floor * (1 + 1e-12):
@@ -505,7 +529,8 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
     c0 = best["c0_over_U"] * U
     steps, limit = _steps(sol, c0)
     rec.update(c0_over_U=best["c0_over_U"], c0=c0, mach=U / c0, eps_max=best["eps_max"],
-               u_err_l2=best["u_err_l2"], steps_vs_10U=steps, dt_limit=limit)
+               u_err_l2=best["u_err_l2"], steps_vs_10U=steps, dt_limit=limit,
+               failed_above=_larger_failed(_study(rec["file"], folder), best["c0_over_U"], rec["eps_tol"]))
     rec["warnings"] = _warnings(rec, sol, folder)
     return rec
 

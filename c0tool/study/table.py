@@ -57,6 +57,10 @@ class Cell:
     # cheapest (over the seeds): the feasible c0 are not one range there (Re = 1, N = 16
     # meets 0.5 % at 0.051-0.090 U, fails from 0.10 to 0.37 U and meets it above); None if none
     failed_between: Optional[tuple] = None
+    # (lowest, highest) c0 of the runs that failed above the cheapest (over the seeds): a larger
+    # c0 is not safe there (morris N10 Re100 at alpha 0.02 meets 1 % at 0.035-0.066 U, fails from
+    # 0.15 to 10 U, meets it from 14.1 U); None if every run above the cheapest passed
+    failed_above: Optional[tuple] = None
 
 
 @dataclass(frozen=True)
@@ -103,11 +107,34 @@ def _steps_per_time(c0: float, h: float, nu: float) -> float:
     return 1.0 / time_step(c0, 1.0, h, nu).dt
 
 
+def failures_above(study: Study, c0_over_U: float, eps_tol: float, u_err_tol: Optional[float] = None,
+                   metric: str = "max") -> Optional[dict]:
+    """The runs of one seed above ``c0_over_U`` that fail the tolerance pair, or None if none does.
+
+    Compaction does not always fall as c0 rises: at a small alpha the feasible c0 can be two
+    bands, and a disordered start's runs near the top of its scan scatter about the tolerance.
+    A user who rounds a recommended c0 up needs to know. Returns ``failed`` (the lowest and
+    highest failing c0), ``count`` (failing runs) of ``runs`` (runs from the lowest to the
+    highest failing c0), ``band_top`` (the largest c0 at or above ``c0_over_U`` below the
+    first failure that passed: the end of its band) and ``again_from`` (the smallest
+    passing c0 above the last failure; None if none passed there). Units of U."""
+    reference = study.case.get("reference", "rho0")
+    runs = sorted((r for r in study.results if r.c0 > c0_over_U * (1 + 1e-12)), key=lambda r: r.c0)
+    ok = {id(r): r.passes(eps_tol, u_err_tol, reference=reference, metric=metric) for r in runs}
+    failed = [r.c0 for r in runs if not ok[id(r)]]
+    if not failed:
+        return None
+    lo, hi = failed[0], failed[-1]
+    return {"failed": (lo, hi), "count": len(failed), "runs": len([r for r in runs if lo <= r.c0 <= hi]),
+            "band_top": max([c0_over_U] + [r.c0 for r in runs if ok[id(r)] and r.c0 < lo]),
+            "again_from": min((r.c0 for r in runs if ok[id(r)] and r.c0 > hi), default=None)}
+
+
 def cell_at(study: Study, eps_tol: float, u_err_tol: Optional[float] = None, metric: str = "max",
             physics: Optional[tuple[float, float]] = None, prefer: Optional[float] = None) -> dict:
     """The cell of one seed at any tolerance pair, from its runs: ``feasible``, and where it is,
     the cheapest run's ``c0`` (U), its ``cost_vs_10U``, the ``eps`` and ``u_err`` it measured,
-    the ``smallest`` feasible c0 and ``failed_between``.
+    the ``smallest`` feasible c0, ``failed_between`` and ``failed_above`` (:func:`failures_above`).
 
     The cost is that of the scene's own time step, or of ``physics`` = (h, nu) in units of d
     and U d: the run of this scan that is cheapest in another scene (a nearest case's runs,
@@ -130,9 +157,11 @@ def cell_at(study: Study, eps_tol: float, u_err_tol: Optional[float] = None, met
     smallest = min(r.c0 for r in ok)
     passed = {id(r) for r in ok}
     failed = [r.c0 for r in study.results if id(r) not in passed and smallest < r.c0 < best.c0]
+    above = failures_above(study, best.c0, eps_tol, u_err_tol, metric)
     return {"feasible": True, "c0": best.c0, "cost_vs_10U": least / ten,
             "eps": _num(best.compaction(reference, metric)), "u_err": _num(best.u_err_l2),
-            "smallest": smallest, "failed_between": (min(failed), max(failed)) if failed else None}
+            "smallest": smallest, "failed_between": (min(failed), max(failed)) if failed else None,
+            "failed_above": above["failed"] if above else None}
 
 
 def _median(values):
@@ -150,7 +179,8 @@ def _merged_cell(seeds: list[Study], eps_tol: float, u_err_tol: Optional[float],
                 u_err_at=_median([c["u_err"] for c in good if c["u_err"] is not None]),
                 smallest_c0_over_U=_median([c["smallest"] for c in good]),
                 feasible_seeds=len(good), seeds=len(cells),
-                failed_between=_hull([c["failed_between"] for c in good if c["failed_between"]]))
+                failed_between=_hull([c["failed_between"] for c in good if c["failed_between"]]),
+                failed_above=_hull([c["failed_above"] for c in good if c["failed_above"]]))
 
 
 def _hull(spans: list) -> Optional[tuple]:
@@ -218,6 +248,12 @@ def _g(x, fmt=".3g") -> str:
     return "" if x is None else format(x, fmt)
 
 
+def runs_at(span: tuple, unit: str = "") -> str:
+    """'runs at 0.147 to 10 U', or 'the run at 10 U' for one c0."""
+    lo, hi = (format(x, ".3g") for x in span)
+    return f"the run at {lo}{unit}" if lo == hi else f"runs at {lo} to {hi}{unit}"
+
+
 def table_rows(rows: list[SceneRow]) -> list[list[str]]:
     """Every cell as one line of text fields (Markdown and CSV share them)."""
     out = []
@@ -225,6 +261,8 @@ def table_rows(rows: list[SceneRow]) -> list[list[str]]:
         for c in r.cells:
             if c.feasible:
                 cheapest = _g(c.cheapest_c0_over_U, ".4g")
+                if c.failed_above:
+                    cheapest += f" ({runs_at(c.failed_above)} above it failed)"
             elif c.feasible_seeds:
                 cheapest = f"{_g(c.cheapest_c0_over_U, '.4g')} ({c.feasible_seeds} of {c.seeds} seeds)"
             else:
@@ -234,7 +272,7 @@ def table_rows(rows: list[SceneRow]) -> list[list[str]]:
             if c.smallest_c0_over_U is not None and at_bottom(r, c):
                 smallest += " (bottom of the scan)"
             if c.failed_between:
-                smallest += f" (runs at {c.failed_between[0]:.3g} to {c.failed_between[1]:.3g} failed)"
+                smallest += f" ({runs_at(c.failed_between)} failed)"
             out.append([r.scene, r.regime, _g(r.c0x, ".3g") or "-", _g(r.Re_h, ".3g"), r.metric, f"{c.eps_tol:g}",
                         "-" if c.u_err_tol is None else f"{c.u_err_tol:g}", cheapest,
                         "" if c.cheapest_range is None else f"{c.cheapest_range[0]:.4g}-{c.cheapest_range[1]:.4g}",
@@ -267,5 +305,7 @@ def table_json(rows: list[SceneRow]) -> dict:
         "c0x": "2 nu/h - U, the end of the viscous plateau (null: the acoustic limit binds for every c0)",
         "seeds": "scenes that differ only in the seed of the disordered start: medians over the seeds",
         "failed_between": "the lowest and highest c0 of the runs that failed between the smallest feasible c0 "
-                          "and the cheapest (the feasible c0 are not one range there), or null"},
+                          "and the cheapest (the feasible c0 are not one range there), or null",
+        "failed_above": "the lowest and highest c0 of the runs above the cheapest that failed (a larger c0 is "
+                        "not safe there), or null"},
         "scenes": [asdict(r) for r in rows]}
