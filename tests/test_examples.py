@@ -20,7 +20,13 @@ def test_there_are_examples():
     assert len(EXAMPLES) >= 3
 
 
-@pytest.mark.parametrize("script", EXAMPLES, ids=[p.name for p in EXAMPLES])
+#: scripts of a dozen c0tool processes or more (2 to 3 s each): they run in CI's slow step, so
+#: that the default suite stays under a minute; the short one runs in both
+MANY_PROCESSES = {"bad_input_exits_2.sh", "check_the_json.sh"}
+
+
+@pytest.mark.parametrize("script", [pytest.param(p, marks=pytest.mark.slow) if p.name in MANY_PROCESSES else p
+                                    for p in EXAMPLES], ids=[p.name for p in EXAMPLES])
 def test_example_script_runs(script, tmp_path):
     env = dict(os.environ, C0TOOL=f"{shlex.quote(sys.executable)} -m c0tool", PYTHON=sys.executable,
                PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
