@@ -156,6 +156,21 @@ def disorder_text(L: dict) -> str:
     return "- **Disordered start**, the cheapest c0 at 1 % (so far): " + "; ".join(parts) + "."
 
 
+def alpha_text(L: dict) -> str:
+    """README's alpha = 0.02 clause as the lessons give it: each scene's cheapest at 1 % with its
+    velocity error, and where runs above the cheapest failed, the span they failed over."""
+    lows = [a for a in L["alpha"] if a["alpha"] == 0.02]
+    assert lows
+    said = [f"{a['cheapest']:.3g} U with {100 * a['u_err']:.2g} % ({', '.join(a['scene'].split(', ')[:2])})" for a in lows]
+    text = "at alpha = 0.02 it was " + (", ".join(said[:-1]) + " and " if len(said) > 1 else "") + said[-1]
+    banded = [a for a in lows if a["failed_above"]]
+    if banded:
+        lo, hi = min(a["failed_above"][0] for a in banded), max(a["failed_above"][1] for a in banded)
+        which = "each" if len(banded) == len(lows) else f"{len(banded)} of them"
+        text += f", {which} at the bottom of a band (larger c0 failed, from {lo:.3g} U up to as much as {hi:.3g} U)"
+    return text + "; there alpha c0 h, not c0, sets the velocity error."
+
+
 def test_what_the_study_teaches_in_readme_is_the_files():
     """README's lessons are the report's, computed from the committed results files."""
     from c0tool.report.build import speed_section
@@ -183,10 +198,8 @@ def test_what_the_study_teaches_in_readme_is_the_files():
            f"{span(ac['cost_vs_10U'])} times the steps of 10 U, with a velocity error of {span(ac['u_err'], ' %', 100)}")
     assert ac["met_both"] == 0  # no c0 met a 1 % velocity tolerance at alpha = 0.1
     # every committed alpha = 0.02 scene (the plan runs one per kernel and N at Re = 100), none left out
-    lows = [a for a in L["alpha"] if a["alpha"] == 0.02]
-    assert lows and all(", Re 100," in a["scene"] for a in lows)
-    said = [f"{a['cheapest']:.3g} U with {100 * a['u_err']:.2g} % ({', '.join(a['scene'].split(', ')[:2])})" for a in lows]
-    quoted("at alpha = 0.02 it was " + (", ".join(said[:-1]) + " and " if len(said) > 1 else "") + said[-1])
+    assert all(", Re 100," in a["scene"] for a in L["alpha"] if a["alpha"] == 0.02)
+    quoted(alpha_text(L))
     assert L["jitter"]
     quoted(disorder_text(L))
 

@@ -474,3 +474,30 @@ def test_a_recommended_c0_whose_larger_c0_failed_says_so(run_cli):
     rec = json.loads(out)["recommendation"]
     assert rec["basis"] == "measured" and rec["failed_above"] is None
     assert not any("not safe" in w for w in rec["warnings"])
+
+
+def test_a_band_from_another_scene_is_said_to_move(run_cli):
+    """monaghan at alpha = 0.02, Re = 100 meets 1 % in a band at N = 10 and at N = 16 that do not
+    overlap: a scene between them gets the nearest case's c0 with both bands, read from the
+    committed runs, and that no c0 lies in both."""
+    from c0tool.engine.spec import RunResult
+
+    code, out, _ = run_cli("solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "13", "--re", "100",
+                           "--alpha", "0.02", "--json")
+    rec = json.loads(out)["recommendation"]
+    assert code == 0 and rec["basis"] == "nearest" and rec["failed_above"] is not None
+    bands = []
+    for N in (10, 16):
+        doc = json.loads((TUNE_DIR / f"monaghan_summation_N{N}_re100_a0.02_k1_j0_mrho0.json").read_text())
+        runs = sorted((RunResult.from_dict(r) for r in doc["runs"]), key=lambda r: r.c0)
+        ok = [r.passes(0.01, None) for r in runs]
+        first = ok.index(True)  # the cheapest at c0x <= 0 is the smallest passing c0
+        top = next(i for i in range(first, len(runs)) if not ok[i]) - 1
+        bands.append((runs[first].c0, runs[top].c0))
+        assert f"N {N}, Re 100: {runs[first].c0:.3g} to {runs[top].c0:.3g} U" in _text(" ".join(rec["warnings"]))
+    assert max(lo for lo, _ in bands) > min(hi for _, hi in bands)  # they do not overlap
+    assert "no c0 lies in every one of these bands" in _text(" ".join(rec["warnings"]))
+    # the scene itself is measured: its own band, no list of others
+    rec = json.loads(run_cli("solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "16", "--re", "100",
+                             "--alpha", "0.02", "--json")[1])["recommendation"]
+    assert rec["basis"] == "measured" and not any("moves from scene to scene" in w for w in rec["warnings"])

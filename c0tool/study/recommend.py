@@ -119,6 +119,31 @@ def _larger_failed(study: Study | None, c0_over_U: float, eps_tol: float) -> dic
                                    "band_top": f["band_top"], "again_from": f["again_from"]}
 
 
+def _bands(sol: dict, eps_tol: float, folder) -> list[str]:
+    """Each committed lattice scene of this kernel, alpha, k, mass and scheme whose cheapest at eps_tol
+    lies in a band (runs above it failed): 'N 10, Re 100: 0.0532 to 0.0834 U', in order of N and Re; the
+    last says so where the bands do not overlap."""
+    from .table import cell_at, failures_above
+
+    out = []
+    for s in load_studies(folder):
+        c = s.case
+        if (c["kernel"], c.get("scheme", "summation"), c.get("mass", "rho0")) != (
+                sol["kernel"], sol.get("scheme", "summation"), sol.get("mass", "rho0")) or c.get("jitter") \
+                or not math.isclose(c["alpha"], sol["alpha"]) or not math.isclose(c["k"], sol["k"]):
+            continue
+        cell = cell_at(s, eps_tol)
+        f = failures_above(s, cell["c0"], eps_tol) if cell["feasible"] else None
+        if f is not None:
+            out.append((int(c["N"]), s.re, cell["c0"], f["band_top"],
+                        f"N {int(c['N'])}, Re {s.re:.3g}: {cell['c0']:.3g} to {f['band_top']:.3g} U"))
+    out.sort()
+    words = [w for *_, w in out]
+    if len(out) > 1 and max(o[2] for o in out) > min(o[3] for o in out):
+        words[-1] += "; no c0 lies in every one of these bands"
+    return words
+
+
 def _cheaper(sol: dict, run: dict | None, than: dict | None) -> bool:
     """``run`` costs fewer steps per unit time than ``than`` in this scene (None costs nothing less)."""
     U = sol["U"]
@@ -377,9 +402,14 @@ def _warnings(rec: dict, sol: dict, folder) -> list[str]:
                 f"{f['count']} of the {f['runs']} runs from {lo:.3g} to {hi:.3g} U")
         again = (f"; it met it again from {f['again_from']:.3g} U" if f["again_from"] is not None else
                  ", and no run above them met it")
+        bands = [] if rec["this_scene"] else _bands(sol, rec["eps_tol"], folder)
+        other = ("" if rec["this_scene"] else
+                 " That band is the case's: where the feasible c0 lie in this scene is not measured"
+                 + (f", and the band moves from scene to scene ({sol['kernel']} at alpha {sol['alpha']:g}, eps "
+                    f"{rec['eps_tol']:g}: " + "; ".join(bands) + ")" if len(bands) > 1 else "") + ".")
         out.append(f"a larger c0 is not safe here: in {where}, {runs} failed eps {rec['eps_tol']:g} "
-                   f"(the band holding this c0 ends at {f['band_top']:.3g} U{again}). Do not round this c0 up; "
-                   "c0tool tune measures the c0 you mean to use.")
+                   f"(the band holding this c0 ends at {f['band_top']:.3g} U{again}).{other} Do not round this c0 "
+                   "up; c0tool tune measures the c0 you mean to use.")
     if c0 is not None and (words := _disorder_words(rec["disordered_start"])):
         out.append(words)
     return out
