@@ -35,14 +35,16 @@ def _memo(tmp_path):
 
 def test_a_warm_answer_is_the_computed_one(run_cli, tmp_path, study):
     env = _env(tmp_path, study)
-    for args in (ARGS, ARGS[:-1], ("-q", *ARGS[:-1]), (*ARGS[:-1], "--scheme", "wcsph", "--u-err", "0.01")):
+    for args in (ARGS, ARGS[:-1], ("-q", *ARGS[:-1]), (*ARGS[:-1], "--scheme", "wcsph", "--u-err", "0.01"),
+                 (*ARGS, "--jitter", "0.01")):
         off = run_cli(*args, env={**env, "C0TOOL_CACHE": "off"})
         cold = run_cli(*args, env=env)
         warm = run_cli(*args, env=env)
         assert off[0] == cold[0] == warm[0] == 0
         assert off[1] == cold[1] == warm[1]
-    # one entry per question: the JSON and the text ask the same one, -q (no equation) another
-    assert len(_memo(tmp_path)) == 3
+    # one entry per question: the JSON and the text ask the same one, -q (no equation), wcsph and
+    # the disordered start one each
+    assert len(_memo(tmp_path)) == 4
     assert json.loads(run_cli(*ARGS, env=env)[1])["engine"]["source"] == "committed"
 
 

@@ -221,3 +221,15 @@ def test_the_wcsph_lessons_in_readme_are_the_files():
         quoted(f"{name}: {w['cheapest']:.3g} U ({base}")
     (mon,) = [w for w in regime_lessons(rows, eps=0.005)["scheme"] if w["scene"].startswith("monaghan, N 10")]
     quoted(f"At 0.5 % monaghan, N 10 needed {mon['cheapest']:.3g} U, against {mon['base_cheapest']:.3g} U.")
+
+
+def test_the_disordered_start_answer_readme_gives(run_cli):
+    """README's solve --jitter example is solve's own answer from the committed seeds."""
+    rec = json.loads(run_cli("solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "16", "--re", "10",
+                             "--jitter", "0.01", "--json")[1])["recommendation"]
+    lattice = json.loads(run_cli("solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "16", "--re", "10",
+                                 "--json")[1])["recommendation"]
+    own = ", ".join(f"{p['cheapest_c0_over_U']:.3g}" for p in rec["disordered"]["seeds"])
+    quoted(f"gives {rec['c0_over_U']:.3g} U, the cheapest c0 that met 1 % in each of its "
+           f"{len(rec['disordered']['seeds'])} seeds (their own cheapest: {own} U), against "
+           f"{lattice['c0_over_U']:.3g} U from the lattice")

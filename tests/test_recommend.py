@@ -119,7 +119,7 @@ def test_without_a_committed_case_the_rule_is_marked_not_measured(run_cli, tmp_p
 
 
 #: how the warning that a recommendation is a lattice start's begins (tested on its own below)
-DISORDER = "this c0 is for particles started on the perfect lattice (the start of every scene"
+DISORDER = "this c0 is for particles started on the perfect lattice (solve's start without --jitter)"
 
 
 def _own(warnings: list[str]) -> list[str]:

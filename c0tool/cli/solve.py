@@ -33,7 +33,11 @@ def _engine_json(verdict: dict | None, rec: dict) -> dict | None:
     """The engine's answer for --json: the committed verdict (``file``: its results file) with
     ``source``: ``committed`` (this scene is measured), ``model`` (predicted between the
     committed scenes, ``model_error`` its leave-one-scene-out factor) or ``none`` (neither;
-    the verdict shown, if any, is another scene's), and ``scene_distance`` to that scene."""
+    the verdict shown, if any, is another scene's), and ``scene_distance`` to that scene. A
+    disordered start (``--jitter``) answered by its committed seeds has ``files``, ``file`` null."""
+    if rec.get("disordered"):  # a disordered start: its committed seeds, no single file
+        return {"source": "committed", "file": None, "files": rec["disordered"]["sources"], "scene_distance": 0.0,
+                "model_error": None}
     if verdict is None:
         return None
     source = {"measured": "committed", "model": "model"}.get(rec["basis"], "none")
@@ -60,6 +64,7 @@ def solve_cmd(
     layer: Optional[int] = typer.Option(None, "--layer", min=0, help="Solve for this layer only (default: the reference layer at k = 1, every interior layer otherwise)."),
     mass: Mass = typer.Option(Mass.RHO0, "--mass", help="Particle mass, as tune's: rho0, the paper's (11); lattice, the undisturbed lattice sums to rho0. Sets the kinematic compaction and which engine case answers, not the paper's c0."),
     scheme: Scheme = typer.Option(Scheme.SUMMATION, "--scheme", help="The engine's scheme the answer is for, as tune's: summation (c0tool's set-up) or wcsph (PySPH's WCSPHScheme, what most PySPH users run). Sets which engine case answers, not the paper's c0."),
+    jitter: float = typer.Option(0.0, "--jitter", help="Disordered start, as tune's: the amplitude of the random start displacements, as a fraction of d (0: the perfect lattice). The answer is the committed seeds' of that amplitude, or none. Sets which engine case answers, not the paper's c0."),
     u_err: Optional[float] = typer.Option(None, "--u-err", help="Velocity tolerance (relative L2 error against the exact profile) the recommended c0's measured error is warned against (default: 0.05)."),
     pick: C0Pick = typer.Option(C0Pick.RECOMMENDED, "--c0", help="Which c0 -q prints: recommended (the first line's) or paper (eq. 34 with this --laplacian)."),
     as_json: bool = JsonOpt,
@@ -82,6 +87,7 @@ def solve_cmd(
     c0tool -q solve --kernel monaghan --eps 0.01 --layers 16 --re 10
     c0tool -q solve --kernel monaghan --eps 0.01 --c0 paper
     c0tool solve --kernel monaghan --eps 0.01 --layers 10 --re 100 --u-err 0.05
+    c0tool solve --kernel monaghan --eps 0.01 --layers 16 --re 10 --jitter 0.01
     c0tool solve --kernel-expr "(1-q)**4*(1+4*q)" --support 1 --k 1.5 --json
     ```
     """
@@ -95,6 +101,9 @@ def solve_cmd(
         finite(eps, "--eps")
     if u_err is not None:
         finite(u_err, "--u-err", positive=True)
+    finite(jitter, "--jitter")
+    if not 0 <= jitter < 0.5:  # tune's range (engine.tune.TuneCase)
+        raise InputError.about("jitter", f"must be in [0, 0.5) (a fraction of d), got {jitter:g}")
     if re is not None:
         if p is not None or nu is not None:
             raise InputError("give one of --re, --p and --nu, not several")
@@ -109,7 +118,7 @@ def solve_cmd(
         return
     from ..study.answer import engine_answer
 
-    out = {**sol.as_dict(), "scheme": scheme.value}
+    out = {**sol.as_dict(), "scheme": scheme.value, "jitter": jitter}
     answer = engine_answer(problem, sol, out, u_err)
     verdict, rec, paper_engine = answer["verdict"], answer["recommendation"], answer["paper_engine"]
     if quiet:  # just the answer, for shell scripts: c0=$(c0tool -q solve ...) is the first line's c0

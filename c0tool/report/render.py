@@ -9,6 +9,8 @@ console is rich's, which writes plain text to a pipe or file.
 
 from __future__ import annotations
 
+import math
+
 
 def escape(text: str) -> str:
     """``text`` with rich markup escaped (rich is imported only when something is drawn,
@@ -95,7 +97,8 @@ def scene_words(sol: dict) -> str:
     """The scene solve answered, in words: kernel, N, Re, alpha, k and the mass."""
     re = f", Re = {sol['re']:.4g}" if sol.get("re") is not None else ""
     mass = ", lattice mass" if sol.get("mass") == "lattice" else ""
-    return f"{sol['kernel']}, N = {sol['layers']}{re}, alpha = {sol['alpha']:g}, k = {sol['k']:g}{mass}"
+    start = f", start disordered by {sol['jitter']:g} d" if sol.get("jitter") else ""
+    return f"{sol['kernel']}, N = {sol['layers']}{re}, alpha = {sol['alpha']:g}, k = {sol['k']:g}{mass}{start}"
 
 
 def _distance_words(rec: dict, sol: dict) -> str:
@@ -104,12 +107,13 @@ def _distance_words(rec: dict, sol: dict) -> str:
             f"distance |ln N ratio| + |ln Re ratio| = {rec['scene_distance']:.3g}")
 
 
-def _evidence(rec: dict, here: str = "") -> str:
+def _evidence(rec: dict, here: str = "", worst: str = "") -> str:
     """Mach, the measured compaction and velocity error, and the cost against 10 U (``here``:
-    words that say the cost is this scene's when the measurements are another's)."""
+    words that say the cost is this scene's when the measurements are another's; ``worst``,
+    that the measurements are the largest of several runs)."""
     parts = [f"Mach {rec['mach']:.3g}"]
     if rec["measured"]:
-        parts += [f"max compaction {_pc(rec['eps_max'])}", f"velocity error {_pc(rec['u_err_l2'])}"]
+        parts += [f"max compaction {_pc(rec['eps_max'])}", f"velocity error {_pc(rec['u_err_l2'])}{worst}"]
     else:
         parts += ["compaction and velocity error not measured"]
     from ..core.timestep import TIED
@@ -130,6 +134,45 @@ def _outside_n(N: int, span) -> str:
     return f", all at N = {lo} to {hi}: at N = {N} expect {more}"
 
 
+def _seeds_words(d: dict, sol: dict) -> str:
+    """Where a disordered start's c0 comes from: every seed's scan, and each seed's own cheapest."""
+    n = len(d["seeds"])
+    own = [p["cheapest_c0_over_U"] for p in d["seeds"] if p["cheapest_c0_over_U"] is not None]
+    each = ", ".join(f"{x:.3g}" for x in own)
+    spread = (f"; the seeds' own cheapest: {each} U, median {d['median_c0_over_U']:.3g} U" if n > 1 else "")
+    if len(own) < n:
+        spread += f" ({n - len(own)} of the {n} found none)"
+    if own and max(own) < d["c0_over_U"] * (1 - 1e-9):  # the seeds were refined at different c0
+        spread += f"; {max(own):.3g} U, the largest of them, was not run in every seed"
+    tol = ("" if math.isclose(d["eps_tol"], sol["eps0"], rel_tol=1e-9) else f", at the committed tolerance {d['eps_tol']:g}")
+    grid = "" if d["refined"] else ", on the grid of their runs (the searches refined other tolerances)"
+    return (f"measured in this scene from a start disordered by {d['jitter']:g} d, {n} seed{'s' if n != 1 else ''}"
+            f" ({_files(d['sources'])}{tol}): the cheapest c0 run in every seed that met it in each"
+            f"{grid}{spread}")
+
+
+def seed_lines(d: dict) -> list[str]:
+    """The engine's verdict on a disordered start, seed by seed (``solve --jitter``)."""
+    out = [f"Engine verdict, this scene from a start disordered by {d['jitter']:g} d ({len(d['seeds'])} "
+           f"seed{'s' if len(d['seeds']) != 1 else ''}, tolerance {d['eps_tol']:g}):"]
+    for p in d["seeds"]:
+        c = p["cheapest_c0_over_U"]
+        got = (f"cheapest c0 meeting {d['eps_tol']:g} = {c:.4g} U (max eps {_pc(p['eps_max'])}, velocity error "
+               f"{_pc(p['u_err_l2'])})" if c is not None else f"no c0 of its scan met {d['eps_tol']:g}")
+        out.append(f"  seed {p['seed']} ({p['source']}): {got}; its scan reached {p['scan_top']:.3g} U")
+    return out
+
+
+def _files(sources: list[str]) -> str:
+    """Files that differ only in the seed as one name with the seeds in braces (``...s{1,2,3}_...``)."""
+    import re
+
+    parts = [re.fullmatch(r"(.*_j[0-9.]+s)(\d+)(_.*)", x) for x in sources]
+    if len(sources) > 1 and all(parts) and len({(m.group(1), m.group(3)) for m in parts}) == 1:
+        return parts[0].group(1) + "{" + ",".join(m.group(2) for m in parts) + "}" + parts[0].group(3)
+    return ", ".join(sources)
+
+
 def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
     """The first line of ``solve``: the recommended c0, its source and its evidence."""
     head = f"Summary for eps0 = {sol['eps0']:.4g} ({scene_words(sol)}): "
@@ -147,6 +190,8 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
     if rec["c0"] is None:
         return head + f"no c0 to recommend: {rec['reason']}." + measure
     c0 = f"use c0 = {rec['c0_over_U']:.4g} U"
+    if rec.get("disordered"):
+        return head + f"{c0}, {_seeds_words(rec['disordered'], sol)}: {_evidence(rec, worst=' (the largest over the seeds)')}."
     if rec["basis"] == "measured" and rec.get("refined_at"):
         return (head + f"{c0}, measured in this scene ({rec['file']}: the cheapest of its runs meeting eps0 = "
                 f"{sol['eps0']:.4g} itself; its search refined the tolerance {rec['refined_at']:g}, not this one): "
@@ -284,7 +329,14 @@ def print_solve(sol: dict, verdict: dict | None, rec: dict, paper_engine: dict |
     line(con, paper_line(sol, verdict, paper_engine))
     for text in engine_lines(sol, verdict, paper_engine):
         line(con, text)
-    if verdict is None:
+    if rec.get("disordered"):
+        for text in seed_lines(rec["disordered"]):
+            line(con, text)
+    elif verdict is None and sol.get("jitter"):
+        line(con, f"No committed engine run of this scene from a start disordered by {sol['jitter']:g} d"
+                  + (f": c0tool tune measures it, one seed per run ({rec['tune_command']}, and --seed 2, 3)"
+                     if rec["tune_command"] else "") + ".")
+    elif verdict is None:
         from ..study.calibration import TUNE_DIR_ENV
 
         scheme = sol.get("scheme", "summation")

@@ -94,7 +94,8 @@ def paper_engine(problem, sol, verdict) -> dict | None:
 def _computed(problem, sol, out: dict, u_err: Optional[float]) -> dict:
     from .recommend import recommend
 
-    verdict = committed_verdict(sol, out["scheme"])
+    # a disordered start (--jitter) is answered by its own seeds: the lattice start's verdict is another scene's
+    verdict = None if out.get("jitter") else committed_verdict(sol, out["scheme"])
     return {"verdict": verdict, "recommendation": recommend(out, verdict, u_err_tol=u_err),
             "paper_engine": paper_engine(problem, sol, verdict)}
 

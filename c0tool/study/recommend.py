@@ -76,6 +76,8 @@ def tune_command(sol: dict, eps0: float) -> str | None:
         args.append(f"--mass {sol['mass']}")
     if sol.get("scheme", "summation") != "summation":
         args.append(f"--scheme {sol['scheme']}")
+    if sol.get("jitter"):  # one seed per command: the committed study runs seeds 1, 2 and 3
+        args.append(f"--jitter {sol['jitter']:g} --seed 1")
     return " ".join(args)
 
 
@@ -214,7 +216,8 @@ def _alpha_words(lever: dict | None, sol: dict, u_err_tol: float) -> str:
     """What the committed study says alpha does: "the lever" only where its other alpha met the
     velocity tolerance; otherwise the measurement, and that it did not."""
     if lever is None:
-        return (f"A lower --alpha (now {sol['alpha']:g}) lowers alpha c0 h; no other alpha is committed, so "
+        what = "no disordered start at another alpha" if sol.get("jitter") else "no other alpha"
+        return (f"A lower --alpha (now {sol['alpha']:g}) lowers alpha c0 h; {what} is committed, so "
                 "measure it with c0tool tune")
     scene = f"{lever['kernel']}, N = {lever['layers']}, Re = {lever['re']:.3g}"
     here = lever["cheapest"]
@@ -334,9 +337,10 @@ def _disorder_words(entries: list[dict]) -> str | None:
             got += (f"; the 10 U rule at {e['eps_tol']:g} (U/sqrt({e['eps_tol']:g}) = {e['rule_10U_c0']:.3g} U) met it "
                     f"in {e['rule_10U_met']} of {e['seeds']}")
         parts.append(f"{e['scene']}, disordered by {amps} ({runs}): {got}")
-    return ("this c0 is for particles started on the perfect lattice (the start of every scene solve answers "
-            "for); from a disordered start the committed study measured: " + "; ".join(parts)
-            + ". c0tool tune --jitter A --seed S measures your scene from a disordered start.")
+    return ("this c0 is for particles started on the perfect lattice (solve's start without --jitter); from a "
+            "disordered start the committed study measured: " + "; ".join(parts)
+            + ". c0tool solve --jitter A answers from the committed seeds; c0tool tune --jitter A --seed S "
+            "measures your scene from a disordered start.")
 
 
 def _warnings(rec: dict, sol: dict, folder) -> list[str]:
@@ -371,8 +375,9 @@ def _warnings(rec: dict, sol: dict, folder) -> list[str]:
     if u is not None and u > tol:
         h, nu = sol["k"] * sol["d"], sol["nu"]
         av = sol["alpha"] * c0 * h
-        lever = _alpha_lever(dict(rec["case"], kernel=sol["kernel"]), sol["alpha"], rec["eps_tol"],
-                             sol.get("mass", "rho0"), folder, sol.get("scheme", "summation"))
+        lever = None if sol.get("jitter") else _alpha_lever(  # only lattice starts are committed at another alpha
+            dict(rec["case"], kernel=sol["kernel"]), sol["alpha"], rec["eps_tol"], sol.get("mass", "rho0"), folder,
+            sol.get("scheme", "summation"))
         study = _study(rec["file"], folder) if rec.get("file") else None
         both = _both(study, rec["eps_tol"], tol) if study else None
         above = f"--u-err {tol:g}" if rec["u_err_tol_given"] else f"{_pct(tol)} (the default without --u-err)"
@@ -396,10 +401,15 @@ def _warnings(rec: dict, sol: dict, folder) -> list[str]:
                 + (f"; {scan}" if scan else "") + f". {_alpha_words(lever, sol, tol)}.")
     if (f := rec.get("failed_above")) is not None:
         lo, hi = f["c0_over_U"]
-        where = "this scene's committed scan" if rec["this_scene"] else "the committed scan of the case named"
+        seeds = len((rec.get("disordered") or {}).get("seeds", []))
+        where = (f"this scene's committed scans ({seeds} seeds)" if seeds else
+                 "this scene's committed scan" if rec["this_scene"] else "the committed scan of the case named")
         runs = (f"the run at {lo:.3g} U" if f["runs"] == 1 else
                 f"all {f['runs']} runs from {lo:.3g} to {hi:.3g} U" if f["count"] == f["runs"] else
                 f"{f['count']} of the {f['runs']} runs from {lo:.3g} to {hi:.3g} U")
+        if seeds:  # several scans, one band each
+            runs = f"{f['count']} of their {f['runs']} runs from {lo:.3g} to {hi:.3g} U"
+
         again = (f"; it met it again from {f['again_from']:.3g} U" if f["again_from"] is not None else
                  ", and no run above them met it")
         bands = [] if rec["this_scene"] else _bands(sol, rec["eps_tol"], folder)
@@ -470,9 +480,9 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
            "tune_command": tune_command(sol, eps0), "reason": None, "warnings": [], "model_error": None,
            "tune_wall_time_s": expected_tune_time(sol["layers"], folder, sol.get("re")),
            "disordered_start": disordered_starts(sol["eps0"], folder), "refined_at": None,
-           "case_cheapest_c0_over_U": None, "failed_above": None}
+           "case_cheapest_c0_over_U": None, "failed_above": None, "disordered": None}
     # the lattice's kinematic compaction bounds a summation density only (engine.spec.lattice_bounds)
-    floor = sol["eps_kinematic"] if lattice_bounds(sol.get("scheme", "summation")) else math.nan
+    floor = sol["eps_kinematic"] if lattice_bounds(sol.get("scheme", "summation"), sol.get("jitter", 0.0)) else math.nan
     if math.isfinite(floor) and eps0 <= floor * (1 + 1e-12):
         rec.update(basis="none", source="none: no c0 can meet eps0", tune_command=None)
         reason = (f"no c0 can meet eps0 = {eps0:.4g} with {sol['kernel']} and {MASS_WORDS[mass]}: the lattice alone "
@@ -489,6 +499,8 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
                            f"{ov['cheapest']['c0_over_U']:.4g} U ({ov['source']})")
         rec["reason"] = reason + "; or give a larger --eps"
         return rec
+    if sol.get("jitter"):
+        return _disordered(rec, sol, folder)
     case_ok = verdict is not None and verdict.get("covers", True)
     if case_ok and verdict["this_scene"]:
         rec.update(this_scene=True, file=verdict["source"], case=verdict["case"], scene_distance=0.0,
@@ -561,6 +573,49 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
     rec.update(c0_over_U=best["c0_over_U"], c0=c0, mach=U / c0, eps_max=best["eps_max"],
                u_err_l2=best["u_err_l2"], steps_vs_10U=steps, dt_limit=limit,
                failed_above=_larger_failed(_study(rec["file"], folder), best["c0_over_U"], rec["eps_tol"]))
+    rec["warnings"] = _warnings(rec, sol, folder)
+    return rec
+
+
+def _disordered(rec: dict, sol: dict, folder) -> dict:
+    """The recommendation for a disordered start (``--jitter``): the committed seeds' answer
+    (:func:`c0tool.study.disordered.disordered_answer`), or no c0 where none is committed."""
+    from .disordered import disordered_answer
+
+    eps0, U = sol["eps0"], sol["U"]
+    known = rec["disordered_start"]
+    rec["disordered_start"] = []  # the answer is a disordered start's: no lattice-start warning
+    ans = disordered_answer(sol, folder)
+    if ans is None:
+        seen = [e for e in known if e["factor"]]
+        what = ("" if not seen else
+                f"; the committed disordered starts ({'; '.join(e['scene'] for e in seen)}) needed "
+                f"{_span(min(e['factor'][0] for e in seen), max(e['factor'][1] for e in seen))} times their lattice "
+                f"start's c0, and the 10 U rule met their tolerance in {sum(e['rule_10U_met'] for e in known)} of "
+                f"{sum(e['seeds'] for e in known)} runs of tune, so neither the lattice start's c0 nor a rule is "
+                "given here")
+        rec.update(basis="none", source="none: no committed disordered start of this scene",
+                   reason=f"no committed run of this scene from a start disordered by {sol['jitter']:g} d{what}")
+        return rec
+    rec.update(this_scene=True, eps_tol=ans["eps_tol"], disordered=ans, tune_command=None,
+               source=(f"this scene from a start disordered by {ans['jitter']:g} d, measured in {len(ans['seeds'])} "
+                       f"seed{'s' if len(ans['seeds']) != 1 else ''}: " + ", ".join(ans["sources"])),
+               case={"layers": sol["layers"], "re": sol["re"], "alpha": sol["alpha"], "k": sol["k"],
+                     "jitter": ans["jitter"]})
+    if ans["c0_over_U"] is None:
+        found = ("none found one" if not ans["feasible_seeds"] else
+                 f"{ans['feasible_seeds']} of {len(ans['seeds'])} found one, at {_span(*ans['range'], ' U')}")
+        tops = [p["scan_top"] for p in ans["seeds"] if p["scan_top"]]
+        # a scan above the committed ones' top is what can find it (the committed answers sit near their top)
+        rec.update(basis="measured", reason=(f"no c0 of the committed scans met {ans['eps_tol']:g} in every seed "
+                                             f"({found}; the scans reach {_span(min(tops), max(tops), ' U')})"),
+                   tune_command=f"{tune_command(sol, eps0)} --c0-max {2 * max(tops):.3g}")
+        return rec
+    c0 = ans["c0_over_U"] * U
+    steps, limit = _steps(sol, c0)
+    rec.update(basis="measured", measured=True, c0_over_U=ans["c0_over_U"], c0=c0, mach=U / c0,
+               eps_max=ans["eps_max"], u_err_l2=ans["u_err_l2"], steps_vs_10U=steps, dt_limit=limit,
+               failed_above=ans["failed_above"])
     rec["warnings"] = _warnings(rec, sol, folder)
     return rec
 

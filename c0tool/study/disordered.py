@@ -1,0 +1,101 @@
+"""The engine's answer for a scene whose particles start disordered (``solve --jitter A``).
+
+A disordered start is measured seed by seed: the committed study runs ``c0tool tune
+--jitter A --seed S`` for several seeds of one amplitude. One c0 for the scene has to hold
+for every seed measured, so the answer is the cheapest c0 of the committed scans that met
+the tolerance in each seed, beside each seed's own cheapest (with their median and range,
+as the engine table gives them). No single seed is the answer.
+
+A scene without committed seeds gets no c0 here: the lattice start's c0 is not carried over
+(the committed disordered starts needed about ten times it) and neither is a rule (the 10 U
+rule met 1 % from none of them). Pure, apart from reading the committed studies.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+
+from .calibration import Study, load_studies
+from .table import _scene_physics, _steps_per_time, cell_at, failures_above
+
+__all__ = ["seeds_of", "disordered_answer"]
+
+
+def seeds_of(sol: dict, folder=None) -> list[Study]:
+    """The committed runs of tune of this scene (kernel, N, Re, alpha, k, mass, scheme) from a
+    disordered start of amplitude ``sol["jitter"]`` (units of d), compaction against rho0 and
+    bounded by its max, in seed order."""
+    def same(a, b) -> bool:
+        return a is not None and b is not None and math.isclose(float(a), float(b), rel_tol=1e-9)
+
+    out = []
+    for s in load_studies(folder):
+        c = s.case
+        if (c.get("kernel"), c.get("scheme", "summation"), c.get("mass", "rho0"), c.get("metric", "max"),
+                c.get("reference", "rho0")) != (sol["kernel"], sol.get("scheme", "summation"),
+                                                sol.get("mass", "rho0"), "max", "rho0"):
+            continue
+        if (int(c["N"]) == sol["layers"] and sol.get("re") is not None and same(s.re, sol["re"])
+                and same(c["alpha"], sol["alpha"]) and same(c["k"], sol["k"]) and same(c.get("jitter"), sol["jitter"])):
+            out.append(s)
+    return sorted(out, key=lambda s: (int(s.case.get("seed", 0)), s.source))
+
+
+def _judged_at(seeds: list[Study], eps0: float) -> float:
+    """The tolerance the runs are judged at: eps0, but not above the largest committed tolerance
+    (a run past it was stopped early, so its compaction at the end is not known)."""
+    top = min(max(v["eps_tol"] for v in s.summary["by_tolerance"]) for s in seeds)
+    return min(eps0, top)
+
+
+def disordered_answer(sol: dict, folder=None) -> dict | None:
+    """What the committed seeds of this disordered scene say for eps0 (None: no seed committed).
+
+    Returns ``jitter``, ``sources``, ``eps_tol`` (what the runs were judged at: eps0, or the
+    largest committed tolerance below it), ``refined`` (eps_tol is one of the tolerances the
+    searches refined, not only a grid of their runs), ``seeds`` (per seed: ``source``, ``seed``,
+    ``cheapest_c0_over_U`` by the engine table's rule, or None, with its ``eps_max`` and
+    ``u_err_l2``, and ``scan_top``), ``feasible_seeds``, ``median_c0_over_U`` and ``range`` of
+    the seeds' own cheapest, and the answer: ``c0_over_U``, the cheapest c0 run in every seed
+    that met eps_tol in each (fewest steps per unit time; ties, the smaller largest compaction),
+    or None, with ``eps_max`` and ``u_err_l2`` (the largest over the seeds there) and
+    ``failed_above`` (the seeds' runs above it that failed, as recommend writes it, or None).
+    """
+    seeds = seeds_of(sol, folder)
+    if not seeds:
+        return None
+    eps = _judged_at(seeds, sol["eps0"])
+    per = []
+    for s in seeds:
+        cell = cell_at(s, eps)
+        per.append({"source": s.source, "seed": int(s.case.get("seed", 0)),
+                    "cheapest_c0_over_U": cell["c0"] if cell["feasible"] else None,
+                    "eps_max": cell.get("eps"), "u_err_l2": cell.get("u_err"),
+                    "scan_top": max((r.c0 for r in s.results), default=None)})
+    own = [p["cheapest_c0_over_U"] for p in per if p["cheapest_c0_over_U"] is not None]
+    h, nu = _scene_physics(seeds[0])
+    every = []  # (cost, largest compaction, c0, runs): a c0 run in every seed and met in each
+    for r in seeds[0].results:
+        runs = [next((x for x in s.results if math.isclose(x.c0, r.c0, rel_tol=1e-9)), None) for s in seeds]
+        if all(x is not None and x.passes(eps) for x in runs):
+            every.append((_steps_per_time(r.c0, h, nu), max(x.eps_max for x in runs), r.c0, runs))
+    out = {"jitter": float(sol["jitter"]), "sources": [s.source for s in seeds], "eps_tol": eps,
+           "refined": any(math.isclose(v["eps_tol"], eps, rel_tol=1e-9) for v in seeds[0].summary["by_tolerance"]),
+           "seeds": per, "feasible_seeds": len(own), "median_c0_over_U": statistics.median(own) if own else None,
+           "range": [min(own), max(own)] if own else None, "c0_over_U": None, "eps_max": None, "u_err_l2": None,
+           "failed_above": None}
+    if not every:
+        return out
+    least = min(e[0] for e in every)
+    _, worst, c0, runs = min((e for e in every if e[0] <= least * (1 + 1e-9)), key=lambda e: (e[1], e[2]))
+    out.update(c0_over_U=c0, eps_max=worst, u_err_l2=max(x.u_err_l2 for x in runs))
+    fails = [f for s in seeds if (f := failures_above(s, c0, eps)) is not None]
+    if fails:
+        again = [f["again_from"] for f in fails]
+        out["failed_above"] = {
+            "c0_over_U": [min(f["failed"][0] for f in fails), max(f["failed"][1] for f in fails)],
+            "count": sum(f["count"] for f in fails), "runs": sum(f["runs"] for f in fails),
+            "band_top": min(f["band_top"] for f in fails),
+            "again_from": None if None in again else max(again)}
+    return out

@@ -1,0 +1,97 @@
+"""solve --jitter A: a disordered start is answered by its own committed seeds (issue 19: a
+committed scene gets its own verdict, never one seed as the answer), or gets no c0.
+
+The expected numbers are read from the committed results files (reports/tune) here, by the
+engine's pass rule, not from the code under test."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from c0tool.engine.spec import RunResult
+from c0tool.study.calibration import TUNE_DIR
+
+SCENE = ("solve", "--kernel", "monaghan", "--layers", "16", "--re", "10")
+
+
+def _text(out: str) -> str:
+    return " ".join(out.split())
+
+
+def _seeds(jitter: str) -> list[list[RunResult]]:
+    files = sorted(TUNE_DIR.glob(f"monaghan_summation_N16_re10_a0.1_k1_j{jitter}s*_mrho0.json"))
+    assert len(files) == 3
+    return [[RunResult.from_dict(r) for r in json.loads(f.read_text())["runs"]] for f in files]
+
+
+def _own_cheapest(runs, eps):
+    # above c0x every larger c0 costs more steps, and these answers lie far above it (1.77 U)
+    ok = [r.c0 for r in runs if r.passes(eps)]
+    return min(ok) if ok else None
+
+
+def test_the_answer_holds_in_every_seed(run_cli):
+    code, out, _ = run_cli(*SCENE, "--eps", "0.01", "--jitter", "0.01", "--json")
+    assert code == 0
+    sol = json.loads(out)
+    rec = sol["recommendation"]
+    seeds = _seeds("0.01")
+    # every seed's run at the answer met 1 %, and no cheaper c0 was run and met it in all three
+    at = [[r for r in runs if math.isclose(r.c0, rec["c0_over_U"], rel_tol=1e-9)] for runs in seeds]
+    assert all(len(a) == 1 and a[0].passes(0.01) for a in at)
+    below = {round(r.c0, 9) for r in seeds[0] if r.c0 < rec["c0_over_U"] * (1 - 1e-9)}
+    for c in below:
+        assert not all(any(math.isclose(r.c0, c, rel_tol=1e-9) and r.passes(0.01) for r in runs) for runs in seeds)
+    assert rec["basis"] == "measured" and rec["this_scene"] and sol["jitter"] == 0.01
+    assert rec["eps_max"] == pytest.approx(max(a[0].eps_max for a in at))
+    own = [_own_cheapest(runs, 0.01) for runs in seeds]
+    assert [p["cheapest_c0_over_U"] for p in rec["disordered"]["seeds"]] == pytest.approx(own)
+    assert rec["c0_over_U"] >= max(own) * (1 - 1e-9)
+    assert sol["engine"]["source"] == "committed" and len(sol["engine"]["files"]) == 3
+    # the lattice start's verdict and its disorder warning are another scene's: neither is shown
+    assert rec["disordered_start"] == [] and sol["paper_engine"] is None
+    text = _text(run_cli(*SCENE, "--eps", "0.01", "--jitter", "0.01")[1])
+    assert "the seeds' own cheapest: " + ", ".join(f"{x:.3g}" for x in own) + " U" in text
+    assert "Engine verdict, this scene from a start disordered by 0.01 d (3 seeds, tolerance 0.01)" in text
+    assert "No committed engine case" not in text
+    assert run_cli("-q", *SCENE, "--eps", "0.01", "--jitter", "0.01")[1].strip() == f"{rec['c0']:.6g}"
+
+
+def test_no_c0_where_a_seed_found_none(run_cli):
+    """At 0.5 % of d one seed's scan met 1 % nowhere: no c0 is given, and the tune that can find
+    one scans higher."""
+    seeds = _seeds("0.005")
+    own = [_own_cheapest(runs, 0.01) for runs in seeds]
+    assert None in own  # the committed files' own fact the answer rests on
+    rec = json.loads(run_cli(*SCENE, "--eps", "0.01", "--jitter", "0.005", "--json")[1])["recommendation"]
+    assert rec["c0"] is None and rec["basis"] == "measured"
+    top = max(r.c0 for runs in seeds for r in runs)
+    assert f"--jitter 0.005 --seed 1 --c0-max {2 * top:.3g}" in rec["tune_command"]
+    assert run_cli("-q", *SCENE, "--eps", "0.01", "--jitter", "0.005")[1].strip() == "none"
+
+
+def test_a_scene_without_committed_seeds_gets_no_c0_and_the_tune_command(run_cli):
+    code, out, _ = run_cli("solve", "--kernel", "morris", "--layers", "10", "--re", "10", "--eps", "0.01",
+                           "--jitter", "0.01", "--json")
+    rec = json.loads(out)["recommendation"]
+    assert code == 0 and rec["c0"] is None and rec["basis"] == "none"
+    assert rec["tune_command"].endswith("--jitter 0.01 --seed 1")
+    assert "nor a rule is given here" in rec["reason"]
+    # the lattice start of the same scene does get its measured c0
+    lattice = json.loads(run_cli("solve", "--kernel", "morris", "--layers", "10", "--re", "10", "--eps", "0.01",
+                                 "--json")[1])["recommendation"]
+    assert lattice["basis"] == "measured" and lattice["c0"] is not None
+
+
+def test_no_jitter_is_the_lattice_start(run_cli):
+    args = (*SCENE, "--eps", "0.01")
+    assert run_cli(*args)[1] == run_cli(*args, "--jitter", "0")[1]
+
+
+@pytest.mark.parametrize("value", ["0.5", "-0.1", "nan", "inf"])
+def test_a_jitter_outside_tunes_range_is_refused(run_cli, value):
+    code, out, err = run_cli(*SCENE, "--eps", "0.01", "--jitter", value)
+    assert code == 2 and out == "" and "--jitter" in err and len(err.strip().splitlines()) == 1
