@@ -95,3 +95,22 @@ def test_no_jitter_is_the_lattice_start(run_cli):
 def test_a_jitter_outside_tunes_range_is_refused(run_cli, value):
     code, out, err = run_cli(*SCENE, "--eps", "0.01", "--jitter", value)
     assert code == 2 and out == "" and "--jitter" in err and len(err.strip().splitlines()) == 1
+
+
+def test_the_tables_every_seed_column_is_solves_answer(run_cli):
+    """One rule for both: the engine table's 'met in every seed' c0 of a disordered scene is
+    solve --jitter's c0, and the median it shows beside it failed in a seed here."""
+    from c0tool.study.calibration import load_studies
+    from c0tool.study.table import engine_table
+
+    rows = [r for r in engine_table(load_studies(), (0.01,), (None,)) if r.jitter]
+    row = next(r for r in rows if r.kernel == "monaghan" and r.jitter == 0.01)
+    (cell,) = row.cells
+    rec = json.loads(run_cli(*SCENE, "--eps", "0.01", "--jitter", "0.01", "--json")[1])["recommendation"]
+    assert cell.every_seed_c0_over_U == pytest.approx(rec["c0_over_U"])
+    median_runs = [[r for r in runs if math.isclose(r.c0, cell.cheapest_c0_over_U, rel_tol=1e-9)]
+                   for runs in _seeds("0.01")]
+    assert any(not rs or not rs[0].passes(0.01) for rs in median_runs)  # why the median is not the answer
+    # where a seed found none, no c0 met it in every seed
+    none = next(r for r in rows if r.kernel == "monaghan" and r.jitter == 0.005)
+    assert none.cells[0].feasible_seeds < none.cells[0].seeds and none.cells[0].every_seed_c0_over_U is None

@@ -143,7 +143,9 @@ def disorder_text(L: dict) -> str:
         if j["cheapest"] is None:
             return f"at {100 * j['jitter']:g} % of d, {seeds}, no c0 of {'their scans' if j['seeds'] > 1 else 'its scan'} met 1 %"
         some = "" if j["feasible_seeds"] == j["seeds"] else f" of the {j['feasible_seeds']} that met it"
-        spread = "" if not j["range"] else f" (the median{some}; seeds {j['range'][0]:.3g} to {j['range'][1]:.3g} U)"
+        every = (f"; {j['every_seed']:.3g} U met it in every seed" if j["every_seed"] else
+                 "; no c0 met it in every seed") if j["seeds"] > 1 else ""
+        spread = "" if not j["range"] else f" (the median{some}; seeds {j['range'][0]:.3g} to {j['range'][1]:.3g} U{every})"
         short = "" if j["feasible_seeds"] == j["seeds"] else f", {j['seeds'] - j['feasible_seeds']} found none"
         return f"at {100 * j['jitter']:g} % of d, {seeds}, {j['cheapest']:.3g} U{spread}{short}"
 

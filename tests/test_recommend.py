@@ -290,7 +290,7 @@ def test_a_prediction_warns_with_the_velocity_error_its_regime_measured(run_cli)
     cheapest = [next(v for v in s.summary["by_tolerance"] if v["eps_tol"] == 0.01)["cheapest"] for s in acoustic]
     errs = [c["u_err_l2"] for c in cheapest if c is not None]  # (wendland-c2 with mass rho0 meets nothing)
     assert errs and max(errs) > 0.05
-    (w,) = [w for w in rec["warnings"] if "is not measured" in w]
+    (w,) = [w for w in _own(rec["warnings"]) if "is not measured" in w]
     assert f"in the {len(errs)} committed scene(s) of the acoustic regime" in w
     assert f"{100 * min(errs):.3g} % to {100 * max(errs):.3g} %" in w
     assert f"above 5 % (the default without --u-err) in {sum(e > 0.05 for e in errs)} of them" in w
@@ -467,6 +467,8 @@ def test_a_recommended_c0_whose_larger_c0_failed_says_so(run_cli):
     assert rec["basis"] == "measured" and f["c0_over_U"] == pytest.approx([min(failing), max(failing)])
     assert f["count"] == f["runs"] == len(failing)
     assert f["again_from"] == pytest.approx(min(r.c0 for r in runs if r.c0 > max(failing)))
+    again = next(r for r in runs if math.isclose(r.c0, f["again_from"], rel_tol=1e-12))
+    assert f["again_u_err"] == pytest.approx(again.u_err_l2) and again.u_err_l2 > 0.3  # met 1 % again, at 33 %
     code, text, _ = run_cli(*args)
     assert f"all {len(failing)} runs from {min(failing):.3g} to {max(failing):.3g} U failed eps 0.01" in _text(text)
     assert "Do not round this c0 up" in _text(text)
@@ -477,27 +479,36 @@ def test_a_recommended_c0_whose_larger_c0_failed_says_so(run_cli):
 
 
 def test_a_band_from_another_scene_is_said_to_move(run_cli):
-    """monaghan at alpha = 0.02, Re = 100 meets 1 % in a band at N = 10 and at N = 16 that do not
-    overlap: a scene between them gets the nearest case's c0 with both bands, read from the
-    committed runs, and that no c0 lies in both."""
+    """monaghan at alpha = 0.02, Re = 100 meets 1 % in a low band at N = 10 and at N = 16 that do
+    not overlap, and again high up: a scene between them gets the nearest case's c0 with every
+    band of both, read from the committed runs, and the c0 that lie in a band of each."""
     from c0tool.engine.spec import RunResult
 
     code, out, _ = run_cli("solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "13", "--re", "100",
                            "--alpha", "0.02", "--json")
     rec = json.loads(out)["recommendation"]
     assert code == 0 and rec["basis"] == "nearest" and rec["failed_above"] is not None
-    bands = []
+    said = _text(" ".join(rec["warnings"]))
+    per = []
     for N in (10, 16):
         doc = json.loads((TUNE_DIR / f"monaghan_summation_N{N}_re100_a0.02_k1_j0_mrho0.json").read_text())
         runs = sorted((RunResult.from_dict(r) for r in doc["runs"]), key=lambda r: r.c0)
-        ok = [r.passes(0.01, None) for r in runs]
-        first = ok.index(True)  # the cheapest at c0x <= 0 is the smallest passing c0
-        top = next(i for i in range(first, len(runs)) if not ok[i]) - 1
-        bands.append((runs[first].c0, runs[top].c0))
-        assert f"N {N}, Re 100: {runs[first].c0:.3g} to {runs[top].c0:.3g} U" in _text(" ".join(rec["warnings"]))
-    assert max(lo for lo, _ in bands) > min(hi for _, hi in bands)  # they do not overlap
-    assert "no c0 lies in every one of these bands" in _text(" ".join(rec["warnings"]))
+        bands, lo = [], None
+        for i, r in enumerate(runs):  # consecutive passing runs
+            if r.passes(0.01, None):
+                lo = r.c0 if lo is None else lo
+                if i + 1 == len(runs) or not runs[i + 1].passes(0.01, None):
+                    bands.append((lo, r.c0))
+                    lo = None
+        assert len(bands) == 2
+        per.append(bands)
+        assert f"N {N}, Re 100: {bands[0][0]:.3g} to {bands[0][1]:.3g} U (velocity error" in said
+        assert f"and {bands[1][0]:.3g} to {bands[1][1]:.3g} U (the top of its scan; velocity error" in said
+    (low10, high10), (low16, high16) = per
+    assert max(low10[0], low16[0]) > min(low10[1], low16[1])  # the low bands do not overlap
+    lo, hi = max(high10[0], high16[0]), min(high10[1], high16[1])
+    assert f"only {lo:.3g} to {hi:.3g} U lies in a band of every one of them" in said
     # the scene itself is measured: its own band, no list of others
     rec = json.loads(run_cli("solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "16", "--re", "100",
                              "--alpha", "0.02", "--json")[1])["recommendation"]
-    assert rec["basis"] == "measured" and not any("moves from scene to scene" in w for w in rec["warnings"])
+    assert rec["basis"] == "measured" and not any("move from scene to scene" in w for w in rec["warnings"])

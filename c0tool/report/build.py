@@ -410,7 +410,9 @@ def engine_table_rows(rows: list[dict], eps0: float) -> dict:
             return "none"
         txt = f"{c['cheapest_c0_over_U']:.3g} U"
         if c["cheapest_range"]:
-            txt += f" (seeds {c['cheapest_range'][0]:.3g}-{c['cheapest_range'][1]:.3g})"
+            every = c.get("every_seed_c0_over_U")
+            txt += (f" (seeds {c['cheapest_range'][0]:.3g}-{c['cheapest_range'][1]:.3g}; "
+                    + (f"{every:.3g} U met it in every seed)" if every else "no c0 met it in every seed)"))
         if c["feasible_seeds"] < c["seeds"]:
             txt += f" ({c['feasible_seeds']} of {c['seeds']} seeds)"
         if with_cost:

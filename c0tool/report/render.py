@@ -142,13 +142,30 @@ def _seeds_words(d: dict, sol: dict) -> str:
     spread = (f"; the seeds' own cheapest: {each} U, median {d['median_c0_over_U']:.3g} U" if n > 1 else "")
     if len(own) < n:
         spread += f" ({n - len(own)} of the {n} found none)"
-    if own and max(own) < d["c0_over_U"] * (1 - 1e-9):  # the seeds were refined at different c0
-        spread += f"; {max(own):.3g} U, the largest of them, was not run in every seed"
+    if own and max(own) < d["c0_over_U"] * (1 - 1e-9):  # why the largest of them is not the answer
+        top = next(p for p in d["seeds"] if p["cheapest_c0_over_U"] == max(own))
+        spread += f"; {max(own):.3g} U, the largest of them, {_elsewhere(top['elsewhere'])}"
     tol = ("" if math.isclose(d["eps_tol"], sol["eps0"], rel_tol=1e-9) else f", at the committed tolerance {d['eps_tol']:g}")
     grid = "" if d["refined"] else ", on the grid of their runs (the searches refined other tolerances)"
+    top = "; it is the top of every seed's scan: no larger c0 was run" if d.get("at_scan_top") else ""
     return (f"measured in this scene from a start disordered by {d['jitter']:g} d, {n} seed{'s' if n != 1 else ''}"
-            f" ({_files(d['sources'])}{tol}): the cheapest c0 run in every seed that met it in each"
-            f"{grid}{spread}")
+            f" ({_files(d['sources'])}{tol}): the cheapest c0 that every seed ran and met"
+            f"{grid}{spread}{top}")
+
+
+def _span_u(lo: float, hi: float) -> str:
+    a, b = f"{lo:.3g}", f"{hi:.3g}"
+    return f"{a} U" if a == b else f"{a} to {b} U"
+
+
+def _elsewhere(e: dict) -> str:
+    """'failed in seeds 2, 3' / 'was not run in seed 1': what a seed's own cheapest did in the others."""
+    def seeds(ks):
+        return f"seed{'s' if len(ks) > 1 else ''} {', '.join(map(str, ks))}"
+
+    parts = ([f"failed in {seeds(e['failed_in'])}"] if e["failed_in"] else []) + (
+        [f"was not run in {seeds(e['not_run_in'])}"] if e["not_run_in"] else [])
+    return " and ".join(parts) or "met it in every seed"
 
 
 def seed_lines(d: dict) -> list[str]:
@@ -159,6 +176,11 @@ def seed_lines(d: dict) -> list[str]:
         c = p["cheapest_c0_over_U"]
         got = (f"cheapest c0 meeting {d['eps_tol']:g} = {c:.4g} U (max eps {_pc(p['eps_max'])}, velocity error "
                f"{_pc(p['u_err_l2'])})" if c is not None else f"no c0 of its scan met {d['eps_tol']:g}")
+        if c is not None and p.get("failed_above"):
+            lo, hi = p["failed_above"]
+            got += f", and its run{'s' if lo != hi else ''} at {_span_u(lo, hi)} above it failed"
+        if c is not None and p.get("elsewhere") and (p["elsewhere"]["failed_in"] or p["elsewhere"]["not_run_in"]):
+            got += f"; {c:.4g} U {_elsewhere(p['elsewhere'])}"
         out.append(f"  seed {p['seed']} ({p['source']}): {got}; its scan reached {p['scan_top']:.3g} U")
     return out
 
@@ -191,7 +213,13 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
         return head + f"no c0 to recommend: {rec['reason']}." + measure
     c0 = f"use c0 = {rec['c0_over_U']:.4g} U"
     if rec.get("disordered"):
-        return head + f"{c0}, {_seeds_words(rec['disordered'], sol)}: {_evidence(rec, worst=' (the largest over the seeds)')}."
+        d = rec["disordered"]
+        refine = ("" if not rec["tune_command"] else
+                  f" The seeds' runs that compressed more than {d['eps_tol']:g} were stopped early, so a cheaper c0 may "
+                  f"meet {sol['eps0']:g}: "
+                  f"refine it at this tolerance, one seed per run: {rec['tune_command']} (and --seed 2, 3){expect}.")
+        return (head + f"{c0}, {_seeds_words(d, sol)}: {_evidence(rec, worst=' (the largest over the seeds)')}."
+                + refine)
     if rec["basis"] == "measured" and rec.get("refined_at"):
         return (head + f"{c0}, measured in this scene ({rec['file']}: the cheapest of its runs meeting eps0 = "
                 f"{sol['eps0']:.4g} itself; its search refined the tolerance {rec['refined_at']:g}, not this one): "

@@ -17,7 +17,7 @@ import math
 import statistics
 
 from .calibration import Study, load_studies
-from .table import _scene_physics, _steps_per_time, cell_at, failures_above
+from .table import cell_at, every_seed, failures_above
 
 __all__ = ["seeds_of", "disordered_answer"]
 
@@ -56,11 +56,13 @@ def disordered_answer(sol: dict, folder=None) -> dict | None:
     largest committed tolerance below it), ``refined`` (eps_tol is one of the tolerances the
     searches refined, not only a grid of their runs), ``seeds`` (per seed: ``source``, ``seed``,
     ``cheapest_c0_over_U`` by the engine table's rule, or None, with its ``eps_max`` and
-    ``u_err_l2``, and ``scan_top``), ``feasible_seeds``, ``median_c0_over_U`` and ``range`` of
+    ``u_err_l2``, ``scan_top``, ``elsewhere``: the other seeds where that c0 ``failed_in`` or was
+    ``not_run_in``, and its own ``failed_above`` span), ``feasible_seeds``, ``median_c0_over_U`` and ``range`` of
     the seeds' own cheapest, and the answer: ``c0_over_U``, the cheapest c0 run in every seed
     that met eps_tol in each (fewest steps per unit time; ties, the smaller largest compaction),
     or None, with ``eps_max`` and ``u_err_l2`` (the largest over the seeds there) and
-    ``failed_above`` (the seeds' runs above it that failed, as recommend writes it, or None).
+    ``failed_above`` (the seeds' runs above it that failed, as recommend writes it, or None) and
+    ``at_scan_top`` (the answer is the top of every seed's scan: no larger c0 was run).
     """
     seeds = seeds_of(sol, folder)
     if not seeds:
@@ -74,22 +76,27 @@ def disordered_answer(sol: dict, folder=None) -> dict | None:
                     "eps_max": cell.get("eps"), "u_err_l2": cell.get("u_err"),
                     "scan_top": max((r.c0 for r in s.results), default=None)})
     own = [p["cheapest_c0_over_U"] for p in per if p["cheapest_c0_over_U"] is not None]
-    h, nu = _scene_physics(seeds[0])
-    every = []  # (cost, largest compaction, c0, runs): a c0 run in every seed and met in each
-    for r in seeds[0].results:
-        runs = [next((x for x in s.results if math.isclose(x.c0, r.c0, rel_tol=1e-9)), None) for s in seeds]
-        if all(x is not None and x.passes(eps) for x in runs):
-            every.append((_steps_per_time(r.c0, h, nu), max(x.eps_max for x in runs), r.c0, runs))
+    for p, s in zip(per, seeds):  # what each seed's own cheapest did in the other seeds
+        c = p["cheapest_c0_over_U"]
+        if c is None:
+            continue
+        at = {q["seed"]: next((x for x in t.results if math.isclose(x.c0, c, rel_tol=1e-9)), None)
+              for q, t in zip(per, seeds) if t is not s}
+        p["elsewhere"] = {"failed_in": [k for k, x in at.items() if x is not None and not x.passes(eps)],
+                          "not_run_in": [k for k, x in at.items() if x is None]}
+        f = failures_above(s, c, eps)
+        p["failed_above"] = list(f["failed"]) if f else None
+    every = every_seed(seeds, eps)
     out = {"jitter": float(sol["jitter"]), "sources": [s.source for s in seeds], "eps_tol": eps,
            "refined": any(math.isclose(v["eps_tol"], eps, rel_tol=1e-9) for v in seeds[0].summary["by_tolerance"]),
            "seeds": per, "feasible_seeds": len(own), "median_c0_over_U": statistics.median(own) if own else None,
            "range": [min(own), max(own)] if own else None, "c0_over_U": None, "eps_max": None, "u_err_l2": None,
-           "failed_above": None}
-    if not every:
+           "failed_above": None, "at_scan_top": None}
+    if every is None:
         return out
-    least = min(e[0] for e in every)
-    _, worst, c0, runs = min((e for e in every if e[0] <= least * (1 + 1e-9)), key=lambda e: (e[1], e[2]))
-    out.update(c0_over_U=c0, eps_max=worst, u_err_l2=max(x.u_err_l2 for x in runs))
+    c0, runs = every
+    out.update(c0_over_U=c0, eps_max=max(x.eps_max for x in runs), u_err_l2=max(x.u_err_l2 for x in runs),
+               at_scan_top=all(p["scan_top"] is not None and c0 >= p["scan_top"] * (1 - 1e-9) for p in per))
     fails = [f for s in seeds if (f := failures_above(s, c0, eps)) is not None]
     if fails:
         again = [f["again_from"] for f in fails]

@@ -105,6 +105,7 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
                  "seeds": mine.seeds if mine else 0, "feasible_seeds": mine.feasible_seeds if mine else 0,
                  "u_err": mine.u_err_at if mine else None,
                  "failed_above": list(mine.failed_above) if mine and mine.failed_above else None,
+                 "every_seed": mine.every_seed_c0_over_U if mine else None,
                  "base_cheapest": theirs.cheapest_c0_over_U if theirs and theirs.feasible else None,
                  "base_u_err": theirs.u_err_at if theirs and theirs.feasible else None}
         if r.scheme != "summation":  # PySPH's WCSPHScheme beside the paper's summation density

@@ -117,15 +117,19 @@ def _larger_failed(study: Study | None, c0_over_U: float, eps_tol: float) -> dic
     from .table import failures_above
 
     f = failures_above(study, c0_over_U, eps_tol) if study is not None else None
-    return None if f is None else {"c0_over_U": list(f["failed"]), "count": f["count"], "runs": f["runs"],
-                                   "band_top": f["band_top"], "again_from": f["again_from"]}
+    if f is None:
+        return None
+    again = study.run_at(f["again_from"]) if f["again_from"] is not None else None
+    return {"c0_over_U": list(f["failed"]), "count": f["count"], "runs": f["runs"], "band_top": f["band_top"],
+            "again_from": f["again_from"], "again_u_err": (again or {}).get("u_err_l2")}
 
 
-def _bands(sol: dict, eps_tol: float, folder) -> list[str]:
-    """Each committed lattice scene of this kernel, alpha, k, mass and scheme whose cheapest at eps_tol
-    lies in a band (runs above it failed): 'N 10, Re 100: 0.0532 to 0.0834 U', in order of N and Re; the
-    last says so where the bands do not overlap."""
-    from .table import cell_at, failures_above
+def _bands(sol: dict, eps_tol: float, folder) -> tuple[list[str], str]:
+    """Every committed lattice scene of this kernel, alpha, k, mass and scheme whose cheapest at eps_tol
+    lies in a band (runs above it failed), with all its bands and their velocity errors
+    ('N 10, Re 100: 0.0532 to 0.0834 U (velocity error 2.4 to 3.1 %) and 10.9 to 17.7 U (...)'), in
+    order of N and Re; and what the bands of all of them share (the c0 inside a band of each)."""
+    from .table import bands_of, cell_at, failures_above
 
     out = []
     for s in load_studies(folder):
@@ -135,15 +139,28 @@ def _bands(sol: dict, eps_tol: float, folder) -> list[str]:
                 or not math.isclose(c["alpha"], sol["alpha"]) or not math.isclose(c["k"], sol["k"]):
             continue
         cell = cell_at(s, eps_tol)
-        f = failures_above(s, cell["c0"], eps_tol) if cell["feasible"] else None
-        if f is not None:
-            out.append((int(c["N"]), s.re, cell["c0"], f["band_top"],
-                        f"N {int(c['N'])}, Re {s.re:.3g}: {cell['c0']:.3g} to {f['band_top']:.3g} U"))
-    out.sort()
-    words = [w for *_, w in out]
-    if len(out) > 1 and max(o[2] for o in out) > min(o[3] for o in out):
-        words[-1] += "; no c0 lies in every one of these bands"
-    return words
+        if not cell["feasible"] or failures_above(s, cell["c0"], eps_tol) is None:
+            continue
+        bands = bands_of(s, eps_tol)
+        top = max(r.c0 for r in s.results)
+        words = []
+        for lo, hi in bands:
+            u = [r.u_err_l2 for r in s.results if lo <= r.c0 <= hi and math.isfinite(r.u_err_l2)]
+            notes = (["the top of its scan"] if hi >= top * (1 - 1e-9) else []) + (
+                [f"velocity error {_span(100 * min(u), 100 * max(u), ' %')}"] if u else [])
+            words.append(_span(lo, hi, " U") + (f" ({'; '.join(notes)})" if notes else ""))
+        out.append((int(c["N"]), s.re, bands, f"N {int(c['N'])}, Re {s.re:.3g}: " + " and ".join(words)))
+    out.sort(key=lambda o: (o[0], o[1]))
+    shared = out[0][2] if out else []
+    for _, _, bands, _ in out[1:]:  # the c0 inside a band of every scene: intersect the band sets
+        shared = [(max(a, c), min(b, d)) for a, b in shared for c, d in bands if max(a, c) <= min(b, d)]
+    if len(out) < 2:
+        common = ""
+    elif not shared:
+        common = "no c0 lies in a band of every one of them"
+    else:
+        common = "only " + " and ".join(_span(a, b, " U") for a, b in shared) + " lies in a band of every one of them"
+    return [o[3] for o in out], common
 
 
 def _cheaper(sol: dict, run: dict | None, than: dict | None) -> bool:
@@ -315,7 +332,7 @@ def _span(lo: float, hi: float, unit: str = "") -> str:
     return f"{a}{unit}" if a == b else f"{a} to {b}{unit}"
 
 
-def _disorder_words(entries: list[dict]) -> str | None:
+def _disorder_words(entries: list[dict], here: str | None = None) -> str | None:
     """The warning that the recommended c0 is a lattice start's, with what disorder measured."""
     if not entries:
         return None
@@ -337,9 +354,12 @@ def _disorder_words(entries: list[dict]) -> str | None:
             got += (f"; the 10 U rule at {e['eps_tol']:g} (U/sqrt({e['eps_tol']:g}) = {e['rule_10U_c0']:.3g} U) met it "
                     f"in {e['rule_10U_met']} of {e['seeds']}")
         parts.append(f"{e['scene']}, disordered by {amps} ({runs}): {got}")
+    other = ("" if here is None or any(e["scene"] == here for e in entries) else
+             f" None of these is this scene ({here}): how much more a disordered start needs here is not measured, "
+             "and their factors need not carry over.")
     return ("this c0 is for particles started on the perfect lattice (solve's start without --jitter); from a "
-            "disordered start the committed study measured: " + "; ".join(parts)
-            + ". c0tool solve --jitter A answers from the committed seeds; c0tool tune --jitter A --seed S "
+            "disordered start the committed study measured: " + "; ".join(parts) + "." + other
+            + " c0tool solve --jitter A answers from the committed seeds; c0tool tune --jitter A --seed S "
             "measures your scene from a disordered start.")
 
 
@@ -410,17 +430,20 @@ def _warnings(rec: dict, sol: dict, folder) -> list[str]:
         if seeds:  # several scans, one band each
             runs = f"{f['count']} of their {f['runs']} runs from {lo:.3g} to {hi:.3g} U"
 
-        again = (f"; it met it again from {f['again_from']:.3g} U" if f["again_from"] is not None else
-                 ", and no run above them met it")
-        bands = [] if rec["this_scene"] else _bands(sol, rec["eps_tol"], folder)
+        again = (f"; it met it again from {f['again_from']:.3g} U" + (
+                 f", at a velocity error of {_pct(f['again_u_err'])}" if f.get("again_u_err") is not None else "")
+                 if f["again_from"] is not None else ", and no run above them met it")
+        bands, common = ([], "") if rec["this_scene"] else _bands(sol, rec["eps_tol"], folder)
         other = ("" if rec["this_scene"] else
                  " That band is the case's: where the feasible c0 lie in this scene is not measured"
-                 + (f", and the band moves from scene to scene ({sol['kernel']} at alpha {sol['alpha']:g}, eps "
-                    f"{rec['eps_tol']:g}: " + "; ".join(bands) + ")" if len(bands) > 1 else "") + ".")
+                 + (f", and the bands move from scene to scene ({sol['kernel']} at alpha {sol['alpha']:g}, eps "
+                    f"{rec['eps_tol']:g}: " + "; ".join(bands) + f"; {common})" if len(bands) > 1 else "") + ".")
         out.append(f"a larger c0 is not safe here: in {where}, {runs} failed eps {rec['eps_tol']:g} "
                    f"(the band holding this c0 ends at {f['band_top']:.3g} U{again}).{other} Do not round this c0 "
                    "up; c0tool tune measures the c0 you mean to use.")
-    if c0 is not None and (words := _disorder_words(rec["disordered_start"])):
+    here = scene_label(sol["kernel"], sol["layers"], sol["re"], alpha=sol["alpha"], k=sol["k"],
+                       scheme=sol.get("scheme", "summation"), mass=sol.get("mass", "rho0")) if sol.get("re") else None
+    if c0 is not None and (words := _disorder_words(rec["disordered_start"], here)):
         out.append(words)
     return out
 
@@ -591,8 +614,10 @@ def _disordered(rec: dict, sol: dict, folder) -> dict:
         what = ("" if not seen else
                 f"; the committed disordered starts ({'; '.join(e['scene'] for e in seen)}) needed "
                 f"{_span(min(e['factor'][0] for e in seen), max(e['factor'][1] for e in seen))} times their lattice "
-                f"start's c0, and the 10 U rule met their tolerance in {sum(e['rule_10U_met'] for e in known)} of "
-                f"{sum(e['seeds'] for e in known)} runs of tune, so neither the lattice start's c0 nor a rule is "
+                f"start's c0" + (f" ({none} more seed{'s' if none != 1 else ''} found none)"
+                                 if (none := sum(e['seeds'] - e['feasible'] for e in known)) else "")
+                + f", and the 10 U rule met their tolerance in {sum(e['rule_10U_met'] for e in known)} of "
+                f"{sum(e['seeds'] for e in known)} seeds, so neither the lattice start's c0 nor a rule is "
                 "given here")
         rec.update(basis="none", source="none: no committed disordered start of this scene",
                    reason=f"no committed run of this scene from a start disordered by {sol['jitter']:g} d{what}")
@@ -616,6 +641,8 @@ def _disordered(rec: dict, sol: dict, folder) -> dict:
     rec.update(basis="measured", measured=True, c0_over_U=ans["c0_over_U"], c0=c0, mach=U / c0,
                eps_max=ans["eps_max"], u_err_l2=ans["u_err_l2"], steps_vs_10U=steps, dt_limit=limit,
                failed_above=ans["failed_above"])
+    if ans["eps_tol"] < eps0 * (1 - 1e-9):  # the runs past the committed top were stopped early: refine at eps0
+        rec["tune_command"] = tune_command(sol, eps0)
     rec["warnings"] = _warnings(rec, sol, folder)
     return rec
 

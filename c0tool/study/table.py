@@ -61,6 +61,10 @@ class Cell:
     # c0 is not safe there (morris N10 Re100 at alpha 0.02 meets 1 % at 0.035-0.066 U, fails from
     # 0.15 to 10 U, meets it from 14.1 U); None if every run above the cheapest passed
     failed_above: Optional[tuple] = None
+    # several seeds: the cheapest c0 that every seed ran and met (:func:`every_seed`), the one c0
+    # that holds in each; the median of the seeds' own cheapest may have failed, or not been run,
+    # in another seed. None for one seed, or where no c0 met it in every seed
+    every_seed_c0_over_U: Optional[float] = None
 
 
 @dataclass(frozen=True)
@@ -105,6 +109,41 @@ def _scene_physics(study: Study) -> tuple[float, float]:
 
 def _steps_per_time(c0: float, h: float, nu: float) -> float:
     return 1.0 / time_step(c0, 1.0, h, nu).dt
+
+
+def bands_of(study: Study, eps_tol: float, u_err_tol: Optional[float] = None, metric: str = "max") -> list[tuple]:
+    """The feasible c0 of one seed as bands: each (lowest, highest) c0 of a run of consecutive
+    committed runs (in c0) that met the tolerance pair, ascending. Units of U."""
+    reference = study.case.get("reference", "rho0")
+    out, lo, hi = [], None, None
+    for r in sorted(study.results, key=lambda r: r.c0):
+        if r.passes(eps_tol, u_err_tol, reference=reference, metric=metric):
+            lo, hi = (r.c0 if lo is None else lo), r.c0
+        elif lo is not None:
+            out.append((lo, hi))
+            lo = None
+    return out + ([(lo, hi)] if lo is not None else [])
+
+
+def every_seed(seeds: list[Study], eps_tol: float, u_err_tol: Optional[float] = None,
+               metric: str = "max") -> Optional[tuple]:
+    """The cheapest c0 that every seed ran and met the tolerance pair in, with the seeds' runs
+    there: (c0, runs), or None. Fewest steps per unit time; among equal cost, the smaller
+    largest compaction. One c0 for a disordered scene has to hold in each seed measured, and
+    the seeds' own cheapest (their median) may have failed, or not been run, in another."""
+    h, nu = _scene_physics(seeds[0])
+    found = []
+    for r in seeds[0].results:
+        runs = [next((x for x in s.results if math.isclose(x.c0, r.c0, rel_tol=1e-9)), None) for s in seeds]
+        if all(x is not None and x.passes(eps_tol, u_err_tol, reference=s.case.get("reference", "rho0"), metric=metric)
+               for x, s in zip(runs, seeds)):
+            found.append((_steps_per_time(r.c0, h, nu), max(x.compaction(seeds[0].case.get("reference", "rho0"), metric)
+                                                           for x in runs), r.c0, runs))
+    if not found:
+        return None
+    least = min(f[0] for f in found)
+    _, _, c0, runs = min((f for f in found if f[0] <= least * (1 + 1e-9)), key=lambda f: (f[1], f[2]))
+    return c0, runs
 
 
 def failures_above(study: Study, c0_over_U: float, eps_tol: float, u_err_tol: Optional[float] = None,
@@ -180,7 +219,9 @@ def _merged_cell(seeds: list[Study], eps_tol: float, u_err_tol: Optional[float],
                 smallest_c0_over_U=_median([c["smallest"] for c in good]),
                 feasible_seeds=len(good), seeds=len(cells),
                 failed_between=_hull([c["failed_between"] for c in good if c["failed_between"]]),
-                failed_above=_hull([c["failed_above"] for c in good if c["failed_above"]]))
+                failed_above=_hull([c["failed_above"] for c in good if c["failed_above"]]),
+                every_seed_c0_over_U=(both[0] if len(seeds) > 1 and (both := every_seed(seeds, eps_tol, u_err_tol, metric))
+                                      else None))
 
 
 def _hull(spans: list) -> Optional[tuple]:
@@ -241,7 +282,7 @@ def _without_seed(name: str) -> str:
 # -- output --------------------------------------------------------------------------------------
 
 COLUMNS = ("scene", "regime", "c0x/U", "Re_h", "metric", "eps", "u_err", "cheapest c0/U", "seed range",
-           "cost vs 10 U", "eps there", "u err there", "smallest feasible c0/U", "seeds")
+           "met in every seed c0/U", "cost vs 10 U", "eps there", "u err there", "smallest feasible c0/U", "seeds")
 
 
 def _g(x, fmt=".3g") -> str:
@@ -276,6 +317,7 @@ def table_rows(rows: list[SceneRow]) -> list[list[str]]:
             out.append([r.scene, r.regime, _g(r.c0x, ".3g") or "-", _g(r.Re_h, ".3g"), r.metric, f"{c.eps_tol:g}",
                         "-" if c.u_err_tol is None else f"{c.u_err_tol:g}", cheapest,
                         "" if c.cheapest_range is None else f"{c.cheapest_range[0]:.4g}-{c.cheapest_range[1]:.4g}",
+                        "" if c.seeds < 2 else (_g(c.every_seed_c0_over_U, ".4g") or "none"),
                         _g(c.cost_vs_10U), _g(c.eps_at), _g(c.u_err_at), smallest, str(c.seeds)])
     return out
 
@@ -307,5 +349,7 @@ def table_json(rows: list[SceneRow]) -> dict:
         "failed_between": "the lowest and highest c0 of the runs that failed between the smallest feasible c0 "
                           "and the cheapest (the feasible c0 are not one range there), or null",
         "failed_above": "the lowest and highest c0 of the runs above the cheapest that failed (a larger c0 is "
-                        "not safe there), or null"},
+                        "not safe there), or null",
+        "every_seed_c0_over_U": "several seeds: the cheapest c0 that every seed ran and met the tolerance pair in "
+                                "(null: none, or one seed); the median cheapest may have failed in another seed"},
         "scenes": [asdict(r) for r in rows]}
