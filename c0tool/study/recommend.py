@@ -439,7 +439,8 @@ def _warnings(rec: dict, sol: dict, folder) -> list[str]:
                  + (f", and the bands move from scene to scene ({sol['kernel']} at alpha {sol['alpha']:g}, eps "
                     f"{rec['eps_tol']:g}: " + "; ".join(bands) + f"; {common})" if len(bands) > 1 else "") + ".")
         out.append(f"a larger c0 is not safe here: in {where}, {runs} failed eps {rec['eps_tol']:g} "
-                   f"(the band holding this c0 ends at {f['band_top']:.3g} U{again}).{other} Do not round this c0 "
+                   f"(the band holding this c0 ends between {f['band_top']:.3g} U, its last run that met it, and "
+                   f"{lo:.3g} U{again}).{other} Do not round this c0 "
                    "up; c0tool tune measures the c0 you mean to use.")
     here = scene_label(sol["kernel"], sol["layers"], sol["re"], alpha=sol["alpha"], k=sol["k"],
                        scheme=sol.get("scheme", "summation"), mass=sol.get("mass", "rho0")) if sol.get("re") else None
