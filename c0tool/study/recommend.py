@@ -282,8 +282,9 @@ def disordered_starts(eps0: float, folder=None) -> list[dict]:
     ``feasible`` (how many found a c0 meeting eps_tol), ``cheapest`` ([min, max] over those,
     in U, or None), ``base_cheapest`` (the lattice start's, or None), ``factor`` ([min, max]
     of cheapest over base_cheapest, or None), ``rule_10U_c0`` (the 10 U rule's c0 at eps_tol, in
-    U), ``rule_10U_met`` (in how many runs of tune it met eps_tol) and ``none_up_to`` (the lowest
-    scan top of the runs of tune that found no c0: none met eps_tol up to there; None if all did).
+    U), ``rule_10U_met`` (in how many runs of tune it met eps_tol), ``none_up_to`` (the lowest
+    scan top of the runs of tune that found no c0: none met eps_tol up to there; None if all did)
+    and ``every_seed`` (per amplitude, the cheapest c0 that every seed ran and met, or None).
     """
     from .calibration import _tolerance
 
@@ -323,8 +324,21 @@ def disordered_starts(eps0: float, folder=None) -> list[dict]:
                               default=None),
             "rule_10U_c0": next((v["criteria"]["rule_10U"]["c0_over_U"] for _, v in got if "rule_10U" in v["criteria"]),
                                 None),
-            "rule_10U_met": sum(bool(v["criteria"].get("rule_10U", {}).get("feasible")) for _, v in got)})
+            "rule_10U_met": sum(bool(v["criteria"].get("rule_10U", {}).get("feasible")) for _, v in got),
+            "every_seed": _every_seed_by_amplitude([s for s, _ in got], eps_tol)})
     return sorted(out, key=lambda e: e["scene"])
+
+
+def _every_seed_by_amplitude(seeds: list[Study], eps_tol: float) -> list[dict]:
+    """Per amplitude, the cheapest c0 that every seed ran and met (:func:`c0tool.study.table.every_seed`),
+    or None where no c0 met it in every seed: ``jitter``, ``seeds``, ``c0_over_U``."""
+    from .table import every_seed
+
+    by: dict[float, list[Study]] = {}
+    for s in seeds:
+        by.setdefault(float(s.case["jitter"]), []).append(s)
+    return [{"jitter": j, "seeds": len(ss), "c0_over_U": (found[0] if (found := every_seed(ss, eps_tol)) else None)}
+            for j, ss in sorted(by.items())]
 
 
 def _span(lo: float, hi: float, unit: str = "") -> str:
@@ -343,13 +357,18 @@ def _disorder_words(entries: list[dict], here: str | None = None) -> str | None:
         if e["cheapest"] is None:
             got = f"no c0 of the scans met {e['eps_tol']:g}"
         else:
-            got = f"the cheapest c0 meeting {e['eps_tol']:g} was {_span(*e['cheapest'], ' U')}"
+            got = (f"{'each seed' if e['seeds'] > 1 else 'its'}'s own cheapest c0 meeting {e['eps_tol']:g} was "
+                   f"{_span(*e['cheapest'], ' U')}")
             if e["factor"]:
                 got += f", {_span(*e['factor'])} times the lattice start's {e['base_cheapest']:.3g} U"
             if e["feasible"] < e["seeds"]:
                 got += (f" ({e['seeds'] - e['feasible']} found none" + ("" if e["none_up_to"] is None else
                         f" up to {e['none_up_to']:.3g} U, the top of {'its' if e['seeds'] - e['feasible'] == 1 else 'their'} scan")
                         + ")")
+        if any(a["seeds"] > 1 for a in e.get("every_seed", [])):
+            each = [f"{a['c0_over_U']:.3g} U at {100 * a['jitter']:g} % of d" if a["c0_over_U"] is not None
+                    else f"none at {100 * a['jitter']:g} % of d" for a in e["every_seed"] if a["seeds"] > 1]
+            got += "; the cheapest that every seed of an amplitude ran and met: " + ", ".join(each)
         if e["rule_10U_c0"] is not None:
             got += (f"; the 10 U rule at {e['eps_tol']:g} (U/sqrt({e['eps_tol']:g}) = {e['rule_10U_c0']:.3g} U) met it "
                     f"in {e['rule_10U_met']} of {e['seeds']}")
