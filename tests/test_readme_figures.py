@@ -133,6 +133,15 @@ def test_the_study_status_readme_gives_is_the_files():
     quoted(f"The committed study holds {sum(s['done'] for s in status)} of the {len(status)} scenes of its plan")
     refused = sum(s["refused"] is not None for s in status)
     quoted(f"and {refused} more need no run (the lattice alone compresses at least every tolerance")
+    from c0tool.report.build import _left
+
+    left = _left(status)
+    assert left["scenes"] == len(status) - sum(s["done"] for s in status) - refused
+    if left["scenes"]:
+        quoted(f"Of the {left['scenes']} left, the {left['timed']} at an N already timed would take about "
+               f"{left['hours']:.2g} h on this machine's 2 cores")
+        if left["untimed"]:
+            quoted(f"no tune at N = {', '.join(map(str, left['untimed_N']))} is committed yet")
 
 
 def disorder_text(L: dict) -> str:

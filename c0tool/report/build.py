@@ -394,6 +394,17 @@ def _factor(x) -> str:
     return "-" if x is None else f"{x:.2f} x"
 
 
+def _left(plan: list[dict]) -> dict:
+    """The scenes of the plan left to run: how many, the expected wall time of those at an N
+    the study has timed (``hours``, summed from each scene's ``expected_s``), and the N of the
+    others (no tune at that N is committed, so no time is expected for them)."""
+    left = [p for p in plan if not p["done"] and p["refused"] is None]
+    timed = [p["expected_s"] for p in left if p["expected_s"] is not None]
+    untimed = [p for p in left if p["expected_s"] is None]
+    return {"scenes": len(left), "timed": len(timed), "hours": sum(timed) / 3600,
+            "untimed": len(untimed), "untimed_N": sorted({p["N"] for p in untimed})}
+
+
 def engine_table_rows(rows: list[dict], eps0: float) -> dict:
     """The engine's c0 table at the report's tolerance: per scene its regime, the cheapest
     feasible c0 (its cost against 10 U, its velocity error, and the runs above it that failed),
@@ -664,6 +675,7 @@ def speed_section(tune_dir: Path) -> dict:
                   "variants": variants, "answer": answer, "answer_scene": dict(SPEED_FIGURE_SCENE)},
         "rules": [r.as_dict() for r in rule_checks(main)],
         "plan": plan, "done": sum(p["done"] for p in plan), "refused": sum(p["refused"] is not None for p in plan),
+        "left": _left(plan),
         "refused_why": sorted({f"{p['kernel']} with the mass of {p['mass']} at k = {p['k']:g}: {100 * p['refused']:.3g} %"
                                for p in plan if p["refused"] is not None}),
         "figures": figures,

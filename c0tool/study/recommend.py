@@ -667,7 +667,7 @@ def _disordered(rec: dict, sol: dict, folder) -> dict:
     return rec
 
 
-def expected_tune_time(N: int, folder=None, re: float | None = None) -> dict | None:
+def expected_tune_time(N: int, folder=None, re: float | None = None, studies: list | None = None) -> dict | None:
     """What a ``c0tool tune`` of this scene is expected to take, from the committed study's own
     timings: the median wall time of its scenes at this N and Re, else at this N, else at
     every N, with how many (``same_N``, ``same_re``) and the committed tunes' ``N_range``.
@@ -677,7 +677,8 @@ def expected_tune_time(N: int, folder=None, re: float | None = None) -> dict | N
     doubles the steps of a run."""
     import statistics
 
-    times = [(s.summary["layers"], s.re, s.summary.get("tune_wall_time_s")) for s in load_studies(folder)]
+    times = [(s.summary["layers"], s.re, s.summary.get("tune_wall_time_s"))
+             for s in (load_studies(folder) if studies is None else studies)]
     times = [(n, r, t) for n, r, t in times if isinstance(t, (int, float)) and t > 0]
     same_n = [(r, t) for n, r, t in times if n == N]
     same_re = [t for r, t in same_n if re is not None and math.isclose(r, re, rel_tol=1e-9)]

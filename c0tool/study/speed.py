@@ -201,12 +201,16 @@ STUDY_TOLERANCES = (0.005, 0.01, 0.02)
 def plan_status(studies: list[Study], plan=None) -> list[dict]:
     """Each scene of the plan (default: the committed one) with ``done`` (a finished study of
     that case is committed), ``refused`` (not done, and tune refuses it before any run: the
-    lattice alone compresses at least every tolerance; the lattice's compaction, else None)
-    and the ``c0tool tune`` command that runs it alone."""
+    lattice alone compresses at least every tolerance; the lattice's compaction, else None),
+    the ``c0tool tune`` command that runs it alone, and ``expected_s`` for a scene left to run:
+    the median wall time of the committed tunes at its N and Re, else at its N
+    (:func:`c0tool.study.recommend.expected_tune_time`), None where no tune at its N is
+    committed (a larger N takes longer; how much is not measured)."""
     from pathlib import Path
 
     from ..engine.tune import TuneCase, lattice_floor, open_tolerances
     from .plan import committed_plan_path, load_plan
+    from .recommend import expected_tune_time
     from .run import scene_command
 
     plan = plan if plan is not None else load_plan(committed_plan_path())
@@ -216,7 +220,9 @@ def plan_status(studies: list[Study], plan=None) -> list[dict]:
         case = TuneCase(**plan.case_arguments(i))
         done = case.name() in finished
         floor = None if done else lattice_floor(case)
-        out.append({"case": case.name(), "kernel": case.kernel, "k": case.k, "mass": case.mass, "done": done,
-                    "refused": floor if floor is not None and not open_tolerances(case, floor) else None,
-                    "command": scene_command(plan, i, "reports/tune")})
+        refused = floor if floor is not None and not open_tolerances(case, floor) else None
+        took = None if done or refused is not None else expected_tune_time(case.N, re=case.re, studies=studies)
+        out.append({"case": case.name(), "kernel": case.kernel, "N": case.N, "k": case.k, "mass": case.mass, "done": done,
+                    "refused": refused, "command": scene_command(plan, i, "reports/tune"),
+                    "expected_s": took["median_s"] if took and took["same_N"] else None})
     return out
