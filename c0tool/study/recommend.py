@@ -159,7 +159,8 @@ def _bands(sol: dict, eps_tol: float, folder) -> tuple[list[str], str]:
     elif not shared:
         common = "no c0 lies in a band of every one of them"
     else:
-        common = "only " + " and ".join(_span(a, b, " U") for a, b in shared) + " lies in a band of every one of them"
+        common = ("only " + " and ".join(_span(a, b, " U") for a, b in shared)
+                  + f" {'lie' if len(shared) > 1 else 'lies'} in a band of every one of them")
     return [o[3] for o in out], common
 
 
