@@ -215,23 +215,49 @@ def test_what_the_study_teaches_in_readme_is_the_files():
     quoted(disorder_text(L))
 
 
+def wcsph_text() -> str:
+    """README's WCSPHScheme bullet as the lessons over the committed table give it: each scene's
+    cheapest at 1 % beside the summation density's, per Re (with the velocity errors where the
+    acoustic limit binds), and monaghan N 10, Re 10 at 0.5 %."""
+    from c0tool.study.calibration import load_studies
+    from c0tool.study.lessons import regime_lessons
+    from c0tool.study.speed import plan_status
+    from c0tool.study.table import engine_table
+
+    studies = load_studies(TUNE)
+    rows = engine_table(studies, (0.005, 0.01), (None, 0.01))
+    at1 = regime_lessons(rows, eps=0.01)["scheme"]
+    floor = {p["kernel"]: p["refused"] for p in plan_status(studies) if p["refused"] is not None and p["mass"] == "rho0"}
+
+    def one(w, with_u):
+        name = ", ".join(w["scene"].removesuffix(" (wcsph)").split(", ")[:2])
+        got = f"{w['cheapest']:.3g} U" if w["cheapest"] else "none"
+        base = f"{w['base_cheapest']:.3g} U" if w["base_cheapest"] else "none"
+        u = (f", velocity error {100 * w['u_err']:.3g} % ({100 * w['base_u_err']:.3g} %)"
+             if with_u and w["cheapest"] and w["base_cheapest"] else "")
+        return f"{name}: {got} ({base}){u}"
+
+    def re_of(w):  # "monaghan, N 10, Re 100 (wcsph)" -> 100.0
+        return float(w["scene"].split(", Re ")[1].split()[0].rstrip(","))
+
+    parts = []
+    for re_, regime in sorted({(re_of(w), w["regime"]) for w in at1}):
+        ws = [w for w in at1 if re_of(w) == re_]
+        where = ("on the plateau, where it costs what c0x costs" if regime == "plateau" else
+                 "where the acoustic limit binds, with the velocity errors")
+        parts.append(f"At Re = {re_:g} ({where}): " + "; ".join(one(w, regime != "plateau") for w in ws))
+    none = sorted(k for k in floor if any(w["scene"].startswith(k) and not w["base_cheapest"] for w in at1))
+    why = "".join(f" (none: {k}'s lattice alone compresses {100 * floor[k]:.3g} % with the mass of rho0)" for k in none)
+    (mon,) = [w for w in regime_lessons(rows, eps=0.005)["scheme"] if w["scene"].startswith("monaghan, N 10, Re 10 ")]
+    return (f"- **PySPH's WCSPHScheme** (continuity density, Tait EOS; {len(at1)} scenes so far), its cheapest at 1 % "
+            f"and, in brackets, the summation density's{why}. " + ". ".join(parts)
+            + f". At 0.5 % monaghan, N 10, Re 10 needed {mon['cheapest']:.3g} U, against {mon['base_cheapest']:.3g} U.")
+
+
 def test_the_wcsph_lessons_in_readme_are_the_files():
     """README's WCSPHScheme bullet: each scene's cheapest beside the summation density's, from
     the lessons over the committed table."""
-    from c0tool.study.calibration import load_studies
-    from c0tool.study.lessons import regime_lessons
-    from c0tool.study.table import engine_table
-
-    rows = engine_table(load_studies(TUNE), (0.005, 0.01), (None, 0.01))
-    at1 = regime_lessons(rows, eps=0.01)["scheme"]
-    assert {r.re for r in rows if r.scheme == "wcsph"} == {10.0}
-    quoted(f"Tait EOS; {len(at1)} scenes so far, Re = 10), its cheapest")
-    for w in at1:
-        name = w["scene"].removesuffix(" (wcsph)").removesuffix(", Re 10")
-        base = f"{w['base_cheapest']:.3g} U" if w["base_cheapest"] else "none"
-        quoted(f"{name}: {w['cheapest']:.3g} U ({base}")
-    (mon,) = [w for w in regime_lessons(rows, eps=0.005)["scheme"] if w["scene"].startswith("monaghan, N 10")]
-    quoted(f"At 0.5 % monaghan, N 10 needed {mon['cheapest']:.3g} U, against {mon['base_cheapest']:.3g} U.")
+    quoted(wcsph_text())
 
 
 def test_the_disordered_start_answer_readme_gives(run_cli):
