@@ -58,6 +58,7 @@ def test_the_memo_is_read(run_cli, tmp_path, study):
     assert json.loads(run_cli(*ARGS, env=env)[1])["recommendation"]["c0"] == 123.456
 
 
+@pytest.mark.slow  # 1.6 s of solves against a copied study: CI runs it with -m slow (the default suite stays under a minute)
 def test_a_changed_results_file_is_a_new_question(run_cli, tmp_path, study):
     env = _env(tmp_path, study)
     first = run_cli(*ARGS, env=env)
@@ -96,6 +97,7 @@ def test_a_broken_or_foreign_entry_is_computed_again(run_cli, tmp_path, study, c
     assert pickle.loads(entry.read_bytes())["answer"]["recommendation"] == json.loads(first[1])["recommendation"]
 
 
+@pytest.mark.slow  # 0.9 s; CI runs it with -m slow
 def test_the_memo_keeps_at_most_its_cap(run_cli, tmp_path, study, monkeypatch):
     """A script sweeping eps0 asks a new question per value: the oldest entries go beyond the cap."""
     from c0tool.study import answer
