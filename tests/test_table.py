@@ -225,3 +225,26 @@ def test_the_runs_that_failed_above_the_cheapest_are_said():
     assert plain.cells[0].failed_above is None
     assert failures_above(next(s for s in studies if s.source in plain.sources), plain.cells[0].cheapest_c0_over_U,
                           0.01) is None
+
+
+def test_failures_above_several_seeds_merge_what_each_seed_shows():
+    """failed_above over seeds (solve --jitter's) is each seed's failures_above merged: the spans'
+    hull, the counts summed, the lowest band top, the highest again_from with its own run's
+    velocity error; one study gives its own (solve's lattice answer)."""
+    from c0tool.study.table import failed_above_all, failures_above
+
+    seeds = [s for s in load_studies() if "_j0.02s" in s.source and s.case["kernel"] == "monaghan"]
+    assert len(seeds) == 3
+    c0 = min(r.c0 for r in seeds[1].results if r.passes(0.02, None) and r.c0 > 5)  # seed 2's own cheapest, 9.35 U
+    each = [f for s in seeds if (f := failures_above(s, c0, 0.02)) is not None]
+    merged = failed_above_all(seeds, c0, 0.02)
+    assert len(each) >= 2 and merged["count"] == sum(f["count"] for f in each)
+    assert merged["c0_over_U"] == [min(f["failed"][0] for f in each), max(f["failed"][1] for f in each)]
+    assert merged["band_top"] == min(f["band_top"] for f in each)
+    assert merged["again_from"] == max(f["again_from"] for f in each)
+    (s, run) = next((s, r) for s in seeds for r in s.results if r.c0 == merged["again_from"]
+                    and failures_above(s, c0, 0.02) and failures_above(s, c0, 0.02)["again_from"] == r.c0)
+    assert merged["again_u_err"] == pytest.approx(run.u_err_l2)
+    one = failed_above_all([seeds[1]], c0, 0.02)
+    f = failures_above(seeds[1], c0, 0.02)
+    assert one["c0_over_U"] == list(f["failed"]) and one["count"] == f["count"] and one["again_from"] == f["again_from"]

@@ -343,8 +343,9 @@ def tune_figure(doc: dict, eps_tol: float | None = None, case: dict | None = Non
     if cheap:
         ax.plot([cheap["c0_over_U"]], [cheap["eps_max"]], "*", color="C2", ms=16, mec="k", zorder=5,
                 label=f"cheapest feasible at {shown['eps_tol']:g}: c0 = {cheap['c0_over_U']:.3g} U")
-    else:  # said in the legend, in red: a note inside the axes would cover the runs drawn there
-        ax.plot([], [], " ", label=f"no c0 in the scan meets {shown['eps_tol']:g}")
+    none_met = None if cheap else f"no c0 in the scan meets {shown['eps_tol']:g}"
+    if none_met:  # said in the legend, in red: a note inside the axes would cover the runs drawn there
+        ax.plot([], [], " ", label=none_met)
     ymin, ymax = ax.get_ylim()
     if bad:
         ax.plot([r["c0_over_U"] for r in bad], [ymin * 1.15] * len(bad), "x", color="C3", ms=8, mew=2,
@@ -391,7 +392,7 @@ def tune_figure(doc: dict, eps_tol: float | None = None, case: dict | None = Non
     h2, l2 = cost.get_legend_handles_labels()
     legend = fig.legend(handles + h2, labels + l2, loc="lower center", ncol=2, fontsize=8, frameon=False)
     for t in legend.get_texts():
-        if t.get_text().startswith("no c0 in the scan meets"):
+        if t.get_text() == none_met:
             t.set_color("C3")
     fig.tight_layout(rect=(0, 0.2, 1, 1))
     return fig

@@ -17,7 +17,7 @@ import math
 import statistics
 
 from .calibration import Study, load_studies
-from .table import cell_at, every_seed, failures_above
+from .table import cell_at, every_seed, failed_above_all, failures_above
 
 __all__ = ["seeds_of", "disordered_answer"]
 
@@ -61,7 +61,7 @@ def disordered_answer(sol: dict, folder=None) -> dict | None:
     the seeds' own cheapest, and the answer: ``c0_over_U``, the cheapest c0 run in every seed
     that met eps_tol in each (fewest steps per unit time; ties, the smaller largest compaction),
     or None, with ``eps_max`` and ``u_err_l2`` (the largest over the seeds there) and
-    ``failed_above`` (the seeds' runs above it that failed, as recommend writes it, or None) and
+    ``failed_above`` (:func:`c0tool.study.table.failed_above_all` over the seeds, or None) and
     ``at_scan_top`` (the answer is the top of every seed's scan: no larger c0 was run).
     """
     seeds = seeds_of(sol, folder)
@@ -97,12 +97,5 @@ def disordered_answer(sol: dict, folder=None) -> dict | None:
     c0, runs = every
     out.update(c0_over_U=c0, eps_max=max(x.eps_max for x in runs), u_err_l2=max(x.u_err_l2 for x in runs),
                at_scan_top=all(p["scan_top"] is not None and c0 >= p["scan_top"] * (1 - 1e-9) for p in per))
-    fails = [f for s in seeds if (f := failures_above(s, c0, eps)) is not None]
-    if fails:
-        again = [f["again_from"] for f in fails]
-        out["failed_above"] = {
-            "c0_over_U": [min(f["failed"][0] for f in fails), max(f["failed"][1] for f in fails)],
-            "count": sum(f["count"] for f in fails), "runs": sum(f["runs"] for f in fails),
-            "band_top": min(f["band_top"] for f in fails),
-            "again_from": None if None in again else max(again)}
+    out["failed_above"] = failed_above_all(seeds, c0, eps)
     return out

@@ -112,16 +112,11 @@ def _runs_at(study: Study, eps_tol: float, sol: dict) -> dict | None:
 
 
 def _larger_failed(study: Study | None, c0_over_U: float, eps_tol: float) -> dict | None:
-    """The committed runs above the recommended c0 that failed eps_tol (:func:`c0tool.study.table.failures_above`),
-    as ``failed_above`` is written; None if every run above it passed."""
-    from .table import failures_above
+    """The committed runs above the recommended c0 that failed eps_tol, as ``failed_above`` is written
+    (:func:`c0tool.study.table.failed_above_all`); None if every run above it passed."""
+    from .table import failed_above_all
 
-    f = failures_above(study, c0_over_U, eps_tol) if study is not None else None
-    if f is None:
-        return None
-    again = study.run_at(f["again_from"]) if f["again_from"] is not None else None
-    return {"c0_over_U": list(f["failed"]), "count": f["count"], "runs": f["runs"], "band_top": f["band_top"],
-            "again_from": f["again_from"], "again_u_err": (again or {}).get("u_err_l2")}
+    return failed_above_all([study], c0_over_U, eps_tol) if study is not None else None
 
 
 def _bands(sol: dict, eps_tol: float, folder) -> tuple[list[str], str]:
@@ -134,9 +129,8 @@ def _bands(sol: dict, eps_tol: float, folder) -> tuple[list[str], str]:
     out = []
     for s in load_studies(folder):
         c = s.case
-        if (c["kernel"], c.get("scheme", "summation"), c.get("mass", "rho0")) != (
-                sol["kernel"], sol.get("scheme", "summation"), sol.get("mass", "rho0")) or c.get("jitter") \
-                or not math.isclose(c["alpha"], sol["alpha"]) or not math.isclose(c["k"], sol["k"]):
+        if (not plain_setup(s, sol.get("mass", "rho0"), sol.get("scheme", "summation")) or c["kernel"] != sol["kernel"]
+                or not math.isclose(c["alpha"], sol["alpha"]) or not math.isclose(c["k"], sol["k"])):
             continue
         cell = cell_at(s, eps_tol)
         if not cell["feasible"] or failures_above(s, cell["c0"], eps_tol) is None:

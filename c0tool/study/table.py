@@ -169,6 +169,24 @@ def failures_above(study: Study, c0_over_U: float, eps_tol: float, u_err_tol: Op
             "again_from": min((r.c0 for r in runs if ok[id(r)] and r.c0 > hi), default=None)}
 
 
+def failed_above_all(studies: list[Study], c0_over_U: float, eps_tol: float) -> Optional[dict]:
+    """The runs above ``c0_over_U`` that failed eps_tol over one or several seeds (:func:`failures_above`
+    merged), as solve writes ``failed_above``: ``c0_over_U`` [lowest, highest failing c0], ``count`` of
+    ``runs``, ``band_top`` (the lowest of the seeds'), ``again_from`` (the highest; None if a seed never
+    met it again) and ``again_u_err``, the velocity error of that run. None if every run above passed."""
+    found = [(s, f) for s in studies if (f := failures_above(s, c0_over_U, eps_tol)) is not None]
+    if not found:
+        return None
+    again = [f["again_from"] for _, f in found]
+    top = None if None in again else max(again)
+    run = None if top is None else next(r for s, f in found if f["again_from"] == top for r in s.results
+                                        if math.isclose(r.c0, top, rel_tol=1e-12))
+    return {"c0_over_U": [min(f["failed"][0] for _, f in found), max(f["failed"][1] for _, f in found)],
+            "count": sum(f["count"] for _, f in found), "runs": sum(f["runs"] for _, f in found),
+            "band_top": min(f["band_top"] for _, f in found), "again_from": top,
+            "again_u_err": None if run is None else _num(run.u_err_l2)}
+
+
 def cell_at(study: Study, eps_tol: float, u_err_tol: Optional[float] = None, metric: str = "max",
             physics: Optional[tuple[float, float]] = None, prefer: Optional[float] = None) -> dict:
     """The cell of one seed at any tolerance pair, from its runs: ``feasible``, and where it is,
