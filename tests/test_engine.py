@@ -185,6 +185,35 @@ def test_plan_uses_the_core_rules():
     assert physics(p.replace(dt_scale=0.5)).n_steps >= 2 * ph.n_steps - 1
 
 
+def test_a_run_whose_neighbour_search_gives_up_is_unstable_and_other_errors_are_ours():
+    # PySPH's continuity density can fly apart without reaching NaN; its neighbour search
+    # then raises (../notes: 2 % jitter, wcsph, c0 = U). The study died on it once (wendland-c2
+    # N10 Re100 wcsph): the run fails every tolerance, and the search goes on.
+    from c0tool.engine.pysph_run import _loop, diverged
+
+    ph = physics(RunParams(kernel="monaghan", c0=1.0, N=10, re=100.0))
+    interior = np.array([True, True])
+
+    class Blows:
+        def __init__(self, exc, at):
+            self.exc, self.at, self.n = exc, at, 0
+
+        def step(self, t, dt):
+            self.n += 1
+            if self.n == self.at:
+                raise self.exc
+
+    def meas():
+        return WindowMeasure(interior, rho0=1.0, eps_lattice=0.0, t_settle=ph.t_settle, T=ph.T,
+                             n_periods=ph.n_periods, B=ph.B, U=1.0)
+
+    nnps = RuntimeError("ERROR: LinkedListNNPS requires too many cells (1447837704).")
+    assert diverged(nnps) and not diverged(RuntimeError("something else")) and not diverged(ValueError("too many cells"))
+    assert _loop(Blows(nnps, 3), None, meas(), ph, ph.n_steps) == (False, 3, None)
+    with pytest.raises(RuntimeError, match="something else"):
+        _loop(Blows(RuntimeError("something else"), 3), None, meas(), ph, ph.n_steps)
+
+
 def test_run_checks_inputs_before_pysph(monkeypatch):
     import sys
 

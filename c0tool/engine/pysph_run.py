@@ -666,16 +666,30 @@ def run(params: RunParams, *, build_dir=None, initial_state: dict | None = None,
     return result, state
 
 
+def diverged(exc: BaseException) -> bool:
+    """Whether PySPH raised ``exc`` because the particles flew apart: a run that diverges
+    need not reach NaN first. With continuity density (``wcsph``) PySPH prints "Domain size
+    has increased by a large amount" and its neighbour search then raises ``RuntimeError:
+    LinkedListNNPS requires too many cells (...)``: the run is unstable, not our bug."""
+    return isinstance(exc, RuntimeError) and "requires too many cells" in str(exc)
+
+
 def _loop(integrator, fluid, meas: WindowMeasure, ph: Physics, n_steps: int,
           stop=None) -> tuple[bool, int, dict | None]:
     """Step to n_steps; every step at or after t_settle is a sample.
 
     ``stop(meas, t)`` (optional, :func:`stop_rule`) is asked after each sample; when it
-    returns a record the loop ends there. Returns (stable, steps, stop record or None).
+    returns a record the loop ends there. Returns (stable, steps, stop record or None);
+    a run whose neighbour search gave up on it (:func:`diverged`) is not stable.
     """
     t, steps = 0.0, 0
     for step in range(1, n_steps + 1):
-        integrator.step(t, ph.dt)
+        try:
+            integrator.step(t, ph.dt)
+        except RuntimeError as exc:
+            if not diverged(exc):
+                raise
+            return False, step, None
         t, steps = step * ph.dt, step
         if t < ph.t_settle - 1e-9 * ph.dt:
             continue
