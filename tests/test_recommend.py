@@ -478,36 +478,55 @@ def test_a_recommended_c0_whose_larger_c0_failed_says_so(run_cli):
     assert not any("not safe" in w for w in rec["warnings"])
 
 
-def test_a_band_from_another_scene_is_said_to_move(run_cli):
-    """monaghan at alpha = 0.02, Re = 100 meets 1 % in a low band at N = 10 and at N = 16 that do
-    not overlap, and again high up: a scene between them gets the nearest case's c0 with every
-    band of both, read from the committed runs, and the c0 that lie in a band of each."""
+def _bands_of_runs(runs, eps):
+    """Consecutive passing runs (in c0) as (lowest, highest): the test's own reading of the files."""
+    bands, lo = [], None
+    for i, r in enumerate(runs):
+        if r.passes(eps, None):
+            lo = r.c0 if lo is None else lo
+            if i + 1 == len(runs) or not runs[i + 1].passes(eps, None):
+                bands.append((lo, r.c0))
+                lo = None
+    return bands
+
+
+@pytest.mark.parametrize("kernel", ["monaghan", "morris"])
+def test_a_band_from_another_scene_is_said_to_move_and_the_answer_lies_in_every_band(run_cli, kernel):
+    """At alpha = 0.02, Re = 100 each kernel meets 1 % in a low band at N = 10 and at N = 16, and
+    again high up; the bands move with N (monaghan's low bands do not overlap; morris N 16 met
+    1 % from 0.019 U, N 10 not below 0.0349 U). A scene between them gets the run of the nearest
+    case (N 16) cheapest here that lies in a band of both, read from the committed runs, not the
+    case's own cheapest, which lies outside a band of N 10; and where that run has failures above
+    it, the warning gives every band of both and what they share."""
     from c0tool.engine.spec import RunResult
 
-    code, out, _ = run_cli("solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "13", "--re", "100",
+    code, out, _ = run_cli("solve", "--kernel", kernel, "--eps", "0.01", "--layers", "13", "--re", "100",
                            "--alpha", "0.02", "--json")
-    rec = json.loads(out)["recommendation"]
-    assert code == 0 and rec["basis"] == "nearest" and rec["failed_above"] is not None
-    said = _text(" ".join(rec["warnings"]))
-    per = []
+    got = json.loads(out)
+    rec = got["recommendation"]
+    per, runs16 = [], None
     for N in (10, 16):
-        doc = json.loads((TUNE_DIR / f"monaghan_summation_N{N}_re100_a0.02_k1_j0_mrho0.json").read_text())
+        doc = json.loads((TUNE_DIR / f"{kernel}_summation_N{N}_re100_a0.02_k1_j0_mrho0.json").read_text())
         runs = sorted((RunResult.from_dict(r) for r in doc["runs"]), key=lambda r: r.c0)
-        bands, lo = [], None
-        for i, r in enumerate(runs):  # consecutive passing runs
-            if r.passes(0.01, None):
-                lo = r.c0 if lo is None else lo
-                if i + 1 == len(runs) or not runs[i + 1].passes(0.01, None):
-                    bands.append((lo, r.c0))
-                    lo = None
-        assert len(bands) == 2
-        per.append(bands)
-        assert f"N {N}, Re 100: {bands[0][0]:.3g} to {bands[0][1]:.3g} U (velocity error" in said
-        assert f"and {bands[1][0]:.3g} to {bands[1][1]:.3g} U (the top of its scan; velocity error" in said
-    (low10, high10), (low16, high16) = per
-    assert max(low10[0], low16[0]) > min(low10[1], low16[1])  # the low bands do not overlap
-    lo, hi = max(high10[0], high16[0]), min(high10[1], high16[1])
-    assert f"only {lo:.3g} to {hi:.3g} U lies in a band of every one of them" in said
+        per.append(_bands_of_runs(runs, 0.01))
+        runs16 = runs
+    shared = [(max(a, c), min(b, d)) for a, b in per[0] for c, d in per[1] if max(a, c) <= min(b, d)]
+    inside = [r for r in runs16 if r.passes(0.01, None) and any(a <= r.c0 <= b for a, b in shared)]
+    assert code == 0 and rec["basis"] == "nearest" and rec["file"].endswith(f"{kernel}_summation_N16_re100_a0.02_k1_j0_mrho0.json")
+    assert rec["c0_over_U"] == min(r.c0 for r in inside)  # CFL limit binds: cheapest = smallest c0
+    assert rec["case_cheapest_c0_over_U"] == min(r.c0 for r in runs16 if r.passes(0.01, None))
+    assert not any(a <= rec["case_cheapest_c0_over_U"] <= b for a, b in shared)
+    assert rec["shared_band"]["c0_over_U"] == [list(x) for x in shared]  # the same runs' c0, exactly
+    assert "lies outside a band of another of them" in _text(got["summary"])
+    said = _text(" ".join(rec["warnings"]))
+    if rec["failed_above"] is not None:
+        for N, bands in zip((10, 16), per):
+            assert f"N {N}, Re 100: {bands[0][0]:.3g} to {bands[0][1]:.3g} U (velocity error" in said
+        assert "lie in a band of every one of them" in said or "lies in a band of every one of them" in said
+    if kernel == "monaghan":
+        (low10, _), (low16, _) = per
+        assert max(low10[0], low16[0]) > min(low10[1], low16[1])  # the low bands do not overlap
+        assert rec["u_err_l2"] > 0.05 and "outside what the bands of N 10, Re 100 and N 16, Re 100 share" in said
     # the scene itself is measured: its own band, no list of others
     rec = json.loads(run_cli("solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "16", "--re", "100",
                              "--alpha", "0.02", "--json")[1])["recommendation"]

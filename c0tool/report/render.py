@@ -153,11 +153,6 @@ def _seeds_words(d: dict, sol: dict) -> str:
             f"{grid}{spread}{top}")
 
 
-def _span_u(lo: float, hi: float) -> str:
-    a, b = f"{lo:.3g}", f"{hi:.3g}"
-    return f"{a} U" if a == b else f"{a} to {b} U"
-
-
 def _elsewhere(e: dict) -> str:
     """'failed in seeds 2, 3' / 'was not run in seed 1': what a seed's own cheapest did in the others."""
     def seeds(ks):
@@ -170,6 +165,8 @@ def _elsewhere(e: dict) -> str:
 
 def seed_lines(d: dict) -> list[str]:
     """The engine's verdict on a disordered start, seed by seed (``solve --jitter``)."""
+    from ..study.recommend import span
+
     out = [f"Engine verdict, this scene from a start disordered by {d['jitter']:g} d ({len(d['seeds'])} "
            f"seed{'s' if len(d['seeds']) != 1 else ''}, tolerance {d['eps_tol']:g}):"]
     for p in d["seeds"]:
@@ -178,7 +175,7 @@ def seed_lines(d: dict) -> list[str]:
                f"{_pc(p['u_err_l2'])})" if c is not None else f"no c0 of its scan met {d['eps_tol']:g}")
         if c is not None and p.get("failed_above"):
             lo, hi = p["failed_above"]
-            got += f", and its run{'s' if lo != hi else ''} at {_span_u(lo, hi)} above it failed"
+            got += f", and its run{'s' if lo != hi else ''} at {span(lo, hi, ' U')} above it failed"
         if c is not None and p.get("elsewhere") and (p["elsewhere"]["failed_in"] or p["elsewhere"]["not_run_in"]):
             got += f"; {c:.4g} U {_elsewhere(p['elsewhere'])}"
         out.append(f"  seed {p['seed']} ({p['source']}): {got}; its scan reached {p['scan_top']:.3g} U")
@@ -197,6 +194,8 @@ def _files(sources: list[str]) -> str:
 
 def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
     """The first line of ``solve``: the recommended c0, its source and its evidence."""
+    from ..study.recommend import span
+
     head = f"Summary for eps0 = {sol['eps0']:.4g} ({scene_words(sol)}): "
     tol = ("" if rec["eps_tol"] is None or abs(rec["eps_tol"] - sol["eps0"]) <= 1e-12 * sol["eps0"]
            else f", at the committed tolerance {rec['eps_tol']:g}")
@@ -235,6 +234,12 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
         return (head + f"{c0}, from another scene, NOT this one: the nearest committed case ({_distance_words(rec, sol)}; "
                 f"{rec['file']}{tol}), where it gave {_evidence(rec, here='and in this scene ')}."
                 + ("" if rec.get("case_cheapest_c0_over_U") is None else
+                   f" Of that case's runs meeting {rec['eps_tol']:g} it is the one cheapest in this scene's time step "
+                   f"that lies in a band of every committed scene of {sol['kernel']} at alpha {sol['alpha']:g} whose "
+                   f"answer lies in a band ({'; '.join(band['scenes'])}: "
+                   + " and ".join(span(a, b, " U") for a, b in band["c0_over_U"])
+                   + f"): its own cheapest, {rec['case_cheapest_c0_over_U']:.4g} U, lies outside a band of another "
+                   "of them." if (band := rec.get("shared_band")) else
                    f" Of that case's runs meeting {rec['eps_tol']:g} it is the one cheapest in this scene's time step: "
                    f"its own cheapest, {rec['case_cheapest_c0_over_U']:.4g} U, lies above this scene's c0x, where it "
                    "costs more.")

@@ -119,11 +119,11 @@ def _larger_failed(study: Study | None, c0_over_U: float, eps_tol: float) -> dic
     return failed_above_all([study], c0_over_U, eps_tol) if study is not None else None
 
 
-def _bands(sol: dict, eps_tol: float, folder) -> tuple[list[str], str]:
+def _band_scenes(sol: dict, eps_tol: float, folder) -> tuple[list[tuple], list[tuple]]:
     """Every committed lattice scene of this kernel, alpha, k, mass and scheme whose cheapest at eps_tol
-    lies in a band (runs above it failed), with all its bands and their velocity errors
-    ('N 10, Re 100: 0.0532 to 0.0834 U (velocity error 2.4 to 3.1 %) and 10.9 to 17.7 U (...)'), in
-    order of N and Re; and what the bands of all of them share (the c0 inside a band of each)."""
+    lies in a band (runs above it failed), in order of N and Re, each as (N, Re, bands, words, study),
+    the words 'N 10, Re 100: 0.0532 to 0.0834 U (velocity error 2.4 to 3.1 %) and 10.9 to 17.7 U
+    (...)'; and what their bands share (the c0 inside a band of each), as (lowest, highest) in U."""
     from .table import bands_of, cell_at, failures_above
 
     out = []
@@ -141,21 +141,56 @@ def _bands(sol: dict, eps_tol: float, folder) -> tuple[list[str], str]:
         for lo, hi in bands:
             u = [r.u_err_l2 for r in s.results if lo <= r.c0 <= hi and math.isfinite(r.u_err_l2)]
             notes = (["the top of its scan"] if hi >= top * (1 - 1e-9) else []) + (
-                [f"velocity error {_span(100 * min(u), 100 * max(u), ' %')}"] if u else [])
-            words.append(_span(lo, hi, " U") + (f" ({'; '.join(notes)})" if notes else ""))
-        out.append((int(c["N"]), s.re, bands, f"N {int(c['N'])}, Re {s.re:.3g}: " + " and ".join(words)))
+                [f"velocity error {span(100 * min(u), 100 * max(u), ' %')}"] if u else [])
+            words.append(span(lo, hi, " U") + (f" ({'; '.join(notes)})" if notes else ""))
+        out.append((int(c["N"]), s.re, bands, f"N {int(c['N'])}, Re {s.re:.3g}: " + " and ".join(words), s))
     out.sort(key=lambda o: (o[0], o[1]))
     shared = out[0][2] if out else []
-    for _, _, bands, _ in out[1:]:  # the c0 inside a band of every scene: intersect the band sets
-        shared = [(max(a, c), min(b, d)) for a, b in shared for c, d in bands if max(a, c) <= min(b, d)]
+    for entry in out[1:]:  # the c0 inside a band of every scene: intersect the band sets
+        shared = [(max(a, c), min(b, d)) for a, b in shared for c, d in entry[2] if max(a, c) <= min(b, d)]
+    return out, shared
+
+
+def _bands(sol: dict, eps_tol: float, folder) -> tuple[list[str], str]:
+    """:func:`_band_scenes` in words: each scene's bands, and what they share ('' for one scene)."""
+    out, shared = _band_scenes(sol, eps_tol, folder)
     if len(out) < 2:
         common = ""
     elif not shared:
         common = "no c0 lies in a band of every one of them"
     else:
-        common = ("only " + " and ".join(_span(a, b, " U") for a, b in shared)
+        common = ("only " + " and ".join(span(a, b, " U") for a, b in shared)
                   + f" {'lie' if len(shared) > 1 else 'lies'} in a band of every one of them")
     return [o[3] for o in out], common
+
+
+def _in_shared_band(sol: dict, verdict: dict, best: dict, folder) -> dict | None:
+    """Where the nearest case's answer lies in a band (runs above it failed) and two or more
+    committed scenes of this kernel and alpha have such bands: the bands move from scene to scene,
+    so the case's cheapest may lie where a neighbour failed (morris, alpha 0.02, Re 100: N 16 met
+    1 % from 0.019 U, N 10 not below 0.0349 U). Then the answer is the run of the case's scan,
+    cheapest in this scene's time step, that lies in a band of every one of them: measured in the
+    case named, and inside what every neighbour met. None where the case's cheapest already lies
+    there, where the bands share nothing the case ran, or where a scene of another time-step regime
+    takes part (a band is not carried across regimes)."""
+    study = _study(verdict["source"], folder)
+    if study is None or _larger_failed(study, best["c0_over_U"], verdict["eps_tol"]) is None:
+        return None
+    scenes, shared = _band_scenes(sol, verdict["eps_tol"], folder)
+    plateau = sol.get("c0x") is not None
+    if len(scenes) < 2 or any((_case_c0x({"k": s.case["k"], "re": s.re, "layers": int(s.case["N"])}) is not None)
+                              != plateau for *_, s in scenes):
+        return None
+    inside = lambda c: any(a * (1 - 1e-9) <= c <= b * (1 + 1e-9) for a, b in shared)
+    if inside(best["c0_over_U"]):
+        return None
+    reference, metric = study.case.get("reference", "rho0"), study.case.get("metric", "max")
+    ok = [r for r in study.results if inside(r.c0) and r.passes(verdict["eps_tol"], reference=reference, metric=metric)]
+    if not ok:
+        return None
+    r = min(ok, key=lambda r: (_steps(sol, r.c0 * sol["U"])[0], r.c0))
+    return {"c0_over_U": r.c0, "eps_max": r.compaction(reference, metric), "u_err_l2": r.u_err_l2,
+            "shared": [[a, b] for a, b in shared], "scenes": [f"N {o[0]}, Re {o[1]:.3g}" for o in scenes]}
 
 
 def _cheaper(sol: dict, run: dict | None, than: dict | None) -> bool:
@@ -336,7 +371,8 @@ def _every_seed_by_amplitude(seeds: list[Study], eps_tol: float) -> list[dict]:
             for j, ss in sorted(by.items())]
 
 
-def _span(lo: float, hi: float, unit: str = "") -> str:
+def span(lo: float, hi: float, unit: str = "") -> str:
+    """"0.0349 to 0.0566 U" (3 significant digits; one value where both ends print alike)."""
     a, b = f"{lo:.3g}", f"{hi:.3g}"
     return f"{a}{unit}" if a == b else f"{a} to {b}{unit}"
 
@@ -347,15 +383,15 @@ def _disorder_words(entries: list[dict], here: str | None = None) -> str | None:
         return None
     parts = []
     for e in entries:
-        amps = _span(100 * min(e["jitters"]), 100 * max(e["jitters"]), " % of d")
+        amps = span(100 * min(e["jitters"]), 100 * max(e["jitters"]), " % of d")
         runs = f"{e['seeds']} seed{'s' if e['seeds'] != 1 else ''}"
         if e["cheapest"] is None:
             got = f"no c0 of the scans met {e['eps_tol']:g}"
         else:
             got = (f"{'each seed' if e['seeds'] > 1 else 'its'}'s own cheapest c0 meeting {e['eps_tol']:g} was "
-                   f"{_span(*e['cheapest'], ' U')}")
+                   f"{span(*e['cheapest'], ' U')}")
             if e["factor"]:
-                got += f", {_span(*e['factor'])} times the lattice start's {e['base_cheapest']:.3g} U"
+                got += f", {span(*e['factor'])} times the lattice start's {e['base_cheapest']:.3g} U"
             if e["feasible"] < e["seeds"]:
                 got += (f" ({e['seeds'] - e['feasible']} found none" + ("" if e["none_up_to"] is None else
                         f" up to {e['none_up_to']:.3g} U, the top of {'its' if e['seeds'] - e['feasible'] == 1 else 'their'} scan")
@@ -429,6 +465,10 @@ def _warnings(rec: dict, sol: dict, folder) -> list[str]:
                     f"{both['c0_over_U']:.4g} U (max eps {_pct(both['eps_max'])}, velocity error "
                     f"{_pct(both['u_err_l2'])})" if both else
                     f"no c0 of the committed scan met both eps {rec['eps_tol']:g} and u-err {tol:g}") if study else ""
+            if both and (band := rec.get("shared_band")) and not any(
+                    a * (1 - 1e-9) <= both["c0_over_U"] <= b * (1 + 1e-9) for a, b in band["c0_over_U"]):
+                scan += (", outside what the bands of " + " and ".join(band["scenes"]) + " share, so not carried over "
+                         "to this scene")
             out.append(
                 f"the velocity error at the recommended c0 is {_pct(u)}, above {above}: the artificial viscosity "
                 f"alpha c0 h = {av:.3g} is {av / nu:.3g} x nu = {nu:.3g} here"
@@ -518,7 +558,7 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
            "tune_command": tune_command(sol, eps0), "reason": None, "warnings": [], "model_error": None,
            "tune_wall_time_s": expected_tune_time(sol["layers"], folder, sol.get("re")),
            "disordered_start": disordered_starts(sol["eps0"], folder), "refined_at": None,
-           "case_cheapest_c0_over_U": None, "failed_above": None, "disordered": None}
+           "case_cheapest_c0_over_U": None, "failed_above": None, "disordered": None, "shared_band": None}
     # the lattice's kinematic compaction bounds a summation density only (engine.spec.lattice_bounds)
     floor = sol["eps_kinematic"] if lattice_bounds(sol.get("scheme", "summation"), sol.get("jitter", 0.0)) else math.nan
     if math.isfinite(floor) and eps0 <= floor * (1 + 1e-12):
@@ -582,6 +622,15 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
                        f"would cost {_steps(sol, best['c0_over_U'] * U)[0]:.3g} x the steps of 10 U)")
             rec["case_cheapest_c0_over_U"] = best["c0_over_U"]
             best = here
+        if (band := _in_shared_band(sol, verdict, best, folder)) is not None:
+            source += (f", the run of its scan cheapest in this scene's time step that lies in a band of every "
+                       f"committed scene of {sol['kernel']} at alpha {sol['alpha']:g} whose answer lies in a band ("
+                       + "; ".join(band["scenes"]) + f": " + " and ".join(span(a, b, " U") for a, b in band["shared"])
+                       + f"); its own cheapest, {best['c0_over_U']:.4g} U, lies outside it, where another of them "
+                       "failed")
+            rec["case_cheapest_c0_over_U"] = rec["case_cheapest_c0_over_U"] or best["c0_over_U"]
+            rec["shared_band"] = {"c0_over_U": band["shared"], "scenes": band["scenes"]}
+            best = band
         rec.update(basis="nearest", measured=True, file=verdict["source"], case=verdict["case"],
                    scene_distance=verdict["scene_distance"], eps_tol=verdict["eps_tol"], source=source)
     else:
@@ -628,7 +677,7 @@ def _disordered(rec: dict, sol: dict, folder) -> dict:
         seen = [e for e in known if e["factor"]]
         what = ("" if not seen else
                 f"; the committed disordered starts ({'; '.join(e['scene'] for e in seen)}) needed "
-                f"{_span(min(e['factor'][0] for e in seen), max(e['factor'][1] for e in seen))} times their lattice "
+                f"{span(min(e['factor'][0] for e in seen), max(e['factor'][1] for e in seen))} times their lattice "
                 f"start's c0" + (f" ({none} more seed{'s' if none != 1 else ''} found none)"
                                  if (none := sum(e['seeds'] - e['feasible'] for e in known)) else "")
                 + f", and the 10 U rule met their tolerance in {sum(e['rule_10U_met'] for e in known)} of "
@@ -644,11 +693,11 @@ def _disordered(rec: dict, sol: dict, folder) -> dict:
                      "jitter": ans["jitter"]})
     if ans["c0_over_U"] is None:
         found = ("none found one" if not ans["feasible_seeds"] else
-                 f"{ans['feasible_seeds']} of {len(ans['seeds'])} found one, at {_span(*ans['range'], ' U')}")
+                 f"{ans['feasible_seeds']} of {len(ans['seeds'])} found one, at {span(*ans['range'], ' U')}")
         tops = [p["scan_top"] for p in ans["seeds"] if p["scan_top"]]
         # a scan above the committed ones' top is what can find it (the committed answers sit near their top)
         rec.update(basis="measured", reason=(f"no c0 of the committed scans met {ans['eps_tol']:g} in every seed "
-                                             f"({found}; the scans reach {_span(min(tops), max(tops), ' U')})"),
+                                             f"({found}; the scans reach {span(min(tops), max(tops), ' U')})"),
                    tune_command=f"{tune_command(sol, eps0)} --c0-max {2 * max(tops):.3g}")
         return rec
     c0 = ans["c0_over_U"] * U
