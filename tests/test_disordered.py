@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import pytest
 
@@ -114,3 +115,25 @@ def test_the_tables_every_seed_column_is_solves_answer(run_cli):
     # where a seed found none, no c0 met it in every seed
     none = next(r for r in rows if r.kernel == "monaghan" and r.jitter == 0.005)
     assert none.cells[0].feasible_seeds < none.cells[0].seeds and none.cells[0].every_seed_c0_over_U is None
+
+
+def test_the_rules_and_the_papers_c0_are_judged_in_every_seed(run_cli):
+    """The 10 U rule at 1 % (U/sqrt(0.01)) and the paper's c0, as tune ran them, beside the
+    seeds' answer: what each seed's run at that c0 did, read from the committed runs."""
+    code, out, _ = run_cli(*SCENE, "--eps", "0.01", "--jitter", "0.01", "--json")
+    crit = json.loads(out)["recommendation"]["disordered"]["criteria"]
+    seeds = _seeds("0.01")
+    assert set(crit) == {"paper", "rule_10U", "morris1997"} and crit["rule_10U"]["c0_over_U"] == pytest.approx(10.0)
+    for name, v in crit.items():
+        at = [next((r for r in runs if math.isclose(r.c0, v["c0_over_U"], rel_tol=1e-6)), None) for runs in seeds]
+        assert v["met_in"] == [k + 1 for k, r in enumerate(at) if r is not None and r.passes(0.01)]
+        assert v["failed_in"] == [k + 1 for k, r in enumerate(at) if r is not None and not r.passes(0.01)]
+        assert v["not_run_in"] == [k + 1 for k, r in enumerate(at) if r is None]
+    assert crit["rule_10U"]["failed_in"] == [1, 2, 3]  # the study's finding: 10 U is not enough from a disordered start
+    done = [r.eps_max for runs in seeds for r in runs if math.isclose(r.c0, 10.0) and r.stopped_early is None]
+    assert crit["rule_10U"]["eps_max"] == pytest.approx([min(done), max(done)])
+    text = _text(run_cli(*SCENE, "--eps", "0.01", "--jitter", "0.01")[1])
+    assert f"10 U rule = 10 U: does not meet 0.01 in seeds 1, 2, 3 (max eps {100 * min(done):.3g} %" in text
+    readme = " ".join((Path(__file__).resolve().parents[1] / "README.md").read_text().split())
+    assert (f"(the 10 U rule, 10 U: failed 1 % in all 3 seeds, max eps {100 * min(done):.3g} to "
+            f"{100 * max(done):.3g} %)") in readme

@@ -179,6 +179,27 @@ def seed_lines(d: dict) -> list[str]:
         if c is not None and p.get("elsewhere") and (p["elsewhere"]["failed_in"] or p["elsewhere"]["not_run_in"]):
             got += f"; {c:.4g} U {_elsewhere(p['elsewhere'])}"
         out.append(f"  seed {p['seed']} ({p['source']}): {got}; its scan reached {p['scan_top']:.3g} U")
+    return out + _criteria_over_seeds(d)
+
+
+def _criteria_over_seeds(d: dict) -> list[str]:
+    """What the paper's c0 and the rules did in each seed, beside the seeds' own answer."""
+    from ..core.criteria import LABELS
+
+    def seeds(ks):
+        return f"seed{'s' if len(ks) > 1 else ''} {', '.join(map(str, ks))}"
+
+    out = []
+    for name, v in (d.get("criteria") or {}).items():
+        label = ("paper's c0 (34) with the engine's Laplacian morris, as tune computes it" if name == "paper"
+                 else LABELS.get(name, name))
+        said = ([f"meets {d['eps_tol']:g} in {seeds(v['met_in'])}"] if v["met_in"] else []) + (
+            [f"does not meet {d['eps_tol']:g} in {seeds(v['failed_in'])}"] if v["failed_in"] else []) + (
+            [f"not run in {seeds(v['not_run_in'])}"] if v["not_run_in"] else [])
+        lo_hi = v.get("eps_max")
+        meas = "" if not lo_hi else f" (max eps {_pc(lo_hi[0])}" + (
+            "" if _pc(lo_hi[0]) == _pc(lo_hi[1]) else f" to {_pc(lo_hi[1])}") + " where the run went to the end)"
+        out.append(f"  {label} = {v['c0_over_U']:.4g} U: " + "; ".join(said) + meas)
     return out
 
 

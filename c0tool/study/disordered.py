@@ -49,6 +49,38 @@ def _judged_at(seeds: list[Study], eps0: float) -> float:
     return min(eps0, top)
 
 
+def _criteria(seeds: list[Study], eps: float) -> dict:
+    """Per criterion (``paper``, ``rule_10U``, ``morris1997``) at the tolerance the runs are
+    judged at, what the seeds' runs at its c0 did: ``c0_over_U`` (the c0 tune ran for it: the
+    paper's with the engine's Laplacian ``morris``), ``met_in``, ``failed_in``, ``not_run_in``
+    (seed numbers) and ``eps_max`` ([lowest, highest] over the seeds whose run went to the end,
+    or None; a run past the largest tolerance was stopped early). Empty where eps is not one
+    of the tolerances the searches refined (the criteria's c0 depend on it)."""
+    views = [next((v for v in s.summary["by_tolerance"] if math.isclose(v["eps_tol"], eps, rel_tol=1e-9)), None)
+             for s in seeds]
+    if any(v is None for v in views):
+        return {}
+    out = {}
+    for name, c in (views[0].get("criteria") or {}).items():
+        x = c.get("c0_over_U") if isinstance(c, dict) else None
+        if x is None:
+            continue
+        got = {"c0_over_U": x, "met_in": [], "failed_in": [], "not_run_in": []}
+        done = []
+        for s in seeds:
+            k = int(s.case.get("seed", 0))
+            run = next((r for r in s.results if math.isclose(r.c0, x, rel_tol=1e-6)), None)
+            if run is None:
+                got["not_run_in"].append(k)
+                continue
+            got["met_in" if run.passes(eps) else "failed_in"].append(k)
+            if run.stable and not run.truncated and run.stopped_early is None:
+                done.append(run.eps_max)
+        got["eps_max"] = [min(done), max(done)] if done else None
+        out[name] = got
+    return out
+
+
 def disordered_answer(sol: dict, folder=None) -> dict | None:
     """What the committed seeds of this disordered scene say for eps0 (None: no seed committed).
 
@@ -62,7 +94,8 @@ def disordered_answer(sol: dict, folder=None) -> dict | None:
     that met eps_tol in each (fewest steps per unit time; ties, the smaller largest compaction),
     or None, with ``eps_max`` and ``u_err_l2`` (the largest over the seeds there) and
     ``failed_above`` (:func:`c0tool.study.table.failed_above_all` over the seeds, or None) and
-    ``at_scan_top`` (the answer is the top of every seed's scan: no larger c0 was run).
+    ``at_scan_top`` (the answer is the top of every seed's scan: no larger c0 was run), and
+    ``criteria`` (:func:`_criteria`: what the paper's c0 and the rules did in each seed).
     """
     seeds = seeds_of(sol, folder)
     if not seeds:
@@ -87,11 +120,12 @@ def disordered_answer(sol: dict, folder=None) -> dict | None:
         f = failures_above(s, c, eps)
         p["failed_above"] = list(f["failed"]) if f else None
     every = every_seed(seeds, eps)
+    criteria = _criteria(seeds, eps)
     out = {"jitter": float(sol["jitter"]), "sources": [s.source for s in seeds], "eps_tol": eps,
            "refined": any(math.isclose(v["eps_tol"], eps, rel_tol=1e-9) for v in seeds[0].summary["by_tolerance"]),
            "seeds": per, "feasible_seeds": len(own), "median_c0_over_U": statistics.median(own) if own else None,
            "range": [min(own), max(own)] if own else None, "c0_over_U": None, "eps_max": None, "u_err_l2": None,
-           "failed_above": None, "at_scan_top": None}
+           "failed_above": None, "at_scan_top": None, "criteria": criteria}
     if every is None:
         return out
     c0, runs = every
