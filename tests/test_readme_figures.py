@@ -226,12 +226,16 @@ def wcsph_text() -> str:
 
     studies = load_studies(TUNE)
     rows = engine_table(studies, (0.005, 0.01), (None, 0.01))
-    at1 = regime_lessons(rows, eps=0.01)["scheme"]
+    at1 = regime_lessons(rows, eps=0.01, studies=studies)["scheme"]
     floor = {p["kernel"]: p["refused"] for p in plan_status(studies) if p["refused"] is not None and p["mass"] == "rho0"}
 
     def one(w, with_u):
         name = ", ".join(w["scene"].removesuffix(" (wcsph)").split(", ")[:2])
         got = f"{w['cheapest']:.3g} U" if w["cheapest"] else "none"
+        if w["unstable"]:  # runs that blew up (PySPH's continuity density can fly apart)
+            got += f", its run{'s' if len(w['unstable']) > 1 else ''} at " + (
+                ", ".join(f"{c:.3g}" for c in w["unstable"][:-1]) + " and " if len(w["unstable"]) > 1 else "") + (
+                f"{w['unstable'][-1]:.3g} U blew up")
         base = f"{w['base_cheapest']:.3g} U" if w["base_cheapest"] else "none"
         u = (f", velocity error {100 * w['u_err']:.3g} % ({100 * w['base_u_err']:.3g} %)"
              if with_u and w["cheapest"] and w["base_cheapest"] else "")

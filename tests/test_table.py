@@ -158,6 +158,25 @@ def test_the_lessons_set_a_wcsph_scene_beside_its_summation_scene(tmp_path):
     assert lessons["regimes"]["plateau"]["scenes"] + lessons["regimes"]["acoustic"]["scenes"] == 1  # summation only
 
 
+def test_a_wcsph_scene_whose_summation_scene_tune_refuses_is_a_lesson_with_its_blown_up_runs():
+    """wendland-c2 N10 Re100 with WCSPHScheme: its summation scene is refused (the lattice alone
+    compresses more than 2 % with the mass of rho0), and two of its runs blew up (PySPH's neighbour
+    search gave up on them). The lesson says both, read from the committed runs and the kernel."""
+    from c0tool.engine.tune import lattice_floor
+    from c0tool.study.calibration import TUNE_DIR
+    from c0tool.study.lessons import regime_lessons
+
+    studies = load_studies(TUNE_DIR)
+    (st,) = [s for s in studies if s.source.endswith("wendland-c2_wcsph_N10_re100_a0.1_k1_j0_mrho0.json")]
+    rows = engine_table(studies, (0.01,), (None,))
+    (w,) = [w for w in regime_lessons(rows, eps=0.01, studies=studies)["scheme"]
+            if w["scene"] == "wendland-c2, N 10, Re 100 (wcsph)"]
+    assert w["base"] is None and w["base_cheapest"] is None and w["cheapest"] is None
+    floor = lattice_floor(TuneCase(kernel="wendland-c2", eps_tols=(0.005, 0.01, 0.02), N=10, re=100.0))
+    assert w["base_refused"] == floor and floor > 0.02
+    assert w["unstable"] == sorted(r.c0 for r in st.results if not r.stable) and len(w["unstable"]) == 2
+
+
 def test_a_velocity_column_keeps_the_compaction_columns_c0_where_it_meets_both():
     """Equally cheap runs on a plateau: a column with a velocity tolerance names the same c0 as the
     compaction-only column wherever that c0 meets both (it used to name another c0 of the same

@@ -458,6 +458,8 @@ def _speed_tables(sp: dict | None) -> dict:
             c = v["criteria"][name]
             if c["c0_over_U"] is None:
                 return "none"
+            if c.get("unstable"):  # its numbers are those of particles flying apart, not a compaction
+                return f"{c['c0_over_U']:.3g} U: unstable (the run blew up), fails"
             # a density above 2 rho0 is no compaction to tune: the fluid collapsed at that c0
             collapsed = f" (rho = {1 + c['eps_max']:.2g} rho0: collapsed)" if (c.get("eps_max") or 0) > 1 else ""
             return (f"{c['c0_over_U']:.3g} U: {'>= ' if c.get('stopped_early') else ''}{_pct(c['eps_max'])}{collapsed}, "

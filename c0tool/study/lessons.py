@@ -49,6 +49,23 @@ def _top_scatter(studies: list) -> Optional[dict]:
     return {"from": lo_c0, "top": top, "eps": [min(eps), max(eps)], "steady": steady}
 
 
+def _summation_refused(r: SceneRow) -> Optional[float]:
+    """The lattice's own compaction where tune refuses the summation-density scene beside a
+    ``wcsph`` one (it compresses at least every tolerance of the study), else None."""
+    from ..engine.tune import TuneCase, lattice_floor, open_tolerances
+    from .speed import STUDY_TOLERANCES
+
+    case = TuneCase(kernel=r.kernel, eps_tols=STUDY_TOLERANCES, N=r.N, re=r.re, alpha=r.alpha, k=r.k, mass=r.mass)
+    floor = lattice_floor(case)
+    return floor if floor is not None and not open_tolerances(case, floor) else None
+
+
+def _unstable(r: SceneRow, studies: Optional[list]) -> list[float]:
+    """The c0 (units U) of the scene's committed runs that blew up, ascending."""
+    runs = [x for s in (studies or []) if s.source in r.sources for x in s.results]
+    return sorted({x.c0 for x in runs if not x.stable})
+
+
 def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
                    paper: Optional[dict] = None, studies: Optional[list] = None) -> dict:
     """Per regime (``plateau``, ``acoustic``) over the ideal scenes (summation, lattice start,
@@ -96,10 +113,13 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
                 r.jitter or not math.isclose(r.alpha, 0.1))):
             continue
         base = next((b for b in ideal if (b.kernel, b.N, b.re) == (r.kernel, r.N, r.re)), None)
-        if base is None or r is base:
+        refused = None
+        if base is None and r.scheme != "summation":  # the summation scene may be one tune refuses
+            refused = _summation_refused(r)
+        if (base is None and refused is None) or r is base:
             continue
-        mine, theirs = _cell(r, eps, None), _cell(base, eps, None)
-        entry = {"scene": r.label, "base": base.label,
+        mine, theirs = _cell(r, eps, None), (_cell(base, eps, None) if base is not None else None)
+        entry = {"scene": r.label, "base": base.label if base is not None else None,
                  "cheapest": mine.cheapest_c0_over_U if mine and mine.feasible_seeds else None,
                  "range": list(mine.cheapest_range) if mine and mine.cheapest_range else None,
                  "seeds": mine.seeds if mine else 0, "feasible_seeds": mine.feasible_seeds if mine else 0,
@@ -107,7 +127,8 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
                  "failed_above": list(mine.failed_above) if mine and mine.failed_above else None,
                  "every_seed": mine.every_seed_c0_over_U if mine else None,
                  "base_cheapest": theirs.cheapest_c0_over_U if theirs and theirs.feasible else None,
-                 "base_u_err": theirs.u_err_at if theirs and theirs.feasible else None}
+                 "base_u_err": theirs.u_err_at if theirs and theirs.feasible else None,
+                 "base_refused": refused, "unstable": _unstable(r, studies)}
         if r.scheme != "summation":  # PySPH's WCSPHScheme beside the paper's summation density
             out["scheme"].append({**entry, "scheme": r.scheme, "regime": r.regime})
         elif not math.isclose(r.alpha, 0.1) and not r.jitter:

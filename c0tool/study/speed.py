@@ -32,6 +32,7 @@ class CriterionResult:
     u_err_l2: Optional[float]
     steps_vs_cheapest: Optional[float]
     stopped_early: bool = False  # the run stopped past the largest tolerance: eps_max is a lower bound
+    unstable: bool = False  # the run blew up (or was truncated): its numbers are not a compaction
 
 
 @dataclass(frozen=True)
@@ -117,7 +118,8 @@ def scene_verdicts(studies: list[Study], eps_tol: float = 0.01) -> list[SceneVer
             run = _run_at(s, cv["c0_over_U"])
             crits[name] = CriterionResult(cv["c0_over_U"], bool(cv["feasible"]),
                                           run["eps_max"] if run else None, run["u_err_l2"] if run else None,
-                                          cv["steps_vs_cheapest"], bool(run and run.get("stopped_early")))
+                                          cv["steps_vs_cheapest"], bool(run and run.get("stopped_early")),
+                                          bool(run and not run.get("stable", True)))
         cheap_run = _run_at(s, v["cheapest"]["c0_over_U"]) if v["cheapest"] else None
         out.append(SceneVerdict(
             source=st.source, kernel=s["kernel"], layers=s["layers"], re=st.re, alpha=s["alpha"], k=s["k"],
