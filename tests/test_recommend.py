@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 import re
+from pathlib import Path
 
 import pytest
 
@@ -531,3 +532,20 @@ def test_a_band_from_another_scene_is_said_to_move_and_the_answer_lies_in_every_
     rec = json.loads(run_cli("solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "16", "--re", "100",
                              "--alpha", "0.02", "--json")[1])["recommendation"]
     assert rec["basis"] == "measured" and not any("move from scene to scene" in w for w in rec["warnings"])
+
+@pytest.mark.parametrize("kernel", ["monaghan", "morris"])
+def test_the_shared_band_answer_was_measured_out_of_sample_and_the_old_one_failed(run_cli, kernel):
+    """N 13 at alpha 0.02, Re 100 is not in the study. The engine ran both c0 there
+    (reports/verify/shared_band, by c0tool verify --json): the answer inside every neighbour's
+    band met 1 %, the nearest case's own cheapest, the answer before, did not. A change of the
+    rule that picks a c0 nobody measured here fails this test until it is measured."""
+    rec = _solve(run_cli, "--kernel", kernel, "--eps", "0.01", "--layers", "13", "--re", "100",
+                 "--alpha", "0.02")["recommendation"]
+    folder = Path(__file__).resolve().parents[1] / "reports" / "verify" / "shared_band"
+    checks = [json.loads(f.read_text()) for f in sorted(folder.glob(f"{kernel}_N13_*.json"))]
+    assert all((c["problem"]["N"], c["problem"]["re"], c["problem"]["alpha"], c["eps0"]) == (13, 100.0, 0.02, 0.01)
+               for c in checks)
+    at = {round(c["c0_over_U"], 12): c for c in checks}
+    new, old = at[round(rec["c0_over_U"], 12)], at[round(rec["case_cheapest_c0_over_U"], 12)]
+    assert new["within_eps0"] and new["measured"]["eps_max"] <= 0.01 and new["stable"]
+    assert not old["within_eps0"] and old["measured"]["eps_max"] > 0.01
