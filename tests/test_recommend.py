@@ -549,3 +549,18 @@ def test_the_shared_band_answer_was_measured_out_of_sample_and_the_old_one_faile
     new, old = at[round(rec["c0_over_U"], 12)], at[round(rec["case_cheapest_c0_over_U"], 12)]
     assert new["within_eps0"] and new["measured"]["eps_max"] <= 0.01 and new["stable"]
     assert not old["within_eps0"] and old["measured"]["eps_max"] > 0.01
+
+
+def test_a_measured_scene_where_nothing_met_says_how_far_it_scanned_and_what_blew_up(run_cli):
+    """wendland-c2 N10 Re100 with WCSPHScheme: no run met 1 %; the reason gives the scan's range
+    and the runs that blew up, read from the committed file, and no c0."""
+    from c0tool.engine.spec import RunResult
+
+    rec = _solve(run_cli, "--kernel", "wendland-c2", "--eps", "0.01", "--layers", "10", "--re", "100",
+                 "--scheme", "wcsph")["recommendation"]
+    doc = json.loads((TUNE_DIR / "wendland-c2_wcsph_N10_re100_a0.1_k1_j0_mrho0.json").read_text())
+    runs = sorted((RunResult.from_dict(r) for r in doc["runs"]), key=lambda r: r.c0)
+    assert not any(r.passes(0.01) for r in runs) and rec["c0"] is None and rec["basis"] == "measured"
+    blew = [r.c0 for r in runs if not r.stable]
+    assert blew and f"({runs[0].c0:.3g} to {runs[-1].c0:.3g} U)" in rec["reason"]
+    assert f"at {', '.join(f'{c:.3g}' for c in blew)} U blew up" in rec["reason"]

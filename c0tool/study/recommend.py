@@ -594,10 +594,16 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
             best = own
         elif best is None:
             closest = verdict.get("closest")
+            study = _study(verdict["source"], folder)
+            runs = sorted(r.c0 for r in study.results) if study is not None else []
+            blew = [c for c in runs if not next(r for r in study.results if r.c0 == c).stable] if runs else []
+            scan = f" ({span(runs[0], runs[-1], ' U')})" if runs else ""
             rec.update(basis="measured", source=f"this scene, measured: {verdict['source']}",
-                       reason=f"no c0 of the committed scan met {verdict['eps_tol']:g}"
+                       reason=f"no c0 of the committed scan{scan} met {verdict['eps_tol']:g}"
                        + (f" (closest: c0 = {closest['c0_over_U']:.4g} U, max eps {_pct(closest['eps_max'])})"
-                          if closest else "") + ": loosen the tolerance")
+                          if closest else "")
+                       + (f"; its run{'s' if len(blew) > 1 else ''} at {', '.join(f'{c:.3g}' for c in blew)} U blew up"
+                          if blew else "") + ": loosen the tolerance")
             return rec
         else:
             rec.update(basis="measured", measured=True, source=f"this scene, measured: {verdict['source']}")
