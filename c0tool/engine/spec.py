@@ -129,9 +129,16 @@ class RunParams:
         The early-stop fields (:data:`STOP_FIELDS`) are left out, so that the key of
         every run written before they existed is unchanged.
         """
-        data = {k: v for k, v in self.to_dict().items() if k not in STOP_FIELDS}
-        text = json.dumps(data, sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+        # kept on the (frozen) instance: a search asks for the key of the same run thousands of
+        # times while it replans, and asdict + json + sha256 cost 0.1 ms each (a fifth of the
+        # default suite's tune tests)
+        got = self.__dict__.get("_key")
+        if got is None:
+            data = {k: v for k, v in self.to_dict().items() if k not in STOP_FIELDS}
+            text = json.dumps(data, sort_keys=True, separators=(",", ":"))
+            got = hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+            object.__setattr__(self, "_key", got)
+        return got
 
     def replace(self, **changes) -> "RunParams":
         return dataclasses.replace(self, **changes)
