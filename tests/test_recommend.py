@@ -564,3 +564,15 @@ def test_a_measured_scene_where_nothing_met_says_how_far_it_scanned_and_what_ble
     blew = [r.c0 for r in runs if not r.stable]
     assert blew and f"({runs[0].c0:.3g} to {runs[-1].c0:.3g} U)" in rec["reason"]
     assert f"at {', '.join(f'{c:.3g}' for c in blew)} U blew up" in rec["reason"]
+
+
+def test_the_bands_of_another_regime_are_not_listed():
+    """wendland-c2 WCSPH at N 12, Re 100 (acoustic) borrows N 10, Re 100, whose answer lies in a
+    band; N 16, Re 10 (the viscous plateau) has bands too, and is not this scene's regime."""
+    from c0tool.study.recommend import _band_scenes
+
+    sol = {"kernel": "wendland-c2", "alpha": 0.1, "k": 1.0, "mass": "rho0", "scheme": "wcsph", "c0x": None}
+    acoustic = [(o[0], o[1]) for o in _band_scenes(sol, 0.02, TUNE_DIR)[0]]
+    plateau = [(o[0], o[1]) for o in _band_scenes(dict(sol, c0x=1.0), 0.02, TUNE_DIR)[0]]
+    assert (10, 100.0) in acoustic and (16, 10.0) in plateau
+    assert all(re_ == 100.0 for _, re_ in acoustic) and all(re_ == 10.0 for _, re_ in plateau)

@@ -120,7 +120,8 @@ def _larger_failed(study: Study | None, c0_over_U: float, eps_tol: float) -> dic
 
 
 def _band_scenes(sol: dict, eps_tol: float, folder) -> tuple[list[tuple], list[tuple]]:
-    """Every committed lattice scene of this kernel, alpha, k, mass and scheme whose cheapest at eps_tol
+    """Every committed lattice scene of this kernel, alpha, k, mass and scheme, in this scene's time-step
+    regime (a band is not carried across regimes, as no answer is), whose cheapest at eps_tol
     lies in a band (runs above it failed), in order of N and Re, each as (N, Re, bands, words, study),
     the words 'N 10, Re 100: 0.0532 to 0.0834 U (velocity error 2.4 to 3.1 %) and 10.9 to 17.7 U
     (...)'; and what their bands share (the c0 inside a band of each), as (lowest, highest) in U."""
@@ -130,7 +131,8 @@ def _band_scenes(sol: dict, eps_tol: float, folder) -> tuple[list[tuple], list[t
     for s in load_studies(folder):
         c = s.case
         if (not plain_setup(s, sol.get("mass", "rho0"), sol.get("scheme", "summation")) or c["kernel"] != sol["kernel"]
-                or not math.isclose(c["alpha"], sol["alpha"]) or not math.isclose(c["k"], sol["k"])):
+                or not math.isclose(c["alpha"], sol["alpha"]) or not math.isclose(c["k"], sol["k"])
+                or (_case_c0x({"k": c["k"], "re": s.re, "layers": int(c["N"])}) is None) != (sol.get("c0x") is None)):
             continue
         cell = cell_at(s, eps_tol)
         if not cell["feasible"] or failures_above(s, cell["c0"], eps_tol) is None:
@@ -171,15 +173,12 @@ def _in_shared_band(sol: dict, verdict: dict, best: dict, folder) -> dict | None
     1 % from 0.019 U, N 10 not below 0.0349 U). Then the answer is the run of the case's scan,
     cheapest in this scene's time step, that lies in a band of every one of them: measured in the
     case named, and inside what every neighbour met. None where the case's cheapest already lies
-    there, where the bands share nothing the case ran, or where a scene of another time-step regime
-    takes part (a band is not carried across regimes)."""
+    there, or where the bands share nothing the case ran."""
     study = _study(verdict["source"], folder)
     if study is None or _larger_failed(study, best["c0_over_U"], verdict["eps_tol"]) is None:
         return None
-    scenes, shared = _band_scenes(sol, verdict["eps_tol"], folder)
-    plateau = sol.get("c0x") is not None
-    if len(scenes) < 2 or any((_case_c0x({"k": s.case["k"], "re": s.re, "layers": int(s.case["N"])}) is not None)
-                              != plateau for *_, s in scenes):
+    scenes, shared = _band_scenes(sol, verdict["eps_tol"], folder)  # this scene's regime only
+    if len(scenes) < 2:
         return None
     inside = lambda c: any(a * (1 - 1e-9) <= c <= b * (1 + 1e-9) for a, b in shared)
     if inside(best["c0_over_U"]):
