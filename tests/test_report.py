@@ -101,3 +101,33 @@ def test_a_failed_report_leaves_no_folder_behind(tmp_path, monkeypatch):
     with pytest.raises(RuntimeError):
         report.write_report(target, verify_results=tmp_path / "none.json")
     assert list(tmp_path.iterdir()) == []  # neither "new" nor "new/deeper" is left
+
+
+def test_the_summarys_answer_is_never_one_seed_of_a_disordered_start():
+    """The report opens with the engine's answer at N 16, Re 10. A disordered start is measured in
+    several seeds: it is one entry, the cheapest c0 every seed ran and met (or none) with the seeds'
+    spread and how many met at 10 U, read from the committed runs, not a line per seed."""
+    import math
+
+    from c0tool.report.build import SPEED_EPS0, _answer
+    from c0tool.study.calibration import TUNE_DIR, load_studies
+    from c0tool.study.speed import scene_verdicts
+    from c0tool.study.table import engine_table
+
+    studies = load_studies(TUNE_DIR)  # what speed_section passes it, at the report's tolerance only
+    answer = _answer(engine_table(studies, (SPEED_EPS0,), (None,)), scene_verdicts(studies, SPEED_EPS0), studies)
+    assert not any("seed" in x["label"] for x in answer)
+    groups = [x for x in answer if x["seeds"] > 1]
+    assert groups
+    for x in groups:
+        seeds = [s for s in studies if s.summary["layers"] == 16 and math.isclose(s.re, 10.0) and s.case.get("jitter")
+                 and math.isclose(s.case["jitter"], float(x["label"].split("jitter ")[1].split(" d")[0]))
+                 and s.summary["kernel"] == x["label"].split(",")[0]]
+        assert len(seeds) == x["seeds"]
+        common = set.intersection(*({round(r.c0, 9) for r in s.results if r.passes(SPEED_EPS0)} for s in seeds))
+        if x["every_seed"] is None:
+            assert not common
+        else:  # above c0x the cheapest is the smallest c0
+            assert round(x["every_seed"], 9) == min(common)
+        ten = [next(r for r in s.results if math.isclose(r.c0, 10.0)).passes(SPEED_EPS0) for s in seeds]
+        assert x["ten_met"] == sum(ten)

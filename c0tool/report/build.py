@@ -447,6 +447,41 @@ def engine_table_rows(rows: list[dict], eps0: float) -> dict:
     return {"header": header, "rows": body}
 
 
+def _answer(rows: list, verdicts: list, studies: list) -> list[dict]:
+    """The summary's answer: every committed scene of the reference N and Re (ideal or varied), one
+    entry per engine-table row, so that the seeds of a disordered start are one answer, never one
+    seed's: ``label``, ``seeds``; for one seed its ``cheapest`` and ``ten`` (the 10 U rule's verdict);
+    for several, ``every_seed`` (the cheapest c0 every seed ran and met, or None) with ``u_err`` (the
+    largest over the seeds there), ``median`` and ``range`` of the seeds' own cheapest,
+    ``feasible_seeds``, and ``ten_met`` (seeds where the 10 U rule met it)."""
+    from ..study.table import every_seed
+
+    out = []
+    for r in rows:
+        if (r.N, r.re, r.alpha) != tuple(SPEED_FIGURE_SCENE.values()):
+            continue
+        mine = [v for v in verdicts if v.source in r.sources]
+        if not mine:  # no verdict at the report's tolerance
+            continue
+        cell = next(c for c in r.cells if c.eps_tol == SPEED_EPS0 and c.u_err_tol is None)
+        if len(mine) == 1:
+            v = mine[0]
+            out.append({"label": r.label, "seeds": 1, "cheapest": v.cheapest, "ten": asdict(v.criteria["rule_10U"]),
+                        "failed_above": list(cell.failed_above) if cell.failed_above else None})
+            continue
+        seeds = [st for st in studies if st.source in r.sources]
+        both = every_seed(seeds, SPEED_EPS0)
+        out.append({"label": r.label, "seeds": len(mine), "feasible_seeds": cell.feasible_seeds,
+                    "every_seed": both[0] if both else None,
+                    "u_err": max(x.u_err_l2 for x in both[1]) if both else None,
+                    "median": cell.cheapest_c0_over_U if cell.feasible_seeds else None,
+                    "range": list(cell.cheapest_range) if cell.cheapest_range else None,
+                    "ten_met": sum(bool(v.criteria["rule_10U"].feasible) for v in mine)})
+    # each kernel's lattice start first, then its variants (scheme, mass, disordered starts by amplitude)
+    order = {r.label: (r.kernel, r.jitter, r.scheme != "summation", r.mass != "rho0") for r in rows}
+    return sorted(out, key=lambda x: order[x["label"]])
+
+
 def _speed_tables(sp: dict | None) -> dict:
     """The speed section's tables: the engine's c0 table, the scenes at the report's
     tolerance, each tolerance, the rule checks and the plan."""
@@ -652,16 +687,13 @@ def speed_section(tune_dir: Path) -> dict:
             summary = next(st.summary for st in studies if st.source == v.source)
             figures[_speed_figure_name(v)] = (f"speed against error in the engine: {v.label} (c0tool tune; the "
                                               f"verdict drawn at {SPEED_EPS0 * 100:g} %)", summary)
-    # the summary's answer: every committed scene of the reference N and Re, ideal or varied
-    answer = [{"label": v.label, "cheapest": v.cheapest, "ten": asdict(v.criteria["rule_10U"]), "ideal": v.ideal,
-               "mass": v.mass, "jitter": v.jitter}
-              for v in main if (v.layers, v.re, v.alpha) == tuple(SPEED_FIGURE_SCENE.values())]
     from dataclasses import asdict as _asdict
 
     from ..study.lessons import regime_lessons
     from ..study.table import engine_table
 
     rows = engine_table(studies, STUDY_TOLERANCES, (None, *ENGINE_TABLE_U_ERR))
+    answer = _answer(rows, main, studies)
     paper_at = {Path(v.source).stem: v.criteria["paper"].c0_over_U for v in main}
     return {
         "engine_table": [{"label": r.label, **_asdict(r)} for r in rows], "engine_rows": rows,
