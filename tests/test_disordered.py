@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from c0tool.engine.spec import RunResult
+from c0tool.engine.spec import RunParams, RunResult
 from c0tool.study.calibration import TUNE_DIR
 
 SCENE = ("solve", "--kernel", "monaghan", "--layers", "16", "--re", "10")
@@ -137,3 +137,27 @@ def test_the_rules_and_the_papers_c0_are_judged_in_every_seed(run_cli):
     readme = " ".join((Path(__file__).resolve().parents[1] / "README.md").read_text().split())
     assert (f"(the 10 U rule, 10 U: failed 1 % in all 3 seeds, max eps {100 * min(done):.3g} to "
             f"{100 * max(done):.3g} %)") in readme
+
+
+def test_the_runs_above_the_scans_in_readme_are_the_files():
+    """README's numbers above the committed scans of monaghan N16 Re10 at 1 % of d are the runs
+    benchmarks/disordered_top.py wrote: each the run tune would make at that c0 in that seed."""
+    root = Path(__file__).resolve().parents[1]
+    runs = [json.loads(f.read_text()) for f in sorted((root / "reports/verify/disordered_top").glob("*.json"))]
+    seeds = _seeds("0.01")
+    by_c0 = {}
+    for r in runs:
+        top = max(seeds[r["seed"] - 1], key=lambda x: x.c0)  # the seed's committed run it was built from
+        assert RunParams.from_dict(r["params"]).replace(c0=top.c0).key() == top.params.key()
+        assert r["stable"] and r["params"]["jitter"] == 0.01
+        by_c0.setdefault(r["c0"], []).append(r)
+    assert sorted(by_c0) == [25.0, 35.36] and all(len(v) == 3 for v in by_c0.values())
+    readme = " ".join((root / "README.md").read_text().split())
+    lo = lambda rs, k: f"{100 * min(x[k] for x in rs):.3g}"  # noqa: E731
+    hi = lambda rs, k: f"{100 * max(x[k] for x in rs):.3g}"  # noqa: E731
+    a, b = by_c0[25.0], by_c0[35.36]
+    assert (f"the 3 seeds compressed {lo(a, 'eps_max')} to {hi(a, 'eps_max')} % at 25 U and {lo(b, 'eps_max')} to "
+            f"{hi(b, 'eps_max')} % at 35.4 U, with velocity errors of {lo(a + b, 'u_err_l2')} to "
+            f"{hi(a + b, 'u_err_l2')} %") in readme
+    s1 = max(seeds[0], key=lambda x: x.c0)
+    assert f"seed 1 met 1 % by a hair ({100 * s1.eps_max:.4g} %)" in readme and s1.passes(0.01)
