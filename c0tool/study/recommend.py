@@ -166,6 +166,11 @@ def _bands(sol: dict, eps_tol: float, folder) -> tuple[list[str], str]:
     return [o[3] for o in out], common
 
 
+def _in_bands(c0_over_U: float, bands) -> bool:
+    """Whether c0 lies in one of the (lowest, highest) bands, ends included (to rounding)."""
+    return any(a * (1 - 1e-9) <= c0_over_U <= b * (1 + 1e-9) for a, b in bands)
+
+
 def _in_shared_band(sol: dict, verdict: dict, best: dict, folder) -> dict | None:
     """Where the nearest case's answer lies in a band (runs above it failed) and two or more
     committed scenes of this kernel and alpha have such bands: the bands move from scene to scene,
@@ -180,11 +185,11 @@ def _in_shared_band(sol: dict, verdict: dict, best: dict, folder) -> dict | None
     scenes, shared = _band_scenes(sol, verdict["eps_tol"], folder)  # this scene's regime only
     if len(scenes) < 2:
         return None
-    inside = lambda c: any(a * (1 - 1e-9) <= c <= b * (1 + 1e-9) for a, b in shared)
-    if inside(best["c0_over_U"]):
+    if _in_bands(best["c0_over_U"], shared):
         return None
     reference, metric = study.case.get("reference", "rho0"), study.case.get("metric", "max")
-    ok = [r for r in study.results if inside(r.c0) and r.passes(verdict["eps_tol"], reference=reference, metric=metric)]
+    ok = [r for r in study.results if _in_bands(r.c0, shared)
+          and r.passes(verdict["eps_tol"], reference=reference, metric=metric)]
     if not ok:
         return None
     r = min(ok, key=lambda r: (_steps(sol, r.c0 * sol["U"])[0], r.c0))
@@ -464,8 +469,7 @@ def _warnings(rec: dict, sol: dict, folder) -> list[str]:
                     f"{both['c0_over_U']:.4g} U (max eps {_pct(both['eps_max'])}, velocity error "
                     f"{_pct(both['u_err_l2'])})" if both else
                     f"no c0 of the committed scan met both eps {rec['eps_tol']:g} and u-err {tol:g}") if study else ""
-            if both and (band := rec.get("shared_band")) and not any(
-                    a * (1 - 1e-9) <= both["c0_over_U"] <= b * (1 + 1e-9) for a, b in band["c0_over_U"]):
+            if both and (band := rec.get("shared_band")) and not _in_bands(both["c0_over_U"], band["c0_over_U"]):
                 scan += (", outside what the bands of " + " and ".join(band["scenes"]) + " share, so not carried over "
                          "to this scene")
             out.append(
@@ -595,7 +599,7 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
             closest = verdict.get("closest")
             study = _study(verdict["source"], folder)
             runs = sorted(r.c0 for r in study.results) if study is not None else []
-            blew = [c for c in runs if not next(r for r in study.results if r.c0 == c).stable] if runs else []
+            blew = sorted(r.c0 for r in study.results if not r.stable) if runs else []
             scan = f" ({span(runs[0], runs[-1], ' U')})" if runs else ""
             rec.update(basis="measured", source=f"this scene, measured: {verdict['source']}",
                        reason=f"no c0 of the committed scan{scan} met {verdict['eps_tol']:g}"
