@@ -207,11 +207,26 @@ def test_a_run_whose_neighbour_search_gives_up_is_unstable_and_other_errors_are_
         return WindowMeasure(interior, rho0=1.0, eps_lattice=0.0, t_settle=ph.t_settle, T=ph.T,
                              n_periods=ph.n_periods, B=ph.B, U=1.0)
 
+    class Fluid:  # PySPH's ParticleArray.get, for two particles; ``bad`` from step ``at`` on
+        def __init__(self, integrator=None, at=None, bad=None):
+            self.integrator, self.at, self.bad = integrator, at, bad
+
+        def get(self, *props, only_real_particles=True):
+            vals = {"x": [0.0, 1.0], "y": [0.5, -0.5], "u": [1.0, 1.0], "v": [0.0, 0.0]}
+            if self.at is not None and self.integrator.n >= self.at:
+                vals.update(self.bad)
+            return [np.array(vals[p]) for p in props]
+
     nnps = RuntimeError("ERROR: LinkedListNNPS requires too many cells (1447837704).")
     assert diverged(nnps) and not diverged(RuntimeError("something else")) and not diverged(ValueError("too many cells"))
-    assert _loop(Blows(nnps, 3), None, meas(), ph, ph.n_steps) == (False, 3, None)
+    assert _loop(Blows(nnps, 3), Fluid(), meas(), ph, ph.n_steps, y_max=2.0) == (False, 3, None)
     with pytest.raises(RuntimeError, match="something else"):
-        _loop(Blows(RuntimeError("something else"), 3), None, meas(), ph, ph.n_steps)
+        _loop(Blows(RuntimeError("something else"), 3), Fluid(), meas(), ph, ph.n_steps, y_max=2.0)
+    # particles that leave the channel, or whose state is not finite, end the run before the next
+    # neighbour search (which can segfault on them: a worker and the study died of it once)
+    for bad in ({"y": [0.5, -2.5]}, {"x": [np.inf, 0.0]}, {"v": [0.0, np.nan]}):
+        steady = Blows(nnps, 10**9)
+        assert _loop(steady, Fluid(steady, 4, bad), meas(), ph, ph.n_steps, y_max=2.0) == (False, 4, None)
 
 
 def test_run_checks_inputs_before_pysph(monkeypatch):

@@ -441,3 +441,24 @@ def test_solve_prints_an_engine_verdict_only_for_the_criteria_tune_ran(run_cli, 
     label = "with the engine's Laplacian morris, as tune computes it"
     after = out[out.index(label):]
     assert after[:after.index(" U: ") + 40].split(" U: ", 1)[1].startswith("not run by that tune"), after[:120]
+
+
+class _SegfaultingEngine:
+    """Picklable for the workers: answers as the fake, but a run at c0 above 1 U dies as PySPH's
+    neighbour search did on particles that flew apart (the worker process gets SIGSEGV)."""
+
+    def __call__(self, params, **kw):
+        if params.c0 > 1.0:
+            import os
+            import signal
+
+            os.kill(os.getpid(), signal.SIGSEGV)
+        return FakeEngine(table=BAND)(params, **kw)
+
+
+def test_a_worker_that_dies_mid_run_is_named_with_its_signal_and_run():
+    """The pipe of a dead worker reads as closed before its exit is seen: that used to surface as
+    EOFError, which the command line printed as 'c0tool: aborted'. It is a dead worker, said so."""
+    case = TuneCase("monaghan", eps_tols=(0.01,), re=100.0)
+    with pytest.raises(RuntimeError, match=r"a tune worker died \(killed by SIGSEGV\) running c0 = [0-9.]+ U"):
+        tune(case, engine=_SegfaultingEngine(), jobs=2)

@@ -544,8 +544,10 @@ def _simulate(params: RunParams, parts, ph: Physics, eps_lattice: float, n_steps
         xw0, yw0 = _real(wall, "x", "y")
         meas = WindowMeasure(parts.interior, rho0=parts.rho0, eps_lattice=eps_lattice,
                              t_settle=ph.t_settle, T=ph.T, n_periods=ph.n_periods, B=ph.B, U=1.0)
+        # a fluid particle past the outermost wall row has left the channel: the run flew apart
+        y_max = float(np.max(np.abs(yw0))) + 1.0
         stable, steps, stopped = _loop(integrator, fluid, meas, ph, n_steps,
-                                       stop_rule(params, ph, eps_lattice))
+                                       stop_rule(params, ph, eps_lattice), y_max=y_max)
         check_end = None
         if stable:  # the arrays' p and arho of the last step are mid-step ones (wcsph): re-evaluate
             integrator.compute_accelerations()
@@ -674,13 +676,24 @@ def diverged(exc: BaseException) -> bool:
     return isinstance(exc, RuntimeError) and "requires too many cells" in str(exc)
 
 
+def flown_apart(fluid, y_max: float) -> bool:
+    """Whether a fluid particle's position or velocity is not finite, or one has left the
+    channel (|y| > ``y_max``). Asked after every step, before the next neighbour search: with
+    such particles PySPH's linked-list search can segfault (monaghan N16 Re100 ``wcsph`` did,
+    killing a worker and the study) instead of raising (:func:`diverged`)."""
+    x, y, u, v = fluid.get("x", "y", "u", "v", only_real_particles=True)
+    return not (np.isfinite(x).all() and np.isfinite(y).all() and np.isfinite(u).all() and np.isfinite(v).all()
+                and np.abs(y).max() <= y_max)
+
+
 def _loop(integrator, fluid, meas: WindowMeasure, ph: Physics, n_steps: int,
-          stop=None) -> tuple[bool, int, dict | None]:
+          stop=None, y_max: float = math.inf) -> tuple[bool, int, dict | None]:
     """Step to n_steps; every step at or after t_settle is a sample.
 
     ``stop(meas, t)`` (optional, :func:`stop_rule`) is asked after each sample; when it
     returns a record the loop ends there. Returns (stable, steps, stop record or None);
-    a run whose neighbour search gave up on it (:func:`diverged`) is not stable.
+    a run whose particles flew apart (:func:`flown_apart`, after every step) or whose
+    neighbour search gave up on it (:func:`diverged`) is not stable.
     """
     t, steps = 0.0, 0
     for step in range(1, n_steps + 1):
@@ -689,6 +702,8 @@ def _loop(integrator, fluid, meas: WindowMeasure, ph: Physics, n_steps: int,
         except RuntimeError as exc:
             if not diverged(exc):
                 raise
+            return False, step, None
+        if flown_apart(fluid, y_max):
             return False, step, None
         t, steps = step * ph.dt, step
         if t < ph.t_settle - 1e-9 * ph.dt:

@@ -173,6 +173,16 @@ class _Worker:
         self.conn.close()
 
 
+def _died(w: "_Worker") -> str:
+    """Why a local worker is gone, for the error the tune raises: its exit code (or the signal
+    that killed it) and the run it was on."""
+    w.proc.join(5)  # its pipe or sentinel can be seen before its exit code is
+    code = w.proc.exitcode
+    how = (f"killed by {signal.Signals(-code).name}" if code is not None and code < 0 and -code in
+           signal.valid_signals() else f"exit code {code}")
+    return f"a tune worker died ({how}) running c0 = {w.job.params.c0:.4g} U"
+
+
 class Runner:
     """Runs jobs: in this process (``jobs`` 1), in ``jobs`` local processes, or on a Dask
     cluster (``scheduler``). :meth:`start` a job while :attr:`free` > 0, then
@@ -262,15 +272,17 @@ class Runner:
         out = []
         for w in busy:
             if w.conn in ready or w.conn.poll():
-                status, payload = w.conn.recv()
+                try:
+                    status, payload = w.conn.recv()
+                except EOFError:  # the pipe closed under us: the worker died mid-run (a segfault)
+                    raise RuntimeError(_died(w)) from None
                 w.job = None
                 if status == "error":
                     exc, text = payload
                     raise exc
                 out.append(payload)
             elif w.proc.sentinel in ready:
-                raise RuntimeError(f"a tune worker died (exit code {w.proc.exitcode}) running c0 = "
-                                   f"{w.job.params.c0:.4g} U")
+                raise RuntimeError(_died(w))
         return out
 
     def prepare(self, prepare: Optional[Callable], params: RunParams) -> Optional[float]:
