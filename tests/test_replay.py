@@ -30,8 +30,8 @@ import pytest
 
 from c0tool.core.errors import InputError
 from c0tool.engine.replay import ReplayEngine
-from c0tool.engine.search import margin
 from c0tool.engine.runner import SimulatedRunner
+from c0tool.engine.search import margin
 from c0tool.engine.spec import RunResult
 from c0tool.engine.tune import TuneCase, criteria_c0, lattice_floor, steps_per_time, tune
 
@@ -152,7 +152,12 @@ def test_cheapest_gives_the_committed_answer(engine, name):
     case = TuneCase(**fields)
     if _decided(case, runs, engine):
         return
-    res = tune(case, engine=engine)
+    # replayed with the workers it ran with, on the replay clock: with 2 workers the search asks
+    # for runs in the order they finish, and one worker can walk another path (monaghan N16 Re100
+    # wcsph: 25 runs serially, through c0 between 10 U and the run at 13.7 U that blew up, which
+    # the replay can only interpolate; 24 on 2 workers, as committed)
+    jobs = max((int(x.get("jobs") or 1) for x in doc.get("sessions", [])), default=1)
+    res = tune(case, engine=engine, runner=SimulatedRunner(engine, jobs=jobs))
     for v in res.verdicts:
         check(v.cheapest, expected_cheapest(case, runs, v.eps_tol), (name, v.eps_tol), res, v.eps_tol)
     assert len(res.runs) <= len(runs)  # never more runs than the committed map
