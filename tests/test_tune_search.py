@@ -462,3 +462,24 @@ def test_a_worker_that_dies_mid_run_is_named_with_its_signal_and_run():
     case = TuneCase("monaghan", eps_tols=(0.01,), re=100.0)
     with pytest.raises(RuntimeError, match=r"a tune worker died \(killed by SIGSEGV\) running c0 = [0-9.]+ U"):
         tune(case, engine=_SegfaultingEngine(), jobs=2)
+
+
+class _DeadOnArrivalEngine:
+    """Picklable for the workers: each worker exits as it starts (in ``preload``), before it reads
+    a job, so the parent's send or receive meets a closed pipe."""
+
+    def preload(self):
+        import os
+
+        os._exit(3)
+
+    def __call__(self, params, **kw):
+        return FakeEngine(table=BAND)(params, **kw)
+
+
+def test_a_worker_that_dies_idle_is_named_too_not_a_silent_exit():
+    """A reviewer found the send to a dead worker raised BrokenPipeError, which c0tool's main
+    treats as a closed stdout (exit 0, nothing said): a study would have stopped silently."""
+    case = TuneCase("monaghan", eps_tols=(0.01,), re=100.0)
+    with pytest.raises(RuntimeError, match=r"a tune worker died \(exit code 3\) running c0 = [0-9.]+ U"):
+        tune(case, engine=_DeadOnArrivalEngine(), jobs=2)

@@ -245,8 +245,11 @@ class Runner:
             self._futures[self._client.submit(_call_on_worker, self.engine, job, pure=False)] = job
         elif self._workers:
             w = next(w for w in self._workers if w.job is None)
-            w.conn.send(job)
             w.job = job
+            try:
+                w.conn.send(job)
+            except OSError:  # BrokenPipeError, ConnectionResetError: it died while idle
+                raise RuntimeError(_died(w)) from None
         else:
             self._queue.append(job)
 
@@ -274,7 +277,7 @@ class Runner:
             if w.conn in ready or w.conn.poll():
                 try:
                     status, payload = w.conn.recv()
-                except EOFError:  # the pipe closed under us: the worker died mid-run (a segfault)
+                except (EOFError, OSError):  # the pipe closed under us: the worker died (a segfault)
                     raise RuntimeError(_died(w)) from None
                 w.job = None
                 if status == "error":
