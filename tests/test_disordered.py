@@ -161,3 +161,23 @@ def test_the_runs_above_the_scans_in_readme_are_the_files():
             f"{hi(a + b, 'u_err_l2')} %") in readme
     s1 = max(seeds[0], key=lambda x: x.c0)
     assert f"seed 1 met 1 % by a hair ({100 * s1.eps_max:.4g} %)" in readme and s1.passes(0.01)
+
+
+def test_a_seeds_cheapest_not_run_elsewhere_is_quoted_with_the_nearest_runs(run_cli):
+    """Seed 1's cheapest at 1 % of d, 16.68 U, was not run in seeds 2 and 3, which ran 16.6755 and
+    16.6743 U and failed (a reviewer read 'not run' as false): the nearest runs within 1 % are
+    quoted, read from the committed files."""
+    rec = json.loads(run_cli(*SCENE, "--eps", "0.01", "--jitter", "0.01", "--json")[1])["recommendation"]
+    seeds = _seeds("0.01")
+    for p in rec["disordered"]["seeds"]:
+        e, c = p.get("elsewhere"), p["cheapest_c0_over_U"]
+        if not e:
+            continue
+        want = []
+        for k in e["not_run_in"]:
+            x = min(seeds[k - 1], key=lambda r: abs(math.log(r.c0 / c)))
+            if abs(math.log(x.c0 / c)) <= 0.01:
+                want.append({"seed": k, "c0_over_U": x.c0, "met": x.passes(0.01)})
+        assert e["nearest"] == want
+    s1 = next(p for p in rec["disordered"]["seeds"] if p["seed"] == 1)
+    assert [n["seed"] for n in s1["elsewhere"]["nearest"]] == [2, 3] and not any(n["met"] for n in s1["elsewhere"]["nearest"])

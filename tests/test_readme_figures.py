@@ -151,12 +151,13 @@ def disorder_text(L: dict) -> str:
         seeds = f"{j['seeds']} seed{'s' if j['seeds'] > 1 else ''}"
         if j["cheapest"] is None:
             return f"at {100 * j['jitter']:g} % of d, {seeds}, no c0 of {'their scans' if j['seeds'] > 1 else 'its scan'} met 1 %"
-        some = "" if j["feasible_seeds"] == j["seeds"] else f" of the {j['feasible_seeds']} that met it"
-        every = (f"; {j['every_seed']:.3g} U met it in every seed" if j["every_seed"] else
-                 "; no c0 met it in every seed") if j["seeds"] > 1 else ""
-        spread = "" if not j["range"] else f" (the median{some}; seeds {j['range'][0]:.3g} to {j['range'][1]:.3g} U{every})"
-        short = "" if j["feasible_seeds"] == j["seeds"] else f", {j['seeds'] - j['feasible_seeds']} found none"
-        return f"at {100 * j['jitter']:g} % of d, {seeds}, {j['cheapest']:.3g} U{spread}{short}"
+        short = "" if j["feasible_seeds"] == j["seeds"] else f"; {j['seeds'] - j['feasible_seeds']} found none"
+        if j["seeds"] == 1 or not j["range"]:
+            return f"at {100 * j['jitter']:g} % of d, {seeds}, {j['cheapest']:.3g} U{short}"
+        # the answer is what every seed met, never one seed's or the median (which may have failed in a seed)
+        every = f"{j['every_seed']:.3g} U met it in every seed" if j["every_seed"] else "no c0 met it in every seed"
+        return (f"at {100 * j['jitter']:g} % of d, {seeds}: {every} (the seeds' own cheapest {j['range'][0]:.3g} to "
+                f"{j['range'][1]:.3g} U, median {j['cheapest']:.3g} U{short})")
 
     groups = {}
     for j in L["jitter"]:

@@ -576,3 +576,20 @@ def test_the_bands_of_another_regime_are_not_listed():
     plateau = [(o[0], o[1]) for o in _band_scenes(dict(sol, c0x=1.0), 0.02, TUNE_DIR)[0]]
     assert (10, 100.0) in acoustic and (16, 10.0) in plateau
     assert all(re_ == 100.0 for _, re_ in acoustic) and all(re_ == 10.0 for _, re_ in plateau)
+
+
+def test_a_c0_that_met_the_tolerance_alone_is_said_to(run_cli):
+    """monaghan N16 Re100 with WCSPHScheme met 1 % at 14.1 U only: the nearest runs below (13.7 U,
+    which blew up) and above (17.7 U) failed. The warning says so, read from the committed file."""
+    from c0tool.engine.spec import RunResult
+
+    doc = json.loads((TUNE_DIR / "monaghan_wcsph_N16_re100_a0.1_k1_j0_mrho0.json").read_text())
+    runs = sorted((RunResult.from_dict(r) for r in doc["runs"]), key=lambda r: r.c0)
+    i = next(i for i, r in enumerate(runs) if r.passes(0.01))
+    assert not runs[i - 1].passes(0.01) and not runs[i + 1].passes(0.01)
+    rec = _solve(run_cli, "--kernel", "monaghan", "--eps", "0.01", "--layers", "16", "--re", "100",
+                 "--scheme", "wcsph")["recommendation"]
+    assert rec["c0_over_U"] == runs[i].c0
+    assert (f"This c0 met it alone: the nearest runs below and above it, at {runs[i - 1].c0:.3g} U"
+            f"{' (it blew up)' if not runs[i - 1].stable else ''} and {runs[i + 1].c0:.3g} U, failed."
+            ) in " ".join(rec["warnings"])

@@ -158,8 +158,11 @@ def _elsewhere(e: dict) -> str:
     def seeds(ks):
         return f"seed{'s' if len(ks) > 1 else ''} {', '.join(map(str, ks))}"
 
+    near = e.get("nearest") or []
+    close = ("" if not near else " (their nearest runs: " + "; ".join(
+        f"seed {n['seed']}, {n['c0_over_U']:.5g} U, {'met it' if n['met'] else 'failed'}" for n in near) + ")")
     parts = ([f"failed in {seeds(e['failed_in'])}"] if e["failed_in"] else []) + (
-        [f"was not run in {seeds(e['not_run_in'])}"] if e["not_run_in"] else [])
+        [f"was not run in {seeds(e['not_run_in'])}{close}"] if e["not_run_in"] else [])
     return " and ".join(parts) or "met it in every seed"
 
 
@@ -346,7 +349,10 @@ def engine_lines(sol: dict, verdict: dict | None, paper_engine: dict | None) -> 
             out.append(f"  {label} = {v['c0_over_U']:.4g} U: not run by that tune (c0tool tune --criteria all "
                        "measures it)")
             continue
-        meas = "" if v.get("eps_max") is None else f" (max eps {_pc(v['eps_max'])})"
+        meas = ("" if v.get("eps_max") is None and v.get("stable") is not False else
+                " (the run blew up)" if v.get("stable") is False else
+                f" (max eps at least {_pc(v['eps_max'])}: stopped early)" if v.get("stopped_early") else
+                f" (max eps {_pc(v['eps_max'])})")
         out.append(f"  {label} = {v['c0_over_U']:.4g} U: {'meets' if v['feasible'] else 'does not meet'} {tol} "
                    f"in the engine{meas}")
     pe = paper_engine or {}

@@ -287,7 +287,10 @@ def committed_case(kernel: str, N: int, re: float, alpha: float, k: float, eps0:
     for name, c in v["criteria"].items():
         run = best.run_at(c["c0_over_U"]) if c.get("c0_over_U") is not None else None
         criteria[name] = {**c, "eps_max": None if run is None else run.get("eps_max"),
-                          "u_err_l2": None if run is None else run.get("u_err_l2")}
+                          "u_err_l2": None if run is None else run.get("u_err_l2"),
+                          # how far its numbers go: a run that blew up has none, one stopped early a lower bound
+                          "stable": None if run is None else bool(run.get("stable", True) and not run.get("truncated")),
+                          "stopped_early": None if run is None else run.get("stopped_early") is not None}
     return {"source": best.source, "exact": bool(exact),
             "case": {"layers": s["layers"], "re": best.re, "alpha": s["alpha"], "k": s["k"],
                      "scheme": s.get("scheme"), "window_periods": s.get("window_periods"), "mass": mass},

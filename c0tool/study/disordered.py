@@ -21,6 +21,9 @@ from .table import cell_at, every_seed, failed_above_all, failures_above
 
 __all__ = ["seeds_of", "disordered_answer"]
 
+#: a run of another seed this close to a seed's own cheapest (relative, in log c0) is quoted beside it
+NEAR = 0.01
+
 
 def seeds_of(sol: dict, folder=None) -> list[Study]:
     """The committed runs of tune of this scene (kernel, N, Re, alpha, k, mass, scheme) from a
@@ -89,7 +92,8 @@ def disordered_answer(sol: dict, folder=None) -> dict | None:
     searches refined, not only a grid of their runs), ``seeds`` (per seed: ``source``, ``seed``,
     ``cheapest_c0_over_U`` by the engine table's rule, or None, with its ``eps_max`` and
     ``u_err_l2``, ``scan_top``, ``elsewhere``: the other seeds where that c0 ``failed_in`` or was
-    ``not_run_in``, and its own ``failed_above`` span), ``feasible_seeds``, ``median_c0_over_U`` and ``range`` of
+    ``not_run_in``, with the ``nearest`` run within 1 % of those not run (``seed, c0_over_U, met``),
+    and its own ``failed_above`` span), ``feasible_seeds``, ``median_c0_over_U`` and ``range`` of
     the seeds' own cheapest, and the answer: ``c0_over_U``, the cheapest c0 run in every seed
     that met eps_tol in each (fewest steps per unit time; ties, the smaller largest compaction),
     or None, with ``eps_max`` and ``u_err_l2`` (the largest over the seeds there) and
@@ -117,6 +121,12 @@ def disordered_answer(sol: dict, folder=None) -> dict | None:
               for q, t in zip(per, seeds) if t is not s}
         p["elsewhere"] = {"failed_in": [k for k, x in at.items() if x is not None and not x.passes(eps)],
                           "not_run_in": [k for k, x in at.items() if x is None]}
+        # the seeds' scans refine their own brackets, so a c0 one seed ran another may have run
+        # a hair apart (16.68 and 16.6755 U): where it was not run, the nearest run within 1 %
+        p["elsewhere"]["nearest"] = [
+            {"seed": q["seed"], "c0_over_U": x.c0, "met": bool(x.passes(eps))}
+            for q, t in zip(per, seeds) if t is not s and at[q["seed"]] is None
+            for x in [min(t.results, key=lambda r: abs(math.log(r.c0 / c)))] if abs(math.log(x.c0 / c)) <= NEAR]
         f = failures_above(s, c, eps)
         p["failed_above"] = list(f["failed"]) if f else None
     every = every_seed(seeds, eps)

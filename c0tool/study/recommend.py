@@ -495,9 +495,17 @@ def _warnings(rec: dict, sol: dict, folder) -> list[str]:
                  " That band is the case's: where the feasible c0 lie in this scene is not measured"
                  + (f", and the bands move from scene to scene ({sol['kernel']} at alpha {sol['alpha']:g}, eps "
                     f"{rec['eps_tol']:g}: " + "; ".join(bands) + f"; {common})" if len(bands) > 1 else "") + ".")
+        alone = ""
+        study = _study(rec["file"], folder) if rec.get("file") and not seeds else None
+        if study is not None and math.isclose(f["band_top"], rec["c0_over_U"], rel_tol=1e-9):
+            below = max((r for r in study.results if r.c0 < rec["c0_over_U"] * (1 - 1e-9)), key=lambda r: r.c0,
+                        default=None)
+            if below is not None and not below.passes(rec["eps_tol"]):  # a band of one run: an island
+                alone = (f" This c0 met it alone: the nearest runs below and above it, at {below.c0:.3g} U"
+                         f"{' (it blew up)' if not below.stable else ''} and {lo:.3g} U, failed.")
         out.append(f"a larger c0 is not safe here: in {where}, {runs} failed eps {rec['eps_tol']:g} "
                    f"(the band holding this c0 ends between {f['band_top']:.3g} U, its last run that met it, and "
-                   f"{lo:.3g} U{again}).{other} Do not round this c0 "
+                   f"{lo:.3g} U{again}).{alone}{other} Do not round this c0 "
                    "up; c0tool tune measures the c0 you mean to use.")
     here = scene_label(sol["kernel"], sol["layers"], sol["re"], alpha=sol["alpha"], k=sol["k"],
                        scheme=sol.get("scheme", "summation"), mass=sol.get("mass", "rho0")) if sol.get("re") else None
