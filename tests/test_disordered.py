@@ -181,3 +181,12 @@ def test_a_seeds_cheapest_not_run_elsewhere_is_quoted_with_the_nearest_runs(run_
         assert e["nearest"] == want
     s1 = next(p for p in rec["disordered"]["seeds"] if p["seed"] == 1)
     assert [n["seed"] for n in s1["elsewhere"]["nearest"]] == [2, 3] and not any(n["met"] for n in s1["elsewhere"]["nearest"])
+
+
+def test_a_compaction_that_just_met_the_tolerance_is_not_printed_as_the_tolerance(run_cli):
+    """At 1 % of d the answer's largest compaction over the seeds is 0.9996 % (seed 1): printed
+    to 3 digits it read '1 %', the tolerance itself."""
+    sol = json.loads(run_cli(*SCENE, "--eps", "0.01", "--jitter", "0.01", "--json")[1])
+    worst = sol["recommendation"]["eps_max"]
+    assert worst < 0.01 and f"{100 * worst:.3g}" == "1"
+    assert f"max compaction {100 * worst:.4g} %" in _text(sol["summary"])

@@ -93,6 +93,16 @@ def _pc(x: float) -> str:
     return f"{100 * x:.3g} %"
 
 
+def _pc_under(x: float, tol: float | None) -> str:
+    """A compaction that met ``tol``, with the digits it takes to print below it (0.9996 % at
+    a 1 % tolerance, not "1 %", which reads as the tolerance itself)."""
+    for digits in (3, 4, 5, 6):
+        text = f"{100 * x:.{digits}g}"
+        if tol is None or x > tol or float(text) < 100 * tol:
+            return f"{text} %"
+    return f"{100 * x:.6g} %"
+
+
 def scene_words(sol: dict) -> str:
     """The scene solve answered, in words: kernel, N, Re, alpha, k and the mass."""
     re = f", Re = {sol['re']:.4g}" if sol.get("re") is not None else ""
@@ -113,7 +123,8 @@ def _evidence(rec: dict, here: str = "", worst: str = "") -> str:
     that the measurements are the largest of several runs)."""
     parts = [f"Mach {rec['mach']:.3g}"]
     if rec["measured"]:
-        parts += [f"max compaction {_pc(rec['eps_max'])}", f"velocity error {_pc(rec['u_err_l2'])}{worst}"]
+        parts += [f"max compaction {_pc_under(rec['eps_max'], rec.get('eps_tol'))}",
+                  f"velocity error {_pc(rec['u_err_l2'])}{worst}"]
     else:
         parts += ["compaction and velocity error not measured"]
     from ..core.timestep import TIED
