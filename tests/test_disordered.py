@@ -136,7 +136,7 @@ def test_the_rules_and_the_papers_c0_are_judged_in_every_seed(run_cli):
     assert f"10 U rule = 10 U: does not meet 0.01 in seeds 1, 2, 3 (max eps {100 * min(done):.3g} %" in text
     readme = " ".join((Path(__file__).resolve().parents[1] / "README.md").read_text().split())
     assert (f"(the 10 U rule, 10 U: failed 1 % in all 3 seeds, max eps {100 * min(done):.3g} to "
-            f"{100 * max(done):.3g} %)") in readme
+            f"{100 * max(done):.3g} % in the {len(done)} whose run went to the end)") in readme
 
 
 def test_the_runs_above_the_scans_in_readme_are_the_files():
