@@ -456,6 +456,7 @@ class _SegfaultingEngine:
         return FakeEngine(table=BAND)(params, **kw)
 
 
+@pytest.mark.slow  # spawns two workers and lets one segfault (1 s): CI's slow step runs it
 def test_a_worker_that_dies_mid_run_is_named_with_its_signal_and_run():
     """The pipe of a dead worker reads as closed before its exit is seen: that used to surface as
     EOFError, which the command line printed as 'c0tool: aborted'. It is a dead worker, said so."""
