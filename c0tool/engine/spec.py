@@ -230,6 +230,12 @@ class RunResult:
             return self.eps_max_rest
         return getattr(self, METRICS[metric])
 
+    @property
+    def complete(self) -> bool:
+        """The run went to the end of its window: stable, not truncated, not stopped early (its
+        numbers are the whole window's)."""
+        return bool(self.stable and not self.truncated and self.stopped_early is None)
+
     def passes(self, eps_tol: float, u_err_tol: Optional[float] = None, *,
                reference: str = "rho0", metric: str = "max") -> bool:
         """True if the run is complete and meets the tolerances.
@@ -238,7 +244,7 @@ class RunResult:
         ``eps_max``; ``rest``: ``eps_max_rest``; ``p99``, ``mean``: ``eps_p99``,
         ``compaction_mean``), the velocity error ``u_err_l2``.
         """
-        if not self.stable or self.truncated or self.stopped_early is not None:
+        if not self.complete:
             return False  # a run is stopped early only when it fails
         eps = self.compaction(reference, metric)
         if not (math.isfinite(eps) and eps <= eps_tol):

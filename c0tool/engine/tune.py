@@ -66,7 +66,8 @@ __all__ = [
     "REFERENCES", "CRITERIA", "CRITERIA_CHOICES", "GOALS", "RESULTS_FORMAT", "ENGINE_ENV",
     "TuneCase", "Criterion", "ToleranceVerdict", "TuneResult", "ResultsFile", "Interrupted",
     "engine_from_env", "default_engine", "check_engine", "engine_kernels", "pysph_available", "paper_c0",
-    "criteria_c0", "scan_points", "search_spec", "lattice_floor", "open_tolerances", "brackets", "feasible_ranges",
+    "criteria_c0", "scan_points", "search_spec", "lattice_floor", "open_tolerances", "refusal_floor", "brackets",
+    "feasible_ranges",
     "steps_per_time", "session_wall_time", "tune", "versions",
 ]
 
@@ -324,6 +325,13 @@ def open_tolerances(case: TuneCase, floor: Optional[float]) -> list[float]:
     ``floor`` (:func:`lattice_floor`; None bounds nothing). Empty: tune refuses the case
     before any run, and the study counts the scene as decided."""
     return [e for e in case.eps_tols if floor is None or e > floor]
+
+
+def refusal_floor(case: TuneCase) -> Optional[float]:
+    """The lattice's own compaction where tune refuses ``case`` before any run (it is at least
+    every tolerance: :func:`open_tolerances` is empty), else None."""
+    floor = lattice_floor(case)
+    return floor if floor is not None and not open_tolerances(case, floor) else None
 
 
 def brackets(results: Sequence[RunResult], case: TuneCase) -> list[tuple[float, float]]:

@@ -96,11 +96,11 @@ def _pc(x: float) -> str:
 def _pc_under(x: float, tol: float | None) -> str:
     """A compaction that met ``tol``, with the digits it takes to print below it (0.9996 % at
     a 1 % tolerance, not "1 %", which reads as the tolerance itself)."""
-    for digits in (3, 4, 5, 6):
+    for digits in (3, 4, 5):
         text = f"{100 * x:.{digits}g}"
         if tol is None or x > tol or float(text) < 100 * tol:
             return f"{text} %"
-    return f"{100 * x:.6g} %"
+    return f"{100 * x:.6g} %"  # at the tolerance itself, or a hair below it
 
 
 def scene_words(sol: dict) -> str:
@@ -164,16 +164,22 @@ def _seeds_words(d: dict, sol: dict) -> str:
             f"{grid}{spread}{top}")
 
 
+#: the criterion line of the paper's c0 as the engine runs it (solve's engine verdict and the seeds')
+PAPER_ENGINE_LABEL = "paper's c0 (34) with the engine's Laplacian morris, as tune computes it"
+
+
+def _seeds_named(ks) -> str:
+    """'seed 1' / 'seeds 2, 3'."""
+    return f"seed{'s' if len(ks) > 1 else ''} {', '.join(map(str, ks))}"
+
+
 def _elsewhere(e: dict) -> str:
     """'failed in seeds 2, 3' / 'was not run in seed 1': what a seed's own cheapest did in the others."""
-    def seeds(ks):
-        return f"seed{'s' if len(ks) > 1 else ''} {', '.join(map(str, ks))}"
-
     near = e.get("nearest") or []
     close = ("" if not near else " (their nearest runs: " + "; ".join(
         f"seed {n['seed']}, {n['c0_over_U']:.5g} U, {'met it' if n['met'] else 'failed'}" for n in near) + ")")
-    parts = ([f"failed in {seeds(e['failed_in'])}"] if e["failed_in"] else []) + (
-        [f"was not run in {seeds(e['not_run_in'])}{close}"] if e["not_run_in"] else [])
+    parts = ([f"failed in {_seeds_named(e['failed_in'])}"] if e["failed_in"] else []) + (
+        [f"was not run in {_seeds_named(e['not_run_in'])}{close}"] if e["not_run_in"] else [])
     return " and ".join(parts) or "met it in every seed"
 
 
@@ -200,16 +206,12 @@ def _criteria_over_seeds(d: dict) -> list[str]:
     """What the paper's c0 and the rules did in each seed, beside the seeds' own answer."""
     from ..core.criteria import LABELS
 
-    def seeds(ks):
-        return f"seed{'s' if len(ks) > 1 else ''} {', '.join(map(str, ks))}"
-
     out = []
     for name, v in (d.get("criteria") or {}).items():
-        label = ("paper's c0 (34) with the engine's Laplacian morris, as tune computes it" if name == "paper"
-                 else LABELS.get(name, name))
-        said = ([f"meets {d['eps_tol']:g} in {seeds(v['met_in'])}"] if v["met_in"] else []) + (
-            [f"does not meet {d['eps_tol']:g} in {seeds(v['failed_in'])}"] if v["failed_in"] else []) + (
-            [f"not run in {seeds(v['not_run_in'])}"] if v["not_run_in"] else [])
+        label = PAPER_ENGINE_LABEL if name == "paper" else LABELS.get(name, name)
+        said = ([f"meets {d['eps_tol']:g} in {_seeds_named(v['met_in'])}"] if v["met_in"] else []) + (
+            [f"does not meet {d['eps_tol']:g} in {_seeds_named(v['failed_in'])}"] if v["failed_in"] else []) + (
+            [f"not run in {_seeds_named(v['not_run_in'])}"] if v["not_run_in"] else [])
         lo_hi = v.get("eps_max")
         meas = "" if not lo_hi else f" (max eps {_pc(lo_hi[0])}" + (
             "" if _pc(lo_hi[0]) == _pc(lo_hi[1]) else f" to {_pc(lo_hi[1])}") + " where the run went to the end)"
@@ -354,14 +356,14 @@ def engine_lines(sol: dict, verdict: dict | None, paper_engine: dict | None) -> 
             continue
         label = LABELS.get(name, name)
         if name == "paper":
-            label = ("paper's c0 (34) with the engine's Laplacian morris, as tune computes it"
+            label = (PAPER_ENGINE_LABEL
                      + ("" if verdict["this_scene"] else " for that scene"))
         if v.get("feasible") is None:  # the tune did not run this criterion (--criteria): no verdict to print
             out.append(f"  {label} = {v['c0_over_U']:.4g} U: not run by that tune (c0tool tune --criteria all "
                        "measures it)")
             continue
-        meas = ("" if v.get("eps_max") is None and v.get("stable") is not False else
-                " (the run blew up)" if v.get("stable") is False else
+        meas = (" (the run blew up)" if v.get("stable") is False else
+                "" if v.get("eps_max") is None else
                 f" (max eps at least {_pc(v['eps_max'])}: stopped early)" if v.get("stopped_early") else
                 f" (max eps {_pc(v['eps_max'])})")
         out.append(f"  {label} = {v['c0_over_U']:.4g} U: {'meets' if v['feasible'] else 'does not meet'} {tol} "

@@ -77,7 +77,7 @@ def _criteria(seeds: list[Study], eps: float) -> dict:
                 got["not_run_in"].append(k)
                 continue
             got["met_in" if run.passes(eps) else "failed_in"].append(k)
-            if run.stable and not run.truncated and run.stopped_early is None:
+            if run.complete:
                 done.append(run.eps_max)
         got["eps_max"] = [min(done), max(done)] if done else None
         out[name] = got

@@ -52,12 +52,11 @@ def _top_scatter(studies: list) -> Optional[dict]:
 def _summation_refused(r: SceneRow) -> Optional[float]:
     """The lattice's own compaction where tune refuses the summation-density scene beside a
     ``wcsph`` one (it compresses at least every tolerance of the study), else None."""
-    from ..engine.tune import TuneCase, lattice_floor, open_tolerances
+    from ..engine.tune import TuneCase, refusal_floor
     from .speed import STUDY_TOLERANCES
 
-    case = TuneCase(kernel=r.kernel, eps_tols=STUDY_TOLERANCES, N=r.N, re=r.re, alpha=r.alpha, k=r.k, mass=r.mass)
-    floor = lattice_floor(case)
-    return floor if floor is not None and not open_tolerances(case, floor) else None
+    return refusal_floor(TuneCase(kernel=r.kernel, eps_tols=STUDY_TOLERANCES, N=r.N, re=r.re, alpha=r.alpha, k=r.k,
+                                  mass=r.mass))
 
 
 def _unstable(r: SceneRow, studies: Optional[list]) -> list[float]:

@@ -606,9 +606,10 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
         elif best is None:
             closest = verdict.get("closest")
             study = _study(verdict["source"], folder)
-            runs = sorted(r.c0 for r in study.results) if study is not None else []
-            blew = sorted(r.c0 for r in study.results if not r.stable) if runs else []
-            scan = f" ({span(runs[0], runs[-1], ' U')})" if runs else ""
+            results = study.results if study is not None else []
+            c0s = sorted(r.c0 for r in results)
+            blew = sorted(r.c0 for r in results if not r.stable)
+            scan = f" ({span(c0s[0], c0s[-1], ' U')})" if c0s else ""
             rec.update(basis="measured", source=f"this scene, measured: {verdict['source']}",
                        reason=f"no c0 of the committed scan{scan} met {verdict['eps_tol']:g}"
                        + (f" (closest: c0 = {closest['c0_over_U']:.4g} U, max eps {_pct(closest['eps_max'])})"
@@ -645,7 +646,8 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
                        + "; ".join(band["scenes"]) + f": " + " and ".join(span(a, b, " U") for a, b in band["shared"])
                        + f"); its own cheapest, {best['c0_over_U']:.4g} U, lies outside it, where another of them "
                        "failed")
-            rec["case_cheapest_c0_over_U"] = rec["case_cheapest_c0_over_U"] or best["c0_over_U"]
+            if rec["case_cheapest_c0_over_U"] is None:  # (the c0x rule above may have set it already)
+                rec["case_cheapest_c0_over_U"] = best["c0_over_U"]
             rec["shared_band"] = {"c0_over_U": band["shared"], "scenes": band["scenes"]}
             best = band
         rec.update(basis="nearest", measured=True, file=verdict["source"], case=verdict["case"],

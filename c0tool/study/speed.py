@@ -210,7 +210,7 @@ def plan_status(studies: list[Study], plan=None) -> list[dict]:
     committed (a larger N takes longer; how much is not measured)."""
     from pathlib import Path
 
-    from ..engine.tune import TuneCase, lattice_floor, open_tolerances
+    from ..engine.tune import TuneCase, refusal_floor
     from .plan import committed_plan_path, load_plan
     from .recommend import expected_tune_time
     from .run import scene_command
@@ -221,8 +221,7 @@ def plan_status(studies: list[Study], plan=None) -> list[dict]:
     for i in range(len(plan.scenes)):
         case = TuneCase(**plan.case_arguments(i))
         done = case.name() in finished
-        floor = None if done else lattice_floor(case)
-        refused = floor if floor is not None and not open_tolerances(case, floor) else None
+        refused = None if done else refusal_floor(case)
         took = None if done or refused is not None else expected_tune_time(case.N, re=case.re, studies=studies)
         out.append({"case": case.name(), "kernel": case.kernel, "N": case.N, "k": case.k, "mass": case.mass, "done": done,
                     "refused": refused, "command": scene_command(plan, i, "reports/tune"),
