@@ -477,8 +477,9 @@ def _answer(rows: list, verdicts: list, studies: list) -> list[dict]:
                     "median": cell.cheapest_c0_over_U if cell.feasible_seeds else None,
                     "range": list(cell.cheapest_range) if cell.cheapest_range else None,
                     "ten_met": sum(bool(v.criteria["rule_10U"].feasible) for v in mine)})
-    # each kernel's lattice start first, then its variants (scheme, mass, disordered starts by amplitude)
-    order = {r.label: (r.kernel, r.jitter, r.scheme != "summation", r.mass != "rho0") for r in rows}
+    # each kernel's lattice start at h = d first, then its variants (scheme, mass, disordered starts
+    # by amplitude), then the same at a larger h/d
+    order = {r.label: (r.kernel, r.k, r.jitter, r.scheme != "summation", r.mass != "rho0") for r in rows}
     return sorted(out, key=lambda x: order[x["label"]])
 
 
