@@ -259,6 +259,35 @@ def wcsph_text() -> str:
             + f". At 0.5 % monaghan, N 10, Re 10 needed {mon['cheapest']:.3g} U, against {mon['base_cheapest']:.3g} U.")
 
 
+def rarefaction_text(L: dict) -> str:
+    """README's bullet on the density below rho0, as the lessons give it: how many scenes fell
+    below rho0 by more than 1 % at their c0 meeting 1 %, by how much, and which met |eps| <= 1 %."""
+    R = L["rarefaction"]
+    low = sorted(R["rarefied"], key=lambda x: x["eps_min"])
+    met = [x for x in R["rarefied"] if x["abs"] is not None]
+    none = [x for x in R["rarefied"] if x["abs"] is None]
+    tops = sorted({f"{x['scan_top']:.3g}" for x in none}, key=float)
+    text = (f"- **Below rho0**, which the tolerance does not bound (it bounds max(rho/rho0 - 1); the summation "
+            f"density's cut-off EOS puts p = 0 below rho0): at the c0 meeting 1 %, {len(low)} of the {R['scenes']} "
+            f"scenes that have one fell below rho0 by more than 1 %, by {-100 * low[-1]['eps_min']:.3g} to "
+            f"{-100 * low[0]['eps_min']:.3g} % (the most: {low[0]['scene']}). Bounding |rho/rho0 - 1| by 1 % too "
+            "(`--metric abs`), ")
+    text += "; ".join(f"{x['scene']} met it at {x['abs']:.3g} U" for x in met)
+    if none:
+        text += (", and " if met else "") + (f"the other {len(none)}" if met else f"all {len(none)}") + (
+            f" met it nowhere in their scans (up to {tops[0]}" + (f" to {tops[-1]}" if len(tops) > 1 else "") + " U)")
+    return text + ". `solve` warns where this holds at the c0 it recommends."
+
+
+def test_the_rarefaction_lesson_in_readme_is_the_files():
+    """README's bullet on the density below rho0: the lessons over the committed files."""
+    from c0tool.report.build import speed_section
+
+    L = speed_section(TUNE)["lessons"]
+    assert L["rarefaction"]["rarefied"]
+    quoted(rarefaction_text(L))
+
+
 def test_the_wcsph_lessons_in_readme_are_the_files():
     """README's WCSPHScheme bullet: each scene's cheapest beside the summation density's, from
     the lessons over the committed table."""

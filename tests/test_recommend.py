@@ -123,9 +123,14 @@ def test_without_a_committed_case_the_rule_is_marked_not_measured(run_cli, tmp_p
 DISORDER = "this c0 is for particles started on the perfect lattice (solve's start without --jitter)"
 
 
+#: the start of the rarefaction warning (tests/test_rarefaction.py checks it)
+RAREFIED = "the density falls below rho0"
+
+
 def _own(warnings: list[str]) -> list[str]:
-    """The warnings on this recommendation's own numbers (not the disordered-start one)."""
-    return [w for w in warnings if not w.startswith(DISORDER)]
+    """The warnings on this recommendation's velocity, Mach number and band (not the disordered-start
+    one, nor the rarefaction one)."""
+    return [w for w in warnings if not w.startswith((DISORDER, RAREFIED))]
 
 
 def test_supersonic_and_velocity_error_warnings_are_on_the_recommendation(run_cli):
@@ -348,7 +353,7 @@ def test_the_disordered_starts_are_the_files_and_warned_on_every_recommendation(
     empty.mkdir()
     rec = json.loads(run_cli("solve", "--kernel", "morris", "--eps", "0.01", "--json",
                              env={"C0TOOL_TUNE_DIR": str(empty)})[1])["recommendation"]
-    assert rec["disordered_start"] == [] and _own(rec["warnings"]) == rec["warnings"]
+    assert rec["disordered_start"] == [] and not any(w.startswith(DISORDER) for w in rec["warnings"])
 
 
 # -- a new user's review (session 7): what the first lines must not get wrong ---------------------------

@@ -79,6 +79,7 @@ class Metric(str, Enum):
     MAX = "max"
     P99 = "p99"
     MEAN = "mean"
+    ABS = "abs"
 
 
 class Find(str, Enum):

@@ -23,7 +23,7 @@ def table_cmd(
     md: bool = typer.Option(False, "--md", help="Print a Markdown table."),
     engine: bool = typer.Option(False, "--engine", help="The engine's c0 table instead: per committed tune scene and tolerance pair, the cheapest feasible c0, its regime, its cost against 10 U, the velocity error there and the smallest feasible c0 (Markdown; --json, --csv)."),
     csv_out: bool = typer.Option(False, "--csv", help="With --engine: CSV instead of Markdown."),
-    metric: Metric = typer.Option(Metric.MAX, "--metric", help="With --engine: the compaction a tolerance bounds, max (default), p99 or mean |rho/rho0 - 1| over the interior particles."),
+    metric: Metric = typer.Option(Metric.MAX, "--metric", help="With --engine: the compaction a tolerance bounds, max (default), p99 or mean |rho/rho0 - 1| over the interior particles, or abs, the max of |rho/rho0 - 1| (rarefaction too)."),
     tune_dir: Optional[str] = typer.Option(None, "--tune-dir", help="With --engine: folder of tune results (default: the committed study)."),
     as_json: bool = JsonOpt,
 ):

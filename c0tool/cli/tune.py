@@ -86,7 +86,7 @@ def tune_cmd(
     seed: int = typer.Option(0, "--seed", help="Seed of the --jitter displacements."),
     mass: Mass = typer.Option(Mass.RHO0, "--mass", help="rho0: m = sqrt(3)/2 d^2 rho0 (the paper's); lattice: m such that the rest lattice sums to rho0."),
     reference: Reference = typer.Option(Reference.RHO0, "--reference", help="Compaction against rho0 (the paper's) or rest (the rest lattice's own summation density)."),
-    metric: Metric = typer.Option(Metric.MAX, "--metric", help="The compaction --eps bounds: max over the interior particles and the window (the paper's; default), its 99th percentile p99, or the mean |rho/rho0 - 1|. On a disordered start a few particles set the max."),
+    metric: Metric = typer.Option(Metric.MAX, "--metric", help="The compaction --eps bounds: max over the interior particles and the window (the paper's; default), its 99th percentile p99, the mean |rho/rho0 - 1|, or abs, the max of |rho/rho0 - 1| (rarefaction too, which the cut-off EOS does not resist). On a disordered start a few particles set the max."),
     points: int = typer.Option(12, "--points", help="Log-spaced c0 values of the scan (a passing band narrower than its step can be missed)."),
     bracket: float = typer.Option(0.05, "--bracket", help="Refine each crossing the goal needs until hi/lo <= 1 + this."),
     c0_min: Optional[float] = typer.Option(None, "--c0-min", help="Lowest c0 of the scan, units of U (default: half the smallest paper's c0)."),

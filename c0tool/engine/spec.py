@@ -19,7 +19,7 @@ from typing import Optional
 
 from ..core.lattice import MASS_CHOICES as _MASS_CHOICES
 
-__all__ = ["SCHEMES", "lattice_bounds", "MASS_CHOICES", "METRICS", "DEFAULT_WINDOW_PERIODS", "STOP_FIELDS", "RunParams", "RunResult"]
+__all__ = ["SCHEMES", "lattice_bounds", "MASS_CHOICES", "METRICS", "RUNNING_MAX_BOUNDS", "DEFAULT_WINDOW_PERIODS", "STOP_FIELDS", "RunParams", "RunResult"]
 
 #: the SPH schemes the engine runs: ``summation`` (c0tool's set-up: summation density,
 #: the paper's cut-off linear EOS, velocity Verlet) and ``wcsph`` (PySPH's standard
@@ -30,10 +30,11 @@ SCHEMES = ("summation", "wcsph")
 def lattice_bounds(scheme: str, jitter: float = 0.0, metric: str = "max") -> bool:
     """Whether the undisturbed lattice's own kinematic compaction (the c0 -> infinity limit
     of the paper's summation density) bounds what a run can reach: only where the density
-    is a kernel summation over particles that start on the lattice, for the max metric.
+    is a kernel summation over particles that start on the lattice, for the max metric (and
+    ``abs``, which is never below it).
     PySPH's WCSPHScheme integrates the continuity equation instead (its runs met tolerances
     below that compaction), and a disordered start has another one."""
-    return scheme == "summation" and not jitter and metric == "max"
+    return scheme == "summation" and not jitter and metric in RUNNING_MAX_BOUNDS
 
 #: the particle mass: ``rho0`` (m = sqrt(3)/2 d^2 rho0, the paper's eq. 11, so the
 #: undisturbed lattice sums to rho0 (1 + eps_rho(0))) or ``lattice`` (m chosen so that
@@ -47,10 +48,15 @@ MASS_CHOICES = _MASS_CHOICES  # the core's tuple: one list of choices
 #: (docs/engine-convergence.md); ``eps_max_by_period`` shows which case a run is
 DEFAULT_WINDOW_PERIODS = 3.0
 #: the compaction a tolerance bounds -> the run's field: the max over the interior particles
-#: and the window (the default, the paper's quantity), its 99th percentile, or the mean
-#: |rho/rho0 - 1|. On a disordered start the max is set by a few particles; p99 and mean
-#: are what a user who cares about the bulk bounds. Only ``max`` has a rest-lattice twin.
-METRICS = {"max": "eps_max", "p99": "eps_p99", "mean": "compaction_mean"}
+#: and the window (the default, the paper's quantity), its 99th percentile, the mean
+#: |rho/rho0 - 1|, or the max of |rho/rho0 - 1| (``abs``: rarefaction too, which the
+#: paper's one-sided measure does not see and the cut-off EOS (13) does not resist). On a
+#: disordered start the max is set by a few particles; p99 and mean are what a user who
+#: cares about the bulk bounds. Only ``max`` has a rest-lattice twin.
+METRICS = {"max": "eps_max", "p99": "eps_p99", "mean": "compaction_mean", "abs": "compaction_max"}
+#: the metrics that the running max of rho/rho0 - 1 bounds from below (|eps| >= eps), so that
+#: a run stopped early on it, and the lattice's own compaction, fail them for sure
+RUNNING_MAX_BOUNDS = ("max", "abs")
 #: the fields of :class:`RunParams` that only stop a failing run early (not in its key)
 STOP_FIELDS = ("stop_eps", "stop_u_err", "stop_reference")
 
@@ -218,7 +224,7 @@ class RunResult:
         bound = self.stopped_early.get("u_err_bound")
         if u_err_tol is not None and bound is not None and bound > u_err_tol:
             return True
-        if metric != "max":
+        if metric not in RUNNING_MAX_BOUNDS:
             return False
         eps = self.compaction(reference)
         return math.isfinite(eps) and all(eps > e for e in eps_tols)

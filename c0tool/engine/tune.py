@@ -60,7 +60,8 @@ from .results import versions
 from .spec import TUNE_FORMAT as RESULTS_FORMAT
 from .runner import Interrupted, Job, Runner, deferred_signals, interruptible
 from .search import GOALS, Oracle, Request, SearchSpec
-from .spec import DEFAULT_WINDOW_PERIODS, MASS_CHOICES, METRICS, SCHEMES, RunParams, RunResult, lattice_bounds
+from .spec import (DEFAULT_WINDOW_PERIODS, MASS_CHOICES, METRICS, RUNNING_MAX_BOUNDS, SCHEMES, RunParams, RunResult,
+                   lattice_bounds)
 
 __all__ = [
     "REFERENCES", "CRITERIA", "CRITERIA_CHOICES", "GOALS", "RESULTS_FORMAT", "ENGINE_ENV",
@@ -207,8 +208,8 @@ class TuneCase:
                       re=self.re, nu=self.nu, alpha=self.alpha, k=self.k, ncols=self.ncols,
                       jitter=self.jitter, seed=self.seed, mass=self.mass, t_settle=self.t_settle,
                       window_periods=self.window_periods, max_steps=self.max_steps)
-        if stop:  # the running max bounds only the max: p99 and mean are not stopped on it
-            p = p.replace(stop_eps=max(self.eps_tols) if self.metric == "max" else None,
+        if stop:  # the running max bounds max and abs from below: p99 and mean are not stopped on it
+            p = p.replace(stop_eps=max(self.eps_tols) if self.metric in RUNNING_MAX_BOUNDS else None,
                           stop_u_err=self.u_err_tol, stop_reference=self.reference)
         return p
 

@@ -65,6 +65,31 @@ def _unstable(r: SceneRow, studies: Optional[list]) -> list[float]:
     return sorted({x.c0 for x in runs if not x.stable})
 
 
+def _rarefaction(rows: list[SceneRow], eps: float, studies: Optional[list]) -> Optional[dict]:
+    """Over every scene with a c0 meeting ``eps`` (a disordered start's: the c0 every seed met),
+    how many fell below rho0 by more than eps there (:func:`c0tool.study.rarefaction.rarefaction`):
+    ``scenes``, and per such scene ``scene``, ``c0``, ``eps_min``, ``abs`` (the cheapest c0 of its
+    scans bounding |rho/rho0 - 1| by eps too, or None) and ``scan_top``."""
+    from .rarefaction import rarefaction
+
+    if not studies:
+        return None
+    out, scenes = [], 0
+    for r in rows:
+        c = _cell(r, eps, None)
+        c0 = None if not c or not c.feasible_seeds else (c.cheapest_c0_over_U if c.seeds == 1 else c.every_seed_c0_over_U)
+        if c0 is None:
+            continue
+        scenes += 1
+        scans = [s for s in studies if s.source in r.sources]
+        got = rarefaction(c0, eps, scans)
+        if got is not None:
+            out.append({"scene": r.label, "c0": c0, "eps_min": got["eps_min"], "scan_top": got["scan_top"],
+                        "abs": got["abs"]["c0_over_U"] if got["abs"] else None,
+                        "abs_u_err": got["abs"]["u_err_l2"] if got["abs"] else None})
+    return {"scenes": scenes, "rarefied": out}
+
+
 def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
                    paper: Optional[dict] = None, studies: Optional[list] = None) -> dict:
     """Per regime (``plateau``, ``acoustic``) over the ideal scenes (summation, lattice start,
@@ -72,7 +97,8 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
     against c0x, its cost against 10 U and the velocity error there, which met ``u_err`` too;
     and the variants (alpha, disordered start, PySPH's ``wcsph`` scheme) beside their ideal scene. ``paper`` maps a
     scene to its paper's c0 (units U), for how far below the smallest feasible c0 it lay; with
-    ``studies`` (the committed ones), each disordered start also gets ``top`` (:func:`_top_scatter`)."""
+    ``studies`` (the committed ones), each disordered start also gets ``top`` (:func:`_top_scatter`),
+    and ``rarefaction`` says where the density fell below rho0 by more than eps (:func:`_rarefaction`)."""
     out = {"eps": eps, "u_err": u_err, "regimes": {}, "alpha": [], "jitter": [], "scheme": []}
     ideal = [r for r in rows if r.scheme == "summation" and not r.jitter and r.mass == "rho0"
              and math.isclose(r.alpha, 0.1) and math.isclose(r.k, 1.0)]
@@ -135,4 +161,5 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
         elif r.jitter and math.isclose(r.alpha, 0.1):
             seeds = [x for x in (studies or []) if x.source in r.sources]
             out["jitter"].append({**entry, "jitter": r.jitter, "top": _top_scatter(seeds) if seeds else None})
+    out["rarefaction"] = _rarefaction(rows, eps, studies)
     return out

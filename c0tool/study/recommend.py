@@ -507,11 +507,50 @@ def _warnings(rec: dict, sol: dict, folder) -> list[str]:
                    f"(the band holding this c0 ends between {f['band_top']:.3g} U, its last run that met it, and "
                    f"{lo:.3g} U{again}).{alone}{other} Do not round this c0 "
                    "up; c0tool tune measures the c0 you mean to use.")
+    if (words := _rarefaction_words(rec, sol, folder)) is not None:
+        out.append(words)
     here = scene_label(sol["kernel"], sol["layers"], sol["re"], alpha=sol["alpha"], k=sol["k"],
                        scheme=sol.get("scheme", "summation"), mass=sol.get("mass", "rho0")) if sol.get("re") else None
     if c0 is not None and (words := _disorder_words(rec["disordered_start"], here)):
         out.append(words)
     return out
+
+
+def _rarefaction_words(rec: dict, sol: dict, folder) -> str | None:
+    """Sets ``rec["rarefaction"]`` and says it, where the measured c0's runs fell below rho0 by
+    more than the tolerance they met (:mod:`c0tool.study.rarefaction`)."""
+    from .rarefaction import rarefaction
+
+    if not rec["measured"] or rec["c0_over_U"] is None:
+        return None
+    sources = (rec["disordered"] or {}).get("sources") or [rec["file"]]
+    scans = [s for s in (_study(x, folder) for x in sources) if s is not None]
+    if len(scans) != len(sources):
+        return None
+    physics = None if rec["this_scene"] else (sol["k"], sol["nu"] / (sol["U"] * sol["d"]))
+    got = rarefaction(rec["c0_over_U"], rec["eps_tol"], scans, physics)
+    if got is None:
+        return None
+    U, tol, seeds = sol["U"], rec["eps_tol"], len(scans)
+    if got["abs"] is not None:
+        got["abs"]["steps_vs_10U"] = _steps(sol, got["abs"]["c0_over_U"] * U)[0]
+    rec["rarefaction"] = got
+    scan = ("this scene's committed scans" if seeds > 1 else
+            "this scene's committed scan" if rec["this_scene"] else "the committed scan of the case named")
+    seen = f"{seeds} seeds, " if seeds > 1 else ""
+    cutoff = (" The cut-off EOS (13) puts p = 0 below rho0, so no pressure resists an expansion."
+              if sol.get("scheme", "summation") == "summation" else "")
+    a = got["abs"]
+    bounded = (f"bounding |rho/rho0 - 1| by {tol:g} as well (--metric abs), the cheapest c0 of {scan} is "
+               f"{a['c0_over_U']:.4g} U ({seen}max |eps| {_pct(a['eps'])}, velocity error {_pct(a['u_err_l2'])}"
+               f"{' in the worst seed' if seeds > 1 else ''}, {a['steps_vs_10U']:.3g} x the steps per unit time "
+               f"of c0 = 10 U)" if a is not None else
+               f"no c0 of {scan} ({seen}up to {got['scan_top']:.3g} U) kept |rho/rho0 - 1| within {tol:g}: "
+               f"{tune_command(sol, tol) or 'c0tool tune'} --metric abs measures where it does")
+    return (f"the density falls below rho0 further than the tolerance at the recommended c0: min (rho/rho0 - 1) = "
+            f"{_pct(got['eps_min'])} over the interior particles and the window"
+            f"{' (the lowest over the seeds)' if seeds > 1 else ''}, while eps {tol:g} bounds the compression only, "
+            f"max(rho/rho0 - 1), as the paper measures it.{cutoff} If the expansion matters to you, {bounded}.")
 
 
 def _rule(sol: dict) -> tuple[str, dict]:
@@ -556,7 +595,10 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
         meeting the tolerance: that cheapest; the answer is the run cheapest here), ``failed_above``
         (measured or nearest: the committed runs above the recommended c0 that failed its tolerance,
         ``c0_over_U`` [lowest, highest], ``count`` of ``runs``, ``band_top``, ``again_from``; None if
-        every run above it passed), ``warnings``, and ``disordered_start``
+        every run above it passed), ``rarefaction`` (measured or nearest, where the density at the
+        recommended c0 fell below rho0 by more than its tolerance:
+        :func:`c0tool.study.rarefaction.rarefaction`, with ``steps_vs_10U`` of its ``abs`` run;
+        else None), ``warnings``, and ``disordered_start``
         (:func:`disordered_starts`: what the committed disordered starts needed, beside the
         lattice start every answer is for; a warning says it wherever a c0 is recommended).
     """
@@ -569,7 +611,8 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
            "tune_command": tune_command(sol, eps0), "reason": None, "warnings": [], "model_error": None,
            "tune_wall_time_s": expected_tune_time(sol["layers"], folder, sol.get("re")),
            "disordered_start": disordered_starts(sol["eps0"], folder), "refined_at": None,
-           "case_cheapest_c0_over_U": None, "failed_above": None, "disordered": None, "shared_band": None}
+           "case_cheapest_c0_over_U": None, "failed_above": None, "disordered": None, "shared_band": None,
+           "rarefaction": None}
     # the lattice's kinematic compaction bounds a summation density only (engine.spec.lattice_bounds)
     floor = sol["eps_kinematic"] if lattice_bounds(sol.get("scheme", "summation"), sol.get("jitter", 0.0)) else math.nan
     if math.isfinite(floor) and eps0 <= floor * (1 + 1e-12):
