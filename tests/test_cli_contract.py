@@ -127,7 +127,8 @@ def test_a_tolerance_below_the_lattice_own_compaction_is_warned(run_cli):
     code, out, err = run_cli("solve", "--kernel", "wendland-c2", "--eps", "0.01", "--json")
     sol = json.loads(out)
     assert code == 0 and sol["eps_kinematic"] == pytest.approx(0.0296, abs=5e-4)
-    assert any("kinematic compaction" in w and "no c0 can meet" in w for w in sol["warnings"])
+    assert any("kinematic compaction" in w and "no c0 can meet this tolerance on the paper's lattice" in w
+               for w in sol["warnings"])
     code, out, err = run_cli("solve", "--kernel", "wendland-c2", "--eps", "0.01")
     out = " ".join(out.split())
     assert "warning: " in out and "no c0 can meet" in out and err == ""

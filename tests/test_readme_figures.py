@@ -17,6 +17,7 @@ from pathlib import Path
 import pytest
 
 from c0tool.engine.search import plateau_end
+from c0tool.engine.spec import FLOOR_SHARE
 from c0tool.engine.tune import TuneCase
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -132,7 +133,8 @@ def test_the_study_status_readme_gives_is_the_files():
     status = plan_status(load_studies(TUNE))
     quoted(f"The committed study holds {sum(s['done'] for s in status)} of the {len(status)} scenes of its plan")
     refused = sum(s["refused"] is not None for s in status)
-    quoted(f"and {refused} more need no run (the lattice alone compresses at least every tolerance")
+    quoted(f"and {refused} more need no run (every tolerance is at or below {FLOOR_SHARE:g} times what the lattice "
+           "alone compresses, so tune refuses them)")
     from c0tool.report.build import _left
 
     left = _left(status)

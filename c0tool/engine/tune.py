@@ -12,8 +12,9 @@ the engine where the search of :mod:`c0tool.engine.search` asks:
   versions).
 
 Before any run it refuses a scene the machine has not the memory for, and answers a
-tolerance at or below the lattice's own (kinematic) compaction "infeasible by the
-lattice alone" (:func:`lattice_floor`); when every tolerance is, it raises. The
+tolerance at or below 0.8 times the lattice's own (kinematic) compaction "infeasible by the
+lattice alone" (:func:`lattice_floor`, :func:`c0tool.engine.spec.out_of_reach`); when every
+tolerance is, it raises. The
 criteria (the 10 U rule by default; ``criteria="all"`` adds the paper's c0 and Morris
 1997) are run beside the search, after it where workers are short: the answer is
 reported (``on_answer``) and saved as soon as the search is complete.
@@ -61,7 +62,7 @@ from .spec import TUNE_FORMAT as RESULTS_FORMAT
 from .runner import Interrupted, Job, Runner, deferred_signals, interruptible
 from .search import GOALS, Oracle, Request, SearchSpec
 from .spec import (DEFAULT_WINDOW_PERIODS, MASS_CHOICES, METRICS, RUNNING_MAX_BOUNDS, SCHEMES, RunParams, RunResult,
-                   lattice_bounds)
+                   FLOOR_SHARE, lattice_bounds, out_of_reach)
 
 __all__ = [
     "REFERENCES", "CRITERIA", "CRITERIA_CHOICES", "GOALS", "RESULTS_FORMAT", "ENGINE_ENV",
@@ -303,8 +304,9 @@ def lattice_floor(case: TuneCase) -> Optional[float]:
     of the layers the paper's criterion uses, or None where it does not bound the engine
     (a jittered start; the ``wcsph`` scheme, whose density is not a summation).
 
-    No committed run measured less than it (wendland-c2 with mass rho0: 2.955 %, every run
-    3.0 % or more), so a tolerance at or below it is infeasible by the lattice alone.
+    The engine's particles relax from the lattice, so a run can measure somewhat less (wendland-c2
+    with mass rho0: 2.955 %, every run 3.0 % or more; monaghan at h/d = 1.3: 0.588 %, a run
+    0.495 %): a tolerance is refused at or below :data:`c0tool.engine.spec.FLOOR_SHARE` times it.
     """
     if not lattice_bounds(case.scheme, case.jitter, case.metric):
         return None
@@ -322,15 +324,16 @@ def lattice_floor(case: TuneCase) -> Optional[float]:
 
 
 def open_tolerances(case: TuneCase, floor: Optional[float]) -> list[float]:
-    """The tolerances of ``case`` a run may meet: those above the lattice's own compaction
-    ``floor`` (:func:`lattice_floor`; None bounds nothing). Empty: tune refuses the case
-    before any run, and the study counts the scene as decided."""
-    return [e for e in case.eps_tols if floor is None or e > floor]
+    """The tolerances of ``case`` a run may meet: those not out of reach of the lattice's own
+    compaction ``floor`` (:func:`lattice_floor`, :func:`c0tool.engine.spec.out_of_reach`; None
+    bounds nothing). Empty: tune refuses the case before any run, and the study counts the
+    scene as decided."""
+    return [e for e in case.eps_tols if not out_of_reach(e, floor)]
 
 
 def refusal_floor(case: TuneCase) -> Optional[float]:
-    """The lattice's own compaction where tune refuses ``case`` before any run (it is at least
-    every tolerance: :func:`open_tolerances` is empty), else None."""
+    """The lattice's own compaction where tune refuses ``case`` before any run (every tolerance
+    is out of reach of it: :func:`open_tolerances` is empty), else None."""
     floor = lattice_floor(case)
     return floor if floor is not None and not open_tolerances(case, floor) else None
 
@@ -608,7 +611,7 @@ class ToleranceVerdict:
     same_cost: tuple  # c0 of the passing runs that cost as much as the cheapest
     closest: Optional[RunResult]  # the run nearest to passing (always set if any run is stable)
     criteria: dict  # name -> Criterion
-    by_lattice: bool = False  # at or below the lattice's own compaction: decided without a run
+    by_lattice: bool = False  # out of reach of the lattice's own compaction (spec.out_of_reach): decided without a run
 
 
 def _verdict(case: TuneCase, runs: tuple, eps_tol: float, crit_c0: dict, measured: Iterable[str],
@@ -637,7 +640,7 @@ def _verdict(case: TuneCase, runs: tuple, eps_tol: float, crit_c0: dict, measure
             ratio = steps_per_time(case, run) / steps_per_time(case, cheapest)
         crits[name] = Criterion(name, c0, run, feas, ratio)
     return ToleranceVerdict(eps_tol, ok, feasible_ranges(runs, lambda r: case.passes(r, eps_tol)),
-                            cheapest, same, closest, crits, floor is not None and eps_tol <= floor)
+                            cheapest, same, closest, crits, out_of_reach(eps_tol, floor))
 
 
 @dataclass(frozen=True)
@@ -806,8 +809,9 @@ class _Session:
         if not open_tols:
             tols = ", ".join(f"{e:g}" for e in case.eps_tols)
             raise InputError(f"{{0}} {tols}: infeasible by the lattice alone: the undisturbed lattice compresses "
-                             f"{100 * self.floor:.4g} % against {case.reference}, at or above every tolerance, "
-                             f"so no c0 can meet it (without a run); use {{1}} lattice or {{2}} rest",
+                             f"{100 * self.floor:.4g} % against {case.reference}, and every tolerance is at or below "
+                             f"{FLOOR_SHARE:g} times that, less than any committed run compressed, so no c0 can meet "
+                             f"it (without a run); use {{1}} lattice or {{2}} rest",
                              "eps_tol", "mass", "reference")
         self.crit = {e: criteria_c0(case, e) for e in case.eps_tols}
         self.spec = search_spec(case, self.crit, open_tols)

@@ -114,12 +114,14 @@ def _tolerance_text(case, v) -> str:
 
 def _cheapest_line(con, case, result, v) -> None:
     """One tolerance's answer: the cheapest c0 with its evidence, or why there is none."""
+    from ..engine.spec import FLOOR_SHARE
     from ..engine.tune import steps_per_time, steps_vs_10U
 
     tol = _tolerance_text(case, v)
     if v.by_lattice and v.cheapest is None:
         line(con, f": infeasible by the lattice alone: the undisturbed lattice compresses "
-                  f"{100 * result.lattice_floor:.4g} % against {case.reference}, so no c0 meets it (no run made "
+                  f"{100 * result.lattice_floor:.4g} % against {case.reference}, and the tolerance is at or below "
+                  f"{FLOOR_SHARE:g} times that, so no c0 meets it (no run made "
                   f"for it); --mass lattice or --reference rest measures against the lattice's own density", bold=tol)
         return
     if v.cheapest is None:

@@ -38,7 +38,7 @@ import math
 from ..core.channel import viscosity
 from ..core.criteria import LABELS
 from ..core.timestep import binding, time_step, viscous_crossover
-from ..engine.spec import lattice_bounds
+from ..engine.spec import FLOOR_SHARE, lattice_bounds, out_of_reach
 from .calibration import Study, committed_case, load_studies, plain_setup, scene_label
 
 __all__ = ["DEFAULT_U_ERR", "BASES", "recommend", "tune_command", "paper_c0_measured", "expected_tune_time",
@@ -507,6 +507,13 @@ def _warnings(rec: dict, sol: dict, folder) -> list[str]:
                    f"(the band holding this c0 ends between {f['band_top']:.3g} U, its last run that met it, and "
                    f"{lo:.3g} U{again}).{alone}{other} Do not round this c0 "
                    "up; c0tool tune measures the c0 you mean to use.")
+    floor = sol.get("eps_kinematic")
+    if (c0 is not None and lattice_bounds(sol.get("scheme", "summation"), sol.get("jitter", 0.0))
+            and floor is not None and sol["eps0"] <= floor * (1 + 1e-12)):
+        out.append(f"eps0 = {sol['eps0']:g} is at or below the lattice's own compaction, {_pct(floor)} (the undisturbed "
+                   "lattice moving exactly as the ideal flow, the c0 -> infinity limit): a run meets it only where the "
+                   f"particles relax from the lattice, as some committed runs did, none to below {FLOOR_SHARE:g} times "
+                   "it; the margin is thin" + ("" if rec["this_scene"] else ", and c0tool tune measures this scene") + ".")
     if (words := _rarefaction_words(rec, sol, folder)) is not None:
         out.append(words)
     here = scene_label(sol["kernel"], sol["layers"], sol["re"], alpha=sol["alpha"], k=sol["k"],
@@ -615,13 +622,15 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
            "rarefaction": None}
     # the lattice's kinematic compaction bounds a summation density only (engine.spec.lattice_bounds)
     floor = sol["eps_kinematic"] if lattice_bounds(sol.get("scheme", "summation"), sol.get("jitter", 0.0)) else math.nan
-    if math.isfinite(floor) and eps0 <= floor * (1 + 1e-12):
+    if out_of_reach(eps0, floor):
         rec.update(basis="none", source="none: no c0 can meet eps0", tune_command=None)
         reason = (f"no c0 can meet eps0 = {eps0:.4g} with {sol['kernel']} and {MASS_WORDS[mass]}: the lattice alone "
-                  f"compresses {_pct(floor)} moving exactly as the ideal flow (the c0 -> infinity limit)")
+                  f"compresses {_pct(floor)} moving exactly as the ideal flow (the c0 -> infinity limit), and eps0 is "
+                  f"at or below {FLOOR_SHARE:g} times that, less than any committed engine run compressed (the "
+                  "particles relax from the lattice, not that far)")
         other = next(m for m in MASS_WORDS if m != mass)
         other_floor = (sol.get("eps_kinematic_by_mass") or {}).get(other)
-        if other_floor is not None and other_floor < eps0:
+        if other_floor is not None and not out_of_reach(eps0, other_floor):
             reason += f"; with {MASS_WORDS[other]} it compresses {_pct(other_floor)}"
             ov = committed_case(sol["kernel"], sol["layers"], sol["re"], sol["alpha"], sol["k"], eps0,
                                 folder=folder, mass=other, scheme=sol.get("scheme", "summation")) if sol.get("re") else None
