@@ -103,3 +103,20 @@ def test_abs_runs_stop_early_on_the_running_max_and_fail_for_sure_above_it(tmp_p
     assert r.eps_max > 0.01 and r.fails_for_sure((0.01,), metric="abs") and not r.fails_for_sure((0.01,), metric="mean")
     chosen = next(x for x in runs if x.c0 == doc["cheapest"]["c0"])
     assert chosen.compaction_max <= 0.01 and not any(x.passes(0.01, metric="abs") for x in runs if x.c0 < chosen.c0)
+
+
+def test_a_prediction_says_how_far_its_regimes_scenes_fell_below_rho0(run_cli):
+    """The model's c0 has no run; the warning quotes the committed scenes of its regime (here
+    the acoustic one, Re = 100 at N 10 and 16), each at its own cheapest c0 meeting 1 %."""
+    sol = json.loads(run_cli("solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "13", "--re", "100",
+                             "--json")[1])
+    rec = sol["recommendation"]
+    assert rec["basis"] == "model" and rec["rarefaction"] is None
+    lows = []
+    for f in sorted(TUNE_DIR.glob("*_summation_N*_re100_a0.1_k1_j0_mrho0.json")):
+        doc = json.loads(f.read_text())
+        v = next(v for v in doc["summary"]["by_tolerance"] if v["eps_tol"] == 0.01)
+        lows.append(_at(doc["runs"], v["cheapest"]["c0_over_U"])["eps_min"])
+    (w,) = [w for w in rec["warnings"] if w.startswith("how far the density falls below rho0")]
+    assert f"in the {len(lows)} committed scene(s)" in w
+    assert f"{100 * min(lows):.3g} % to {100 * max(lows):.3g} %" in w

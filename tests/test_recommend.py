@@ -123,14 +123,14 @@ def test_without_a_committed_case_the_rule_is_marked_not_measured(run_cli, tmp_p
 DISORDER = "this c0 is for particles started on the perfect lattice (solve's start without --jitter)"
 
 
-#: the start of the rarefaction warning (tests/test_rarefaction.py checks it)
-RAREFIED = "the density falls below rho0"
+#: the starts of the rarefaction warnings, measured and predicted (tests/test_rarefaction.py checks them)
+RAREFIED = ("the density falls below rho0", "how far the density falls below rho0")
 
 
 def _own(warnings: list[str]) -> list[str]:
     """The warnings on this recommendation's velocity, Mach number and band (not the disordered-start
     one, nor the rarefaction one)."""
-    return [w for w in warnings if not w.startswith((DISORDER, RAREFIED))]
+    return [w for w in warnings if not w.startswith((DISORDER, *RAREFIED))]
 
 
 def test_supersonic_and_velocity_error_warnings_are_on_the_recommendation(run_cli):

@@ -284,10 +284,10 @@ def _alpha_words(lever: dict | None, sol: dict, u_err_tol: float) -> str:
             f"{lever['source']}): {got}{tail} (at alpha = {lever['base_alpha']:g}: {base})")
 
 
-def _regime_u_err(sol: dict, eps0: float, folder) -> list[tuple[str, float]]:
-    """The velocity error at the cheapest feasible c0 of every committed scene in this
-    scene's time-step regime, with its alpha, k, mass and scheme (what a prediction there
-    cannot measure, but the committed scenes did), at their largest tolerance <= eps0."""
+def _regime_cheapest(sol: dict, eps0: float, folder) -> list[tuple[Study, dict]]:
+    """The cheapest feasible run (the summary's, with its tolerance ``eps_tol``) of every
+    committed scene in this scene's time-step regime, with its alpha, k, mass and scheme, at
+    their largest tolerance <= eps0: what a prediction there cannot measure, but they did."""
     from .calibration import _tolerance
 
     here = sol.get("c0x") is None
@@ -299,8 +299,25 @@ def _regime_u_err(sol: dict, eps0: float, folder) -> list[tuple[str, float]]:
         if (_case_c0x({"k": s.summary["k"], "re": s.re, "layers": s.summary["layers"]}) is None) != here:
             continue
         v, covers = _tolerance(s, eps0)
-        if covers and v["cheapest"] and v["cheapest"].get("u_err_l2") is not None:
-            out.append((s.source, v["cheapest"]["u_err_l2"]))
+        if covers and v["cheapest"]:
+            out.append((s, dict(v["cheapest"], eps_tol=v["eps_tol"])))
+    return out
+
+
+def _regime_u_err(sol: dict, eps0: float, folder) -> list[tuple[str, float]]:
+    """The velocity error at the cheapest feasible c0 of every committed scene in this
+    scene's regime (:func:`_regime_cheapest`)."""
+    return [(s.source, c["u_err_l2"]) for s, c in _regime_cheapest(sol, eps0, folder) if c.get("u_err_l2") is not None]
+
+
+def _regime_eps_min(sol: dict, eps0: float, folder) -> list[tuple[float, float]]:
+    """The lowest rho/rho0 - 1 of the run at the cheapest feasible c0 of every committed scene
+    in this scene's regime (:func:`_regime_cheapest`), with the tolerance it met."""
+    out = []
+    for s, c in _regime_cheapest(sol, eps0, folder):
+        run = next((r for r in s.results if math.isclose(r.c0, c["c0_over_U"], rel_tol=1e-9)), None)
+        if run is not None and math.isfinite(run.eps_min):
+            out.append((run.eps_min, c["eps_tol"]))
     return out
 
 
@@ -446,6 +463,16 @@ def _warnings(rec: dict, sol: dict, folder) -> list[str]:
                 f"{regime} at alpha = {sol['alpha']:g} it was {_pct(min(seen))} to {_pct(max(seen))} at their "
                 f"cheapest c0, above {above} in {sum(e > tol for e in seen)} of them. {_alpha_words(lever, sol, tol)}; "
                 "c0tool tune --u-err measures this scene.")
+    if rec["basis"] == "model" and (low := _regime_eps_min(sol, sol["eps0"], folder)):
+        under = [e for e, t in low if -e > t]
+        if under:  # as the velocity error: what the prediction cannot measure, the regime's scenes did
+            regime = "acoustic regime" if sol.get("c0x") is None else "viscous plateau"
+            out.append(
+                f"how far the density falls below rho0 at the predicted c0 is not measured; in the {len(low)} committed "
+                f"scene(s) of the {regime} at alpha = {sol['alpha']:g} the lowest rho/rho0 - 1 at their cheapest c0 was "
+                f"{_pct(min(e for e, _ in low))} to {_pct(max(e for e, _ in low))}, further below rho0 than their "
+                f"tolerance in {len(under)} of them (the tolerance bounds max(rho/rho0 - 1) only); c0tool tune "
+                "--metric abs measures this scene with |rho/rho0 - 1| bounded.")
     if u is not None and u > tol:
         h, nu = sol["k"] * sol["d"], sol["nu"]
         av = sol["alpha"] * c0 * h
