@@ -40,7 +40,22 @@ FOLDER = ROOT / "reports" / "tune"
 CASE_FIELDS = ("kernel", "scheme", "N", "re", "nu", "alpha", "k", "jitter", "seed", "mass", "reference", "points",
                "rel_tol", "c0_min", "c0_max", "window_periods", "ncols", "t_settle", "max_steps", "u_err_tol",
                "eps_tols", "criteria")  # the criteria's c0 are scan points: the replay searches as the study did
-SCENES = sorted(p.name for p in FOLDER.glob("*.json") if "summary" in json.loads(p.read_text()))
+_DOCS = {p.name: json.loads(p.read_text()) for p in sorted(FOLDER.glob("*.json"))}
+SCENES = [name for name, doc in _DOCS.items() if "summary" in doc]
+
+
+def _kind(doc: dict) -> tuple:
+    """What a scene exercises in the searches: scheme, start, k, alpha, mass, regime, and whether a
+    run blew up (the kernel and N only move the numbers)."""
+    c = doc["case"]
+    return (c.get("scheme"), bool(c.get("jitter")), c.get("k"), c.get("alpha"), c.get("mass"),
+            doc["summary"].get("c0x") is not None, any(not r["stable"] for r in doc["runs"]))
+
+
+#: the first scene of each kind replays in the default suite, every scene in the slow step: the
+#: study adds scenes, and each costs about 0.3 s a goal, while a new kind is what can break a search
+SAMPLE = {next(n for n in SCENES if _kind(_DOCS[n]) == k) for k in {_kind(_DOCS[n]) for n in SCENES}}
+EVERY_SCENE = [pytest.param(n, marks=() if n in SAMPLE else pytest.mark.slow) for n in SCENES]
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +64,7 @@ def engine():
 
 
 def committed(name: str):
-    doc = json.loads((FOLDER / name).read_text())
+    doc = _DOCS[name]
     case = {k: doc["case"][k] for k in CASE_FIELDS if k in doc["case"]}
     runs = sorted((RunResult.from_dict(r) for r in doc["runs"] if "+" not in r["key"]), key=lambda r: r.c0)
     return doc, case, runs
@@ -146,7 +161,7 @@ def _decided(case: TuneCase, runs, engine) -> bool:
     return True
 
 
-@pytest.mark.parametrize("name", SCENES)
+@pytest.mark.parametrize("name", EVERY_SCENE)
 def test_cheapest_gives_the_committed_answer(engine, name):
     doc, fields, runs = committed(name)
     case = TuneCase(**fields)
@@ -163,7 +178,7 @@ def test_cheapest_gives_the_committed_answer(engine, name):
     assert len(res.runs) <= len(runs)  # never more runs than the committed map
 
 
-@pytest.mark.parametrize("name", SCENES)
+@pytest.mark.parametrize("name", EVERY_SCENE)
 def test_smallest_gives_the_lower_end_of_the_committed_range(engine, name):
     doc, fields, runs = committed(name)
     case = TuneCase(**fields, find="smallest")
@@ -189,7 +204,7 @@ def test_smallest_gives_the_lower_end_of_the_committed_range(engine, name):
         assert smallest <= low * tol and (below is None or smallest > below), (name, v.eps_tol, below, smallest, low)
 
 
-@pytest.mark.parametrize("name", SCENES)
+@pytest.mark.parametrize("name", EVERY_SCENE)
 def test_map_repeats_the_committed_runs_and_ranges(engine, name):
     doc, fields, runs = committed(name)
     case = TuneCase(**{**fields, "criteria": "all"}, find="map")
