@@ -1,6 +1,7 @@
-"""The lattice's own compaction is no strict floor: the engine's particles relax from the
-lattice. tune and solve refuse a tolerance only at or below FLOOR_SHARE times it, a share no
-committed run went under (checked here against every committed results file)."""
+"""The lattice's own compaction bounds the paper's lattice, not the engine: its particles relax
+from the lattice, and committed runs compressed less than it. So tune searches a tolerance
+below it like any other, and solve answers from what the engine measured, with a warning
+quoting the committed runs (c0tool/study/floor.py). Read from the committed results files."""
 
 from __future__ import annotations
 
@@ -8,36 +9,52 @@ import json
 
 import pytest
 
-from c0tool.engine.spec import FLOOR_SHARE, lattice_bounds, out_of_reach
+from c0tool.engine.tune import TuneCase, lattice_floor
 from c0tool.study.calibration import TUNE_DIR
+from c0tool.study.floor import below_floor
 
 
-def _lattice_start_runs():
-    """(file name, the summary's lattice floor, the complete runs' max compaction) per committed
-    scene whose floor bounds its runs (summation density, lattice start, max metric)."""
-    for f in sorted(TUNE_DIR.glob("*.json")):
-        doc = json.loads(f.read_text())
-        s, case = doc.get("summary"), doc.get("case") or {}
-        if not s or s.get("lattice_floor") is None:
-            continue
-        assert lattice_bounds(case.get("scheme", "summation"), case.get("jitter", 0.0), case.get("metric", "max"))
-        eps = [r["eps_max"] for r in doc["runs"] if r["stable"] and not r["truncated"] and not r.get("stopped_early")]
-        yield f.name, s["lattice_floor"], eps
+def _runs(name: str) -> list[dict]:
+    return json.loads((TUNE_DIR / name).read_text())["runs"]
 
 
-def test_no_committed_run_compressed_less_than_the_share_of_its_lattice_floor():
-    seen = list(_lattice_start_runs())
-    assert len(seen) >= 20
-    for name, floor, eps in seen:
-        assert all(e > FLOOR_SHARE * floor for e in eps), name
-    # ... while some went below the floor itself, which is why it is a share and not the floor
-    below = [name for name, floor, eps in seen if eps and min(eps) < floor]
-    assert "monaghan_summation_N16_re10_a0.1_k1.3_j0_mrho0.json" in below
+def _complete(r: dict) -> bool:
+    return r["stable"] and not r["truncated"] and not r.get("stopped_early")
 
 
-def test_out_of_reach_is_the_share():
-    assert out_of_reach(0.8 * 0.01, 0.01) and not out_of_reach(0.81 * 0.01, 0.01)
-    assert not out_of_reach(0.001, None) and not out_of_reach(0.001, float("nan"))
+def test_committed_runs_compressed_less_than_their_lattice():
+    """monaghan at h/d = 1.3, N = 10, Re = 100: the lattice alone compresses 0.588 %, a run 0.293 %."""
+    name = "monaghan_summation_N10_re100_a0.1_k1.3_j0_mrho0.json"
+    floor = lattice_floor(TuneCase(kernel="monaghan", N=10, re=100.0, k=1.3))
+    least = min(r["eps_max"] for r in _runs(name) if _complete(r))
+    assert least < 0.6 * floor
+    got = below_floor("monaghan", 1.3, "rho0")
+    # this test's own reading is one scene; the module's is the least over every scene, so no larger
+    assert got["least"]["ratio"] <= least / floor + 1e-12 and got["below"] >= 1
+    assert got["same"]["scenes"] >= 2 and got["same"]["eps_max"] <= least
+
+
+def test_the_least_over_a_kernel_counts_a_stopped_run_at_its_running_max():
+    """wendland-c2 with the mass of (11) at k = 1: every committed run compressed 3 % or more
+    (most were stopped early on the running max, a lower bound on their own)."""
+    got = below_floor("wendland-c2", 1.0, "rho0")["same"]
+    eps = [r["eps_max"] for f in TUNE_DIR.glob("wendland-c2_summation_*_a0.1_k1_j0_mrho0.json")
+           for r in _runs(f.name) if r["stable"] and not r["truncated"]]
+    assert got["scenes"] >= 2 and got["eps_max"] == pytest.approx(min(eps)) and got["ratio"] > 1
+
+
+def test_tune_searches_a_tolerance_below_the_lattice_floor(tmp_path, capsys, monkeypatch):
+    """It used to refuse every such tolerance before any run, naming --mass lattice."""
+    from c0tool import cli
+    from c0tool.engine.tune import ENGINE_ENV
+
+    monkeypatch.setenv(ENGINE_ENV, "fake")
+    code = cli.main(["tune", "--kernel", "wendland-c2", "--eps", "0.01", "--re", "10", "--layers", "10",
+                     "--out", str(tmp_path), "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    (v,) = doc["by_tolerance"]
+    assert code == 0 and doc["lattice_floor"] > 0.01 and v["below_lattice_floor"] is True
+    assert doc["runs_used"] > 0
 
 
 def test_solve_answers_the_measured_c0_below_the_lattice_floor(run_cli):
@@ -47,15 +64,20 @@ def test_solve_answers_the_measured_c0_below_the_lattice_floor(run_cli):
                              "--k", "1.3", "--json")[1])
     rec = sol["recommendation"]
     assert sol["eps_kinematic"] > 0.005 and rec["basis"] == "measured" and rec["eps_max"] <= 0.005
-    doc = json.loads((TUNE_DIR / "monaghan_summation_N16_re10_a0.1_k1.3_j0_mrho0.json").read_text())
-    met = [r["params"]["c0"] for r in doc["runs"] if r["stable"] and not r.get("stopped_early") and r["eps_max"] <= 0.005]
+    met = [r["params"]["c0"] for r in _runs("monaghan_summation_N16_re10_a0.1_k1.3_j0_mrho0.json")
+           if _complete(r) and r["eps_max"] <= 0.005]
     assert rec["c0_over_U"] == pytest.approx(min(met))
-    assert any("at or below the lattice's own compaction" in w for w in rec["warnings"])
+    (w,) = [w for w in rec["warnings"] if "at or below the lattice's own compaction" in w]
+    least = below_floor("monaghan", 1.3, "rho0")["least"]
+    assert f"the least {least['ratio']:.3g} times it" in w
 
 
-def test_solve_still_refuses_below_the_share(run_cli):
-    sol = json.loads(run_cli("solve", "--kernel", "wendland-c2", "--eps", "0.02", "--layers", "16", "--re", "10",
+def test_solve_gives_the_engine_verdict_where_the_lattice_compresses_more(run_cli):
+    """wendland-c2 N 16, Re 10 at 1 %: the committed scan met it nowhere; the answer says so, and
+    the warning names the lattice mass, with which the engine measured it."""
+    sol = json.loads(run_cli("solve", "--kernel", "wendland-c2", "--eps", "0.01", "--layers", "16", "--re", "10",
                              "--json")[1])
     rec = sol["recommendation"]
-    assert rec["basis"] == "none" and rec["c0"] is None and sol["eps_kinematic"] * FLOOR_SHARE >= 0.02
-    assert f"{FLOOR_SHARE:g} times that" in rec["reason"]
+    assert rec["basis"] == "measured" and rec["c0"] is None and sol["eps_kinematic"] > 0.01
+    (w,) = [w for w in rec["warnings"] if "at or below the lattice's own compaction" in w]
+    assert "--mass lattice" in w and "wendland-c2_summation_N16_re10_a0.1_k1_j0_mlattice.json" in w

@@ -17,7 +17,6 @@ from pathlib import Path
 import pytest
 
 from c0tool.engine.search import plateau_end
-from c0tool.engine.spec import FLOOR_SHARE
 from c0tool.engine.tune import TuneCase
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -132,13 +131,10 @@ def test_the_study_status_readme_gives_is_the_files():
 
     status = plan_status(load_studies(TUNE))
     quoted(f"The committed study holds {sum(s['done'] for s in status)} of the {len(status)} scenes of its plan")
-    refused = sum(s["refused"] is not None for s in status)
-    quoted(f"and {refused} more need no run (every tolerance is at or below {FLOOR_SHARE:g} times what the lattice "
-           "alone compresses, so tune refuses them)")
     from c0tool.report.build import _left
 
     left = _left(status)
-    assert left["scenes"] == len(status) - sum(s["done"] for s in status) - refused
+    assert left["scenes"] == len(status) - sum(s["done"] for s in status)
     if left["scenes"]:
         quoted(f"Of the {left['scenes']} left, the {left['timed']} at an N already timed would take about "
                f"{left['hours']:.2g} h on this machine's 2 cores")
@@ -230,7 +226,6 @@ def wcsph_text() -> str:
     studies = load_studies(TUNE)
     rows = engine_table(studies, (0.005, 0.01), (None, 0.01))
     at1 = regime_lessons(rows, eps=0.01, studies=studies)["scheme"]
-    floor = {p["kernel"]: p["refused"] for p in plan_status(studies) if p["refused"] is not None and p["mass"] == "rho0"}
 
     def one(w, with_u):
         name = ", ".join(w["scene"].removesuffix(" (wcsph)").split(", ")[:2])
@@ -239,7 +234,8 @@ def wcsph_text() -> str:
             got += f", its run{'s' if len(w['unstable']) > 1 else ''} at " + (
                 ", ".join(f"{c:.3g}" for c in w["unstable"][:-1]) + " and " if len(w["unstable"]) > 1 else "") + (
                 f"{w['unstable'][-1]:.3g} U blew up")
-        base = f"{w['base_cheapest']:.3g} U" if w["base_cheapest"] else "none"
+        base = (f"{w['base_cheapest']:.3g} U" if w["base_cheapest"] else
+                "none" if w["base"] is not None else "not committed yet")
         u = (f", velocity error {100 * w['u_err']:.3g} % ({100 * w['base_u_err']:.3g} %)"
              if with_u and w["cheapest"] and w["base_cheapest"] else "")
         return f"{name}: {got} ({base}){u}"
@@ -253,11 +249,9 @@ def wcsph_text() -> str:
         where = ("on the plateau, where it costs what c0x costs" if regime == "plateau" else
                  "where the acoustic limit binds, with the velocity errors")
         parts.append(f"At Re = {re_:g} ({where}): " + "; ".join(one(w, regime != "plateau") for w in ws))
-    none = sorted(k for k in floor if any(w["scene"].startswith(k) and not w["base_cheapest"] for w in at1))
-    why = "".join(f" (none: {k}'s lattice alone compresses {100 * floor[k]:.3g} % with the mass of rho0)" for k in none)
     (mon,) = [w for w in regime_lessons(rows, eps=0.005)["scheme"] if w["scene"].startswith("monaghan, N 10, Re 10 ")]
     return (f"- **PySPH's WCSPHScheme** (continuity density, Tait EOS; {len(at1)} scenes so far), its cheapest at 1 % "
-            f"and, in brackets, the summation density's{why}. " + ". ".join(parts)
+            f"and, in brackets, the summation density's. " + ". ".join(parts)
             + f". At 0.5 % monaghan, N 10, Re 10 needed {mon['cheapest']:.3g} U, against {mon['base_cheapest']:.3g} U.")
 
 
@@ -279,6 +273,27 @@ def rarefaction_text(L: dict) -> str:
         text += (", and " if met else "") + (f"the other {len(none)}" if met else f"all {len(none)}") + (
             f" met it nowhere in their scans (up to {tops[0]}" + (f" to {tops[-1]}" if len(tops) > 1 else "") + " U)")
     return text + ". `solve` warns where this holds at the c0 it recommends."
+
+
+def floor_text(L: dict) -> str:
+    """README's bullet on the lattice's own compaction, as the lessons give it."""
+    F = L["floor"]
+    lo, same = F["least"], F["same"]
+    return (f"- **The lattice's own compaction is no floor in the engine** (the c0 -> infinity limit of the paper's "
+            f"lattice): its particles relax from the lattice, and in {F['below']} of the {F['scenes']} lattice-start "
+            f"scenes a run compressed less, the least {lo['ratio']:.3g} times it ({lo['scene']}, at "
+            f"{lo['c0_over_U']:.3g} U). wendland-c2 with the mass of rho0 at k = 1 (lattice "
+            f"{100 * same['floor']:.3g} %) compressed no less than {100 * same['eps_max']:.3g} % in any run of its "
+            f"{same['scenes']} scenes. tune searches a tolerance below it, and solve answers from the runs.")
+
+
+def test_the_floor_lesson_in_readme_is_the_files():
+    """README's bullet on the lattice's own compaction: the lessons over the committed files."""
+    from c0tool.report.build import speed_section
+
+    L = speed_section(TUNE)["lessons"]
+    assert L["floor"]["least"]["ratio"] < 1
+    quoted(floor_text(L))
 
 
 def test_the_rarefaction_lesson_in_readme_is_the_files():

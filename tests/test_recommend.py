@@ -59,15 +59,18 @@ def test_solves_mass_choices_are_the_core_and_engine_ones():
 
 
 def test_wendland_c2_headline_warnings_and_mass_agree(run_cli):
-    """With the mass of (11) no c0 meets 1 % (the lattice alone compresses 2.96 %); with the lattice
-    mass the committed scene is feasible: the headline never recommends a c0 it then says cannot work."""
+    """With the mass of (11) no committed run met 1 % (the lattice alone compresses 2.96 %); with the
+    lattice mass the committed scene is feasible: the headline never recommends a c0 it then says
+    cannot work."""
     args = ["solve", "--kernel", "wendland-c2", "--eps", "0.01", "--layers", "16", "--re", "10"]
     sol = json.loads(run_cli(*args, "--json")[1])
     rec = sol["recommendation"]
-    assert sol["eps_kinematic"] > 0.01 and rec["c0"] is None and rec["basis"] == "none"
-    assert any("no c0 can meet" in w for w in sol["warnings"])
+    assert sol["eps_kinematic"] > 0.01 and rec["c0"] is None and rec["basis"] == "measured"
+    assert "no c0 of the committed scan" in rec["reason"]
+    assert any("no c0 can meet this tolerance on the paper's lattice" in w for w in sol["warnings"])
     lattice = sol["eps_kinematic_by_mass"]["lattice"]
-    assert lattice < 0.01 and f"{100 * lattice:.3g} %" in rec["reason"]
+    (w,) = [w for w in rec["warnings"] if "at or below the lattice's own compaction" in w]
+    assert lattice < 0.01 and f"{100 * lattice:.3g} %" in w
     out = _text(run_cli(*args)[1])
     assert "no c0 to recommend" in out and "use c0" not in out.split("Free range")[0]
     assert run_cli("-q", *args)[1].strip() == "none"
@@ -78,6 +81,7 @@ def test_wendland_c2_headline_warnings_and_mass_agree(run_cli):
     best = next(v for v in committed.summary["by_tolerance"] if v["eps_tol"] == 0.01)["cheapest"]
     assert rec["basis"] == "measured" and rec["c0_over_U"] == best["c0_over_U"] and rec["u_err_l2"] == best["u_err_l2"]
     assert sol["eps_kinematic"] == lattice and not any("no c0 can meet" in w for w in sol["warnings"])
+    assert not any("at or below the lattice's own compaction" in w for w in rec["warnings"])
     assert run_cli("solve", "--kernel", "morris", "--mass", "bogus")[0] == 2
 
 
@@ -378,7 +382,8 @@ def test_wcsph_is_not_refused_by_the_summation_densitys_lattice_limit(run_cli):
         rec = _solve(run_cli, *args, "--scheme", "wcsph")["recommendation"]
         assert rec["basis"] == "measured" and rec["c0_over_U"] == best["c0_over_U"]
         assert run_cli("-q", "solve", *args, "--scheme", "wcsph")[1].strip() == f"{best['c0_over_U']:.6g}"
-        assert _solve(run_cli, *args)["recommendation"]["basis"] == "none"  # the summation density: refused
+        summ = _solve(run_cli, *args)["recommendation"]  # the summation density: its scan met 1 % nowhere
+        assert summ["basis"] == "measured" and summ["c0"] is None
 
 
 def test_a_tolerance_above_the_committed_ones_is_judged_on_the_runs_themselves(run_cli):

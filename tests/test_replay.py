@@ -33,7 +33,7 @@ from c0tool.engine.replay import ReplayEngine
 from c0tool.engine.runner import SimulatedRunner
 from c0tool.engine.search import margin
 from c0tool.engine.spec import RunResult
-from c0tool.engine.tune import TuneCase, criteria_c0, lattice_floor, steps_per_time, tune
+from c0tool.engine.tune import TuneCase, criteria_c0, steps_per_time, tune
 
 ROOT = Path(__file__).resolve().parents[1]
 FOLDER = ROOT / "reports" / "tune"
@@ -148,25 +148,10 @@ def cost(case: TuneCase, c0: float) -> float:
     return time_step(c0, 1.0, case.h, case.viscosity[0]).steps_per_time()
 
 
-def _decided(case: TuneCase, runs, engine) -> bool:
-    """A scene every tolerance of which is at or below the lattice's own compaction: tune
-    refuses it before any run, and the committed answer agrees (no committed run passes)."""
-    floor = lattice_floor(case)
-    if floor is None or not all(e <= floor for e in case.eps_tols):
-        return False
-    assert not any(case.passes(r, e) for r in runs for e in case.eps_tols)
-    assert all(r.eps_max > floor for r in runs)  # the premise, on every committed run
-    with pytest.raises(ValueError, match="infeasible by the lattice alone"):
-        tune(case, engine=lambda *a, **k: pytest.fail("ran a run"))
-    return True
-
-
 @pytest.mark.parametrize("name", EVERY_SCENE)
 def test_cheapest_gives_the_committed_answer(engine, name):
     doc, fields, runs = committed(name)
     case = TuneCase(**fields)
-    if _decided(case, runs, engine):
-        return
     # replayed with the workers it ran with, on the replay clock: with 2 workers the search asks
     # for runs in the order they finish, and one worker can walk another path (monaghan N16 Re100
     # wcsph: 25 runs serially, through c0 between 10 U and the run at 13.7 U that blew up, which
@@ -182,8 +167,6 @@ def test_cheapest_gives_the_committed_answer(engine, name):
 def test_smallest_gives_the_lower_end_of_the_committed_range(engine, name):
     doc, fields, runs = committed(name)
     case = TuneCase(**fields, find="smallest")
-    if _decided(case, runs, engine):
-        return
     res = tune(case, engine=engine)
     for v in res.verdicts:
         check(v.cheapest, expected_cheapest(case, runs, v.eps_tol), (name, v.eps_tol), res, v.eps_tol, exact=False)
@@ -208,8 +191,6 @@ def test_smallest_gives_the_lower_end_of_the_committed_range(engine, name):
 def test_map_repeats_the_committed_runs_and_ranges(engine, name):
     doc, fields, runs = committed(name)
     case = TuneCase(**{**fields, "criteria": "all"}, find="map")
-    if _decided(case, runs, engine):
-        return
     try:
         res = tune(case, engine=engine)
     except InputError as exc:  # a scene tuned only by a faster goal: no map scan to repeat

@@ -84,21 +84,15 @@ def test_the_report_opens_with_the_summary_then_speed_against_error(studies, tmp
     assert (tmp_path / "r" / "figures" / "speed_monaghan_N16_re10.png").stat().st_size > 10_000
 
 
-def test_the_plan_status_counts_a_scene_tune_refuses_as_decided():
-    """A scene whose every tolerance the lattice alone meets or exceeds is refused by tune
-    before any run: the plan says so, with the lattice's compaction, rather than "not yet"."""
-    from c0tool.core.errors import InputError
-
+def test_the_plan_status_refuses_no_scene_on_the_lattices_compaction():
+    """tune used to refuse a scene whose every tolerance the lattice alone meets or exceeds, and
+    the plan counted it as decided; the engine's particles relax from the lattice, so such a
+    scene (wendland-c2 with the mass of (11)) is one to run, with its expected time."""
     plan = load_plan(committed_plan_path())
     status = plan_status([], plan)
-    refused = [i for i, s in enumerate(status) if s["refused"] is not None]
-    assert refused and all(not status[i]["done"] for i in refused)
-    for i in (refused[0], refused[-1]):
-        with pytest.raises(InputError, match="infeasible by the lattice alone"):
-            tune(TuneCase(**plan.case_arguments(i)), engine=lambda *a, **k: pytest.fail("ran a run"))
-        assert all(e <= status[i]["refused"] for e in plan.eps)
-    # and the scenes it does not refuse would run: a wcsph one (no lattice floor) and monaghan
-    assert all(s["refused"] is None for s in status if "wcsph" in s["case"] or s["kernel"] == "monaghan")
+    assert all("refused" not in s for s in status) and not any(s["done"] for s in status)
+    wendland = [s for s in status if s["kernel"] == "wendland-c2" and s["mass"] == "rho0"]
+    assert wendland and all(s["command"].startswith("c0tool tune --kernel wendland-c2") for s in wendland)
 
 
 def test_a_cheapest_c0_at_c0x_is_on_the_plateau_not_the_cfl_side():

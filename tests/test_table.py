@@ -158,11 +158,10 @@ def test_the_lessons_set_a_wcsph_scene_beside_its_summation_scene(tmp_path):
     assert lessons["regimes"]["plateau"]["scenes"] + lessons["regimes"]["acoustic"]["scenes"] == 1  # summation only
 
 
-def test_a_wcsph_scene_whose_summation_scene_tune_refuses_is_a_lesson_with_its_blown_up_runs():
-    """wendland-c2 N10 Re100 with WCSPHScheme: its summation scene is refused (the lattice alone
-    compresses more than 2 % with the mass of rho0), and two of its runs blew up (PySPH's neighbour
-    search gave up on them). The lesson says both, read from the committed runs and the kernel."""
-    from c0tool.engine.tune import lattice_floor
+def test_a_wcsph_scene_without_its_summation_scene_is_a_lesson_with_its_blown_up_runs():
+    """wendland-c2 N10 Re100 with WCSPHScheme: its summation scene is not committed, and two of its
+    runs blew up (PySPH's neighbour search gave up on them). The lesson says both, read from the
+    committed runs."""
     from c0tool.study.calibration import TUNE_DIR
     from c0tool.study.lessons import regime_lessons
 
@@ -172,8 +171,6 @@ def test_a_wcsph_scene_whose_summation_scene_tune_refuses_is_a_lesson_with_its_b
     (w,) = [w for w in regime_lessons(rows, eps=0.01, studies=studies)["scheme"]
             if w["scene"] == "wendland-c2, N 10, Re 100 (wcsph)"]
     assert w["base"] is None and w["base_cheapest"] is None and w["cheapest"] is None
-    floor = lattice_floor(TuneCase(kernel="wendland-c2", eps_tols=(0.005, 0.01, 0.02), N=10, re=100.0))
-    assert w["base_refused"] == floor and floor > 0.02
     assert w["unstable"] == sorted(r.c0 for r in st.results if not r.stable) and len(w["unstable"]) == 2
 
 

@@ -178,7 +178,7 @@ def test_json_contract_has_exactly_the_issue_keys(tmp_path, capsys, monkeypatch)
     assert first["feasible"] == [r["feasible"] for r in doc["runs"]]
     for v in doc["by_tolerance"]:
         assert set(v) == {"eps_tol", "feasible", "feasible_ranges", "cheapest", "same_cost_c0_over_U",
-                          "closest", "criteria", "infeasible_by_lattice"}
+                          "closest", "criteria", "below_lattice_floor"}
     # the results file holds the same summary, every run with its key, the command and all parameters
     saved = json.loads((tmp_path / "monaghan_summation_N16_re100_a0.1_k1_j0_mrho0.json").read_text())
     assert saved["format"] == "c0tool-tune/1" and saved["summary"] == doc

@@ -154,36 +154,22 @@ def test_the_velocity_error_is_a_co_equal_tolerance_and_breaks_ties_on_the_plate
     assert len(tied) > 1 and margin(v.cheapest) == min(margin(r) for r in tied)
 
 
-# ------------------------------------------------------------------------------ decided in advance
-def test_a_tolerance_below_the_lattices_own_compaction_is_answered_without_a_run():
+# ------------------------------------------------------------------------------ the lattice's own compaction
+def test_a_tolerance_below_the_lattices_own_compaction_is_searched_and_marked():
+    """The paper's lattice cannot meet such a tolerance, but the engine's particles relax from the
+    lattice (tests/test_floor.py: committed runs compressed as little as half of it), so tune runs it
+    like any other; it used to answer it 'infeasible by the lattice alone' without a run."""
     floor = tune_module.lattice_floor(TuneCase("wendland-c2", re=10.0))
     assert floor == pytest.approx(0.02955, abs=5e-5)  # what solve prints as eps_kinematic
     assert tune_module.lattice_floor(TuneCase("wendland-c2", re=10.0, mass="lattice")) < 0.001
     assert tune_module.lattice_floor(TuneCase("wendland-c2", re=10.0, jitter=0.02)) is None
-
-    def refuse(params, **kw):
-        raise AssertionError("ran a case decided by the lattice")
-
-    with pytest.raises(tune_module.InputError) as exc:
-        tune(TuneCase("wendland-c2", eps_tols=(0.01, 0.02), re=10.0), engine=refuse)
-    assert "infeasible by the lattice alone" in str(exc.value)
-    assert exc.value.worded({"eps_tol": "--eps", "mass": "--mass", "reference": "--reference"}.get).count("--") >= 3
-    # one tolerance above the floor: searched; the others answered by the lattice, no run for them
-    fake = Counting(FakeEngine(table=((0.01, 0.05), (30.0, 0.035))))
+    # a fake engine whose compaction falls below the floor at large c0: the tolerance below it is met
+    fake = Counting(FakeEngine(table=((0.01, 0.05), (30.0, 0.005))))
     res = tune(TuneCase("wendland-c2", eps_tols=(0.01, 0.04), re=10.0), engine=fake)
-    lattice, searched = res.verdicts
-    assert lattice.by_lattice and lattice.cheapest is None and not searched.by_lattice
-    assert searched.cheapest is not None
-    assert res.to_json()["by_tolerance"][0]["infeasible_by_lattice"] is True
-
-
-def test_the_command_refuses_a_tune_the_lattice_decides_with_one_line(tmp_path, capsys, monkeypatch):
-    monkeypatch.setenv(ENGINE_ENV, "fake")
-    code = cli.main(["tune", "--kernel", "wendland-c2", "--eps", "0.01", "--out", str(tmp_path / "o")])
-    err = capsys.readouterr().err
-    assert code == 2 and err.count("\n") == 1
-    assert "infeasible by the lattice alone" in err and "--mass lattice" in err and "--reference rest" in err
-    assert not (tmp_path / "o").exists()
+    below, above = res.verdicts
+    assert below.below_floor and not above.below_floor and fake.c0s
+    assert below.cheapest is not None and below.cheapest.eps_max <= 0.01
+    assert res.to_json()["by_tolerance"][0]["below_lattice_floor"] is True
 
 
 def test_a_scene_too_large_for_the_memory_is_refused_before_any_run(tmp_path, capsys, monkeypatch):

@@ -89,7 +89,8 @@ def warnings(c0_paper: float | None, *, U: float, eps0: float, eps_kinematic: fl
     * c0 < U: the model flow is supersonic (Mach U/c0 > 1);
     * eps0 not above the layer's own kinematic compaction (the largest eps_rho over a
       period when the lattice moves exactly as the ideal flow): that is the c0 -> infinity
-      limit, so no c0 can meet such a tolerance in a running simulation. ``mass`` is the
+      limit of the paper's lattice, so no c0 can meet such a tolerance there (a running
+      simulation's particles relax from the lattice, which the engine measures). ``mass`` is the
       particle mass ``eps_kinematic`` was computed with (``rho0``: the paper's (11);
       ``lattice``: the rest lattice sums to rho0), named in the line.
 

@@ -19,7 +19,7 @@ from typing import Optional
 
 from ..core.lattice import MASS_CHOICES as _MASS_CHOICES
 
-__all__ = ["SCHEMES", "lattice_bounds", "FLOOR_SHARE", "out_of_reach", "MASS_CHOICES", "METRICS", "RUNNING_MAX_BOUNDS", "DEFAULT_WINDOW_PERIODS", "STOP_FIELDS", "RunParams", "RunResult"]
+__all__ = ["SCHEMES", "lattice_bounds", "MASS_CHOICES", "METRICS", "RUNNING_MAX_BOUNDS", "DEFAULT_WINDOW_PERIODS", "STOP_FIELDS", "RunParams", "RunResult"]
 
 #: the SPH schemes the engine runs: ``summation`` (c0tool's set-up: summation density,
 #: the paper's cut-off linear EOS, velocity Verlet) and ``wcsph`` (PySPH's standard
@@ -35,25 +35,6 @@ def lattice_bounds(scheme: str, jitter: float = 0.0, metric: str = "max") -> boo
     PySPH's WCSPHScheme integrates the continuity equation instead (its runs met tolerances
     below that compaction), and a disordered start has another one."""
     return scheme == "summation" and not jitter and metric in RUNNING_MAX_BOUNDS
-
-
-#: the share of the lattice's own compaction (the undisturbed lattice moving exactly as the
-#: ideal flow, :func:`c0tool.engine.tune.lattice_floor`) at or under which a tolerance is out
-#: of reach. It is no strict floor: the engine's particles relax from the lattice, and runs of
-#: the committed study compressed less than it (the least, 0.842 times it: monaghan N16 Re10 at
-#: h/d = 1.3, 0.495 % at 14.1 U against 0.588 %). tests/test_floor.py holds every committed
-#: run above this share, so a tolerance above it is searched, not refused.
-FLOOR_SHARE = 0.8
-
-
-def out_of_reach(eps_tol: float, floor: Optional[float]) -> bool:
-    """Whether ``eps_tol`` is at or below :data:`FLOOR_SHARE` times the lattice's own
-    compaction ``floor`` (None or NaN: nothing bounds it), where tune and solve refuse it.
-
-    >>> out_of_reach(0.005, 0.00588), out_of_reach(0.02, 0.02955)
-    (False, True)
-    """
-    return floor is not None and math.isfinite(floor) and eps_tol <= FLOOR_SHARE * floor * (1 + 1e-12)
 
 #: the particle mass: ``rho0`` (m = sqrt(3)/2 d^2 rho0, the paper's eq. 11, so the
 #: undisturbed lattice sums to rho0 (1 + eps_rho(0))) or ``lattice`` (m chosen so that

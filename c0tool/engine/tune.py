@@ -11,10 +11,10 @@ the engine where the search of :mod:`c0tool.engine.search` asks:
 * ``find="map"``: every pass/fail crossing of the whole scan (the search of earlier
   versions).
 
-Before any run it refuses a scene the machine has not the memory for, and answers a
-tolerance at or below 0.8 times the lattice's own (kinematic) compaction "infeasible by the
-lattice alone" (:func:`lattice_floor`, :func:`c0tool.engine.spec.out_of_reach`); when every
-tolerance is, it raises. The
+Before any run it refuses a scene the machine has not the memory for. A tolerance at or
+below the lattice's own (kinematic) compaction (:func:`lattice_floor`) is searched like any
+other and marked: the paper's lattice cannot meet it, but the engine's particles relax
+from the lattice, and committed runs compressed as little as half of it. The
 criteria (the 10 U rule by default; ``criteria="all"`` adds the paper's c0 and Morris
 1997) are run beside the search, after it where workers are short: the answer is
 reported (``on_answer``) and saved as soon as the search is complete.
@@ -62,13 +62,13 @@ from .spec import TUNE_FORMAT as RESULTS_FORMAT
 from .runner import Interrupted, Job, Runner, deferred_signals, interruptible
 from .search import GOALS, Oracle, Request, SearchSpec
 from .spec import (DEFAULT_WINDOW_PERIODS, MASS_CHOICES, METRICS, RUNNING_MAX_BOUNDS, SCHEMES, RunParams, RunResult,
-                   FLOOR_SHARE, lattice_bounds, out_of_reach)
+                   lattice_bounds)
 
 __all__ = [
     "REFERENCES", "CRITERIA", "CRITERIA_CHOICES", "GOALS", "RESULTS_FORMAT", "ENGINE_ENV",
     "TuneCase", "Criterion", "ToleranceVerdict", "TuneResult", "ResultsFile", "Interrupted",
     "engine_from_env", "default_engine", "check_engine", "engine_kernels", "pysph_available", "paper_c0",
-    "criteria_c0", "scan_points", "search_spec", "lattice_floor", "open_tolerances", "refusal_floor", "brackets",
+    "criteria_c0", "scan_points", "search_spec", "lattice_floor", "brackets",
     "feasible_ranges",
     "steps_per_time", "session_wall_time", "tune", "versions",
 ]
@@ -301,12 +301,13 @@ def search_spec(case: TuneCase, criteria: dict, eps_tols: Optional[Sequence[floa
 def lattice_floor(case: TuneCase) -> Optional[float]:
     """The compaction of the undisturbed lattice's own motion, against the case's reference:
     the kinematic max of eps_rho over T (what ``c0tool solve`` prints as eps_kinematic)
-    of the layers the paper's criterion uses, or None where it does not bound the engine
+    of the layers the paper's criterion uses, or None where it is no reference for the engine
     (a jittered start; the ``wcsph`` scheme, whose density is not a summation).
 
-    The engine's particles relax from the lattice, so a run can measure somewhat less (wendland-c2
-    with mass rho0: 2.955 %, every run 3.0 % or more; monaghan at h/d = 1.3: 0.588 %, a run
-    0.495 %): a tolerance is refused at or below :data:`c0tool.engine.spec.FLOOR_SHARE` times it.
+    It bounds the paper's lattice, not the engine: a running simulation's particles relax from
+    the lattice. wendland-c2 with mass rho0 at Re = 10 (2.955 %) measured 3.0 % or more in every
+    run, but monaghan at h/d = 1.3, N = 10, Re = 100 (0.588 %) measured 0.293 % at 14.1 U, so a
+    tolerance below it is searched, not refused (tests/test_floor.py reads the committed runs).
     """
     if not lattice_bounds(case.scheme, case.jitter, case.metric):
         return None
@@ -321,21 +322,6 @@ def lattice_floor(case: TuneCase) -> Optional[float]:
     if case.mass == "lattice" or case.reference == "rest":  # against the rest lattice's own density
         eps = (1.0 + eps) / lattice_density(case.kernel, case.k) - 1.0
     return float(eps)
-
-
-def open_tolerances(case: TuneCase, floor: Optional[float]) -> list[float]:
-    """The tolerances of ``case`` a run may meet: those not out of reach of the lattice's own
-    compaction ``floor`` (:func:`lattice_floor`, :func:`c0tool.engine.spec.out_of_reach`; None
-    bounds nothing). Empty: tune refuses the case before any run, and the study counts the
-    scene as decided."""
-    return [e for e in case.eps_tols if not out_of_reach(e, floor)]
-
-
-def refusal_floor(case: TuneCase) -> Optional[float]:
-    """The lattice's own compaction where tune refuses ``case`` before any run (every tolerance
-    is out of reach of it: :func:`open_tolerances` is empty), else None."""
-    floor = lattice_floor(case)
-    return floor if floor is not None and not open_tolerances(case, floor) else None
 
 
 def brackets(results: Sequence[RunResult], case: TuneCase) -> list[tuple[float, float]]:
@@ -611,7 +597,7 @@ class ToleranceVerdict:
     same_cost: tuple  # c0 of the passing runs that cost as much as the cheapest
     closest: Optional[RunResult]  # the run nearest to passing (always set if any run is stable)
     criteria: dict  # name -> Criterion
-    by_lattice: bool = False  # out of reach of the lattice's own compaction (spec.out_of_reach): decided without a run
+    below_floor: bool = False  # at or below the lattice's own compaction: the paper's lattice cannot meet it
 
 
 def _verdict(case: TuneCase, runs: tuple, eps_tol: float, crit_c0: dict, measured: Iterable[str],
@@ -640,7 +626,7 @@ def _verdict(case: TuneCase, runs: tuple, eps_tol: float, crit_c0: dict, measure
             ratio = steps_per_time(case, run) / steps_per_time(case, cheapest)
         crits[name] = Criterion(name, c0, run, feas, ratio)
     return ToleranceVerdict(eps_tol, ok, feasible_ranges(runs, lambda r: case.passes(r, eps_tol)),
-                            cheapest, same, closest, crits, out_of_reach(eps_tol, floor))
+                            cheapest, same, closest, crits, floor is not None and eps_tol <= floor * (1 + 1e-12))
 
 
 @dataclass(frozen=True)
@@ -727,7 +713,7 @@ def _verdict_json(v: ToleranceVerdict) -> dict:
             "same_cost_c0_over_U": [c / U for c in v.same_cost],
             "closest": _cheapest_json(v.closest),
             "criteria": _criteria_json(v.criteria),
-            "infeasible_by_lattice": v.by_lattice}
+            "below_lattice_floor": v.below_floor}
 
 
 # ------------------------------------------------------------------------------ the search
@@ -805,16 +791,8 @@ class _Session:
         self.engine = engine or engine_from_env() or default_engine()
         check_engine(self.engine, case, jobs, scheduler)
         self.floor = lattice_floor(case)
-        open_tols = open_tolerances(case, self.floor)
-        if not open_tols:
-            tols = ", ".join(f"{e:g}" for e in case.eps_tols)
-            raise InputError(f"{{0}} {tols}: infeasible by the lattice alone: the undisturbed lattice compresses "
-                             f"{100 * self.floor:.4g} % against {case.reference}, and every tolerance is at or below "
-                             f"{FLOOR_SHARE:g} times that, less than any committed run compressed, so no c0 can meet "
-                             f"it (without a run); use {{1}} lattice or {{2}} rest",
-                             "eps_tol", "mass", "reference")
         self.crit = {e: criteria_c0(case, e) for e in case.eps_tols}
-        self.spec = search_spec(case, self.crit, open_tols)
+        self.spec = search_spec(case, self.crit)
         self.store = ResultsFile(Path(out_dir) / f"{case.name()}.json", case, command) if out_dir is not None else None
         self.warm_start, self.on_answer, self.runner = warm_start, on_answer, runner
         self.progress = progress or (lambda done, planned, text: None)

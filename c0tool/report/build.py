@@ -398,7 +398,7 @@ def _left(plan: list[dict]) -> dict:
     """The scenes of the plan left to run: how many, the expected wall time of those at an N
     the study has timed (``hours``, summed from each scene's ``expected_s``), and the N of the
     others (no tune at that N is committed, so no time is expected for them)."""
-    left = [p for p in plan if not p["done"] and p["refused"] is None]
+    left = [p for p in plan if not p["done"]]
     timed = [p["expected_s"] for p in left if p["expected_s"] is not None]
     untimed = [p for p in left if p["expected_s"] is None]
     return {"scenes": len(left), "timed": len(timed), "hours": sum(timed) / 3600,
@@ -531,9 +531,7 @@ def _speed_tables(sp: dict | None) -> dict:
                                   _factor(r["test_error"])] for r in sp["rules"]]}
     if sp:
         out["plan"] = {"header": ["done", "command"],
-                       "rows": [["yes" if p["done"] else (
-                                     f"refused: the lattice alone compresses {100 * p['refused']:.3g} %"
-                                     if p.get("refused") is not None else "not yet"), f"`{p['command']}`"]
+                       "rows": [["yes" if p["done"] else "not yet", f"`{p['command']}`"]
                                 for p in sp["plan"]]}
     return out
 
@@ -709,10 +707,7 @@ def speed_section(tune_dir: Path) -> dict:
                   "none_feasible": none_feasible, "viscous": viscous, "growing": growing,
                   "variants": variants, "answer": answer, "answer_scene": dict(SPEED_FIGURE_SCENE)},
         "rules": [r.as_dict() for r in rule_checks(main)],
-        "plan": plan, "done": sum(p["done"] for p in plan), "refused": sum(p["refused"] is not None for p in plan),
-        "left": _left(plan),
-        "refused_why": sorted({f"{p['kernel']} with the mass of {p['mass']} at k = {p['k']:g}: {100 * p['refused']:.3g} %"
-                               for p in plan if p["refused"] is not None}),
+        "plan": plan, "done": sum(p["done"] for p in plan), "left": _left(plan),
         "figures": figures,
         "model": _model_section(tune_dir, studies),
     }

@@ -114,18 +114,16 @@ def _tolerance_text(case, v) -> str:
 
 def _cheapest_line(con, case, result, v) -> None:
     """One tolerance's answer: the cheapest c0 with its evidence, or why there is none."""
-    from ..engine.spec import FLOOR_SHARE
     from ..engine.tune import steps_per_time, steps_vs_10U
 
     tol = _tolerance_text(case, v)
-    if v.by_lattice and v.cheapest is None:
-        line(con, f": infeasible by the lattice alone: the undisturbed lattice compresses "
-                  f"{100 * result.lattice_floor:.4g} % against {case.reference}, and the tolerance is at or below "
-                  f"{FLOOR_SHARE:g} times that, so no c0 meets it (no run made "
-                  f"for it); --mass lattice or --reference rest measures against the lattice's own density", bold=tol)
-        return
+    # the paper's lattice cannot meet such a tolerance; the engine's particles may relax from it
+    below = (f"The tolerance is at or below the undisturbed lattice's own compaction, "
+             f"{100 * result.lattice_floor:.4g} % against {case.reference}: only particles that relax from the "
+             "lattice meet it; --mass lattice or --reference rest measures against the lattice's own density."
+             if v.below_floor else "")
     if v.cheapest is None:
-        line(con, ": no c0 in the scan is feasible.", bold=tol)
+        line(con, ": no c0 in the scan is feasible." + (f" {below}" if below else ""), bold=tol)
         if v.closest is not None:
             c = v.closest
             line(con, f"  closest run: c0 = {c.c0:.4g} U, max eps {_pct(c.eps_max)}, u err {_pct(c.u_err_l2)}")
@@ -136,8 +134,8 @@ def _cheapest_line(con, case, result, v) -> None:
         where = " = c0x, the top of the viscous plateau (every c0 below it costs the same step)"
     line(con, f": cheapest c0 = {c.c0:.4g} U{where}, measured in this scene (max eps {_pct(c.eps_max)}, "
               f"u err {_pct(c.u_err_l2)}, Mach {1.0 / c.c0:.3g}, dt limit {c.dt_limit}, "
-              f"{steps_per_time(case, c):.4g} steps per unit time, {steps_vs_10U(case, c):.3g} x those of c0 = 10 U)",
-         bold=tol)
+              f"{steps_per_time(case, c):.4g} steps per unit time, {steps_vs_10U(case, c):.3g} x those of c0 = 10 U)"
+              + (f". {below}" if below else ""), bold=tol)
 
 
 def print_tune_answer(result, misses: str) -> None:

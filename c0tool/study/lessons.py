@@ -49,16 +49,6 @@ def _top_scatter(studies: list) -> Optional[dict]:
     return {"from": lo_c0, "top": top, "eps": [min(eps), max(eps)], "steady": steady}
 
 
-def _summation_refused(r: SceneRow) -> Optional[float]:
-    """The lattice's own compaction where tune refuses the summation-density scene beside a
-    ``wcsph`` one (it compresses at least every tolerance of the study), else None."""
-    from ..engine.tune import TuneCase, refusal_floor
-    from .speed import STUDY_TOLERANCES
-
-    return refusal_floor(TuneCase(kernel=r.kernel, eps_tols=STUDY_TOLERANCES, N=r.N, re=r.re, alpha=r.alpha, k=r.k,
-                                  mass=r.mass))
-
-
 def _unstable(r: SceneRow, studies: Optional[list]) -> list[float]:
     """The c0 (units U) of the scene's committed runs that blew up, ascending."""
     runs = [x for s in (studies or []) if s.source in r.sources for x in s.results]
@@ -98,7 +88,10 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
     and the variants (alpha, disordered start, PySPH's ``wcsph`` scheme) beside their ideal scene. ``paper`` maps a
     scene to its paper's c0 (units U), for how far below the smallest feasible c0 it lay; with
     ``studies`` (the committed ones), each disordered start also gets ``top`` (:func:`_top_scatter`),
-    and ``rarefaction`` says where the density fell below rho0 by more than eps (:func:`_rarefaction`)."""
+    and ``rarefaction`` says where the density fell below rho0 by more than eps (:func:`_rarefaction`),
+    ``floor`` what the runs compressed against their lattice's own compaction
+    (:func:`c0tool.study.floor.below_floor`, with wendland-c2 at k = 1 and the mass of (11) as
+    ``same``: the kernel whose lattice compresses more than every tolerance)."""
     out = {"eps": eps, "u_err": u_err, "regimes": {}, "alpha": [], "jitter": [], "scheme": []}
     ideal = [r for r in rows if r.scheme == "summation" and not r.jitter and r.mass == "rho0"
              and math.isclose(r.alpha, 0.1) and math.isclose(r.k, 1.0)]
@@ -138,10 +131,8 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
                 r.jitter or not math.isclose(r.alpha, 0.1))):
             continue
         base = next((b for b in ideal if (b.kernel, b.N, b.re) == (r.kernel, r.N, r.re)), None)
-        refused = None
-        if base is None and r.scheme != "summation":  # the summation scene may be one tune refuses
-            refused = _summation_refused(r)
-        if (base is None and refused is None) or r is base:
+        # a WCSPH scene is a lesson with or without its summation scene (which may not be committed yet)
+        if (base is None and r.scheme == "summation") or r is base:
             continue
         mine, theirs = _cell(r, eps, None), (_cell(base, eps, None) if base is not None else None)
         entry = {"scene": r.label, "base": base.label if base is not None else None,
@@ -153,7 +144,7 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
                  "every_seed": mine.every_seed_c0_over_U if mine else None,
                  "base_cheapest": theirs.cheapest_c0_over_U if theirs and theirs.feasible else None,
                  "base_u_err": theirs.u_err_at if theirs and theirs.feasible else None,
-                 "base_refused": refused, "unstable": _unstable(r, studies)}
+                 "unstable": _unstable(r, studies)}
         if r.scheme != "summation":  # PySPH's WCSPHScheme beside the paper's summation density
             out["scheme"].append({**entry, "scheme": r.scheme, "regime": r.regime})
         elif not math.isclose(r.alpha, 0.1) and not r.jitter:
@@ -162,4 +153,8 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
             seeds = [x for x in (studies or []) if x.source in r.sources]
             out["jitter"].append({**entry, "jitter": r.jitter, "top": _top_scatter(seeds) if seeds else None})
     out["rarefaction"] = _rarefaction(rows, eps, studies)
+    if studies:  # the lattice's own compaction against the runs: over the study, and wendland-c2's
+        from .floor import below_floor
+
+        out["floor"] = below_floor("wendland-c2", 1.0, "rho0", studies=studies)
     return out

@@ -3,9 +3,8 @@
 A scene (kernel, N, Re, alpha, k, mass, tolerance eps0) gets one recommended c0 and where
 it comes from, in this order:
 
-1. ``none``: eps0 is not above the layer's kinematic compaction (the lattice alone
-   compresses that much moving exactly as the ideal flow, the c0 -> infinity limit), so
-   no c0 can meet it; the other particle mass is named when it would;
+1. ``none``: a disordered start (``--jitter``) with no committed seeds of this scene (the
+   lattice start's c0 is not carried over);
 2. ``measured``: a committed ``c0tool tune`` case is this scene, and its tolerance
    covers eps0 (:func:`c0tool.study.calibration.committed_case`): its cheapest feasible
    c0, with the max compaction and velocity error measured there;
@@ -24,7 +23,9 @@ c0 behaves differently (a plateau of equal cost below c0x, or none). Each recomm
 carries its Mach number U/c0, its steps per unit time against c0 = 10 U by the real rule,
 and warnings on itself: Mach > 1, and a measured velocity error above the tolerance
 (``--u-err``, else :data:`DEFAULT_U_ERR`), naming alpha as the lever with what the
-committed study measured at another alpha.
+committed study measured at another alpha; an eps0 at or below the layer's kinematic
+compaction (the paper's lattice cannot meet it; the engine's particles relax from the
+lattice, :mod:`c0tool.study.floor`), with the other particle mass where it compresses less.
 
 Pure, apart from reading the committed studies through :mod:`c0tool.study.calibration`.
 The choice between committed scenes is :func:`recommend` alone, so that an answer
@@ -38,7 +39,7 @@ import math
 from ..core.channel import viscosity
 from ..core.criteria import LABELS
 from ..core.timestep import binding, time_step, viscous_crossover
-from ..engine.spec import FLOOR_SHARE, lattice_bounds, out_of_reach
+from ..engine.spec import lattice_bounds
 from .calibration import Study, committed_case, load_studies, plain_setup, scene_label
 
 __all__ = ["DEFAULT_U_ERR", "BASES", "recommend", "tune_command", "paper_c0_measured", "expected_tune_time",
@@ -534,13 +535,8 @@ def _warnings(rec: dict, sol: dict, folder) -> list[str]:
                    f"(the band holding this c0 ends between {f['band_top']:.3g} U, its last run that met it, and "
                    f"{lo:.3g} U{again}).{alone}{other} Do not round this c0 "
                    "up; c0tool tune measures the c0 you mean to use.")
-    floor = sol.get("eps_kinematic")
-    if (c0 is not None and lattice_bounds(sol.get("scheme", "summation"), sol.get("jitter", 0.0))
-            and floor is not None and sol["eps0"] <= floor * (1 + 1e-12)):
-        out.append(f"eps0 = {sol['eps0']:g} is at or below the lattice's own compaction, {_pct(floor)} (the undisturbed "
-                   "lattice moving exactly as the ideal flow, the c0 -> infinity limit): a run meets it only where the "
-                   f"particles relax from the lattice, as some committed runs did, none to below {FLOOR_SHARE:g} times "
-                   "it; the margin is thin" + ("" if rec["this_scene"] else ", and c0tool tune measures this scene") + ".")
+    if (words := _floor_words(rec, sol, folder)) is not None:
+        out.append(words)
     if (words := _rarefaction_words(rec, sol, folder)) is not None:
         out.append(words)
     here = scene_label(sol["kernel"], sol["layers"], sol["re"], alpha=sol["alpha"], k=sol["k"],
@@ -548,6 +544,30 @@ def _warnings(rec: dict, sol: dict, folder) -> list[str]:
     if c0 is not None and (words := _disorder_words(rec["disordered_start"], here)):
         out.append(words)
     return out
+
+
+def _floor_words(rec: dict, sol: dict, folder) -> str | None:
+    """Where eps0 is at or below the lattice's own compaction (a summation density from the
+    lattice): what the paper's lattice says, what the committed runs reached
+    (:func:`c0tool.study.floor.floor_words`), and the other particle mass where it compresses less."""
+    from .floor import floor_words
+
+    floor, eps0, mass = sol.get("eps_kinematic"), sol["eps0"], sol.get("mass", "rho0")
+    if (not lattice_bounds(sol.get("scheme", "summation"), sol.get("jitter", 0.0)) or floor is None
+            or not math.isfinite(floor) or eps0 > floor * (1 + 1e-12)):
+        return None
+    text = floor_words(eps0, floor, sol["kernel"], sol["k"], MASS_WORDS[mass], mass, folder)
+    other = next(m for m in MASS_WORDS if m != mass)
+    other_floor = (sol.get("eps_kinematic_by_mass") or {}).get(other)
+    if other_floor is not None and other_floor < eps0:
+        text += f". With {MASS_WORDS[other]} the lattice compresses {_pct(other_floor)}"
+        ov = committed_case(sol["kernel"], sol["layers"], sol["re"], sol["alpha"], sol["k"], eps0, folder=folder,
+                            mass=other, scheme=sol.get("scheme", "summation")) if sol.get("re") else None
+        if ov and ov["this_scene"] and ov["covers"] and ov["cheapest"]:
+            rng = min(lo for lo, _ in ov["feasible_ranges"])
+            text += (f", and the engine measured this scene feasible from {rng:.3g} U, cheapest "
+                     f"{ov['cheapest']['c0_over_U']:.4g} U ({ov['source']})")
+    return text + ("." if rec["this_scene"] else "; c0tool tune measures this scene.")
 
 
 def _rarefaction_words(rec: dict, sol: dict, folder) -> str | None:
@@ -647,26 +667,6 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
            "disordered_start": disordered_starts(sol["eps0"], folder), "refined_at": None,
            "case_cheapest_c0_over_U": None, "failed_above": None, "disordered": None, "shared_band": None,
            "rarefaction": None}
-    # the lattice's kinematic compaction bounds a summation density only (engine.spec.lattice_bounds)
-    floor = sol["eps_kinematic"] if lattice_bounds(sol.get("scheme", "summation"), sol.get("jitter", 0.0)) else math.nan
-    if out_of_reach(eps0, floor):
-        rec.update(basis="none", source="none: no c0 can meet eps0", tune_command=None)
-        reason = (f"no c0 can meet eps0 = {eps0:.4g} with {sol['kernel']} and {MASS_WORDS[mass]}: the lattice alone "
-                  f"compresses {_pct(floor)} moving exactly as the ideal flow (the c0 -> infinity limit), and eps0 is "
-                  f"at or below {FLOOR_SHARE:g} times that, less than any committed engine run compressed (the "
-                  "particles relax from the lattice, not that far)")
-        other = next(m for m in MASS_WORDS if m != mass)
-        other_floor = (sol.get("eps_kinematic_by_mass") or {}).get(other)
-        if other_floor is not None and not out_of_reach(eps0, other_floor):
-            reason += f"; with {MASS_WORDS[other]} it compresses {_pct(other_floor)}"
-            ov = committed_case(sol["kernel"], sol["layers"], sol["re"], sol["alpha"], sol["k"], eps0,
-                                folder=folder, mass=other, scheme=sol.get("scheme", "summation")) if sol.get("re") else None
-            if ov and ov["this_scene"] and ov["covers"] and ov["cheapest"]:
-                rng = min(lo for lo, _ in ov["feasible_ranges"])
-                reason += (f", and the engine measured this scene feasible from {rng:.3g} U, cheapest "
-                           f"{ov['cheapest']['c0_over_U']:.4g} U ({ov['source']})")
-        rec["reason"] = reason + "; or give a larger --eps"
-        return rec
     if sol.get("jitter"):
         return _disordered(rec, sol, folder)
     case_ok = verdict is not None and verdict.get("covers", True)
@@ -695,6 +695,7 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
                           if closest else "")
                        + (f"; its run{'s' if len(blew) > 1 else ''} at {', '.join(f'{c:.3g}' for c in blew)} U blew up"
                           if blew else "") + ": loosen the tolerance")
+            rec["warnings"] = _warnings(rec, sol, folder)  # (on a c0 of None: the lattice's own compaction only)
             return rec
         else:
             rec.update(basis="measured", measured=True, source=f"this scene, measured: {verdict['source']}")

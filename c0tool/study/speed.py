@@ -202,15 +202,13 @@ STUDY_TOLERANCES = (0.005, 0.01, 0.02)
 
 def plan_status(studies: list[Study], plan=None) -> list[dict]:
     """Each scene of the plan (default: the committed one) with ``done`` (a finished study of
-    that case is committed), ``refused`` (not done, and tune refuses it before any run: the
-    lattice alone compresses at least every tolerance; the lattice's compaction, else None),
-    the ``c0tool tune`` command that runs it alone, and ``expected_s`` for a scene left to run:
+    that case is committed), the ``c0tool tune`` command that runs it alone, and ``expected_s`` for a scene left to run:
     the median wall time of the committed tunes at its N and Re, else at its N
     (:func:`c0tool.study.recommend.expected_tune_time`), None where no tune at its N is
     committed (a larger N takes longer; how much is not measured)."""
     from pathlib import Path
 
-    from ..engine.tune import TuneCase, refusal_floor
+    from ..engine.tune import TuneCase
     from .plan import committed_plan_path, load_plan
     from .recommend import expected_tune_time
     from .run import scene_command
@@ -221,9 +219,8 @@ def plan_status(studies: list[Study], plan=None) -> list[dict]:
     for i in range(len(plan.scenes)):
         case = TuneCase(**plan.case_arguments(i))
         done = case.name() in finished
-        refused = None if done else refusal_floor(case)
-        took = None if done or refused is not None else expected_tune_time(case.N, re=case.re, studies=studies)
+        took = None if done else expected_tune_time(case.N, re=case.re, studies=studies)
         out.append({"case": case.name(), "kernel": case.kernel, "N": case.N, "k": case.k, "mass": case.mass, "done": done,
-                    "refused": refused, "command": scene_command(plan, i, "reports/tune"),
+                    "command": scene_command(plan, i, "reports/tune"),
                     "expected_s": took["median_s"] if took and took["same_N"] else None})
     return out
