@@ -327,7 +327,7 @@ def test_the_expected_tune_time_comes_from_the_same_n_and_re_first():
 def test_the_disordered_starts_are_the_files_and_warned_on_every_recommendation(run_cli, tmp_path):
     """What the committed disordered starts needed at a tolerance, computed here from their
     files and their lattice twin's, is what solve reports beside every recommended c0."""
-    from c0tool.study.recommend import disordered_starts
+    from c0tool.study.caveats import disordered_starts
 
     jittered = [s for s in load_studies(TUNE_DIR) if s.case.get("jitter")]
     assert jittered  # the committed study has disordered starts
@@ -579,7 +579,7 @@ def test_a_measured_scene_where_nothing_met_says_how_far_it_scanned_and_what_ble
 def test_the_bands_of_another_regime_are_not_listed():
     """wendland-c2 WCSPH at N 12, Re 100 (acoustic) borrows N 10, Re 100, whose answer lies in a
     band; N 16, Re 10 (the viscous plateau) has bands too, and is not this scene's regime."""
-    from c0tool.study.recommend import _band_scenes
+    from c0tool.study.bands import band_scenes as _band_scenes
 
     sol = {"kernel": "wendland-c2", "alpha": 0.1, "k": 1.0, "mass": "rho0", "scheme": "wcsph", "c0x": None}
     acoustic = [(o[0], o[1]) for o in _band_scenes(sol, 0.02, TUNE_DIR)[0]]

@@ -185,7 +185,7 @@ def _elsewhere(e: dict) -> str:
 
 def seed_lines(d: dict) -> list[str]:
     """The engine's verdict on a disordered start, seed by seed (``solve --jitter``)."""
-    from ..study.recommend import span
+    from ..study.scan import span
 
     out = [f"Engine verdict, this scene from a start disordered by {d['jitter']:g} d ({len(d['seeds'])} "
            f"seed{'s' if len(d['seeds']) != 1 else ''}, tolerance {d['eps_tol']:g}):"]
@@ -231,7 +231,7 @@ def _files(sources: list[str]) -> str:
 
 def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
     """The first line of ``solve``: the recommended c0, its source and its evidence."""
-    from ..study.recommend import span
+    from ..study.scan import span
 
     head = f"Summary for eps0 = {sol['eps0']:.4g} ({scene_words(sol)}): "
     tol = ("" if rec["eps_tol"] is None or abs(rec["eps_tol"] - sol["eps0"]) <= 1e-12 * sol["eps0"]

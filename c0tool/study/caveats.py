@@ -1,0 +1,389 @@
+"""The warnings on a recommended c0: what a practitioner must know before typing it.
+
+Each reads the committed study: Mach > 1; a velocity error above the tolerance, with alpha as
+the lever and what the study measured at another alpha (or, for a prediction, what the
+regime's scenes measured); a larger c0 that failed above the answer; an eps0 at or below the
+lattice's own compaction (:mod:`c0tool.study.floor`); the density below rho0, which the
+tolerance does not bound (:mod:`c0tool.study.rarefaction`); and, for a lattice start, what the
+committed disordered starts needed (:func:`disordered_starts`). :func:`warnings_on` gives them
+in that order. Pure, apart from reading the committed studies.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..engine.spec import lattice_bounds
+from .bands import band_words, in_bands
+from .calibration import Study, committed_case, load_studies, plain_setup, scene_label
+from .scan import MASS_WORDS, case_c0x, met_both, pct, span, steps_here, study_of, tune_command
+
+__all__ = ["warnings_on", "disordered_starts"]
+
+
+def _alpha_lever(case: dict, alpha: float, eps_tol: float, mass: str, folder,
+                 scheme: str = "summation") -> dict | None:
+    """What the committed study measured at another alpha: for this case's kernel, N, Re, k
+    and mass if such a scene is committed, else for any committed pair of scenes that differ
+    in alpha only (the pair named)."""
+    studies = [s for s in load_studies(folder) if any(plain_setup(s, m, scheme) for m in MASS_WORDS)]
+
+    def verdict_at(s):
+        return next((v for v in s.summary["by_tolerance"] if math.isclose(v["eps_tol"], eps_tol)), None)
+
+    def key(s):
+        return (s.summary["kernel"], s.summary["layers"], round(s.re, 9), s.summary["k"], s.case.get("mass", "rho0"))
+
+    here = (case.get("kernel"), case["layers"], round(case["re"], 9), case["k"], mass)
+    pairs = []
+    for s in studies:
+        if math.isclose(s.summary["alpha"], alpha):
+            continue
+        base = next((b for b in studies if key(b) == key(s) and math.isclose(b.summary["alpha"], alpha)), None)
+        if base is None or verdict_at(s) is None or verdict_at(base) is None:
+            continue
+        pairs.append((key(s) != here, s.source, s, base))
+    if not pairs:
+        return None
+    _, _, s, base = min(pairs, key=lambda p: (p[0], p[1]))
+    v, vb = verdict_at(s), verdict_at(base)
+    return {"source": s.source, "kernel": s.summary["kernel"], "layers": s.summary["layers"], "re": s.re,
+            "alpha": s.summary["alpha"], "base_alpha": alpha, "eps_tol": eps_tol, "cheapest": v["cheapest"],
+            "base_cheapest": vb["cheapest"], "this_case": key(s) == here}
+
+
+def _alpha_words(lever: dict | None, sol: dict, u_err_tol: float) -> str:
+    """What the committed study says alpha does: "the lever" only where its other alpha met the
+    velocity tolerance; otherwise the measurement, and that it did not."""
+    if lever is None:
+        what = "no disordered start at another alpha" if sol.get("jitter") else "no other alpha"
+        return (f"A lower --alpha (now {sol['alpha']:g}) lowers alpha c0 h; {what} is committed, so "
+                "measure it with c0tool tune")
+    scene = f"{lever['kernel']}, N = {lever['layers']}, Re = {lever['re']:.3g}"
+    here = lever["cheapest"]
+    there = lever["base_cheapest"]
+    got = (f"its cheapest c0 meeting {lever['eps_tol']:g} was {here['c0_over_U']:.3g} U with a velocity error of "
+           f"{pct(here['u_err_l2'])}" if here else f"no c0 of its scan met {lever['eps_tol']:g}")
+    base = (f"{there['c0_over_U']:.3g} U and {pct(there['u_err_l2'])}" if there else "none feasible")
+    where = "this case's scene" if lever["this_case"] else "another scene of the study"
+    met = here is not None and here.get("u_err_l2") is not None and here["u_err_l2"] <= u_err_tol
+    head = "Alpha is the lever" if met else "A lower alpha lowers alpha c0 h"
+    tail = "" if met or here is None else f", still above {pct(u_err_tol)}"
+    return (f"{head}: the committed study at alpha = {lever['alpha']:g} ({where}: {scene}, "
+            f"{lever['source']}): {got}{tail} (at alpha = {lever['base_alpha']:g}: {base})")
+
+
+def _regime_cheapest(sol: dict, eps0: float, folder) -> list[tuple[Study, dict]]:
+    """The cheapest feasible run (the summary's, with its tolerance ``eps_tol``) of every
+    committed scene in this scene's time-step regime, with its alpha, k, mass and scheme, at
+    their largest tolerance <= eps0: what a prediction there cannot measure, but they did."""
+    from .calibration import _tolerance
+
+    here = sol.get("c0x") is None
+    out = []
+    for s in load_studies(folder):
+        if not (plain_setup(s, sol.get("mass", "rho0"), sol.get("scheme", "summation"))
+                and math.isclose(s.summary["alpha"], sol["alpha"]) and math.isclose(s.summary["k"], sol["k"])):
+            continue
+        if (case_c0x({"k": s.summary["k"], "re": s.re, "layers": s.summary["layers"]}) is None) != here:
+            continue
+        v, covers = _tolerance(s, eps0)
+        if covers and v["cheapest"]:
+            out.append((s, dict(v["cheapest"], eps_tol=v["eps_tol"])))
+    return out
+
+
+def _regime_u_err(sol: dict, eps0: float, folder) -> list[tuple[str, float]]:
+    """The velocity error at the cheapest feasible c0 of every committed scene in this
+    scene's regime (:func:`_regime_cheapest`)."""
+    return [(s.source, c["u_err_l2"]) for s, c in _regime_cheapest(sol, eps0, folder) if c.get("u_err_l2") is not None]
+
+
+def _regime_eps_min(sol: dict, eps0: float, folder) -> list[tuple[float, float]]:
+    """The lowest rho/rho0 - 1 of the run at the cheapest feasible c0 of every committed scene
+    in this scene's regime (:func:`_regime_cheapest`), with the tolerance it met."""
+    out = []
+    for s, c in _regime_cheapest(sol, eps0, folder):
+        run = next((r for r in s.results if math.isclose(r.c0, c["c0_over_U"], rel_tol=1e-9)), None)
+        if run is not None and math.isfinite(run.eps_min):
+            out.append((run.eps_min, c["eps_tol"]))
+    return out
+
+
+def disordered_starts(eps0: float, folder=None) -> list[dict]:
+    """What the committed study measured from disordered starts, beside the same scene
+    started on the lattice: one entry per scene (kernel, N, Re, alpha, k, scheme, mass) with
+    a disordered start, over all its amplitudes and seeds, at its largest committed
+    tolerance not above eps0 (scenes with none are left out).
+
+    Every scene ``solve`` answers for starts on the perfect lattice; a real simulation's
+    particles rarely do. Each entry: ``scene`` (the lattice scene's label), ``base_source``,
+    ``sources``, ``eps_tol``, ``jitters`` (the amplitudes, in d), ``seeds`` (runs of tune),
+    ``feasible`` (how many found a c0 meeting eps_tol), ``cheapest`` ([min, max] over those,
+    in U, or None), ``base_cheapest`` (the lattice start's, or None), ``factor`` ([min, max]
+    of cheapest over base_cheapest, or None), ``rule_10U_c0`` (the 10 U rule's c0 at eps_tol, in
+    U), ``rule_10U_met`` (in how many runs of tune it met eps_tol), ``none_up_to`` (the lowest
+    scan top of the runs of tune that found no c0: none met eps_tol up to there; None if all did)
+    and ``every_seed`` (per amplitude, the cheapest c0 that every seed ran and met, or None).
+    """
+    from .calibration import _tolerance
+
+    studies = load_studies(folder)
+
+    def scene(s: Study) -> tuple:
+        m = s.summary
+        return (m["kernel"], m["layers"], round(s.re, 9), m["alpha"], m["k"], s.case.get("scheme"),
+                s.case.get("mass", "rho0"))
+
+    groups: dict[tuple, list[Study]] = {}
+    for s in studies:
+        if s.case.get("jitter") and s.case.get("metric", "max") == "max" and s.case.get("reference", "rho0") == "rho0":
+            groups.setdefault(scene(s), []).append(s)
+    out = []
+    for key, members in groups.items():
+        base = next((b for b in studies if scene(b) == key and plain_setup(b, key[6], key[5])), None)
+        got = [(s, v) for s in members for v, covers in [_tolerance(s, eps0)] if covers]
+        if base is None or not got:
+            continue
+        eps_tol = min(v["eps_tol"] for _, v in got)  # one tolerance for all (the seeds share their plan)
+        got = [(s, v) for s, v in got if math.isclose(v["eps_tol"], eps_tol)]
+        vb = next((v for v in base.summary["by_tolerance"] if math.isclose(v["eps_tol"], eps_tol)
+                   and v.get("u_err_tol") is None), None)
+        if vb is None:
+            continue
+        cheap = [v["cheapest"]["c0_over_U"] for _, v in got if v["cheapest"]]
+        b = vb["cheapest"]["c0_over_U"] if vb["cheapest"] else None
+        kernel, N, re, alpha, k, scheme, mass = key
+        out.append({
+            "scene": scene_label(kernel, N, re, alpha=alpha, k=k, scheme=scheme, mass=mass),
+            "base_source": base.source, "sources": sorted(s.source for s, _ in got), "eps_tol": eps_tol,
+            "jitters": sorted({float(s.case["jitter"]) for s, _ in got}), "seeds": len(got), "feasible": len(cheap),
+            "cheapest": [min(cheap), max(cheap)] if cheap else None, "base_cheapest": b,
+            "factor": [min(cheap) / b, max(cheap) / b] if cheap and b else None,
+            "none_up_to": min((max(r["params"]["c0"] for r in s.runs) for s, v in got if not v["cheapest"] and s.runs),
+                              default=None),
+            "rule_10U_c0": next((v["criteria"]["rule_10U"]["c0_over_U"] for _, v in got if "rule_10U" in v["criteria"]),
+                                None),
+            "rule_10U_met": sum(bool(v["criteria"].get("rule_10U", {}).get("feasible")) for _, v in got),
+            "every_seed": _every_seed_by_amplitude([s for s, _ in got], eps_tol)})
+    return sorted(out, key=lambda e: e["scene"])
+
+
+def _every_seed_by_amplitude(seeds: list[Study], eps_tol: float) -> list[dict]:
+    """Per amplitude, the cheapest c0 that every seed ran and met (:func:`c0tool.study.table.every_seed`),
+    or None where no c0 met it in every seed: ``jitter``, ``seeds``, ``c0_over_U``."""
+    from .table import every_seed
+
+    by: dict[float, list[Study]] = {}
+    for s in seeds:
+        by.setdefault(float(s.case["jitter"]), []).append(s)
+    return [{"jitter": j, "seeds": len(ss), "c0_over_U": (found[0] if (found := every_seed(ss, eps_tol)) else None)}
+            for j, ss in sorted(by.items())]
+
+
+def _disorder_words(entries: list[dict], here: str | None = None) -> str | None:
+    """The warning that the recommended c0 is a lattice start's, with what disorder measured."""
+    if not entries:
+        return None
+    parts = []
+    for e in entries:
+        amps = span(100 * min(e["jitters"]), 100 * max(e["jitters"]), " % of d")
+        runs = f"{e['seeds']} seed{'s' if e['seeds'] != 1 else ''}"
+        if e["cheapest"] is None:
+            got = f"no c0 of the scans met {e['eps_tol']:g}"
+        else:
+            got = (f"{'each seed' if e['seeds'] > 1 else 'its'}'s own cheapest c0 meeting {e['eps_tol']:g} was "
+                   f"{span(*e['cheapest'], ' U')}")
+            if e["factor"]:
+                got += f", {span(*e['factor'])} times the lattice start's {e['base_cheapest']:.3g} U"
+            if e["feasible"] < e["seeds"]:
+                got += (f" ({e['seeds'] - e['feasible']} found none" + ("" if e["none_up_to"] is None else
+                        f" up to {e['none_up_to']:.3g} U, the top of {'its' if e['seeds'] - e['feasible'] == 1 else 'their'} scan")
+                        + ")")
+        if any(a["seeds"] > 1 for a in e.get("every_seed", [])):
+            each = [f"{a['c0_over_U']:.3g} U at {100 * a['jitter']:g} % of d" if a["c0_over_U"] is not None
+                    else f"none at {100 * a['jitter']:g} % of d" for a in e["every_seed"] if a["seeds"] > 1]
+            got += "; the cheapest that every seed of an amplitude ran and met: " + ", ".join(each)
+        if e["rule_10U_c0"] is not None:
+            got += (f"; the 10 U rule at {e['eps_tol']:g} (U/sqrt({e['eps_tol']:g}) = {e['rule_10U_c0']:.3g} U) met it "
+                    f"in {e['rule_10U_met']} of {e['seeds']}")
+        parts.append(f"{e['scene']}, disordered by {amps} ({runs}): {got}")
+    other = ("" if here is None or any(e["scene"] == here for e in entries) else
+             f" None of these is this scene ({here}): how much more a disordered start needs here is not measured, "
+             "and their factors need not carry over.")
+    return ("this c0 is for particles started on the perfect lattice (solve's start without --jitter); from a "
+            "disordered start the committed study measured: " + "; ".join(parts) + "." + other
+            + " c0tool solve --jitter A answers from the committed seeds; c0tool tune --jitter A --seed S "
+            "measures your scene from a disordered start.")
+
+
+def warnings_on(rec: dict, sol: dict, folder) -> list[str]:
+    """Warnings on the recommended c0 itself (not on the paper's)."""
+    out = []
+    c0, U = rec["c0"], sol["U"]
+    if c0 is not None and c0 < U and rec["basis"] in ("measured", "nearest", "model"):
+        where = ("In the engine this channel met the tolerance there (measured"
+                 + ("" if rec["this_scene"] else " in the committed case named") + "), so it is fine for this flow; "
+                 if rec["basis"] != "model" else
+                 "The model predicts this channel meets the tolerance there (not measured: c0tool tune measures it); ")
+        out.append(
+            f"the recommended c0 = {c0 / U:.4g} U is below the flow speed U (Mach {U / c0:.3g}): the model flow is "
+            "supersonic. " + where + 
+            "it may not carry over to flows with pressure-driven dynamics (free surfaces, impacts, pressure "
+            "waves), where Mach <= 0.1 (c0 >= 10 U) is the usual margin.")
+    u = rec.get("u_err_l2")
+    tol = rec["u_err_tol"]
+    if u is None and rec["basis"] == "model":  # a prediction has no velocity error: say what the regime measured
+        seen = [e for _, e in _regime_u_err(sol, sol["eps0"], folder)]
+        if seen and max(seen) > tol:
+            regime = "acoustic regime" if sol.get("c0x") is None else "viscous plateau"
+            scene = {"kernel": sol["kernel"], "layers": sol["layers"], "re": sol["re"], "k": sol["k"]}
+            lever = _alpha_lever(scene, sol["alpha"], sol["eps0"], sol.get("mass", "rho0"), folder,
+                                 sol.get("scheme", "summation"))
+            above = f"--u-err {tol:g}" if rec["u_err_tol_given"] else f"{pct(tol)} (the default without --u-err)"
+            out.append(
+                f"the velocity error at the predicted c0 is not measured; in the {len(seen)} committed scene(s) of the "
+                f"{regime} at alpha = {sol['alpha']:g} it was {pct(min(seen))} to {pct(max(seen))} at their "
+                f"cheapest c0, above {above} in {sum(e > tol for e in seen)} of them. {_alpha_words(lever, sol, tol)}; "
+                "c0tool tune --u-err measures this scene.")
+    if rec["basis"] == "model" and (low := _regime_eps_min(sol, sol["eps0"], folder)):
+        under = [e for e, t in low if -e > t]
+        if under:  # as the velocity error: what the prediction cannot measure, the regime's scenes did
+            regime = "acoustic regime" if sol.get("c0x") is None else "viscous plateau"
+            out.append(
+                f"how far the density falls below rho0 at the predicted c0 is not measured; in the {len(low)} committed "
+                f"scene(s) of the {regime} at alpha = {sol['alpha']:g} the lowest rho/rho0 - 1 at their cheapest c0 was "
+                f"{pct(min(e for e, _ in low))} to {pct(max(e for e, _ in low))}, further below rho0 than their "
+                f"tolerance in {len(under)} of them (the tolerance bounds max(rho/rho0 - 1) only); c0tool tune "
+                "--metric abs measures this scene with |rho/rho0 - 1| bounded.")
+    if u is not None and u > tol:
+        h, nu = sol["k"] * sol["d"], sol["nu"]
+        av = sol["alpha"] * c0 * h
+        lever = None if sol.get("jitter") else _alpha_lever(  # only lattice starts are committed at another alpha
+            dict(rec["case"], kernel=sol["kernel"]), sol["alpha"], rec["eps_tol"], sol.get("mass", "rho0"), folder,
+            sol.get("scheme", "summation"))
+        study = study_of(rec["file"], folder) if rec.get("file") else None
+        both = met_both(study, rec["eps_tol"], tol) if study else None
+        above = f"--u-err {tol:g}" if rec["u_err_tol_given"] else f"{pct(tol)} (the default without --u-err)"
+        if both and both["c0_over_U"] * U > c0 * (1 + 1e-9):
+            # a larger c0 met both: the error falls with c0 here, so it is not alpha c0 h that sets it
+            steps, _ = steps_here(sol, both["c0_over_U"] * U)
+            out.append(
+                f"the velocity error at the recommended c0 is {pct(u)}, above {above}; a larger c0 met both "
+                f"here: in the committed scan the cheapest c0 meeting both eps {rec['eps_tol']:g} and u-err {tol:g} was "
+                f"{both['c0_over_U']:.4g} U (max eps {pct(both['eps_max'])}, velocity error "
+                f"{pct(both['u_err_l2'])}), at {steps:.3g} x the steps per unit time of c0 = 10 U; the artificial "
+                f"viscosity alpha c0 h is {av / nu:.3g} x nu at the recommended c0.")
+        else:
+            scan = (f"in the committed scan the cheapest c0 meeting both eps {rec['eps_tol']:g} and u-err {tol:g} was "
+                    f"{both['c0_over_U']:.4g} U (max eps {pct(both['eps_max'])}, velocity error "
+                    f"{pct(both['u_err_l2'])})" if both else
+                    f"no c0 of the committed scan met both eps {rec['eps_tol']:g} and u-err {tol:g}") if study else ""
+            if both and (band := rec.get("shared_band")) and not in_bands(both["c0_over_U"], band["c0_over_U"]):
+                scan += (", outside what the bands of " + " and ".join(band["scenes"]) + " share, so not carried over "
+                         "to this scene")
+            out.append(
+                f"the velocity error at the recommended c0 is {pct(u)}, above {above}: the artificial viscosity "
+                f"alpha c0 h = {av:.3g} is {av / nu:.3g} x nu = {nu:.3g} here"
+                + (f"; {scan}" if scan else "") + f". {_alpha_words(lever, sol, tol)}.")
+    if (f := rec.get("failed_above")) is not None:
+        lo, hi = f["c0_over_U"]
+        seeds = len((rec.get("disordered") or {}).get("seeds", []))
+        where = (f"this scene's committed scans ({seeds} seeds)" if seeds else
+                 "this scene's committed scan" if rec["this_scene"] else "the committed scan of the case named")
+        runs = (f"the run at {lo:.3g} U" if f["runs"] == 1 else
+                f"all {f['runs']} runs from {lo:.3g} to {hi:.3g} U" if f["count"] == f["runs"] else
+                f"{f['count']} of the {f['runs']} runs from {lo:.3g} to {hi:.3g} U")
+        if seeds:  # several scans, one band each
+            runs = f"{f['count']} of their {f['runs']} runs from {lo:.3g} to {hi:.3g} U"
+
+        again = (f"; it met it again from {f['again_from']:.3g} U" + (
+                 f", at a velocity error of {pct(f['again_u_err'])}" if f.get("again_u_err") is not None else "")
+                 if f["again_from"] is not None else ", and no run above them met it")
+        bands, common = ([], "") if rec["this_scene"] else band_words(sol, rec["eps_tol"], folder)
+        other = ("" if rec["this_scene"] else
+                 " That band is the case's: where the feasible c0 lie in this scene is not measured"
+                 + (f", and the bands move from scene to scene ({sol['kernel']} at alpha {sol['alpha']:g}, eps "
+                    f"{rec['eps_tol']:g}: " + "; ".join(bands) + f"; {common})" if len(bands) > 1 else "") + ".")
+        alone = ""
+        study = study_of(rec["file"], folder) if rec.get("file") and not seeds else None
+        if study is not None and math.isclose(f["band_top"], rec["c0_over_U"], rel_tol=1e-9):
+            below = max((r for r in study.results if r.c0 < rec["c0_over_U"] * (1 - 1e-9)), key=lambda r: r.c0,
+                        default=None)
+            if below is not None and not below.passes(rec["eps_tol"]):  # a band of one run: an island
+                alone = (f" This c0 met it alone: the nearest runs below and above it, at {below.c0:.3g} U"
+                         f"{' (it blew up)' if not below.stable else ''} and {lo:.3g} U, failed.")
+        out.append(f"a larger c0 is not safe here: in {where}, {runs} failed eps {rec['eps_tol']:g} "
+                   f"(the band holding this c0 ends between {f['band_top']:.3g} U, its last run that met it, and "
+                   f"{lo:.3g} U{again}).{alone}{other} Do not round this c0 "
+                   "up; c0tool tune measures the c0 you mean to use.")
+    if (words := _floor_words(rec, sol, folder)) is not None:
+        out.append(words)
+    if (words := _rarefaction_words(rec, sol, folder)) is not None:
+        out.append(words)
+    here = scene_label(sol["kernel"], sol["layers"], sol["re"], alpha=sol["alpha"], k=sol["k"],
+                       scheme=sol.get("scheme", "summation"), mass=sol.get("mass", "rho0")) if sol.get("re") else None
+    if c0 is not None and (words := _disorder_words(rec["disordered_start"], here)):
+        out.append(words)
+    return out
+
+
+def _floor_words(rec: dict, sol: dict, folder) -> str | None:
+    """Where eps0 is at or below the lattice's own compaction (a summation density from the
+    lattice): what the paper's lattice says, what the committed runs reached
+    (:func:`c0tool.study.floor.floor_words`), and the other particle mass where it compresses less."""
+    from .floor import floor_words
+
+    floor, eps0, mass = sol.get("eps_kinematic"), sol["eps0"], sol.get("mass", "rho0")
+    if (not lattice_bounds(sol.get("scheme", "summation"), sol.get("jitter", 0.0)) or floor is None
+            or not math.isfinite(floor) or eps0 > floor * (1 + 1e-12)):
+        return None
+    text = floor_words(eps0, floor, sol["kernel"], sol["k"], MASS_WORDS[mass], mass, folder)
+    other = next(m for m in MASS_WORDS if m != mass)
+    other_floor = (sol.get("eps_kinematic_by_mass") or {}).get(other)
+    if other_floor is not None and other_floor < eps0:
+        text += f". With {MASS_WORDS[other]} the lattice compresses {pct(other_floor)}"
+        ov = committed_case(sol["kernel"], sol["layers"], sol["re"], sol["alpha"], sol["k"], eps0, folder=folder,
+                            mass=other, scheme=sol.get("scheme", "summation")) if sol.get("re") else None
+        if ov and ov["this_scene"] and ov["covers"] and ov["cheapest"]:
+            rng = min(lo for lo, _ in ov["feasible_ranges"])
+            text += (f", and the engine measured this scene feasible from {rng:.3g} U, cheapest "
+                     f"{ov['cheapest']['c0_over_U']:.4g} U ({ov['source']})")
+    return text + ("." if rec["this_scene"] else "; c0tool tune measures this scene.")
+
+
+def _rarefaction_words(rec: dict, sol: dict, folder) -> str | None:
+    """Sets ``rec["rarefaction"]`` and says it, where the measured c0's runs fell below rho0 by
+    more than the tolerance they met (:mod:`c0tool.study.rarefaction`)."""
+    from .rarefaction import rarefaction
+
+    if not rec["measured"] or rec["c0_over_U"] is None:
+        return None
+    sources = (rec["disordered"] or {}).get("sources") or [rec["file"]]
+    scans = [s for s in (study_of(x, folder) for x in sources) if s is not None]
+    if len(scans) != len(sources):
+        return None
+    physics = None if rec["this_scene"] else (sol["k"], sol["nu"] / (sol["U"] * sol["d"]))
+    got = rarefaction(rec["c0_over_U"], rec["eps_tol"], scans, physics)
+    if got is None:
+        return None
+    U, tol, seeds = sol["U"], rec["eps_tol"], len(scans)
+    if got["abs"] is not None:
+        got["abs"]["steps_vs_10U"] = steps_here(sol, got["abs"]["c0_over_U"] * U)[0]
+    rec["rarefaction"] = got
+    scan = ("this scene's committed scans" if seeds > 1 else
+            "this scene's committed scan" if rec["this_scene"] else "the committed scan of the case named")
+    seen = f"{seeds} seeds, " if seeds > 1 else ""
+    cutoff = (" The cut-off EOS (13) puts p = 0 below rho0, so no pressure resists an expansion."
+              if sol.get("scheme", "summation") == "summation" else "")
+    a = got["abs"]
+    bounded = (f"bounding |rho/rho0 - 1| by {tol:g} as well (--metric abs), the cheapest c0 of {scan} is "
+               f"{a['c0_over_U']:.4g} U ({seen}max |eps| {pct(a['eps'])}, velocity error {pct(a['u_err_l2'])}"
+               f"{' in the worst seed' if seeds > 1 else ''}, {a['steps_vs_10U']:.3g} x the steps per unit time "
+               f"of c0 = 10 U)" if a is not None else
+               f"no c0 of {scan} ({seen}up to {got['scan_top']:.3g} U) kept |rho/rho0 - 1| within {tol:g}: "
+               f"{tune_command(sol, tol) or 'c0tool tune'} --metric abs measures where it does")
+    return (f"the density falls below rho0 further than the tolerance at the recommended c0: min (rho/rho0 - 1) = "
+            f"{pct(got['eps_min'])} over the interior particles and the window"
+            f"{' (the lowest over the seeds)' if seeds > 1 else ''}, while eps {tol:g} bounds the compression only, "
+            f"max(rho/rho0 - 1), as the paper measures it.{cutoff} If the expansion matters to you, {bounded}.")
