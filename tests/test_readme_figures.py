@@ -204,7 +204,7 @@ def test_what_the_study_teaches_in_readme_is_the_files():
     last = [g["peaks"][1] for g in rising]
     quoted(f"except at Re = 1, where every c0 of the scan met 1 % over the window, though at the paper's c0 the "
            f"compaction was still rising (to {span([min(last), max(last)], ' %', 100)} in the last of {periods} periods).")
-    quoted(f"(c0x <= 0; {ac['scenes']} scenes): the cheapest was {span(ac['cheapest'], ' U')}, at "
+    quoted(f"(c0x <= 0; {ac['scenes']} scenes, {ac['met']} met 1 %): the cheapest was {span(ac['cheapest'], ' U')}, at "
            f"{span(ac['cost_vs_10U'])} times the steps of 10 U, with a velocity error of {span(ac['u_err'], ' %', 100)}")
     assert ac["met_both"] == 0  # no c0 met a 1 % velocity tolerance at alpha = 0.1
     # every committed alpha = 0.02 scene (the plan runs one per kernel and N at Re = 100), none left out

@@ -158,10 +158,10 @@ def test_the_lessons_set_a_wcsph_scene_beside_its_summation_scene(tmp_path):
     assert lessons["regimes"]["plateau"]["scenes"] + lessons["regimes"]["acoustic"]["scenes"] == 1  # summation only
 
 
-def test_a_wcsph_scene_without_its_summation_scene_is_a_lesson_with_its_blown_up_runs():
-    """wendland-c2 N10 Re100 with WCSPHScheme: its summation scene is not committed, and two of its
-    runs blew up (PySPH's neighbour search gave up on them). The lesson says both, read from the
-    committed runs."""
+def test_a_wcsph_scene_is_a_lesson_beside_its_summation_scene_with_its_blown_up_runs():
+    """wendland-c2 N10 Re100 with WCSPHScheme: no c0 met 1 % in it or in its summation scene (whose
+    lattice alone compresses 2.96 %), and two of its runs blew up (PySPH's neighbour search gave
+    up on them). The lesson says both, read from the committed runs."""
     from c0tool.study.calibration import TUNE_DIR
     from c0tool.study.lessons import regime_lessons
 
@@ -170,7 +170,7 @@ def test_a_wcsph_scene_without_its_summation_scene_is_a_lesson_with_its_blown_up
     rows = engine_table(studies, (0.01,), (None,))
     (w,) = [w for w in regime_lessons(rows, eps=0.01, studies=studies)["scheme"]
             if w["scene"] == "wendland-c2, N 10, Re 100 (wcsph)"]
-    assert w["base"] is None and w["base_cheapest"] is None and w["cheapest"] is None
+    assert w["base"] == "wendland-c2, N 10, Re 100" and w["base_cheapest"] is None and w["cheapest"] is None
     assert w["unstable"] == sorted(r.c0 for r in st.results if not r.stable) and len(w["unstable"]) == 2
 
 

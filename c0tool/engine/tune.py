@@ -305,7 +305,7 @@ def lattice_floor(case: TuneCase) -> Optional[float]:
     (a jittered start; the ``wcsph`` scheme, whose density is not a summation).
 
     It bounds the paper's lattice, not the engine: a running simulation's particles relax from
-    the lattice. wendland-c2 with mass rho0 at Re = 10 (2.955 %) measured 3.0 % or more in every
+    the lattice. wendland-c2 with mass rho0 (2.955 %) stayed close to it in every committed
     run, but monaghan at h/d = 1.3, N = 10, Re = 100 (0.588 %) measured 0.293 % at 14.1 U, so a
     tolerance below it is searched, not refused (tests/test_floor.py reads the committed runs).
     """
