@@ -121,3 +121,14 @@ def test_a_prediction_says_how_far_its_regimes_scenes_fell_below_rho0(run_cli):
     (w,) = [w for w in rec["warnings"] if w.startswith("how far the density falls below rho0")]
     assert f"in the {len(lows)} committed scene(s)" in w
     assert f"{100 * min(lows):.3g} % to {100 * max(lows):.3g} %" in w
+
+
+def test_the_rarefaction_is_judged_at_the_tolerance_asked(run_cli):
+    """monaghan N 24, Re 10 answers eps0 = 1.2 % with the committed 1 % answer, 1.29 U; its run fell
+    to -1.11 %, within the 1.2 % asked though beyond the committed 1 %: no warning (it used to warn,
+    and to say no run kept |eps| within 1 % where three kept it within 1.2 %)."""
+    args = ["solve", "--kernel", "monaghan", "--layers", "24", "--re", "10", "--json"]
+    rec = json.loads(run_cli(*args[:1], "--eps", "0.012", *args[1:])[1])["recommendation"]
+    at = _at(_runs("monaghan_summation_N24_re10_a0.1_k1_j0_mrho0.json"), rec["c0_over_U"])
+    assert rec["eps_tol"] < 0.012 and -0.012 < at["eps_min"] < -rec["eps_tol"]
+    assert rec["rarefaction"] is None and not any("below rho0" in w for w in rec["warnings"])

@@ -140,6 +140,8 @@ def test_the_study_status_readme_gives_is_the_files():
                f"{left['hours']:.2g} h on this machine's 2 cores")
         if left["untimed"]:
             quoted(f"no tune at N = {', '.join(map(str, left['untimed_N']))} is committed yet")
+        else:  # every N left is timed: README must not say one is not
+            assert "is committed yet" not in README
 
 
 def disorder_text(L: dict) -> str:

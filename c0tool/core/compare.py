@@ -112,9 +112,9 @@ def warnings(c0_paper: float | None, *, U: float, eps0: float, eps_kinematic: fl
         out.append(
             f"{what} the layer's own kinematic compaction {eps_kinematic:.4g} (max eps_rho over T when the "
             f"lattice moves exactly as the ideal flow, with {_MASS_WORDS[mass]}): that is the c0 -> infinity "
-            "limit, so no c0 can meet this tolerance on the paper's lattice; a running simulation whose density is a "
-            "kernel summation (the paper's; not PySPH's WCSPHScheme, whose density follows the continuity equation) "
-            "meets it only where its particles relax from the lattice, which c0tool tune measures; give a larger --eps"
-            + (" or the lattice mass (--mass lattice)" if mass == "rho0" else "") + "."
+            "limit, so no c0 can meet this tolerance on the paper's lattice and the paper's criterion has none for it; "
+            "a running simulation whose density is a kernel summation (the paper's; not PySPH's WCSPHScheme, whose "
+            "density follows the continuity equation) meets it only where its particles relax from the lattice, which "
+            "the engine measures" + (" (or use the lattice mass, --mass lattice)" if mass == "rho0" else "") + "."
         )
     return out

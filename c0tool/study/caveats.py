@@ -354,7 +354,8 @@ def _floor_words(rec: dict, sol: dict, folder) -> str | None:
 
 def _rarefaction_words(rec: dict, sol: dict, folder) -> str | None:
     """Sets ``rec["rarefaction"]`` and says it, where the measured c0's runs fell below rho0 by
-    more than the tolerance they met (:mod:`c0tool.study.rarefaction`)."""
+    more than eps0, the tolerance asked (:mod:`c0tool.study.rarefaction`; the committed tolerance
+    the c0 met may be tighter than eps0, and the user's bound is eps0)."""
     from .rarefaction import rarefaction
 
     if not rec["measured"] or rec["c0_over_U"] is None:
@@ -364,10 +365,10 @@ def _rarefaction_words(rec: dict, sol: dict, folder) -> str | None:
     if len(scans) != len(sources):
         return None
     physics = None if rec["this_scene"] else (sol["k"], sol["nu"] / (sol["U"] * sol["d"]))
-    got = rarefaction(rec["c0_over_U"], rec["eps_tol"], scans, physics)
+    got = rarefaction(rec["c0_over_U"], sol["eps0"], scans, physics)
     if got is None:
         return None
-    U, tol, seeds = sol["U"], rec["eps_tol"], len(scans)
+    U, tol, seeds = sol["U"], sol["eps0"], len(scans)
     if got["abs"] is not None:
         got["abs"]["steps_vs_10U"] = steps_here(sol, got["abs"]["c0_over_U"] * U)[0]
     rec["rarefaction"] = got
@@ -382,8 +383,10 @@ def _rarefaction_words(rec: dict, sol: dict, folder) -> str | None:
                f"{' in the worst seed' if seeds > 1 else ''}, {a['steps_vs_10U']:.3g} x the steps per unit time "
                f"of c0 = 10 U)" if a is not None else
                f"no c0 of {scan} ({seen}up to {got['scan_top']:.3g} U) kept |rho/rho0 - 1| within {tol:g}: "
-               f"{tune_command(sol, tol) or 'c0tool tune'} --metric abs measures where it does")
-    return (f"the density falls below rho0 further than the tolerance at the recommended c0: min (rho/rho0 - 1) = "
+               f"{tune_command(sol, tol) or 'c0tool tune'} --metric abs --c0-max {2 * got['scan_top']:.3g} measures "
+               "whether a larger c0 does")
+    where = "" if rec["this_scene"] else " (measured in the case named)"
+    return (f"the density falls below rho0 further than the tolerance at the recommended c0{where}: min (rho/rho0 - 1) = "
             f"{pct(got['eps_min'])} over the interior particles and the window"
             f"{' (the lowest over the seeds)' if seeds > 1 else ''}, while eps {tol:g} bounds the compression only, "
             f"max(rho/rho0 - 1), as the paper measures it.{cutoff} If the expansion matters to you, {bounded}.")

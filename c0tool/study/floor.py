@@ -83,14 +83,14 @@ def floor_words(eps0: float, floor: float, kernel: str, k: float, mass_words: st
     """The warning on a tolerance at or below the lattice's own compaction: what the paper's
     lattice says and what the committed runs reached."""
     got = below_floor(kernel, k, mass, folder)
-    text = (f"eps0 = {eps0:g} is at or below the lattice's own compaction, {100 * floor:.3g} % (the undisturbed "
-            "lattice moving exactly as the ideal flow, the c0 -> infinity limit): on the paper's lattice no c0 meets "
-            "it. A running simulation's particles relax from the lattice")
-    if (lo := got["least"]) is not None:
-        text += (f"; in {got['below']} of the {got['scenes']} committed lattice-start scenes a run compressed less "
-                 f"than it, the least {lo['ratio']:.3g} times it ({lo['scene']}, {lo['c0_over_U']:.3g} U)")
     same = got["same"]
-    text += (f"; in the {same['scenes']} committed scene(s) of {kernel} at k = {k:g} with {mass_words} no run "
-             f"compressed less than {100 * same['eps_max']:.3g} % ({same['ratio']:.3g} times it)" if same["scenes"] else
-             f"; no scene of {kernel} at k = {k:g} with {mass_words} is committed")
+    text = (f"eps0 = {eps0:g} is at or below the lattice's own compaction, {100 * floor:.3g} %, which the paper's lattice "
+            "cannot get below, but a running simulation's particles relax from the lattice. "
+            + (f"In the {same['scenes']} committed scene(s) of {kernel} at k = {k:g} with {mass_words} no run compressed "
+               f"less than {100 * same['eps_max']:.3g} % ({same['ratio']:.3g} times their lattice's)" if same["scenes"] else
+               f"No scene of {kernel} at k = {k:g} with {mass_words} is committed"))
+    if (lo := got["least"]) is not None:
+        text += (f"; over the study, in {got['below']} of the {got['scenes']} committed lattice-start summation scenes a "
+                 f"run compressed less than its own lattice's compaction, the least {lo['ratio']:.3g} times it "
+                 f"({lo['scene']}, {lo['c0_over_U']:.3g} U)")
     return text
