@@ -349,6 +349,8 @@ def _floor_words(rec: dict, sol: dict, folder) -> str | None:
             rng = min(lo for lo, _ in ov["feasible_ranges"])
             text += (f", and the engine measured this scene feasible from {rng:.3g} U, cheapest "
                      f"{ov['cheapest']['c0_over_U']:.4g} U ({ov['source']})")
+        elif not (ov and ov["this_scene"]):
+            text += " (this scene with it is not committed)"
     return text + ("." if rec["this_scene"] else "; c0tool tune measures this scene.")
 
 
