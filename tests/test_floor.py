@@ -83,3 +83,14 @@ def test_solve_gives_the_engine_verdict_where_the_lattice_compresses_more(run_cl
     assert rec["basis"] == "measured" and rec["c0"] is None and sol["eps_kinematic"] > 0.01
     (w,) = [w for w in rec["warnings"] if "at or below the lattice's own compaction" in w]
     assert "--mass lattice" in w and "wendland-c2_summation_N16_re10_a0.1_k1_j0_mlattice.json" in w
+
+
+def test_a_tolerance_above_the_committed_ones_with_no_answer_gives_the_tune_command(run_cli):
+    """wendland-c2 N 16, Re 10 at eps0 = 2.96 %: the scan's runs were stopped early past 2 %, the
+    largest committed tolerance, so none was judged at 2.96 %; the answer says so and gives the
+    command (it used to say only 'no c0 met 0.02: loosen the tolerance')."""
+    rec = json.loads(run_cli("solve", "--kernel", "wendland-c2", "--eps", "0.0296", "--layers", "16", "--re", "10",
+                             "--json")[1])["recommendation"]
+    stopped = [r for r in _runs("wendland-c2_summation_N16_re10_a0.1_k1_j0_mrho0.json") if r.get("stopped_early")]
+    assert rec["c0"] is None and rec["eps_tol"] == 0.02 and stopped
+    assert "stopped early once past 0.02" in rec["reason"] and "--eps 0.0296" in rec["tune_command"]

@@ -164,6 +164,12 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
                           if closest else "")
                        + (f"; its run{'s' if len(blew) > 1 else ''} at {', '.join(f'{c:.3g}' for c in blew)} U blew up"
                           if blew else "") + ": loosen the tolerance")
+            if eps0 > verdict["eps_tol"] * (1 + 1e-9):  # runs past the committed top were stopped early: eps0 unjudged
+                rec.update(tune_command=tune_command(sol, eps0), reason=rec["reason"].removesuffix(
+                    ": loosen the tolerance") + (f"; eps0 = {eps0:g} lies above every committed tolerance, and the runs "
+                                                 f"were stopped early once past {verdict['eps_tol']:g}, so a run that "
+                                                 "would meet eps0 may have been stopped before it could: c0tool tune "
+                                                 "measures it"))
             rec["warnings"] = warnings_on(rec, sol, folder)  # (on a c0 of None: the lattice's own compaction only)
             return rec
         else:
