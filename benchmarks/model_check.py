@@ -35,7 +35,11 @@ CHECK = {1: [("morris", 12, 10.0), ("monaghan", 13, 10.0)],
          3: [("morris", 16, 100.0)],
          # round 4, after monaghan N = 16, Re = 1 widened the plateau's span to Re_h = 0.0722: morris
          # there is now inside it (frozen while its scene was running, before any of it was committed)
-         4: [("morris", 16, 1.0)]}
+         4: [("morris", 16, 1.0)],
+         # round 5, after monaghan N = 24, Re = 10 widened the plateau's span to N = 24: the N = 24 scenes
+         # of the plan still to run (frozen before any of them was committed; the fit holds no k = 1.3 scene)
+         5: [("morris", 24, 10.0), ("monaghan", 24, 100.0), ("morris", 24, 100.0), ("monaghan", 24, 1.0),
+             ("morris", 24, 1.0)]}
 TOLS = (0.005, 0.01, 0.02)
 
 
