@@ -351,7 +351,8 @@ def _floor_words(rec: dict, sol: dict, folder) -> str | None:
                      f"{ov['cheapest']['c0_over_U']:.4g} U ({ov['source']})")
         elif not (ov and ov["this_scene"]):
             text += " (this scene with it is not committed)"
-    return text + ("." if rec["this_scene"] else "; c0tool tune measures this scene.")
+    # a kernel the engine does not run (a --kernel-expr) has no tune command to measure it
+    return text + ("; c0tool tune measures this scene." if not rec["this_scene"] and tune_command(sol, eps0) else ".")
 
 
 def _rarefaction_words(rec: dict, sol: dict, folder) -> str | None:
