@@ -171,7 +171,8 @@ def disorder_text(L: dict) -> str:
 def alpha_text(L: dict) -> str:
     """README's alpha = 0.02 clause as the lessons give it: each scene's cheapest at 1 % with its
     velocity error, and where runs above the cheapest failed, the span they failed over."""
-    lows = [a for a in L["alpha"] if a["alpha"] == 0.02]
+    every = [a for a in L["alpha"] if a["alpha"] == 0.02]
+    lows = [a for a in every if a["cheapest"] is not None]
     assert lows
     said = [f"{a['cheapest']:.3g} U with {100 * a['u_err']:.2g} % ({', '.join(a['scene'].split(', ')[:2])})" for a in lows]
     text = "at alpha = 0.02 it was " + (", ".join(said[:-1]) + " and " if len(said) > 1 else "") + said[-1]
@@ -180,6 +181,9 @@ def alpha_text(L: dict) -> str:
         lo, hi = min(a["failed_above"][0] for a in banded), max(a["failed_above"][1] for a in banded)
         which = "each" if len(banded) == len(lows) else f"{len(banded)} of them"
         text += f", {which} at the bottom of a band (larger c0 failed, from {lo:.3g} U up to as much as {hi:.3g} U)"
+    nowhere = [", ".join(a["scene"].split(", ")[:2]) for a in every if a["cheapest"] is None]
+    if nowhere:
+        text += "; no c0 met it in " + " or ".join(nowhere)
     return text + "; there alpha c0 h, not c0, sets the velocity error."
 
 
@@ -283,7 +287,7 @@ def floor_text(L: dict) -> str:
     lo, same = F["least"], F["same"]
     return (f"- **The lattice's own compaction is no floor in the engine** (the c0 -> infinity limit of the paper's "
             f"lattice): its particles relax from the lattice, and in {F['below']} of the {F['scenes']} lattice-start "
-            f"scenes a run compressed less, the least {lo['ratio']:.3g} times it ({lo['scene']}, at "
+            f"summation scenes a run compressed less than its own lattice's, the least {lo['ratio']:.3g} times it ({lo['scene']}, at "
             f"{lo['c0_over_U']:.3g} U). wendland-c2 with the mass of rho0 at k = 1 (lattice "
             f"{100 * same['floor']:.3g} %) compressed no less than {100 * same['eps_max']:.3g} % in any run of its "
             f"{same['scenes']} scenes. tune searches a tolerance below it, and solve answers from the runs.")
