@@ -13,11 +13,15 @@ from c0tool.engine.spec import RunResult
 from c0tool.engine.tune import ENGINE_ENV
 from c0tool.study.plan import PLAN_FORMAT, committed_plan_path, load_plan
 
+#: the criteria are the default's, 10U: with "all", the paper's c0 of the wendland-c2 scene (once
+#: refused by the lattice, now run) is a scan point that a spare worker may run in full before the
+#: search asks for it, and the 2 % crossing then moves within rel_tol with the order runs finish
+#: (a known limitation, docs/engine.md "Criteria"); this test holds the jobs to the same answers
 PLAN = f'''format = "{PLAN_FORMAT}"
 eps = [0.01, 0.02]
 u_err = [0.05]
 find = "smallest"
-criteria = "all"
+criteria = "10U"
 [[scene]]
 kernel = "monaghan"
 layers = 10
@@ -102,16 +106,14 @@ def test_a_study_runs_every_scene_and_a_rerun_runs_nothing(plan_file, tmp_path, 
     monkeypatch.setenv(ENGINE_ENV, "fake")
     out = tmp_path / "study"
     first = _study([str(plan_file), "--out", str(out)], capsys)
-    assert first["scenes_done"] == 3 and first["runs_new"] > 0
+    assert first["scenes_done"] == 4 and first["runs_new"] > 0
     # wendland-c2 with the mass of (11): the lattice alone compresses 2.96 %, above both
-    # tolerances, so the scene is answered without a run and the study goes on
-    (refused,) = [s for s in first["scenes"] if s["status"] == "refused"]
-    assert refused["case"].startswith("wendland-c2") and "lattice alone" in refused["note"]
-    assert refused["runs_new"] == 0
-    assert len(list(out.glob("*.json"))) == 3
+    # tolerances; tune used to refuse it, and now runs it (the engine's particles relax from the lattice)
+    assert all(s["status"] == "done" and s["runs_new"] > 0 for s in first["scenes"])
+    assert len(list(out.glob("*.json"))) == 4
     assert sorted(p.stem for p in out.glob("*.png")) == sorted(p.stem for p in out.glob("*.json"))  # each figure
     again = _study([str(plan_file), "--out", str(out)], capsys)
-    assert again["runs_new"] == 0 and again["scenes_done"] == 3
+    assert again["runs_new"] == 0 and again["scenes_done"] == 4
 
 
 @pytest.mark.slow  # two worker processes per scene: about 2 s
