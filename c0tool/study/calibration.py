@@ -72,6 +72,11 @@ class Study:
         """The full record of the run at this c0 (U = 1 in the engine), or None."""
         return next((r for r in self.runs if math.isclose(r["params"]["c0"], c0_over_U, rel_tol=1e-12)), None)
 
+    def result_at(self, c0_over_U: float):
+        """The :class:`c0tool.engine.spec.RunResult` this scan ran at this c0 (to 1e-9: the same c0
+        read back from another scan or a seed's, through the JSON), or None."""
+        return next((r for r in self.results if math.isclose(r.c0, c0_over_U, rel_tol=1e-9)), None)
+
     @property
     def ideal(self) -> bool:
         """The paper's set-up: summation scheme, ideal lattice start, mass from rho0."""

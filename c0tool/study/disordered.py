@@ -117,7 +117,7 @@ def disordered_answer(sol: dict, folder=None) -> dict | None:
         c = p["cheapest_c0_over_U"]
         if c is None:
             continue
-        at = {q["seed"]: next((x for x in t.results if math.isclose(x.c0, c, rel_tol=1e-9)), None)
+        at = {q["seed"]: t.result_at(c)
               for q, t in zip(per, seeds) if t is not s}
         p["elsewhere"] = {"failed_in": [k for k, x in at.items() if x is not None and not x.passes(eps)],
                           "not_run_in": [k for k, x in at.items() if x is None]}

@@ -22,10 +22,6 @@ from .table import cell_at, every_seed
 __all__ = ["rarefaction"]
 
 
-def _at(study: Study, c0_over_U: float):
-    return next((r for r in study.results if math.isclose(r.c0, c0_over_U, rel_tol=1e-9)), None)
-
-
 def rarefaction(c0_over_U: float, eps_tol: float, scans: list[Study],
                 physics: Optional[tuple[float, float]] = None) -> Optional[dict]:
     """The rarefaction at ``c0_over_U`` in the committed ``scans`` (one scan, or the seeds of a
@@ -56,7 +52,7 @@ def rarefaction(c0_over_U: float, eps_tol: float, scans: list[Study],
     >>> rarefaction(1.0, 0.01, []) is None
     True
     """
-    runs = [r for r in (_at(s, c0_over_U) for s in scans) if r is not None]
+    runs = [r for r in (s.result_at(c0_over_U) for s in scans) if r is not None]
     if not runs or len(runs) != len(scans):
         return None
     low = min(r.eps_min for r in runs)

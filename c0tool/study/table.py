@@ -134,7 +134,7 @@ def every_seed(seeds: list[Study], eps_tol: float, u_err_tol: Optional[float] = 
     h, nu = _scene_physics(seeds[0])
     found = []
     for r in seeds[0].results:
-        runs = [next((x for x in s.results if math.isclose(x.c0, r.c0, rel_tol=1e-9)), None) for s in seeds]
+        runs = [s.result_at(r.c0) for s in seeds]
         if all(x is not None and x.passes(eps_tol, u_err_tol, reference=s.case.get("reference", "rho0"), metric=metric)
                for x, s in zip(runs, seeds)):
             found.append((_steps_per_time(r.c0, h, nu), max(x.compaction(seeds[0].case.get("reference", "rho0"), metric)
