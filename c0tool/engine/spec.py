@@ -19,7 +19,7 @@ from typing import Optional
 
 from ..core.lattice import MASS_CHOICES as _MASS_CHOICES
 
-__all__ = ["SCHEMES", "lattice_bounds", "MASS_CHOICES", "METRICS", "RUNNING_MAX_BOUNDS", "DEFAULT_WINDOW_PERIODS", "STOP_FIELDS", "RunParams", "RunResult"]
+__all__ = ["SCHEMES", "lattice_bounds", "below_lattice_floor", "MASS_CHOICES", "METRICS", "RUNNING_MAX_BOUNDS", "DEFAULT_WINDOW_PERIODS", "STOP_FIELDS", "RunParams", "RunResult"]
 
 #: the SPH schemes the engine runs: ``summation`` (c0tool's set-up: summation density,
 #: the paper's cut-off linear EOS, velocity Verlet) and ``wcsph`` (PySPH's standard
@@ -29,12 +29,24 @@ SCHEMES = ("summation", "wcsph")
 
 def lattice_bounds(scheme: str, jitter: float = 0.0, metric: str = "max") -> bool:
     """Whether the undisturbed lattice's own kinematic compaction (the c0 -> infinity limit
-    of the paper's summation density) bounds what a run can reach: only where the density
-    is a kernel summation over particles that start on the lattice, for the max metric (and
-    ``abs``, which is never below it).
+    of the paper's summation density) is a reference for a run: only where the density is a
+    kernel summation over particles that start on the lattice, for the max metric (and
+    ``abs``, which is never below it). It bounds the paper's lattice, not the run, whose
+    particles relax from the lattice (:func:`below_lattice_floor`).
     PySPH's WCSPHScheme integrates the continuity equation instead (its runs met tolerances
     below that compaction), and a disordered start has another one."""
     return scheme == "summation" and not jitter and metric in RUNNING_MAX_BOUNDS
+
+
+def below_lattice_floor(eps_tol: float, floor: Optional[float]) -> bool:
+    """Whether ``eps_tol`` is at or below the lattice's own compaction ``floor`` (None or NaN:
+    there is none), which the paper's lattice cannot get below: tune marks such a tolerance,
+    solve warns on it; neither refuses it (the engine's particles relax from the lattice).
+
+    >>> below_lattice_floor(0.01, 0.02955), below_lattice_floor(0.01, None)
+    (True, False)
+    """
+    return floor is not None and math.isfinite(floor) and eps_tol <= floor * (1 + 1e-12)
 
 #: the particle mass: ``rho0`` (m = sqrt(3)/2 d^2 rho0, the paper's eq. 11, so the
 #: undisturbed lattice sums to rho0 (1 + eps_rho(0))) or ``lattice`` (m chosen so that
@@ -55,7 +67,7 @@ DEFAULT_WINDOW_PERIODS = 3.0
 #: cares about the bulk bounds. Only ``max`` has a rest-lattice twin.
 METRICS = {"max": "eps_max", "p99": "eps_p99", "mean": "compaction_mean", "abs": "compaction_max"}
 #: the metrics that the running max of rho/rho0 - 1 bounds from below (|eps| >= eps), so that
-#: a run stopped early on it, and the lattice's own compaction, fail them for sure
+#: a run stopped early on it fails them for sure, and the lattice's own compaction is theirs too
 RUNNING_MAX_BOUNDS = ("max", "abs")
 #: the fields of :class:`RunParams` that only stop a failing run early (not in its key)
 STOP_FIELDS = ("stop_eps", "stop_u_err", "stop_reference")

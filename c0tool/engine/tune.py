@@ -62,14 +62,13 @@ from .spec import TUNE_FORMAT as RESULTS_FORMAT
 from .runner import Interrupted, Job, Runner, deferred_signals, interruptible
 from .search import GOALS, Oracle, Request, SearchSpec
 from .spec import (DEFAULT_WINDOW_PERIODS, MASS_CHOICES, METRICS, RUNNING_MAX_BOUNDS, SCHEMES, RunParams, RunResult,
-                   lattice_bounds)
+                   below_lattice_floor, lattice_bounds)
 
 __all__ = [
     "REFERENCES", "CRITERIA", "CRITERIA_CHOICES", "GOALS", "RESULTS_FORMAT", "ENGINE_ENV",
     "TuneCase", "Criterion", "ToleranceVerdict", "TuneResult", "ResultsFile", "Interrupted",
     "engine_from_env", "default_engine", "check_engine", "engine_kernels", "pysph_available", "paper_c0",
-    "criteria_c0", "scan_points", "search_spec", "lattice_floor", "brackets",
-    "feasible_ranges",
+    "criteria_c0", "scan_points", "search_spec", "lattice_floor", "brackets", "feasible_ranges",
     "steps_per_time", "session_wall_time", "tune", "versions",
 ]
 
@@ -626,7 +625,7 @@ def _verdict(case: TuneCase, runs: tuple, eps_tol: float, crit_c0: dict, measure
             ratio = steps_per_time(case, run) / steps_per_time(case, cheapest)
         crits[name] = Criterion(name, c0, run, feas, ratio)
     return ToleranceVerdict(eps_tol, ok, feasible_ranges(runs, lambda r: case.passes(r, eps_tol)),
-                            cheapest, same, closest, crits, floor is not None and eps_tol <= floor * (1 + 1e-12))
+                            cheapest, same, closest, crits, below_lattice_floor(eps_tol, floor))
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 
-from ..engine.spec import lattice_bounds
+from ..engine.spec import below_lattice_floor, lattice_bounds
 from .bands import band_words, in_bands
 from .calibration import Study, committed_case, load_studies, plain_setup, scene_label
 from .scan import MASS_WORDS, case_c0x, met_both, pct, span, steps_here, study_of, tune_command
@@ -104,7 +104,7 @@ def _regime_eps_min(sol: dict, eps0: float, folder) -> list[tuple[float, float]]
     in this scene's regime (:func:`_regime_cheapest`), with the tolerance it met."""
     out = []
     for s, c in _regime_cheapest(sol, eps0, folder):
-        run = next((r for r in s.results if math.isclose(r.c0, c["c0_over_U"], rel_tol=1e-9)), None)
+        run = s.result_at(c["c0_over_U"])
         if run is not None and math.isfinite(run.eps_min):
             out.append((run.eps_min, c["eps_tol"]))
     return out
@@ -335,8 +335,7 @@ def _floor_words(rec: dict, sol: dict, folder) -> str | None:
     from .floor import floor_words
 
     floor, eps0, mass = sol.get("eps_kinematic"), sol["eps0"], sol.get("mass", "rho0")
-    if (not lattice_bounds(sol.get("scheme", "summation"), sol.get("jitter", 0.0)) or floor is None
-            or not math.isfinite(floor) or eps0 > floor * (1 + 1e-12)):
+    if not (lattice_bounds(sol.get("scheme", "summation"), sol.get("jitter", 0.0)) and below_lattice_floor(eps0, floor)):
         return None
     text = floor_words(eps0, floor, sol["kernel"], sol["k"], MASS_WORDS[mass], mass, folder)
     other = next(m for m in MASS_WORDS if m != mass)

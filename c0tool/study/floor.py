@@ -19,10 +19,6 @@ from .calibration import load_studies, scene_label
 __all__ = ["below_floor", "floor_words"]
 
 
-def _complete(r) -> bool:
-    return r.stable and not r.truncated and r.stopped_early is None and math.isfinite(r.eps_max)
-
-
 def _floor_of(s) -> Optional[float]:
     """The lattice's own compaction of a committed scene: its summary's, else computed from its
     case (summaries older than the field lack it); None where it is no reference."""
@@ -63,7 +59,7 @@ def below_floor(kernel: str, k: float, mass: str, folder=None, studies: Optional
                 same["scenes"] += 1
                 if same["eps_max"] is None or min(stable) < same["eps_max"]:
                     same.update(eps_max=min(stable), ratio=min(stable) / floor, floor=floor)
-        runs = [r for r in s.results if _complete(r)]
+        runs = [r for r in s.results if r.complete and math.isfinite(r.eps_max)]
         if not runs:
             continue
         scenes += 1
