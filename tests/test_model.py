@@ -127,8 +127,15 @@ def test_the_reports_model_paragraph_is_the_fit_and_the_frozen_check():
     assert (f"c0_up itself, the lower end of the feasible range that reaches the top of the scan, it predicted within "
             f"x{m['c0_up_worst_factor']:.3g} (median x{m['c0_up_median_factor']:.3g})") in text
     assert (f"{within} were within the stated error once measured (compared as the leave-one-out compares: on the "
-            f"plateau a measured cheapest below c0x counts as c0x, which costs the same step), {outside} outside it, "
-            f"{refused} refused") in text
+            f"plateau a measured cheapest below c0x counts as c0x, which costs the same step), {outside} outside it") in text
+    assert f"{refused} refused (outside the fit)" in text
+    # every prediction a measured scene contradicted is named, with both numbers and the stated error
+    for c in checks:
+        if c["within_stated_error"] is False:
+            assert c["factor"] > c["model_error"]
+            assert (f"{c['kernel']}, N = {c['N']}, Re = {c['re']:g}, round {c['round']}: predicted") in text
+            assert (f"{c['c0_over_U']:.3g} U at {100 * c['eps']:.3g} %, measured {c['compared']:.3g} U "
+                    f"(x{c['factor']:.3g})") in text
     # a refusal names why; a prediction inside the fit states its error
     assert all(c["reason"] for c in checks if not c["applies"])
     assert all(c["model_error"] >= 1 for c in checks if c["applies"])

@@ -731,9 +731,26 @@ def _model_section(tune_dir: Path, studies) -> dict | None:
             "check_rounds": len({c["round"] for c in checks}),
             "check_within": sum(c["within_stated_error"] is True for c in checks),
             "check_outside": sum(c["within_stated_error"] is False for c in checks),
+            "check_misses": _misses(checks),
             "check_refused": sum(not c["applies"] for c in checks),
             "check_pending": sum(c["applies"] and c["measured"] is None for c in checks),
             "check_c0_up": _spread([c["c0_up_factor"] for c in checks if c["applies"] and c["c0_up_factor"]])}
+
+
+def _misses(checks: list[dict]) -> list[dict]:
+    """The frozen predictions a measured scene contradicted, one entry per scene: its
+    tolerances, the c0/U predicted and measured (as compared, through the time-step rule),
+    the factor between them and the error the model stated."""
+    out: dict[tuple, dict] = {}
+    for c in checks:
+        if c["within_stated_error"] is not False:
+            continue
+        key = (c["round"], c["kernel"], c["N"], c["re"])
+        m = out.setdefault(key, {"round": c["round"], "kernel": c["kernel"], "N": c["N"], "re": c["re"],
+                                 "stated": c["model_error"], "rows": []})
+        m["rows"].append({"eps": c["eps"], "predicted": c["c0_over_U"], "measured": c["compared"],
+                          "factor": c["factor"]})
+    return list(out.values())
 
 
 def _spread(values: list) -> dict | None:

@@ -336,8 +336,9 @@ def out_of_sample(frozen: dict, studies: list[Study]) -> list[dict]:
     measured: per prediction ``round``, ``measured`` (the cheapest feasible c0/U, None
     until the scene is committed or where none was feasible), ``compared`` (that c0 through
     the time-step rule, :func:`cheapest`, as the leave-one-out compares: c0x where it lies
-    on the plateau below c0x), ``within_stated_error`` (None where the model refused or
-    nothing was measured), and ``c0_up_measured`` with ``c0_up_factor`` (the prediction's
+    on the plateau below c0x), ``factor`` (exp|log| of the predicted cheapest against
+    ``compared``), ``within_stated_error`` (that factor against the stated ``model_error``;
+    both None where the model refused or nothing was measured), and ``c0_up_measured`` with ``c0_up_factor`` (the prediction's
     c0_up against the scene's, where both exist)."""
     from .table import engine_table
 
@@ -359,15 +360,16 @@ def out_of_sample(frozen: dict, studies: list[Study]) -> list[dict]:
             # N = 16 one below the 25 U top of the scan, where c0x = 26.7 U)
             Re_h = cell_reynolds(viscosity(p["re"], p["N"]), p.get("k", 1.0))  # U = d = 1
             compared = cheapest(measured, Re_h) if measured else None
-            within = None
+            within = factor = None
             if p["applies"] and measured:
-                within = _factor(cheapest(p["c0_over_U"], Re_h), compared) <= p["model_error"] * (1 + 1e-9)
+                factor = _factor(cheapest(p["c0_over_U"], Re_h), compared)
+                within = factor <= p["model_error"] * (1 + 1e-9)
             # c0_up itself, the threshold below the answer, against the scene's measured one: no
             # stated error goes with it (the leave-one-out's worst is the report's), but it says
             # whether a check "within" tested the formula or only the time-step rule's c0x
             up = next((q.c0_up for q in measured_up if q.kernel == p["kernel"] and q.N == p["N"]
                        and math.isclose(q.Re_h, Re_h, rel_tol=1e-9) and math.isclose(q.eps, p["eps"])), None)
             out.append({**p, "round": int(name), "measured": measured, "compared": compared,
-                        "within_stated_error": within, "c0_up_measured": up,
+                        "factor": factor, "within_stated_error": within, "c0_up_measured": up,
                         "c0_up_factor": _factor(p["c0_up"], up) if up and p.get("c0_up") else None})
     return out
