@@ -237,15 +237,70 @@ def test_the_summary_names_the_scene_it_answered(run_cli):
         assert rec["basis"] == "rule" and "another time-step regime" in first
 
 
+def _study(name: str):
+    return next(s for s in load_studies(TUNE_DIR) if s.source.endswith(name))
+
+
+def _cheapest_meeting(study, eps0: float):
+    """The run of a committed scan meeting eps0 that costs fewest steps per unit time (the real rule)."""
+    h, nu = float(study.summary["k"]), float(study.summary["nu"])
+    ok = [r for r in study.results if r.complete and r.eps_max <= eps0]
+    return min(ok, key=lambda r: (1 / time_step(r.c0, 1.0, h, nu).dt, r.eps_max)) if ok else None
+
+
 def test_a_committed_verdict_answers_only_the_tolerances_it_covers(run_cli):
     """A c0 that met 1 % meets 1.5 %: the committed 1 % verdict answers eps0 = 0.015 (named as
-    such); nothing committed covers 0.3 %, so the rule answers, not measured."""
+    such). Below every committed tolerance (0.5 %) the scene's own runs still answer: each run
+    is judged at eps0 (a run stopped early passed 2 % first), the cheapest that met it is the
+    answer, and where it lies on the viscous plateau no c0 costs less, so no refinement is offered."""
     args = ["solve", "--kernel", "morris", "--layers", "16", "--re", "10", "--json", "--eps"]
     rec = json.loads(run_cli(*args, "0.015")[1])["recommendation"]
     assert rec["basis"] == "measured" and rec["eps_tol"] == 0.01
-    rec = json.loads(run_cli(*args, "0.003")[1])["recommendation"]
-    assert rec["basis"] == "rule" and rec["eps_max"] is None and "all above eps0" in rec["reason"]
-    assert rec["tune_command"] == "c0tool tune --kernel morris --layers 16 --re 10 --eps 0.003"
+    study = _study("morris_summation_N16_re10_a0.1_k1_j0_mrho0.json")
+    c0x = 2 * float(study.summary["nu"]) / float(study.summary["k"]) - 1
+    for eps0 in (0.003, 0.0005):
+        sol = json.loads(run_cli(*args, f"{eps0:g}")[1])
+        rec = sol["recommendation"]
+        best = _cheapest_meeting(study, eps0)
+        assert rec["basis"] == "measured" and rec["this_scene"] and rec["eps_tol"] == eps0
+        assert rec["refined_at"] == 0.005 and rec["c0_over_U"] == pytest.approx(best.c0, rel=1e-12)
+        assert rec["eps_max"] == pytest.approx(best.eps_max, rel=1e-12) and best.eps_max <= eps0
+        on_plateau = best.c0 <= c0x * (1 + 1e-9)
+        assert (rec["tune_command"] is None) == on_plateau, eps0
+        if not on_plateau:
+            assert rec["tune_command"] == f"c0tool tune --kernel morris --layers 16 --re 10 --eps {eps0:g}"
+    assert _cheapest_meeting(study, 0.003).c0 <= c0x < _cheapest_meeting(study, 0.0005).c0  # both cases ran
+    rec = json.loads(run_cli(*args, "1e-05")[1])["recommendation"]  # below every run
+    assert rec["c0"] is None and rec["basis"] == "measured" and "met eps0 = 1e-05" in rec["reason"]
+    assert rec["tune_command"] == "c0tool tune --kernel morris --layers 16 --re 10 --eps 1e-05"
+
+
+def test_above_every_committed_tolerance_a_run_stopped_early_is_neither_a_pass_nor_a_failure(run_cli):
+    """The search stops a run once its running max passes its largest tolerance (2 %): asked at
+    5 %, such a run has not shown whether it meets it. It is no failure above the answer (solve
+    said 'a larger c0 is not safe here' for runs stopped at 2.98 %), and where such runs are
+    cheaper than the answer the summary says the answer is unrefined for them."""
+    args = ["solve", "--kernel", "wendland-c2", "--eps", "0.05", "--json"]
+    study = _study("wendland-c2_summation_N16_re10_a0.1_k1_j0_mrho0.json")
+    stopped = [r for r in study.results if r.stopped_early is not None and r.stable and r.eps_max < 0.05]
+    assert stopped  # runs stopped past 2 %, at a running max under 5 %
+    rec = json.loads(run_cli(*args, "--layers", "16", "--re", "10")[1])["recommendation"]
+    assert rec["failed_above"] is None or all(
+        not any(math.isclose(r.c0, c, rel_tol=1e-12) for r in stopped) for c in rec["failed_above"]["c0_over_U"])
+    assert not any("not safe" in w for w in rec["warnings"])
+    study = _study("wendland-c2_summation_N10_re100_a0.1_k1_j0_mrho0.json")
+    sol = json.loads(run_cli(*args, "--layers", "10", "--re", "100")[1])
+    rec = sol["recommendation"]
+    best = _cheapest_meeting(study, 0.05)
+    assert rec["c0_over_U"] == pytest.approx(best.c0, rel=1e-12) and rec["refined_at"] == 0.02
+    h, nu = float(study.summary["k"]), float(study.summary["nu"])
+    cheaper = [r for r in study.results if time_step(r.c0, 1.0, h, nu).dt > time_step(best.c0, 1.0, h, nu).dt * (1 + 1e-9)
+               and r.stopped_early is not None and r.stable and r.eps_max < 0.05]
+    u = rec["unjudged_cheaper"]
+    assert cheaper and u["count"] == len(cheaper)
+    assert u["c0_over_U"] == pytest.approx([min(r.c0 for r in cheaper), max(r.c0 for r in cheaper)], rel=1e-12)
+    text = " ".join(run_cli(*args[:-1], "--layers", "10", "--re", "100", env={"COLUMNS": "1000"})[1].split())
+    assert f"{len(cheaper)} runs from {u['c0_over_U'][0]:.3g} to {u['c0_over_U'][1]:.3g} U, cheaper, were stopped early" in text
 
 
 # -- the scheme the answer is for ----------------------------------------------------------------------

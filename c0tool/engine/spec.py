@@ -241,6 +241,13 @@ class RunResult:
         eps = self.compaction(reference)
         return math.isfinite(eps) and all(eps > e for e in eps_tols)
 
+    def fails(self, eps_tol: float, u_err_tol: Optional[float] = None, *,
+              reference: str = "rho0", metric: str = "max") -> bool:
+        """True if the run fails this tolerance pair for sure (:meth:`fails_for_sure` of one
+        tolerance). Not the negation of :meth:`passes`: a run stopped early once its running
+        max passed 2 % neither meets nor fails 5 % (its window did not show it)."""
+        return self.fails_for_sure((eps_tol,), u_err_tol, reference=reference, metric=metric)
+
     def compaction(self, reference: str = "rho0", metric: str = "max") -> float:
         """The compaction a tolerance bounds: ``metric`` (:data:`METRICS`) against
         ``reference`` (``rho0``; ``rest``, the rest lattice's own density, for ``max`` only)."""
@@ -263,7 +270,7 @@ class RunResult:
         ``compaction_mean``), the velocity error ``u_err_l2``.
         """
         if not self.complete:
-            return False  # a run is stopped early only when it fails
+            return False  # unknown past the stop, or failed (see fails)
         eps = self.compaction(reference, metric)
         if not (math.isfinite(eps) and eps <= eps_tol):
             return False

@@ -231,7 +231,7 @@ def _files(sources: list[str]) -> str:
 
 def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
     """The first line of ``solve``: the recommended c0, its source and its evidence."""
-    from ..study.scan import span
+    from ..study.scan import span, unjudged_words
 
     head = f"Summary for eps0 = {sol['eps0']:.4g} ({scene_words(sol)}): "
     tol = ("" if rec["eps_tol"] is None or abs(rec["eps_tol"] - sol["eps0"]) <= 1e-12 * sol["eps0"]
@@ -241,7 +241,8 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
               f"{took['scenes']} committed tune{'s' if took['scenes'] != 1 else ''} at "
               f"{'this N and Re' if took.get('same_re') else 'this N' if took['same_N'] else 'every N'}"
               + _outside_n(sol["layers"], took.get("N_range")) + ")")
-    measure = (f" Refine it at this tolerance: {rec['tune_command']}{expect}." if rec.get("refined_at")
+    measure = ((f" Refine it at this tolerance: {rec['tune_command']}{expect}." if rec["tune_command"] else "")
+               if rec.get("refined_at")
                else f" Measure this scene: {rec['tune_command']}{expect}." if rec["tune_command"]
                else "" if rec["basis"] in ("none", "measured") else
                " The engine does not run this scene (kernel or EOS), so c0tool tune cannot measure it.")
@@ -258,7 +259,11 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
                 + refine)
     if rec["basis"] == "measured" and rec.get("refined_at"):
         return (head + f"{c0}, measured in this scene ({rec['file']}: the cheapest of its runs meeting eps0 = "
-                f"{sol['eps0']:.4g} itself; its search refined the tolerance {rec['refined_at']:g}, not this one): "
+                f"{sol['eps0']:.4g} itself; its search refined the tolerance {rec['refined_at']:g}, not this one"
+                + ("" if rec["tune_command"] or sol.get("c0x") is None else
+                   "; no c0 costs fewer steps, the viscous limit binding up to c0x")
+                + ("" if not rec.get("unjudged_cheaper") else
+                   unjudged_words(rec["unjudged_cheaper"], rec["refined_at"], sol["eps0"])) + "): "
                 f"{_evidence(rec)}." + measure)
     if rec["basis"] == "measured":
         tied = (verdict or {}).get("same_cost_c0_over_U") or []

@@ -296,6 +296,12 @@ def warnings_on(rec: dict, sol: dict, folder) -> list[str]:
                 f"{f['count']} of the {f['runs']} runs from {lo:.3g} to {hi:.3g} U")
         if seeds:  # several scans, one band each
             runs = f"{f['count']} of their {f['runs']} runs from {lo:.3g} to {hi:.3g} U"
+        if f["count"] != f["runs"]:  # the others: met it, or were stopped early below it
+            unknown = f["runs"] - f["count"] - f.get("met", 0)
+            runs += " (" + ", ".join(w for w in (
+                f"{f['met']} met it" if f.get("met") else "",
+                f"{unknown} {'was' if unknown == 1 else 'were'} stopped early before showing it" if unknown else "")
+                if w) + ")"
 
         again = (f"; it met it again from {f['again_from']:.3g} U" + (
                  f", at a velocity error of {pct(f['again_u_err'])}" if f.get("again_u_err") is not None else "")
@@ -310,7 +316,7 @@ def warnings_on(rec: dict, sol: dict, folder) -> list[str]:
         if study is not None and math.isclose(f["band_top"], rec["c0_over_U"], rel_tol=1e-9):
             below = max((r for r in study.results if r.c0 < rec["c0_over_U"] * (1 - 1e-9)), key=lambda r: r.c0,
                         default=None)
-            if below is not None and not below.passes(rec["eps_tol"]):  # a band of one run: an island
+            if below is not None and below.fails(rec["eps_tol"]):  # a band of one run: an island
                 alone = (f" This c0 met it alone: the nearest runs below and above it, at {below.c0:.3g} U"
                          f"{' (it blew up)' if not below.stable else ''} and {lo:.3g} U, failed.")
         out.append(f"a larger c0 is not safe here: in {where}, {runs} failed eps {rec['eps_tol']:g} "

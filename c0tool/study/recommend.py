@@ -40,7 +40,7 @@ from ..core.criteria import LABELS
 from .bands import in_shared_band
 from .calibration import load_studies
 from .caveats import disordered_starts, warnings_on
-from .scan import case_c0x, larger_failed, pct, runs_at, span, steps_here, study_of, tune_command
+from .scan import case_c0x, larger_failed, pct, runs_at, span, steps_here, study_of, tune_command, unjudged_cheaper, unjudged_words
 
 __all__ = ["DEFAULT_U_ERR", "BASES", "recommend", "paper_c0_measured", "expected_tune_time"]
 
@@ -135,21 +135,44 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
            "tune_wall_time_s": expected_tune_time(sol["layers"], folder, sol.get("re")),
            "disordered_start": disordered_starts(sol["eps0"], folder), "refined_at": None,
            "case_cheapest_c0_over_U": None, "failed_above": None, "disordered": None, "shared_band": None,
-           "rarefaction": None}
+           "rarefaction": None, "unjudged_cheaper": None}
     if sol.get("jitter"):
         return _disordered(rec, sol, folder)
     case_ok = verdict is not None and verdict.get("covers", True)
-    if case_ok and verdict["this_scene"]:
+    if verdict is not None and verdict["this_scene"] and not case_ok:
+        # eps0 below every committed tolerance: each run of the scan is judged at eps0 all the
+        # same (a run stopped early passed a larger tolerance first), but no search refined it
+        study = study_of(verdict["source"], folder)
+        best = runs_at(study, eps0, sol) if study is not None else None
+        free = best is not None and sol.get("c0x") is not None and best["c0_over_U"] * U <= sol["c0x"] * (1 + 1e-9)
+        rec.update(this_scene=True, file=verdict["source"], case=verdict["case"], scene_distance=0.0, eps_tol=eps0,
+                   basis="measured", measured=best is not None, refined_at=verdict["eps_tol"],
+                   tune_command=None if free else tune_command(sol, eps0),
+                   source=(f"this scene, measured: {verdict['source']}, the cheapest of its runs meeting eps0 = "
+                           f"{eps0:g} itself (its search refined the tolerance {verdict['eps_tol']:g}, not eps0"
+                           + (": no c0 costs fewer steps, the viscous limit binding up to c0x" if free else
+                              ": the tune command refines it") + ")"))
+        if best is None:
+            c0s = sorted(r.c0 for r in study.results) if study is not None else []
+            scan = f" ({span(c0s[0], c0s[-1], ' U')})" if c0s else ""
+            rec.update(reason=(f"no run of the committed scan{scan} met eps0 = {eps0:g}, below the tolerances its "
+                               f"search refined (the least {verdict['eps_tol']:g})"))
+            rec["warnings"] = warnings_on(rec, sol, folder)
+            return rec
+    elif case_ok and verdict["this_scene"]:
         rec.update(this_scene=True, file=verdict["source"], case=verdict["case"], scene_distance=0.0,
                    eps_tol=verdict["eps_tol"], tune_command=None)
         best = verdict["cheapest"]
         own = _unrefined(sol, verdict, folder)
         if own is not None:
+            unjudged = unjudged_cheaper(study_of(verdict["source"], folder), sol, own["c0_over_U"], eps0)
             rec.update(basis="measured", measured=True, eps_tol=eps0, tune_command=tune_command(sol, eps0),
-                       refined_at=verdict["eps_tol"],
+                       refined_at=verdict["eps_tol"], unjudged_cheaper=unjudged,
                        source=(f"this scene, measured: {verdict['source']}, the cheapest of its runs meeting eps0 = "
                                f"{eps0:g} itself (its search refined the tolerance {verdict['eps_tol']:g}, not "
-                               f"eps0: the tune command refines it)"))
+                               f"eps0: the tune command refines it"
+                               + ("" if unjudged is None else unjudged_words(unjudged, verdict["eps_tol"], eps0))
+                               + ")"))
             best = own
         elif best is None:
             closest = verdict.get("closest")

@@ -14,7 +14,7 @@ from ..core.timestep import binding, time_step, viscous_crossover
 from .calibration import Study, load_studies
 
 __all__ = ["MASS_WORDS", "pct", "span", "tune_command", "steps_here", "case_c0x", "study_of", "runs_at",
-           "larger_failed", "met_both"]
+           "larger_failed", "met_both", "unjudged_cheaper", "unjudged_words"]
 
 
 #: each particle mass in words
@@ -87,6 +87,33 @@ def larger_failed(study: Study | None, c0_over_U: float, eps_tol: float) -> dict
     from .table import failed_above_all
 
     return failed_above_all([study], c0_over_U, eps_tol) if study is not None else None
+
+
+def unjudged_cheaper(study: Study | None, sol: dict, c0_over_U: float, eps0: float) -> dict | None:
+    """The runs of a committed scan cheaper in this scene's time step than ``c0_over_U`` that
+    neither met nor failed eps0: stopped early once their running max passed a smaller
+    tolerance than eps0 (the search's), before their window could show eps0. ``count``,
+    ``c0_over_U`` [lowest, highest] and ``eps_max`` [lowest, highest] (the running max at the
+    stop); None where there is none (every cheaper run is judged at eps0)."""
+    if study is None:
+        return None
+    U = sol["U"]
+    cost = steps_here(sol, c0_over_U * U)[0]
+    runs = [r for r in study.results if steps_here(sol, r.c0 * U)[0] < cost * (1 - 1e-9)
+            and not r.passes(eps0) and not r.fails(eps0)]
+    if not runs:
+        return None
+    c0s, eps = [r.c0 for r in runs], [r.eps_max for r in runs]
+    return {"count": len(runs), "c0_over_U": [min(c0s), max(c0s)], "eps_max": [min(eps), max(eps)]}
+
+
+def unjudged_words(u: dict, searched: float, eps0: float) -> str:
+    """A recommendation's clause on the cheaper runs stopped early below eps0 (the runs of :func:`unjudged_cheaper`)."""
+    runs = (f"the run at {u['c0_over_U'][0]:.3g} U" if u["count"] == 1 else
+            f"{u['count']} runs from {u['c0_over_U'][0]:.3g} to {u['c0_over_U'][1]:.3g} U")
+    return (f"; {runs}, cheaper, {'was' if u['count'] == 1 else 'were'} stopped early once past {pct(searched)} "
+            f"(max eps at least {span(*(100 * e for e in u['eps_max']), ' %')}), before showing whether "
+            f"{'it meets' if u['count'] == 1 else 'they meet'} {eps0:g}")
 
 
 def met_both(study: Study, eps_tol: float, u_err_tol: float) -> dict | None:

@@ -154,17 +154,21 @@ def failures_above(study: Study, c0_over_U: float, eps_tol: float, u_err_tol: Op
     bands, and a disordered start's runs near the top of its scan scatter about the tolerance.
     A user who rounds a recommended c0 up needs to know. Returns ``failed`` (the lowest and
     highest failing c0), ``count`` (failing runs) of ``runs`` (runs from the lowest to the
-    highest failing c0), ``band_top`` (the largest c0 at or above ``c0_over_U`` below the
+    highest failing c0), ``met`` (of those, the runs that met it; the rest were stopped early
+    below the tolerance, before showing either), ``band_top`` (the largest c0 at or above ``c0_over_U`` below the
     first failure that passed: the end of its band) and ``again_from`` (the smallest
     passing c0 above the last failure; None if none passed there). Units of U."""
     reference = study.case.get("reference", "rho0")
     runs = sorted((r for r in study.results if r.c0 > c0_over_U * (1 + 1e-12)), key=lambda r: r.c0)
     ok = {id(r): r.passes(eps_tol, u_err_tol, reference=reference, metric=metric) for r in runs}
-    failed = [r.c0 for r in runs if not ok[id(r)]]
+    # failed for sure: a run stopped early below eps_tol (asked above the tolerances it was
+    # stopped for) is neither a pass nor a failure
+    failed = [r.c0 for r in runs if r.fails(eps_tol, u_err_tol, reference=reference, metric=metric)]
     if not failed:
         return None
     lo, hi = failed[0], failed[-1]
     return {"failed": (lo, hi), "count": len(failed), "runs": len([r for r in runs if lo <= r.c0 <= hi]),
+            "met": len([r for r in runs if ok[id(r)] and lo < r.c0 < hi]),
             "band_top": max([c0_over_U] + [r.c0 for r in runs if ok[id(r)] and r.c0 < lo]),
             "again_from": min((r.c0 for r in runs if ok[id(r)] and r.c0 > hi), default=None)}
 
@@ -172,7 +176,7 @@ def failures_above(study: Study, c0_over_U: float, eps_tol: float, u_err_tol: Op
 def failed_above_all(studies: list[Study], c0_over_U: float, eps_tol: float) -> Optional[dict]:
     """The runs above ``c0_over_U`` that failed eps_tol over one or several seeds (:func:`failures_above`
     merged), as solve writes ``failed_above``: ``c0_over_U`` [lowest, highest failing c0], ``count`` of
-    ``runs``, ``band_top`` (the lowest of the seeds'), ``again_from`` (the highest; None if a seed never
+    ``runs`` (``met`` of them met it), ``band_top`` (the lowest of the seeds'), ``again_from`` (the highest; None if a seed never
     met it again) and ``again_u_err``, the velocity error of that run. None if every run above passed."""
     found = [(s, f) for s in studies if (f := failures_above(s, c0_over_U, eps_tol)) is not None]
     if not found:
@@ -183,6 +187,7 @@ def failed_above_all(studies: list[Study], c0_over_U: float, eps_tol: float) -> 
                                         if math.isclose(r.c0, top, rel_tol=1e-12))
     return {"c0_over_U": [min(f["failed"][0] for _, f in found), max(f["failed"][1] for _, f in found)],
             "count": sum(f["count"] for _, f in found), "runs": sum(f["runs"] for _, f in found),
+            "met": sum(f["met"] for _, f in found),
             "band_top": min(f["band_top"] for _, f in found), "again_from": top,
             "again_u_err": None if run is None else _num(run.u_err_l2)}
 
@@ -212,8 +217,8 @@ def cell_at(study: Study, eps_tol: float, u_err_tol: Optional[float] = None, met
     best = kept[0] if kept else min(tied, key=lambda r: margin(r, eps_tol, u_err_tol, reference, metric))
     ten = _steps_per_time(rule_10U(1.0, RULE_OF_THUMB_EPS), h, nu)
     smallest = min(r.c0 for r in ok)
-    passed = {id(r) for r in ok}
-    failed = [r.c0 for r in study.results if id(r) not in passed and smallest < r.c0 < best.c0]
+    failed = [r.c0 for r in study.results if smallest < r.c0 < best.c0
+              and r.fails(eps_tol, u_err_tol, reference=reference, metric=metric)]
     above = failures_above(study, best.c0, eps_tol, u_err_tol, metric)
     return {"feasible": True, "c0": best.c0, "cost_vs_10U": least / ten,
             "eps": _num(best.compaction(reference, metric)), "u_err": _num(best.u_err_l2),
