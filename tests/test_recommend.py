@@ -658,3 +658,56 @@ def test_a_c0_that_met_the_tolerance_alone_is_said_to(run_cli):
     assert (f"This c0 met it alone: the nearest runs below and above it, at {runs[i - 1].c0:.3g} U"
             f"{' (it blew up)' if not runs[i - 1].stable else ''} and {runs[i + 1].c0:.3g} U, failed."
             ) in " ".join(rec["warnings"])
+
+
+# -- a scene whose own tune has not finished -------------------------------------------------------
+
+def _unfinished_folder(tmp_path, name: str, keep):
+    """The committed study copied, with ``name``'s search unfinished: its summary dropped and
+    only the runs ``keep`` accepts left (what an interrupted tune commits for the resume)."""
+    import shutil
+
+    folder = tmp_path / "tune"
+    folder.mkdir()
+    for f in TUNE_DIR.glob("*.json"):
+        shutil.copy(f, folder / f.name)
+    doc = json.loads((folder / name).read_text())
+    doc.pop("summary", None)
+    doc["runs"] = [r for r in doc["runs"] if keep(r)]
+    (folder / name).write_text(json.dumps(doc))
+    return folder, doc
+
+
+def test_a_scenes_unfinished_tune_answers_it_before_any_prediction(run_cli, tmp_path):
+    """solve predicted 3.16 U for morris N = 24, Re = 10 while that scene's own committed runs
+    (an unfinished tune, kept for the resume) had failed 2 % at 3.16 and 4.07 U. A scene's own
+    runs come first: the cheapest that met eps0 answers (measured, not searched); where every run
+    failed at or above the predicted c0 there is no c0; a prediction above them stands, warned."""
+    from c0tool.engine.spec import RunResult
+
+    name = "morris_summation_N16_re10_a0.1_k1_j0_mrho0.json"
+    args = ["solve", "--kernel", "morris", "--eps", "0.01", "--layers", "16", "--re", "10", "--json"]
+    # every run but the cheapest ones that met 1 %: the answer is the cheapest left that met it
+    folder, doc = _unfinished_folder(tmp_path, name, lambda r: not (r["params"]["c0"] < 2 and r["stopped_early"] is None
+                                                                    and r["eps_max"] <= 0.01))
+    rec = json.loads(run_cli(*args, env={"C0TOOL_TUNE_DIR": str(folder)})[1])["recommendation"]
+    runs = [RunResult.from_dict(r) for r in doc["runs"]]
+    best = min((r for r in runs if r.passes(0.01)), key=lambda r: (1 / r.dt, r.eps_max))
+    assert rec["basis"] == "measured" and rec["this_scene"] and rec["unfinished"]["runs"] == len(runs)
+    assert rec["c0_over_U"] == pytest.approx(best.c0, rel=1e-12) and rec["eps_max"] == pytest.approx(best.eps_max)
+    assert "unfinished tune" in rec["source"] and rec["file"].endswith(name)
+    engine = json.loads(run_cli(*args, env={"C0TOOL_TUNE_DIR": str(folder)})[1])["engine"]
+    assert engine["source"] == "committed" and engine["unfinished"] and engine["file"].endswith(name)
+    # only runs that failed: none met it, so no c0 where they reach the prediction
+    fails = [r for r in doc["runs"] if r["eps_max"] > 0.01]
+    assert fails
+    (tmp_path / "b").mkdir()
+    folder2, _ = _unfinished_folder(tmp_path / "b", name, lambda r: r["eps_max"] > 0.01)
+    sol = json.loads(run_cli(*args, env={"C0TOOL_TUNE_DIR": str(folder2)})[1])
+    rec = sol["recommendation"]
+    top = max(r["params"]["c0"] for r in fails)
+    if rec["basis"] == "model":  # the prediction lies above every failed run, and is warned
+        assert rec["c0_over_U"] > top and any("own tune has not finished" in w for w in rec["warnings"])
+    else:
+        assert rec["c0"] is None and rec["basis"] == "measured" and rec["unfinished"]["failed_count"] == len(fails)
+        assert "none of the" in rec["reason"] and sol["engine"]["source"] == "committed"

@@ -34,10 +34,14 @@ def _engine_json(verdict: dict | None, rec: dict) -> dict | None:
     ``source``: ``committed`` (this scene is measured), ``model`` (predicted between the
     committed scenes, ``model_error`` its leave-one-scene-out factor) or ``none`` (neither;
     the verdict shown, if any, is another scene's), and ``scene_distance`` to that scene. A
-    disordered start (``--jitter``) answered by its committed seeds has ``files``, ``file`` null."""
+    disordered start (``--jitter``) answered by its committed seeds has ``files``, ``file`` null;
+    a scene answered by its own unfinished tune has ``unfinished`` true and no verdict."""
     if rec.get("disordered"):  # a disordered start: its committed seeds, no single file
         return {"source": "committed", "file": None, "files": rec["disordered"]["sources"], "scene_distance": 0.0,
                 "model_error": None}
+    if rec.get("unfinished") and rec["basis"] == "measured":  # this scene's unfinished tune: its runs, no verdict
+        return {"source": "committed", "file": rec["file"], "unfinished": True,
+                "runs_in_file": rec["unfinished"]["runs"], "scene_distance": 0.0, "model_error": None}
     if verdict is None:
         return None
     source = {"measured": "committed", "model": "model"}.get(rec["basis"], "none")

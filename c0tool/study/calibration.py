@@ -27,7 +27,7 @@ from pathlib import Path
 from ..core.channel import reynolds
 
 __all__ = ["TUNE_DIR", "TUNE_FORMAT", "TUNE_DIR_ENV", "Study", "load_studies", "folder_stamps", "committed_case", "scene_distance",
-           "committed_name", "plain_setup", "scene_label", "setup_words"]
+           "committed_name", "plain_setup", "scene_label", "setup_words", "unfinished_scan"]
 
 #: the repository's folder of the committed study, as users and the report name it
 COMMITTED = "reports/tune"
@@ -167,6 +167,45 @@ def _studies(folder: str, stamps: tuple) -> tuple[Study, ...]:
             continue
         runs = tuple(r for r in doc.get("runs", []) if isinstance(r, dict) and isinstance(r.get("params"), dict))
         out.append(Study(_shown(Path(path)), doc["case"], doc["summary"], runs))
+    return tuple(out)
+
+
+def unfinished_scan(kernel: str, N: int, re: float, alpha: float, k: float, folder=None, mass: str = "rho0",
+                    scheme: str = "summation") -> Study | None:
+    """This lattice-start scene's results file whose search has not finished (no ``summary``),
+    or None: the runs an interrupted tune or study left, committed so that ``c0tool study``
+    resumes them. Its runs are measurements of this very scene; no verdict is (the ``summary``
+    of the Study returned is empty)."""
+    return next((s for s in _unfinished(*folder_stamps(folder))
+                 if s.case.get("kernel") == kernel and s.case.get("N") == N and _close(_case_re(s.case), re)
+                 and _close(s.case.get("alpha"), alpha) and _close(s.case.get("k"), k)
+                 and s.case.get("scheme") == scheme and not s.case.get("jitter") and s.case.get("mass") == mass
+                 and s.case.get("metric", "max") == "max" and s.case.get("reference", "rho0") == "rho0"), None)
+
+
+def _case_re(case: dict) -> float | None:
+    if case.get("re") is not None:
+        return float(case["re"])
+    return reynolds(float(case["nu"]), case["N"]) if case.get("nu") is not None and case.get("N") else None
+
+
+@functools.lru_cache(maxsize=16)
+def _unfinished(folder: str, stamps: tuple) -> tuple[Study, ...]:
+    """The tune results files of this folder whose search has not finished, with their runs."""
+    from ..engine.spec import TUNE_FORMAT
+    from .index import parsed
+
+    docs = parsed(folder, stamps)
+    out = []
+    for path, *_ in stamps:
+        doc = docs[path]
+        if not (isinstance(doc, dict) and doc.get("format") == TUNE_FORMAT and isinstance(doc.get("case"), dict)):
+            continue
+        if isinstance(doc.get("summary"), dict) and doc["summary"].get("by_tolerance"):
+            continue  # finished: load_studies has it
+        runs = tuple(r for r in doc.get("runs", []) if isinstance(r, dict) and isinstance(r.get("params"), dict))
+        if runs:
+            out.append(Study(_shown(Path(path)), doc["case"], {}, runs))
     return tuple(out)
 
 

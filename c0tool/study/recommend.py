@@ -67,6 +67,69 @@ def _unrefined(sol: dict, verdict: dict, folder) -> dict | None:
     return own if _cheaper(sol, own, verdict["cheapest"]) else None
 
 
+def _unfinished(rec: dict, sol: dict, folder) -> dict | None:
+    """This scene's unfinished tune (:func:`c0tool.study.calibration.unfinished_scan`), or None.
+
+    Its runs measured this very scene, so they are never set aside for a prediction. Where one
+    met eps0, the cheapest such run is the answer, measured but not searched (a cheaper c0 may
+    meet it: the tune resumes). Where none did, ``rec`` records them (``unfinished``: ``file``,
+    ``runs``, ``failed``, the c0 range that failed eps0 for sure) with no c0; the model may still
+    answer above them, and where it does not, the recommendation is that no c0 is known yet."""
+    from .calibration import unfinished_scan
+    from .table import cell_at, failed_above_all
+
+    part = unfinished_scan(sol["kernel"], sol["layers"], sol.get("re") or 0.0, sol["alpha"], sol["k"], folder,
+                           sol.get("mass", "rho0"), sol.get("scheme", "summation"))
+    if part is None:
+        return None
+    eps0, U = sol["eps0"], sol["U"]
+    failed = sorted(r.c0 for r in part.results if r.fails(eps0))
+    rec["unfinished"] = {"file": part.source, "runs": len(part.runs),
+                         "failed": [failed[0], failed[-1]] if failed else None, "failed_count": len(failed)}
+    cell = cell_at(part, eps0, physics=(sol["k"], sol["nu"] / (U * sol["d"])))
+    _as_unfinished(rec, sol)
+    if not cell["feasible"]:
+        return rec
+    c0 = cell["c0"] * U
+    steps, limit = steps_here(sol, c0)
+    rec.update(c0_over_U=cell["c0"], c0=c0, measured=True, mach=U / c0, eps_max=cell["eps"], u_err_l2=cell["u_err"],
+               steps_vs_10U=steps, dt_limit=limit, failed_above=failed_above_all([part], cell["c0"], eps0),
+               source=(f"this scene, measured in part: {part.source}, the cheapest of the {len(part.runs)} runs of its "
+                       "unfinished tune that met eps0 (its search has not finished: a cheaper c0 may meet it; the "
+                       "tune command resumes it)"))
+    rec["warnings"] = warnings_on(rec, sol, folder)
+    return rec
+
+
+def _as_unfinished(rec: dict, sol: dict) -> None:
+    """``rec`` as this scene's unfinished tune answers it: measured here, no c0 yet (the caller
+    sets one where a run met eps0)."""
+    part = rec["unfinished"]
+    rec.update(this_scene=True, file=part["file"], scene_distance=0.0, eps_tol=sol["eps0"], basis="measured",
+               case={"layers": sol["layers"], "re": sol["re"], "alpha": sol["alpha"], "k": sol["k"],
+                     "scheme": sol.get("scheme", "summation"), "mass": sol.get("mass", "rho0")},
+               source=f"this scene, measured in part: {part['file']}, whose tune has not finished",
+               reason=(f"none of the {part['runs']} runs of this scene's unfinished tune met eps0 = {sol['eps0']:g}"
+                       + (f" ({part['failed_count']} failed it, from {span(*part['failed'], ' U')})"
+                          if part["failed"] else "") + ", and the model between scenes predicts no c0 above them"))
+
+
+def _contradicted(model: dict, rec: dict, U: float) -> bool:
+    """This scene's unfinished tune failed eps0 for sure at the predicted c0 or above it."""
+    part = rec.get("unfinished")
+    return bool(part and part["failed"] and part["failed"][1] >= model["c0_over_U"] * (1 - 1e-9))
+
+
+def _unfinished_warning(rec: dict) -> list[str]:
+    """A prediction's word on this scene's unfinished tune, whose runs all failed below it."""
+    part = rec.get("unfinished")
+    if not part:
+        return []
+    return [f"this scene's own tune has not finished ({part['file']}, {part['runs']} runs): none of its runs met "
+            f"eps0 yet" + (f"; {part['failed_count']} failed it, from {span(*part['failed'], ' U')}, below the "
+                           "predicted c0" if part["failed"] else "") + ". Resume it: " + (rec["tune_command"] or "")]
+
+
 def _cheaper_here(sol: dict, verdict: dict, folder) -> dict | None:
     """Of the nearest case's runs that met its tolerance, the one cheapest in this scene's time
     step, where it is cheaper here than the case's own cheapest (which may have been free below
@@ -135,10 +198,17 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
            "tune_wall_time_s": expected_tune_time(sol["layers"], folder, sol.get("re")),
            "disordered_start": disordered_starts(sol["eps0"], folder), "refined_at": None,
            "case_cheapest_c0_over_U": None, "failed_above": None, "disordered": None, "shared_band": None,
-           "rarefaction": None, "unjudged_cheaper": None}
+           "rarefaction": None, "unjudged_cheaper": None, "unfinished": None}
     if sol.get("jitter"):
         return _disordered(rec, sol, folder)
     case_ok = verdict is not None and verdict.get("covers", True)
+    if not (verdict is not None and verdict["this_scene"]):
+        saved = dict(rec)
+        part = _unfinished(rec, sol, folder)
+        if part is not None and part["c0"] is not None:  # measured in part: its cheapest run meeting eps0
+            return part
+        if part is not None:  # none met eps0: a prediction above them may still answer
+            rec.update({k: v for k, v in saved.items() if k != "unfinished"})
     if verdict is not None and verdict["this_scene"] and not case_ok:
         # eps0 below every committed tolerance: each run of the scan is judged at eps0 all the
         # same (a run stopped early passed a larger tolerance first), but no search refined it
@@ -197,7 +267,7 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
             return rec
         else:
             rec.update(basis="measured", measured=True, source=f"this scene, measured: {verdict['source']}")
-    elif (model := _model(sol, verdict, folder)) is not None:
+    elif (model := _model(sol, verdict, folder)) is not None and not _contradicted(model, rec, U):
         c0 = model["c0_over_U"] * U
         steps, limit = steps_here(sol, c0)
         rec.update(basis="model", c0_over_U=model["c0_over_U"], c0=c0, mach=U / c0, steps_vs_10U=steps,
@@ -205,6 +275,10 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
                    source=(f"predicted, not measured: the model between scenes fitted on {model['scenes']} committed "
                            f"scenes, {model['formula']}; leave-one-scene-out error up to x{model['model_error']:.3g} "
                            f"(median x{model['median_error']:.3g}) in the {model['regime']} regime"))
+        rec["warnings"] = warnings_on(rec, sol, folder) + _unfinished_warning(rec)
+        return rec
+    elif rec["unfinished"] is not None:  # this scene's own runs, all failing eps0, and no model above them
+        _as_unfinished(rec, sol)
         rec["warnings"] = warnings_on(rec, sol, folder)
         return rec
     elif (case_ok and verdict["cheapest"] is not None
