@@ -264,3 +264,32 @@ def test_failures_above_several_seeds_merge_what_each_seed_shows():
     one = failed_above_all([seeds[1]], c0, 0.02)
     f = failures_above(seeds[1], c0, 0.02)
     assert one["c0_over_U"] == list(f["failed"]) and one["count"] == f["count"] and one["again_from"] == f["again_from"]
+
+
+def test_a_metric_the_runs_did_not_record_is_not_measured_not_infeasible():
+    """eps_p99 was added to the runs after the first scenes were committed: their p99 cells said
+    'none feasible' (feasible false) where max met the tolerance at 0.318 %. A cell whose runs
+    recorded the metric in none is not measured (feasible null); in some, it says in how many."""
+    import math
+
+    studies = load_studies()
+    rows = {r.scene: r for r in engine_table(studies, (0.01,), (None,), metric="p99")}
+    seen = {"none": 0, "some": 0}
+    for s in studies:
+        done = [r for r in s.results if r.complete]
+        have = sum(math.isfinite(r.eps_p99) for r in done)
+        row = next((r for name, r in rows.items() if name == s.source.rsplit("/", 1)[-1].removesuffix(".json")), None)
+        if row is None or len(row.sources) > 1 or have == len(done):
+            continue
+        cell = row.cells[0]
+        assert cell.recorded == (have, len(done))
+        if have == 0:
+            seen["none"] += 1
+            assert cell.feasible is None
+            assert "not measured (p99 not recorded in its runs)" in table_csv([row])
+        else:
+            seen["some"] += 1
+            assert f"(p99 recorded in {have} of its {len(done)} runs)" in table_csv([row])
+    assert seen["none"] and seen["some"]  # both kinds are committed
+    # max is recorded in every run: no mark
+    assert all(c.recorded is None for r in engine_table(studies, (0.01,), (None,)) for c in r.cells)

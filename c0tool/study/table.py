@@ -65,6 +65,10 @@ class Cell:
     # that holds in each; the median of the seeds' own cheapest may have failed, or not been run,
     # in another seed. None for one seed, or where no c0 met it in every seed
     every_seed_c0_over_U: Optional[float] = None
+    # (runs whose window recorded the metric, runs that went to the end) over the seeds, where
+    # some did not (eps_p99 was added to the runs after the first scenes were committed); None
+    # where every run recorded it. Recorded in none: ``feasible`` is None, not measured
+    recorded: Optional[tuple] = None
 
 
 @dataclass(frozen=True)
@@ -230,12 +234,24 @@ def _median(values):
     return statistics.median(values) if values else None
 
 
+def recorded(studies: list[Study], metric: str) -> Optional[tuple]:
+    """(runs that recorded ``metric``, runs that went to the end) over ``studies``, or None where
+    every such run recorded it."""
+    from ..engine.spec import METRICS
+
+    done = [r for s in studies for r in s.results if r.complete]
+    have = sum(math.isfinite(getattr(r, METRICS[metric])) for r in done)
+    return None if have == len(done) else (have, len(done))
+
+
 def _merged_cell(seeds: list[Study], eps_tol: float, u_err_tol: Optional[float], metric: str) -> Cell:
     alone = [cell_at(s, eps_tol, None, metric) for s in seeds] if u_err_tol is not None else [{}] * len(seeds)
     cells = [cell_at(s, eps_tol, u_err_tol, metric, prefer=a.get("c0")) for s, a in zip(seeds, alone)]
     good = [c for c in cells if c["feasible"]]
     c0s = [c["c0"] for c in good]
-    return Cell(eps_tol=eps_tol, u_err_tol=u_err_tol, feasible=len(good) == len(cells),
+    got = recorded(seeds, metric)
+    return Cell(eps_tol=eps_tol, u_err_tol=u_err_tol,
+                feasible=None if got is not None and got[0] == 0 else len(good) == len(cells), recorded=got,
                 cheapest_c0_over_U=_median(c0s), cheapest_range=(min(c0s), max(c0s)) if len(c0s) > 1 else None,
                 cost_vs_10U=_median([c["cost_vs_10U"] for c in good]), eps_at=_median([c["eps"] for c in good]),
                 u_err_at=_median([c["u_err"] for c in good if c["u_err"] is not None]),
@@ -327,10 +343,14 @@ def table_rows(rows: list[SceneRow]) -> list[list[str]]:
                 cheapest = _g(c.cheapest_c0_over_U, ".4g")
                 if c.failed_above:
                     cheapest += f" ({runs_at(c.failed_above)} above it failed)"
+            elif c.feasible is None:
+                cheapest = f"not measured ({r.metric} not recorded in its runs)"
             elif c.feasible_seeds:
                 cheapest = f"{_g(c.cheapest_c0_over_U, '.4g')} ({c.feasible_seeds} of {c.seeds} seeds)"
             else:
                 cheapest = "none feasible"
+            if c.recorded is not None and c.recorded[0]:
+                cheapest += f" ({r.metric} recorded in {c.recorded[0]} of its {c.recorded[1]} runs)"
             smallest = _g(c.smallest_c0_over_U, ".4g") if r.searched_below else (
                 f"<= {_g(c.smallest_c0_over_U, '.4g')} (not searched below)" if c.smallest_c0_over_U else "")
             if c.smallest_c0_over_U is not None and at_bottom(r, c):
@@ -374,5 +394,7 @@ def table_json(rows: list[SceneRow]) -> dict:
         "failed_above": "the lowest and highest c0 of the runs above the cheapest that failed (a larger c0 is "
                         "not safe there), or null",
         "every_seed_c0_over_U": "several seeds: the cheapest c0 that every seed ran and met the tolerance pair in "
-                                "(null: none, or one seed); the median cheapest may have failed in another seed"},
+                                "(null: none, or one seed); the median cheapest may have failed in another seed",
+        "recorded": "[runs that recorded the metric, runs that went to the end], where some did not (null: all "
+                    "did); where none did, feasible is null: not measured"},
         "scenes": [asdict(r) for r in rows]}
