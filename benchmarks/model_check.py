@@ -88,7 +88,8 @@ def _print(r: dict) -> None:
     pred = f"{r['c0_over_U']:.4g} U (error up to x{r['model_error']:.3g})" if r["applies"] else f"refused: {r['reason']}"
     meas = "not measured yet" if r["measured"] is None else f"{r['measured']:.4g} U"
     if r["measured"] is not None and r["compared"] != r["measured"]:
-        meas += f" (on the plateau below c0x: compared as c0x = {r['compared']:.4g} U)"
+        meas += (f" (compared as {r['compared']:.4g} U, the cheapest its measured c0_up implies: on the plateau "
+                 "nothing below c0x costs less, and a band below c0_up is not the model's)")
     up = "" if r["c0_up_factor"] is None else (f"; c0_up predicted {r['c0_up']:.4g} U, measured "
                                                f"{r['c0_up_measured']:.4g} U (x{r['c0_up_factor']:.3g})")
     print(f"{r['kernel']} N = {r['N']} Re = {r['re']:g} eps = {r['eps']:g}: predicted {pred}; measured {meas}; "

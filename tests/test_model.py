@@ -126,8 +126,10 @@ def test_the_reports_model_paragraph_is_the_fit_and_the_frozen_check():
             f"{len(ups)} predictions where both exist") in text
     assert (f"c0_up itself, the lower end of the feasible range that reaches the top of the scan, it predicted within "
             f"x{m['c0_up_worst_factor']:.3g} (median x{m['c0_up_median_factor']:.3g})") in text
-    assert (f"{within} were within the stated error once measured (compared as the leave-one-out compares: on the "
-            f"plateau a measured cheapest below c0x counts as c0x, which costs the same step), {outside} outside it") in text
+    assert (f"{within} were within the stated error once measured (compared as the leave-one-out compares: with the "
+            "cheapest c0 the measured c0_up implies, so that on the plateau a c0 below c0x counts as c0x, which costs the "
+            f"same step, and a band below c0_up, which the model cannot see, is not what it is judged on), {outside} "
+            "outside it") in text
     assert f"{refused} refused (outside the fit)" in text
     # every prediction a measured scene contradicted is named, with both numbers and the stated error
     for c in checks:
@@ -158,3 +160,26 @@ def test_out_of_sample_compares_as_the_leave_one_out_does():
     assert measured is not None and measured < 25.0 < c0x  # the premise: the answer lies below c0x
     assert all(g["compared"] == pytest.approx(c0x) == cheapest(measured, Re_h) for g in got)
     assert [g["within_stated_error"] for g in got] == [True, True, False, True]
+
+
+def test_a_band_below_c0_up_is_not_what_a_prediction_is_judged_on():
+    """morris N = 24, Re = 10 met 1 % at 0.0109 U (a band the model cannot see), failed from
+    c0x = 3.16 U to 6.37 U, and met it again from 6.83 U. Judged on the table's cheapest, the
+    prediction c0x would pass on cost alone (0.0109 U costs c0x's step) though 3.16 U failed;
+    it is judged on the cheapest the measured c0_up implies, as the leave-one-out judges."""
+    from c0tool.core.channel import viscosity
+    from c0tool.study.model import points
+
+    studies = load_studies()
+    Re_h = 1.0 / viscosity(10.0, 24)
+    c0x = 2.0 / Re_h - 1.0
+    (up,) = [p.c0_up for p in points(studies) if p.kernel == "morris" and p.N == 24
+             and math.isclose(p.Re_h, Re_h, rel_tol=1e-9) and p.eps == 0.01]
+    scene = next(s for s in studies if s.source.endswith("morris_summation_N24_re10_a0.1_k1_j0_mrho0.json"))
+    at_c0x = scene.result_at(c0x)
+    assert up > c0x and at_c0x is not None and at_c0x.fails(0.01)  # the premise: c0x was run, and failed
+    pred = dict(kernel="morris", N=24, re=10.0, eps=0.01, applies=True, model_error=1.5, c0_over_U=c0x)
+    (got,) = out_of_sample({"rounds": {"1": {"predictions": [pred]}}}, studies)
+    assert got["measured"] < c0x  # the table's cheapest: the band below
+    assert got["compared"] == pytest.approx(up) and got["factor"] == pytest.approx(up / c0x)
+    assert got["within_stated_error"] is False

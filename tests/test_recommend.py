@@ -459,15 +459,27 @@ def test_a_tolerance_above_the_committed_ones_is_judged_on_the_runs_themselves(r
     assert rec["tune_command"] and "--eps 0.05" in rec["tune_command"]
 
 
-def test_the_nearest_cases_runs_are_ranked_by_this_scenes_time_step(run_cli):
+def test_the_nearest_cases_runs_are_ranked_by_this_scenes_time_step(run_cli, tmp_path):
     """morris N40 Re3 borrows morris N16 Re1, whose cheapest (25 U) was free below its own
-    c0x = 26.7 U but costs more than 10 U here (c0x = 22.1 U): the run cheapest here is given."""
-    out = _solve(run_cli, "--kernel", "morris", "--eps", "0.05", "--layers", "40", "--re", "3")
+    c0x = 26.7 U but costs more than 10 U here (c0x = 22.1 U): the run cheapest here is given.
+    (The committed study minus the scenes at N = 24, which lie nearer N = 40.)"""
+    import shutil
+
+    folder = tmp_path / "tune"
+    folder.mkdir()
+    for f in TUNE_DIR.glob("*.json"):
+        if "_N24_" not in f.name:
+            shutil.copy(f, folder / f.name)
+    code, raw, err = run_cli("solve", "--kernel", "morris", "--eps", "0.05", "--layers", "40", "--re", "3", "--json",
+                             env={"C0TOOL_TUNE_DIR": str(folder)})
+    assert code == 0, err
+    out = json.loads(raw)
     rec = out["recommendation"]
+    assert rec["file"].endswith("morris_summation_N16_re1_a0.1_k1_j0_mrho0.json")
     assert rec["basis"] == "nearest" and rec["case_cheapest_c0_over_U"] == 25.0
     assert rec["c0_over_U"] <= out["c0x"] and rec["steps_vs_10U"] <= 1.0 + 1e-9
     assert "lies above this scene's c0x" in out["summary"]
-    near = next(s for s in load_studies(TUNE_DIR) if s.source == rec["file"])
+    near = next(s for s in load_studies(folder) if s.source == rec["file"])
     assert rec["c0_over_U"] in {r["params"]["c0"] for r in near.runs}  # a measured run, not an interpolation
 
 

@@ -720,7 +720,7 @@ def _model_section(tune_dir: Path, studies) -> dict | None:
     ran against what those scenes measured (:func:`c0tool.study.model.out_of_sample`)."""
     import json
 
-    from ..study.model import model_summary, out_of_sample
+    from ..study.model import bands_below, model_summary, out_of_sample
 
     summary = model_summary(tune_dir)
     if summary is None:
@@ -731,7 +731,7 @@ def _model_section(tune_dir: Path, studies) -> dict | None:
             "check_rounds": len({c["round"] for c in checks}),
             "check_within": sum(c["within_stated_error"] is True for c in checks),
             "check_outside": sum(c["within_stated_error"] is False for c in checks),
-            "check_misses": _misses(checks),
+            "check_misses": _misses(checks), "bands_below": bands_below(studies),
             "check_refused": sum(not c["applies"] for c in checks),
             "check_pending": sum(c["applies"] and c["measured"] is None for c in checks),
             "check_c0_up": _spread([c["c0_up_factor"] for c in checks if c["applies"] and c["c0_up_factor"]])}

@@ -327,6 +327,8 @@ def warnings_on(rec: dict, sol: dict, folder) -> list[str]:
         out.append(words)
     if (words := _rarefaction_words(rec, sol, folder)) is not None:
         out.append(words)
+    if (words := _growth_words(rec, sol, folder)) is not None:
+        out.append(words)
     here = scene_label(sol["kernel"], sol["layers"], sol["re"], alpha=sol["alpha"], k=sol["k"],
                        scheme=sol.get("scheme", "summation"), mass=sol.get("mass", "rho0")) if sol.get("re") else None
     if c0 is not None and (words := _disorder_words(rec["disordered_start"], here)):
@@ -358,6 +360,44 @@ def _floor_words(rec: dict, sol: dict, folder) -> str | None:
             text += " (this scene with it is not committed)"
     # a kernel the engine does not run (a --kernel-expr) has no tune command to measure it
     return text + ("; c0tool tune measures this scene." if not rec["this_scene"] and tune_command(sol, eps0) else ".")
+
+
+def _growth_words(rec: dict, sol: dict, folder) -> str | None:
+    """Sets ``rec["growth"]`` and says it, where the measured c0's compaction, carried one more
+    period at its last rise, passes eps0 (:mod:`c0tool.study.growth`)."""
+    from .growth import growth
+
+    if not rec["measured"] or rec["c0_over_U"] is None:
+        return None
+    sources = (rec["disordered"] or {}).get("sources") or [rec["file"]]
+    scans = [s for s in (study_of(x, folder) for x in sources) if s is not None]
+    if len(scans) != len(sources):
+        return None
+    got = growth(rec["c0_over_U"], sol["eps0"], scans)
+    if got is None:
+        return None
+    rec["growth"] = got
+    seeds = len(scans)
+    where = ("" if rec["this_scene"] else " (in the case named)") + (
+        f" (in {got['seeds']} of {seeds} seeds; the one closest to it shown)" if seeds > 1 else "")
+    peaks = ", ".join(pct(p) for p in got["peaks"])
+    j = got["jumps"]
+    jumps = ("" if j is None else
+             f" In {'these scans' if seeds > 1 else 'this scan'}, {j['count']} run{'s' if j['count'] != 1 else ''} "
+             f"that went to the end ({_span_u(j['c0_over_U'])}) compressed {_span_pct(j['before'])} in the earlier "
+             f"periods and {_span_pct(j['after'])} in the last: the window had not settled there either.")
+    return (f"the compaction at the recommended c0{where} had not settled in the window it met eps0 over: its max per "
+            f"period was {peaks}, and one more period at the last rise would reach {pct(got['next'])}, past eps0 = "
+            f"{sol['eps0']:g}. The verdict holds for the simulated time measured; a longer simulation may need a larger "
+            f"c0 (c0tool tune --window P measures P periods).{jumps}")
+
+
+def _span_u(v) -> str:
+    return span(v[0], v[1], " U")
+
+
+def _span_pct(v) -> str:
+    return span(100 * v[0], 100 * v[1], " %")
 
 
 def _rarefaction_words(rec: dict, sol: dict, folder) -> str | None:

@@ -101,14 +101,20 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
         met = [(r, c) for r, c in cells if c and c.feasible]
         both = [(r, _cell(r, eps, u_err)) for r in rs]
         at_c0x = [r.scene for r, c in met if r.c0x and math.isclose(c.cheapest_c0_over_U, r.c0x, rel_tol=1e-6)]
-        ratio, paper_met, paper_rising = [], [], []
+        ratio, paper_met, paper_rising, paper_gap = [], [], [], []
         for r, c in met:
             p = (paper or {}).get(r.scene)
             if p and c.smallest_c0_over_U and r.searched_below:
-                if at_bottom(r, c):  # feasible down to the lowest run: the paper's c0 above it met the tolerance
+                if at_bottom(r, c):  # feasible at the lowest run: did the paper's c0 above it meet it too?
                     if p >= c.smallest_c0_over_U:
+                        scan = next((x for x in (studies or []) if x.source in r.sources), None)
+                        res = scan.result_at(p) if scan is not None else None
+                        if res is not None and res.fails(eps):  # a band at the bottom, the paper's c0 outside it
+                            paper_gap.append({"scene": r.label, "bottom": c.smallest_c0_over_U, "paper": p,
+                                              "eps_paper": res.eps_max})
+                            continue
                         paper_met.append(r.label)
-                        run = next((x.run_at(p) for x in (studies or []) if x.source in r.sources), None)
+                        run = scan.run_at(p) if scan is not None else None
                         peaks = (run or {}).get("eps_max_by_period") or []
                         if len(peaks) > 1 and peaks[-1] > peaks[0]:  # met over the window, but still rising
                             paper_rising.append({"scene": r.label, "peaks": [peaks[0], peaks[-1]], "periods": len(peaks)})
@@ -125,6 +131,7 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
             "smallest_over_paper": _range_of(ratio),
             "paper_met": paper_met,
             "paper_rising": paper_rising,
+            "paper_gap": paper_gap,
         }
     for r in rows:
         if r.mass != "rho0" or not math.isclose(r.k, 1.0) or (r.scheme != "summation" and (

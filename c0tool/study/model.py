@@ -36,7 +36,7 @@ from ..core.timestep import RE_H_PLATEAU, crossover_over_U
 from .calibration import Study
 
 __all__ = ["Point", "Fit", "points", "fit", "leave_one_out", "kinematic", "applies", "regime", "cheapest",
-           "model_summary", "out_of_sample", "MODEL_FORMULA"]
+           "model_summary", "out_of_sample", "bands_below", "MODEL_FORMULA"]
 
 MODEL_FORMULA = "c0_up = max(f (2U/N) (eps - eps_kin)^-beta, g U/sqrt(eps - eps_kin) where Re_h > 2)"
 #: Re_h = U h / nu above which the acoustic term applies (the plateau ends near Re_h = 2)
@@ -316,6 +316,24 @@ def load_studies_for_model(folder=None) -> list[Study]:
     return load_studies(folder)
 
 
+def bands_below(studies: list[Study]) -> list[dict]:
+    """Where an ideal scene of the fit (alpha = 0.1, k = 1) met a tolerance in a band below its
+    c0_up, the lower end of the range reaching the top: what the model cannot see. Per scene
+    and tolerance ``source``, ``kernel``, ``N``, ``re``, ``eps``, ``band`` [lo, hi] (the lowest
+    band) and ``c0_up``, all c0 in U."""
+    out = []
+    for s in studies:
+        if not _ideal_default(s):
+            continue
+        for tol in s.summary["by_tolerance"]:
+            ranges = tol["feasible_ranges"]
+            if len(ranges) > 1:
+                out.append({"source": s.source, "kernel": s.summary["kernel"], "N": int(s.summary["layers"]),
+                            "re": s.re, "eps": float(tol["eps_tol"]), "band": list(ranges[0]),
+                            "c0_up": float(ranges[-1][0])})
+    return out
+
+
 def model_summary(folder=None) -> Optional[dict]:
     """The model as the report states it: its formula and fitted constants, the scenes and
     domain it was fitted on, and its leave-one-scene-out error per regime (the factor of the
@@ -359,16 +377,20 @@ def out_of_sample(frozen: dict, studies: list[Study]) -> list[dict]:
             # costs the same step; the search's tie rule picks one of them, at Re = 1 and
             # N = 16 one below the 25 U top of the scan, where c0x = 26.7 U)
             Re_h = cell_reynolds(viscosity(p["re"], p["N"]), p.get("k", 1.0))  # U = d = 1
-            compared = cheapest(measured, Re_h) if measured else None
+            # c0_up itself, the threshold below the answer, against the scene's measured one
+            up = next((q.c0_up for q in measured_up if q.kernel == p["kernel"] and q.N == p["N"]
+                       and math.isclose(q.Re_h, Re_h, rel_tol=1e-9) and math.isclose(q.eps, p["eps"])), None)
+            # compared as the leave-one-out compares: the cheapest c0 the measured c0_up implies
+            # (a band below it, which the model cannot see, is not the answer it is judged on:
+            # morris N = 24, Re = 10 met 1 % at 0.0109 U and failed from c0x = 3.16 to 6.37 U,
+            # so the prediction c0x would have passed on cost alone); where every run of the
+            # scan met it (no c0_up), the table's cheapest
+            base = up if up is not None else measured
+            compared = cheapest(base, Re_h) if measured else None
             within = factor = None
             if p["applies"] and measured:
                 factor = _factor(cheapest(p["c0_over_U"], Re_h), compared)
                 within = factor <= p["model_error"] * (1 + 1e-9)
-            # c0_up itself, the threshold below the answer, against the scene's measured one: no
-            # stated error goes with it (the leave-one-out's worst is the report's), but it says
-            # whether a check "within" tested the formula or only the time-step rule's c0x
-            up = next((q.c0_up for q in measured_up if q.kernel == p["kernel"] and q.N == p["N"]
-                       and math.isclose(q.Re_h, Re_h, rel_tol=1e-9) and math.isclose(q.eps, p["eps"])), None)
             out.append({**p, "round": int(name), "measured": measured, "compared": compared,
                         "factor": factor, "within_stated_error": within, "c0_up_measured": up,
                         "c0_up_factor": _factor(p["c0_up"], up) if up and p.get("c0_up") else None})

@@ -198,7 +198,7 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
            "tune_wall_time_s": expected_tune_time(sol["layers"], folder, sol.get("re")),
            "disordered_start": disordered_starts(sol["eps0"], folder), "refined_at": None,
            "case_cheapest_c0_over_U": None, "failed_above": None, "disordered": None, "shared_band": None,
-           "rarefaction": None, "unjudged_cheaper": None, "unfinished": None}
+           "rarefaction": None, "unjudged_cheaper": None, "unfinished": None, "growth": None}
     if sol.get("jitter"):
         return _disordered(rec, sol, folder)
     case_ok = verdict is not None and verdict.get("covers", True)
