@@ -293,6 +293,30 @@ def floor_text(L: dict) -> str:
             f"{same['scenes']} scenes. tune searches a tolerance below it, and solve answers from the runs.")
 
 
+def growth_text(L: dict) -> str:
+    """README's bullet on the compaction that had not settled in the window, as the lessons give it."""
+    G = L["growth"]
+    jumps = [x for x in G["rising"] if x["jumps"]]
+    text = (f"- **Not settled in the window** (three periods): at the c0 meeting 1 %, in {len(G['rising'])} of the "
+            f"{G['scenes']} scenes that have one the max per period, carried one more period at its last rise, "
+            "passes 1 % (" + "; ".join(f"{x['scene']} at {x['c0']:.3g} U" for x in G["rising"]) + ").")
+    for x in jumps:
+        j = x["jumps"]
+        text += (f" In {x['scene']}, {j['count']} run{'s' if j['count'] != 1 else ''} from {j['c0_over_U'][0]:.3g} to "
+                 f"{j['c0_over_U'][1]:.3g} U compressed {100 * j['before'][0]:.3g} to {100 * j['before'][1]:.3g} % in "
+                 f"the earlier periods and {100 * j['after'][0]:.3g} to {100 * j['after'][1]:.3g} % in the last.")
+    return text + " A verdict holds for the simulated time measured; `solve` warns where this holds at its c0."
+
+
+def test_the_growth_lesson_in_readme_is_the_files():
+    """README's bullet on the window: the lessons over the committed files."""
+    from c0tool.report.build import speed_section
+
+    L = speed_section(TUNE)["lessons"]
+    assert L["growth"]["rising"]
+    quoted(growth_text(L))
+
+
 def test_the_floor_lesson_in_readme_is_the_files():
     """README's bullet on the lattice's own compaction: the lessons over the committed files."""
     from c0tool.report.build import speed_section

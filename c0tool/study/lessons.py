@@ -80,6 +80,27 @@ def _rarefaction(rows: list[SceneRow], eps: float, studies: Optional[list]) -> O
     return {"scenes": scenes, "rarefied": out}
 
 
+def _growth(rows: list[SceneRow], eps: float, studies: Optional[list]) -> Optional[dict]:
+    """Over every scene with a c0 meeting ``eps`` (a disordered start's: the c0 every seed met),
+    where the compaction there had not settled in the window (:func:`c0tool.study.growth.growth`):
+    ``scenes``, and per such scene ``scene``, ``c0``, ``peaks``, ``next`` and ``jumps``."""
+    from .growth import growth
+
+    if not studies:
+        return None
+    out, scenes = [], 0
+    for r in rows:
+        c = _cell(r, eps, None)
+        c0 = None if not c or not c.feasible_seeds else (c.cheapest_c0_over_U if c.seeds == 1 else c.every_seed_c0_over_U)
+        if c0 is None:
+            continue
+        scenes += 1
+        got = growth(c0, eps, [s for s in studies if s.source in r.sources])
+        if got is not None:
+            out.append({"scene": r.label, "c0": c0, "peaks": got["peaks"], "next": got["next"], "jumps": got["jumps"]})
+    return {"scenes": scenes, "rising": out}
+
+
 def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
                    paper: Optional[dict] = None, studies: Optional[list] = None) -> dict:
     """Per regime (``plateau``, ``acoustic``) over the ideal scenes (summation, lattice start,
@@ -89,6 +110,7 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
     scene to its paper's c0 (units U), for how far below the smallest feasible c0 it lay; with
     ``studies`` (the committed ones), each disordered start also gets ``top`` (:func:`_top_scatter`),
     and ``rarefaction`` says where the density fell below rho0 by more than eps (:func:`_rarefaction`),
+    ``growth`` where the compaction there had not settled in the window (:func:`_growth`),
     ``floor`` what the runs compressed against their lattice's own compaction
     (:func:`c0tool.study.floor.below_floor`, with wendland-c2 at k = 1 and the mass of (11) as
     ``same``: the kernel whose lattice compresses more than every tolerance)."""
@@ -160,6 +182,7 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
             seeds = [x for x in (studies or []) if x.source in r.sources]
             out["jitter"].append({**entry, "jitter": r.jitter, "top": _top_scatter(seeds) if seeds else None})
     out["rarefaction"] = _rarefaction(rows, eps, studies)
+    out["growth"] = _growth(rows, eps, studies)
     if studies:  # the lattice's own compaction against the runs: over the study, and wendland-c2's
         from .floor import below_floor
 
