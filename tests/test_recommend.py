@@ -723,3 +723,45 @@ def test_a_scenes_unfinished_tune_answers_it_before_any_prediction(run_cli, tmp_
     else:
         assert rec["c0"] is None and rec["basis"] == "measured" and rec["unfinished"]["failed_count"] == len(fails)
         assert "none of the" in rec["reason"] and sol["engine"]["source"] == "committed"
+
+
+def test_asked_at_the_lower_alpha_the_other_alpha_is_not_called_a_lower_one(run_cli):
+    """At --alpha 0.02 the committed scene at the other alpha is the alpha = 0.1 one: solve said
+    'A lower alpha lowers alpha c0 h: the committed study at alpha = 0.1', a lever the wrong way."""
+    out = _solve(run_cli, "--kernel", "monaghan", "--eps", "0.01", "--layers", "13", "--re", "100", "--alpha", "0.02")
+    (w,) = [w for w in out["recommendation"]["warnings"] if "the committed study at alpha = 0.1" in w]
+    assert "A lower alpha" not in w and "A higher alpha raises alpha c0 h" in w
+
+
+def test_the_alpha_lever_of_another_scene_names_its_k(run_cli):
+    """At h/d = 1.3 the alpha pair is the k = 1 scene's: its numbers (6.61 U, 37.4 % at alpha 0.1)
+    read as this scene's (6.65 U, 37.7 %) unless its k is named."""
+    out = _solve(run_cli, "--kernel", "monaghan", "--eps", "0.01", "--layers", "10", "--re", "100", "--k", "1.3")
+    (w,) = [w for w in out["recommendation"]["warnings"] if "the committed study at alpha = 0.02" in w]
+    assert "(another scene of the study: monaghan, N = 10, Re = 100, k = 1," in w
+
+
+def test_a_tune_folder_that_is_not_there_is_bad_input_by_either_name(run_cli, tmp_path):
+    """--tune-dir named a missing folder exits 2; $C0TOOL_TUNE_DIR did not (solve answered as if
+    nothing were committed). An empty folder is no error, and the table says it is empty."""
+    missing = str(tmp_path / "nowhere")
+    code, out, err = run_cli("solve", "--kernel", "morris", "--eps", "0.01", env={"C0TOOL_TUNE_DIR": missing})
+    assert code == 2 and f"C0TOOL_TUNE_DIR={missing}: no such folder" in err and out == ""
+    code, out, err = run_cli("table", "--engine", "--tune-dir", str(tmp_path))
+    assert code == 0 and "the table is empty" in err and out.startswith("| scene |")
+
+
+def test_wcsph_answers_at_its_own_tait_exponent(run_cli):
+    """The committed WCSPHScheme runs use its Tait gamma = 7: a PySPH user giving --gamma 7 was told
+    the engine does not run the scene. 7 and the default 1 get the scheme's verdict; another
+    exponent, or 7 with the summation scheme (the cut-off linear EOS), does not."""
+    args = ["--kernel", "monaghan", "--eps", "0.01", "--layers", "16", "--re", "10"]
+    seven, one, three, summ = (_solve(run_cli, *args, *extra) for extra in (
+        ("--scheme", "wcsph", "--gamma", "7"), ("--scheme", "wcsph"), ("--scheme", "wcsph", "--gamma", "3"),
+        ("--gamma", "7")))
+    assert seven["recommendation"]["basis"] == one["recommendation"]["basis"] == "measured"
+    assert seven["recommendation"]["c0_over_U"] == one["recommendation"]["c0_over_U"]
+    assert seven["recommendation"]["file"].endswith("monaghan_wcsph_N16_re10_a0.1_k1_j0_mrho0.json")
+    assert seven["recommendation"]["tune_command"] is None  # measured: nothing to run
+    for other in (three, summ):
+        assert other["recommendation"]["basis"] == "rule" and other["engine"] is None

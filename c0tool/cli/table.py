@@ -9,7 +9,7 @@ import typer
 
 from ..core.assembly import Laplacian
 from ..core.errors import InputError
-from .common import JsonOpt, KOpt, LayersOpt, Metric, emit_json, finite, kernel_from_options, wants_json
+from .common import JsonOpt, KOpt, LayersOpt, Metric, emit_json, finite, kernel_from_options, settings, wants_json
 
 
 def table_cmd(
@@ -45,7 +45,7 @@ def table_cmd(
     if sum((md, csv_out, as_json)) > 1:  # one output format
         raise InputError("--md, --csv and --json are mutually exclusive")
     if engine:
-        _engine_table(csv_out, as_json, metric.value, tune_dir)
+        _engine_table(csv_out, as_json, metric.value, tune_dir, quiet=settings(ctx).quiet)
         return
     if csv_out or tune_dir is not None or metric is not Metric.MAX:
         raise InputError("--csv, --metric and --tune-dir go with --engine")
@@ -79,7 +79,7 @@ def table_cmd(
     print_table2(rows)
 
 
-def _engine_table(csv_out: bool, as_json: bool, metric: str, tune_dir: Optional[str]) -> None:
+def _engine_table(csv_out: bool, as_json: bool, metric: str, tune_dir: Optional[str], quiet: bool = False) -> None:
     from pathlib import Path
 
     from ..study.calibration import load_studies
@@ -89,7 +89,11 @@ def _engine_table(csv_out: bool, as_json: bool, metric: str, tune_dir: Optional[
     if tune_dir is not None and not Path(tune_dir).is_dir():
         raise InputError(f"--tune-dir {tune_dir}: no such folder")
     plan = load_plan(committed_plan_path())
-    rows = engine_table(load_studies(tune_dir), plan.eps, (None, *plan.u_err), metric)
+    studies = load_studies(tune_dir)
+    if not studies and not quiet:  # an empty table, said (on stderr: stdout stays the table)
+        print(f"note: no finished c0tool tune results in {tune_dir or 'the committed study'}: the table is empty",
+              file=sys.stderr)
+    rows = engine_table(studies, plan.eps, (None, *plan.u_err), metric)
     if as_json:
         emit_json(table_json(rows))
     else:

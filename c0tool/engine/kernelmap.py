@@ -11,7 +11,19 @@ import numpy as np
 
 from ..core.errors import InputError
 
-__all__ = ["KERNELS", "kernel_info", "kernel_w"]
+__all__ = ["KERNELS", "SCHEME_GAMMA", "runs_eos", "kernel_info", "kernel_w"]
+
+#: the EOS exponent each engine scheme runs: the paper's cut-off linear EOS (13) with the
+#: summation density, PySPH's Tait EOS with WCSPHScheme's default gamma
+SCHEME_GAMMA = {"summation": 1.0, "wcsph": 7.0}
+
+
+def runs_eos(scheme: str, gamma: float) -> bool:
+    """Whether the engine's ``scheme`` answers for a solve at EOS exponent ``gamma``: its own
+    exponent, or, for ``wcsph``, also the paper's default gamma = 1 (a PySPH user asking for the
+    scheme they run, whose Tait exponent is WCSPHScheme's 7 whatever the paper's EOS)."""
+    own = SCHEME_GAMMA.get(scheme)
+    return own is not None and (gamma == own or (scheme != "summation" and gamma == 1.0))
 
 #: c0tool kernel name -> the PySPH kernel class, its support R (units of h) and what it is
 KERNELS: dict[str, dict] = {

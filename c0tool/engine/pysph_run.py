@@ -57,7 +57,7 @@ from ..core.lattice import SQRT3_2
 from ..core.timestep import TimeStep, time_step
 from .geometry import (Particles, build_particles, continuity_rate, default_columns, lattice_density,
                        particle_mass, summation_density)
-from .kernelmap import kernel_info
+from .kernelmap import SCHEME_GAMMA, kernel_info
 from .measure import WindowMeasure, profile_error
 from .spec import DEFAULT_WINDOW_PERIODS, RunParams, RunResult, check_scene
 
@@ -69,7 +69,7 @@ UNAVAILABLE_MESSAGE = "PySPH is not installed: pip install '.[verify]'"
 
 
 #: Tait exponent of the ``wcsph`` scheme (PySPH's default)
-TAIT_GAMMA = 7.0
+TAIT_GAMMA = SCHEME_GAMMA["wcsph"]
 
 #: what each scheme runs, by PySPH class: written once at the top of a results file
 EQUATIONS = {

@@ -56,10 +56,11 @@ MAX_ENTRIES = 1000
 def committed_verdict(sol, scheme: str) -> dict | None:
     """The committed engine verdict for this solve (:func:`c0tool.study.calibration.committed_case`),
     None where the engine does not run the scene's kernel or EOS."""
+    from ..engine.kernelmap import runs_eos
     from .calibration import committed_case
 
-    if sol.kernel not in builtin_names(solvable=True) or sol.gamma != 1.0:
-        return None  # the engine runs the built-in kernels with the linear EOS only
+    if sol.kernel not in builtin_names(solvable=True) or not runs_eos(scheme, sol.gamma):
+        return None  # the engine runs the built-in kernels, each scheme with its own EOS
     return committed_case(sol.kernel, sol.layers, sol.re, sol.alpha, sol.k, sol.eps0, mass=sol.mass, scheme=scheme)
 
 

@@ -96,6 +96,10 @@ def _folder(folder) -> Path:
     if folder is not None:
         return Path(folder)
     explicit = os.environ.get(TUNE_DIR_ENV)
+    if explicit and not Path(explicit).is_dir():  # as --tune-dir: a folder named that is not there is bad input
+        from ..core.errors import InputError
+
+        raise InputError(f"{TUNE_DIR_ENV}={explicit}: no such folder")
     return Path(explicit) if explicit else TUNE_DIR
 
 

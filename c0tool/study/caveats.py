@@ -49,7 +49,8 @@ def _alpha_lever(case: dict, alpha: float, eps_tol: float, mass: str, folder,
     v, vb = verdict_at(s), verdict_at(base)
     return {"source": s.source, "kernel": s.summary["kernel"], "layers": s.summary["layers"], "re": s.re,
             "alpha": s.summary["alpha"], "base_alpha": alpha, "eps_tol": eps_tol, "cheapest": v["cheapest"],
-            "base_cheapest": vb["cheapest"], "this_case": key(s) == here}
+            "base_cheapest": vb["cheapest"], "this_case": key(s) == here, "k": s.summary["k"],
+            "mass": s.case.get("mass", "rho0")}
 
 
 def _alpha_words(lever: dict | None, sol: dict, u_err_tol: float) -> str:
@@ -60,6 +61,11 @@ def _alpha_words(lever: dict | None, sol: dict, u_err_tol: float) -> str:
         return (f"A lower --alpha (now {sol['alpha']:g}) lowers alpha c0 h; {what} is committed, so "
                 "measure it with c0tool tune")
     scene = f"{lever['kernel']}, N = {lever['layers']}, Re = {lever['re']:.3g}"
+    # another scene's pair may differ from the asked one in k or mass too: named, lest its numbers read as this one's
+    if "k" in lever and not math.isclose(lever["k"], sol["k"]):
+        scene += f", k = {lever['k']:g}"
+    if lever.get("mass", "rho0") != sol.get("mass", "rho0"):
+        scene += f", {MASS_WORDS[lever['mass']]}"
     here = lever["cheapest"]
     there = lever["base_cheapest"]
     got = (f"its cheapest c0 meeting {lever['eps_tol']:g} was {here['c0_over_U']:.3g} U with a velocity error of "
@@ -67,7 +73,9 @@ def _alpha_words(lever: dict | None, sol: dict, u_err_tol: float) -> str:
     base = (f"{there['c0_over_U']:.3g} U and {pct(there['u_err_l2'])}" if there else "none feasible")
     where = "this case's scene" if lever["this_case"] else "another scene of the study"
     met = here is not None and here.get("u_err_l2") is not None and here["u_err_l2"] <= u_err_tol
-    head = "Alpha is the lever" if met else "A lower alpha lowers alpha c0 h"
+    # the other alpha committed may be the larger one (asked at 0.02, the lever is the 0.1 scene)
+    head = ("Alpha is the lever" if met else "A lower alpha lowers alpha c0 h" if lever["alpha"] < sol["alpha"]
+            else "A higher alpha raises alpha c0 h")
     tail = "" if met or here is None else f", still above {pct(u_err_tol)}"
     return (f"{head}: the committed study at alpha = {lever['alpha']:g} ({where}: {scene}, "
             f"{lever['source']}): {got}{tail} (at alpha = {lever['base_alpha']:g}: {base})")

@@ -32,9 +32,10 @@ def tune_command(sol: dict, eps0: float) -> str | None:
     The engine runs the built-in kernels it maps (monaghan, morris, wendland-c2) with the
     linear EOS, in units U = d = 1, so the scene is given by its Reynolds number.
     """
-    from ..engine.kernelmap import KERNELS
+    from ..engine.kernelmap import KERNELS, runs_eos
 
-    if sol["kernel"] not in KERNELS or sol.get("gamma", 1.0) != 1.0 or sol.get("re") is None:
+    if (sol["kernel"] not in KERNELS or not runs_eos(sol.get("scheme", "summation"), sol.get("gamma", 1.0))
+            or sol.get("re") is None):
         return None
     args = ["c0tool tune", f"--kernel {sol['kernel']}", f"--layers {sol['layers']}", f"--re {sol['re']:.6g}",
             f"--eps {eps0:g}"]
