@@ -765,3 +765,30 @@ def test_wcsph_answers_at_its_own_tait_exponent(run_cli):
     assert seven["recommendation"]["tune_command"] is None  # measured: nothing to run
     for other in (three, summ):
         assert other["recommendation"]["basis"] == "rule" and other["engine"] is None
+
+
+def test_a_given_velocity_tolerance_picks_the_cheapest_run_meeting_both(run_cli):
+    """-q solve ... --u-err 0.05 printed 1.53 U, whose velocity error was 7.68 %, where the table
+    gives 9.59 U for the same tolerance pair. Given, --u-err is a tolerance of the answer: the
+    cheapest run meeting both, as the engine's table has it; where none did, the compaction's."""
+    from c0tool.study.table import cell_at
+
+    args = ["--kernel", "wendland-c2", "--eps", "0.01", "--layers", "16", "--re", "10", "--mass", "lattice"]
+    s = _committed("wendland-c2_summation_N16_re10_a0.1_k1_j0_mlattice")
+    both, alone = cell_at(s, 0.01, 0.05), cell_at(s, 0.01)
+    assert both["feasible"] and alone["u_err"] > 0.05  # the premise: the compaction's answer misses 5 %
+    rec = _solve(run_cli, *args, "--u-err", "0.05")["recommendation"]
+    assert rec["c0_over_U"] == pytest.approx(both["c0"], rel=1e-12) and rec["u_err_l2"] <= 0.05
+    assert rec["compaction_only"]["c0_over_U"] == pytest.approx(alone["c0"], rel=1e-12)
+    code, out, _ = run_cli("-q", "solve", *args, "--u-err", "0.05")
+    assert code == 0 and float(out) == pytest.approx(both["c0"], rel=1e-5)
+    # without --u-err the answer is the compaction's (the 5 % default only warns)
+    rec = _solve(run_cli, *args)["recommendation"]
+    assert rec["c0_over_U"] == pytest.approx(alone["c0"], rel=1e-12) and rec["compaction_only"] is None
+    # no run met both: the compaction's answer, warned
+    s = _committed("monaghan_summation_N10_re100_a0.1_k1_j0_mrho0")
+    assert not cell_at(s, 0.01, 0.05)["feasible"]
+    rec = _solve(run_cli, "--kernel", "monaghan", "--eps", "0.01", "--layers", "10", "--re", "100",
+                 "--u-err", "0.05")["recommendation"]
+    assert rec["compaction_only"] is None and rec["u_err_l2"] > 0.05
+    assert any("no c0 of the committed scan met both" in w for w in rec["warnings"])

@@ -69,7 +69,7 @@ def solve_cmd(
     mass: Mass = typer.Option(Mass.RHO0, "--mass", help="Particle mass, as tune's: rho0, the paper's (11); lattice, the undisturbed lattice sums to rho0. Sets the kinematic compaction and which engine case answers, not the paper's c0."),
     scheme: Scheme = typer.Option(Scheme.SUMMATION, "--scheme", help="The engine's scheme the answer is for, as tune's: summation (c0tool's set-up) or wcsph (PySPH's WCSPHScheme, what most PySPH users run). Sets which engine case answers, not the paper's c0."),
     jitter: float = typer.Option(0.0, "--jitter", help="Disordered start, as tune's: the amplitude of the random start displacements, as a fraction of d (0: the perfect lattice). The answer is the committed seeds' of that amplitude, or none. Sets which engine case answers, not the paper's c0."),
-    u_err: Optional[float] = typer.Option(None, "--u-err", help="Velocity tolerance (relative L2 error against the exact profile) the recommended c0's measured error is warned against (default: 0.05)."),
+    u_err: Optional[float] = typer.Option(None, "--u-err", help="Velocity tolerance (relative L2 error against the exact profile). Given, a measured scene's answer is the cheapest run meeting both it and eps0 where one did; otherwise, and by default at 0.05, the recommended c0's velocity error is warned against."),
     pick: C0Pick = typer.Option(C0Pick.RECOMMENDED, "--c0", help="Which c0 -q prints: recommended (the first line's) or paper (eq. 34 with this --laplacian)."),
     as_json: bool = JsonOpt,
 ):

@@ -257,6 +257,10 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
                   f"refine it at this tolerance, one seed per run: {rec['tune_command']} (and --seed 2, 3){expect}.")
         return (head + f"{c0}, {_seeds_words(d, sol)}: {_evidence(rec, worst=' (the largest over the seeds)')}."
                 + refine)
+    only = rec.get("compaction_only")
+    both = ("" if not only else
+            f" It is the cheapest run of the scan meeting --u-err {rec['u_err_tol']:g} too; the cheapest meeting the "
+            f"compaction tolerance alone, {only['c0_over_U']:.4g} U, had a velocity error of {_pc(only['u_err_l2'])}.")
     if rec["basis"] == "measured" and rec.get("refined_at"):
         return (head + f"{c0}, measured in this scene ({rec['file']}: the cheapest of its runs meeting eps0 = "
                 f"{sol['eps0']:.4g} itself; its search refined the tolerance {rec['refined_at']:g}, not this one"
@@ -264,12 +268,12 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
                    "; no c0 costs fewer steps, the viscous limit binding up to c0x")
                 + ("" if not rec.get("unjudged_cheaper") else
                    unjudged_words(rec["unjudged_cheaper"], rec["refined_at"], sol["eps0"])) + "): "
-                f"{_evidence(rec)}." + measure)
+                f"{_evidence(rec)}." + both + measure)
     if rec["basis"] == "measured":
         tied = (verdict or {}).get("same_cost_c0_over_U") or []
         same = (f" Every feasible c0 from {min(tied):.3g} U to {max(tied):.3g} U costs the same steps (the viscous "
-                "limit binds); this one compresses least." if len(tied) > 1 else "")
-        return head + f"{c0}, measured in this scene ({rec['file']}{tol}): {_evidence(rec)}.{same}"
+                "limit binds); this one compresses least." if len(tied) > 1 and not only else "")
+        return head + f"{c0}, measured in this scene ({rec['file']}{tol}): {_evidence(rec)}.{same}{both}"
     if rec["basis"] == "model":
         return head + f"{c0}, {rec['source']}: {_evidence(rec)}." + measure
     if rec["basis"] == "nearest":

@@ -130,6 +130,24 @@ def _unfinished_warning(rec: dict) -> list[str]:
                            "predicted c0" if part["failed"] else "") + ". Resume it: " + (rec["tune_command"] or "")]
 
 
+def _meeting_both(rec: dict, sol: dict, best: dict, u_err_tol: float, folder) -> dict:
+    """A given --u-err is a tolerance of the answer, as eps0 is: where the cheapest run meeting
+    the compaction tolerance missed it, the cheapest run of this scene's scan meeting both
+    (``rec["compaction_only"]`` keeps the other); where none met both, ``best`` stays, and a
+    warning says so."""
+    if best["u_err_l2"] is not None and best["u_err_l2"] <= u_err_tol:
+        return best
+    from .table import cell_at
+
+    study = study_of(rec["file"], folder)
+    cell = cell_at(study, rec["eps_tol"], u_err_tol) if study is not None else {"feasible": False}
+    if not cell["feasible"]:
+        return best
+    rec["compaction_only"] = {"c0_over_U": best["c0_over_U"], "eps_max": best["eps_max"], "u_err_l2": best["u_err_l2"]}
+    rec["source"] += f", the cheapest of its runs meeting --u-err {u_err_tol:g} too"
+    return {"c0_over_U": cell["c0"], "eps_max": cell["eps"], "u_err_l2": cell["u_err"]}
+
+
 def _cheaper_here(sol: dict, verdict: dict, folder) -> dict | None:
     """Of the nearest case's runs that met its tolerance, the one cheapest in this scene's time
     step, where it is cheaper here than the case's own cheapest (which may have been free below
@@ -198,7 +216,8 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
            "tune_wall_time_s": expected_tune_time(sol["layers"], folder, sol.get("re")),
            "disordered_start": disordered_starts(sol["eps0"], folder), "refined_at": None,
            "case_cheapest_c0_over_U": None, "failed_above": None, "disordered": None, "shared_band": None,
-           "rarefaction": None, "unjudged_cheaper": None, "unfinished": None, "growth": None}
+           "rarefaction": None, "unjudged_cheaper": None, "unfinished": None, "growth": None,
+           "compaction_only": None}
     if sol.get("jitter"):
         return _disordered(rec, sol, folder)
     case_ok = verdict is not None and verdict.get("covers", True)
@@ -325,6 +344,8 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
                    mach=U / c0, steps_vs_10U=steps, dt_limit=limit)
         rec["warnings"] = warnings_on(rec, sol, folder)
         return rec
+    if rec["basis"] == "measured" and u_err_tol is not None:
+        best = _meeting_both(rec, sol, best, u_err_tol, folder)
     c0 = best["c0_over_U"] * U
     steps, limit = steps_here(sol, c0)
     rec.update(c0_over_U=best["c0_over_U"], c0=c0, mach=U / c0, eps_max=best["eps_max"],
