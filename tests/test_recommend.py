@@ -792,3 +792,10 @@ def test_a_given_velocity_tolerance_picks_the_cheapest_run_meeting_both(run_cli)
                  "--u-err", "0.05")["recommendation"]
     assert rec["compaction_only"] is None and rec["u_err_l2"] > 0.05
     assert any("no c0 of the committed scan met both" in w for w in rec["warnings"])
+
+
+def test_the_alpha_lever_of_another_scene_is_of_the_same_kernel_where_one_is_committed(run_cli):
+    """morris N14 Re100 (a prediction) quoted monaghan N10's alpha pair, though morris pairs are committed."""
+    out = _solve(run_cli, "--kernel", "morris", "--eps", "0.01", "--layers", "14", "--re", "100")
+    (w,) = [w for w in out["recommendation"]["warnings"] if "the committed study at alpha = 0.02" in w]
+    assert "(another scene of the study: morris, N = " in w

@@ -42,10 +42,11 @@ def _alpha_lever(case: dict, alpha: float, eps_tol: float, mass: str, folder,
         base = next((b for b in studies if key(b) == key(s) and math.isclose(b.summary["alpha"], alpha)), None)
         if base is None or verdict_at(s) is None or verdict_at(base) is None:
             continue
-        pairs.append((key(s) != here, s.source, s, base))
+        # this scene's own pair first, then one of its kernel (a morris scene quoted a monaghan pair)
+        pairs.append((key(s) != here, s.summary["kernel"] != case.get("kernel"), s.source, s, base))
     if not pairs:
         return None
-    _, _, s, base = min(pairs, key=lambda p: (p[0], p[1]))
+    *_, s, base = min(pairs, key=lambda p: p[:3])
     v, vb = verdict_at(s), verdict_at(base)
     return {"source": s.source, "kernel": s.summary["kernel"], "layers": s.summary["layers"], "re": s.re,
             "alpha": s.summary["alpha"], "base_alpha": alpha, "eps_tol": eps_tol, "cheapest": v["cheapest"],
