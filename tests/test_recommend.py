@@ -799,3 +799,22 @@ def test_the_alpha_lever_of_another_scene_is_of_the_same_kernel_where_one_is_com
     out = _solve(run_cli, "--kernel", "morris", "--eps", "0.01", "--layers", "14", "--re", "100")
     (w,) = [w for w in out["recommendation"]["warnings"] if "the committed study at alpha = 0.02" in w]
     assert "(another scene of the study: morris, N = " in w
+
+
+def test_a_prediction_below_both_measured_neighbours_in_n_is_warned(run_cli):
+    """morris at Re = 100 and 0.5 %: the committed N = 10 and 16 scenes needed 13.8 and 13.5 U; the
+    model predicts less for every N between (within its stated error), and says where they lie."""
+    n10, n16 = (_committed(f"morris_summation_N{n}_re100_a0.1_k1_j0_mrho0") for n in (10, 16))
+    lo, hi = (next(v for v in s.summary["by_tolerance"] if v["eps_tol"] == 0.005)["cheapest"]["c0_over_U"]
+              for s in (n10, n16))
+    rec = _solve(run_cli, "--kernel", "morris", "--eps", "0.005", "--layers", "13", "--re", "100")["recommendation"]
+    assert rec["basis"] == "model" and rec["c0_over_U"] < min(lo, hi)  # the premise
+    (w,) = [w for w in rec["warnings"] if "either side of this N" in w]
+    assert f"N 10, {lo:.4g} U (at 0.005), and N 16, {hi:.4g} U (at 0.005)" in w
+    rec = _solve(run_cli, "--kernel", "morris", "--eps", "0.01", "--layers", "13", "--re", "100")["recommendation"]
+    between = [w for w in rec["warnings"] if "either side of this N" in w]
+    assert rec["basis"] == "model" and (between == []) == (
+        min(c for c in (next(v for v in s.summary["by_tolerance"] if v["eps_tol"] == 0.01)["cheapest"]["c0_over_U"]
+                        for s in (n10, n16))) <= rec["c0_over_U"]
+        <= max(next(v for v in s.summary["by_tolerance"] if v["eps_tol"] == 0.01)["cheapest"]["c0_over_U"]
+               for s in (n10, n16)))

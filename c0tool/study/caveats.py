@@ -255,6 +255,8 @@ def warnings_on(rec: dict, sol: dict, folder) -> list[str]:
                 f"{regime} at alpha = {sol['alpha']:g} it was {pct(min(seen))} to {pct(max(seen))} at their "
                 f"cheapest c0, above {above} in {sum(e > tol for e in seen)} of them. {_alpha_words(lever, sol, tol)}; "
                 "c0tool tune --u-err measures this scene.")
+    if rec["basis"] == "model" and (words := _neighbour_words(rec, sol, folder)) is not None:
+        out.append(words)
     if rec["basis"] == "model" and (low := _regime_eps_min(sol, sol["eps0"], folder)):
         under = [e for e, t in low if -e > t]
         if under:  # as the velocity error: what the prediction cannot measure, the regime's scenes did
@@ -369,6 +371,38 @@ def _floor_words(rec: dict, sol: dict, folder) -> str | None:
             text += " (this scene with it is not committed)"
     # a kernel the engine does not run (a --kernel-expr) has no tune command to measure it
     return text + ("; c0tool tune measures this scene." if not rec["this_scene"] and tune_command(sol, eps0) else ".")
+
+
+def _neighbour_words(rec: dict, sol: dict, folder) -> str | None:
+    """A prediction beside the committed scenes either side of it in N (same kernel, Re, alpha,
+    k, mass, scheme; lattice start), where it lies below both or above both of their cheapest c0
+    at the tolerance that covers eps0: within its stated error, but not where they are."""
+    from .calibration import _tolerance
+
+    side = {}
+    for s in load_studies(folder):
+        if not (plain_setup(s, sol.get("mass", "rho0"), sol.get("scheme", "summation"))
+                and s.summary["kernel"] == sol["kernel"] and math.isclose(s.re, sol["re"], rel_tol=1e-9)
+                and math.isclose(s.summary["alpha"], sol["alpha"]) and math.isclose(s.summary["k"], sol["k"])):
+            continue
+        n = int(s.summary["layers"])
+        v, covers = _tolerance(s, sol["eps0"])
+        if n == sol["layers"] or not covers or v["cheapest"] is None:
+            continue
+        below = n < sol["layers"]
+        if below not in side or abs(n - sol["layers"]) < abs(side[below][0] - sol["layers"]):
+            side[below] = (n, v["cheapest"]["c0_over_U"], v["eps_tol"])
+    if len(side) < 2:
+        return None
+    c0 = rec["c0_over_U"]
+    (n_lo, lo, t_lo), (n_hi, hi, t_hi) = side[True], side[False]
+    if not ((lo > c0 * (1 + 1e-9) and hi > c0 * (1 + 1e-9)) or (lo < c0 * (1 - 1e-9) and hi < c0 * (1 - 1e-9))):
+        return None
+    where = "below" if lo > c0 else "above"
+    return (f"the predicted c0 = {c0:.4g} U lies {where} the cheapest c0 of both committed scenes either side of "
+            f"this N at Re = {sol['re']:g}: N {n_lo}, {lo:.4g} U (at {t_lo:g}), and N {n_hi}, {hi:.4g} U (at "
+            f"{t_hi:g}). The model states an error up to x{rec['model_error']:.3g}, but the engine measured both "
+            f"neighbours {'above' if where == 'below' else 'below'} it; c0tool tune measures this scene.")
 
 
 def _growth_words(rec: dict, sol: dict, folder) -> str | None:
