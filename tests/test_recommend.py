@@ -818,3 +818,16 @@ def test_a_prediction_below_both_measured_neighbours_in_n_is_warned(run_cli):
                         for s in (n10, n16))) <= rec["c0_over_U"]
         <= max(next(v for v in s.summary["by_tolerance"] if v["eps_tol"] == 0.01)["cheapest"]["c0_over_U"]
                for s in (n10, n16)))
+
+
+def test_the_nearest_case_is_looked_for_in_the_scenes_own_regime(run_cli):
+    """monaghan N13 Re30 (no viscous plateau) fell back to the rule: 'the nearest committed case
+    (N = 13, Re = 10) is in another time-step regime', though acoustic monaghan scenes are
+    committed. The nearest of its own regime answers, marked as another scene's."""
+    from c0tool.study.calibration import _has_plateau
+
+    assert not _has_plateau(13, 30.0, 1.0) and _has_plateau(13, 10.0, 1.0)  # the premise
+    out = _solve(run_cli, "--kernel", "monaghan", "--eps", "0.01", "--layers", "13", "--re", "30")
+    rec = out["recommendation"]
+    assert rec["basis"] == "nearest" and not _has_plateau(rec["case"]["layers"], rec["case"]["re"], 1.0)
+    assert "NOT this one" in out["summary"]

@@ -213,6 +213,14 @@ def _unfinished(folder: str, stamps: tuple) -> tuple[Study, ...]:
     return tuple(out)
 
 
+def _has_plateau(N: int, re: float, k: float) -> bool:
+    """Whether the scene has a viscous plateau, c0x = 2 nu/h - U > 0 (units U = d = 1)."""
+    from ..core.channel import viscosity
+    from ..core.timestep import viscous_crossover
+
+    return viscous_crossover(1.0, k, viscosity(re, N)) is not None
+
+
 def _close(a, b) -> bool:
     try:
         return math.isclose(float(a), float(b), rel_tol=1e-9, abs_tol=1e-12)
@@ -326,7 +334,11 @@ def committed_case(kernel: str, N: int, re: float, alpha: float, k: float, eps0:
                and _close(s.summary.get("alpha"), alpha) and _close(s.summary.get("k"), k)]
     if not studies:
         return None
-    best = min(studies, key=lambda s: (scene_distance(N, re, s.summary["layers"], s.re), s.source))
+    # the nearest of the scene's own time-step regime first (docs/cli.md: a c0 measured in the other
+    # regime is never carried over, so a nearer case there would only hide one that can answer)
+    plateau = _has_plateau(N, re, k)
+    best = min(studies, key=lambda s: (_has_plateau(s.summary["layers"], s.re, float(s.summary["k"])) != plateau,
+                                       scene_distance(N, re, s.summary["layers"], s.re), s.source))
     v, covers = _tolerance(best, eps0)
     this_scene = best.summary["layers"] == N and _close(best.re, re)
     exact = this_scene and _close(v["eps_tol"], eps0)
