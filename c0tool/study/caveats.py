@@ -410,11 +410,8 @@ def _growth_words(rec: dict, sol: dict, folder) -> str | None:
     period at its last rise, passes eps0 (:mod:`c0tool.study.growth`)."""
     from .growth import growth
 
-    if not rec["measured"] or rec["c0_over_U"] is None:
-        return None
-    sources = (rec["disordered"] or {}).get("sources") or [rec["file"]]
-    scans = [s for s in (study_of(x, folder) for x in sources) if s is not None]
-    if len(scans) != len(sources):
+    scans = _measured_scans(rec, folder)
+    if scans is None:
         return None
     got = growth(rec["c0_over_U"], sol["eps0"], scans)
     if got is None:
@@ -435,6 +432,16 @@ def _growth_words(rec: dict, sol: dict, folder) -> str | None:
             f"c0 (c0tool tune --window P measures P periods).{jumps}")
 
 
+def _measured_scans(rec: dict, folder) -> list[Study] | None:
+    """The committed scans a measured c0 was measured in (a disordered start's seeds, or the one
+    file), or None (no measured c0, or a file not among the finished studies)."""
+    if not rec["measured"] or rec["c0_over_U"] is None:
+        return None
+    sources = (rec["disordered"] or {}).get("sources") or [rec["file"]]
+    scans = [s for s in (study_of(x, folder) for x in sources) if s is not None]
+    return scans if len(scans) == len(sources) else None
+
+
 def _span_u(v) -> str:
     return span(v[0], v[1], " U")
 
@@ -449,11 +456,8 @@ def _rarefaction_words(rec: dict, sol: dict, folder) -> str | None:
     the c0 met may be tighter than eps0, and the user's bound is eps0)."""
     from .rarefaction import rarefaction
 
-    if not rec["measured"] or rec["c0_over_U"] is None:
-        return None
-    sources = (rec["disordered"] or {}).get("sources") or [rec["file"]]
-    scans = [s for s in (study_of(x, folder) for x in sources) if s is not None]
-    if len(scans) != len(sources):
+    scans = _measured_scans(rec, folder)
+    if scans is None:
         return None
     physics = None if rec["this_scene"] else (sol["k"], sol["nu"] / (sol["U"] * sol["d"]))
     got = rarefaction(rec["c0_over_U"], sol["eps0"], scans, physics)

@@ -55,6 +55,16 @@ def _unstable(r: SceneRow, studies: Optional[list]) -> list[float]:
     return sorted({x.c0 for x in runs if not x.stable})
 
 
+def _answered(rows: list[SceneRow], eps: float, studies: list):
+    """Each scene with a c0 meeting ``eps`` (a disordered start's: the c0 every seed met), as
+    (row, that c0, its scans)."""
+    for r in rows:
+        c = _cell(r, eps, None)
+        c0 = None if not c or not c.feasible_seeds else (c.cheapest_c0_over_U if c.seeds == 1 else c.every_seed_c0_over_U)
+        if c0 is not None:
+            yield r, c0, [s for s in studies if s.source in r.sources]
+
+
 def _rarefaction(rows: list[SceneRow], eps: float, studies: Optional[list]) -> Optional[dict]:
     """Over every scene with a c0 meeting ``eps`` (a disordered start's: the c0 every seed met),
     how many fell below rho0 by more than eps there (:func:`c0tool.study.rarefaction.rarefaction`):
@@ -65,13 +75,8 @@ def _rarefaction(rows: list[SceneRow], eps: float, studies: Optional[list]) -> O
     if not studies:
         return None
     out, scenes = [], 0
-    for r in rows:
-        c = _cell(r, eps, None)
-        c0 = None if not c or not c.feasible_seeds else (c.cheapest_c0_over_U if c.seeds == 1 else c.every_seed_c0_over_U)
-        if c0 is None:
-            continue
+    for r, c0, scans in _answered(rows, eps, studies):
         scenes += 1
-        scans = [s for s in studies if s.source in r.sources]
         got = rarefaction(c0, eps, scans)
         if got is not None:
             out.append({"scene": r.label, "c0": c0, "eps_min": got["eps_min"], "scan_top": got["scan_top"],
@@ -89,13 +94,9 @@ def _growth(rows: list[SceneRow], eps: float, studies: Optional[list]) -> Option
     if not studies:
         return None
     out, scenes = [], 0
-    for r in rows:
-        c = _cell(r, eps, None)
-        c0 = None if not c or not c.feasible_seeds else (c.cheapest_c0_over_U if c.seeds == 1 else c.every_seed_c0_over_U)
-        if c0 is None:
-            continue
+    for r, c0, scans in _answered(rows, eps, studies):
         scenes += 1
-        got = growth(c0, eps, [s for s in studies if s.source in r.sources])
+        got = growth(c0, eps, scans)
         if got is not None:
             out.append({"scene": r.label, "c0": c0, "peaks": got["peaks"], "next": got["next"], "jumps": got["jumps"]})
     return {"scenes": scenes, "rising": out}
