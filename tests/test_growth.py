@@ -28,9 +28,10 @@ def test_a_rise_that_one_more_period_carries_past_the_tolerance_is_found_from_th
         p = run["eps_max_by_period"]
         nxt = p[-1] + (p[-1] - p[-2])
         got = growth(cheapest, eps, [scan])
-        if nxt <= eps:
+        if nxt <= eps and p[-1] <= 3 * max(p[:-1]):
             assert got is None
             continue
+        assert got["jumped"] == (p[-1] > 3 * max(p[:-1]))
         assert got["peaks"] == pytest.approx(p) and got["next"] == pytest.approx(nxt)
         jumps = [r for r in full if r["eps_max_by_period"][-1] > 3 * max(r["eps_max_by_period"][:-1])]
         assert got["jumps"]["count"] == len(jumps) > 0

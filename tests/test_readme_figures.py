@@ -299,7 +299,7 @@ def growth_text(L: dict) -> str:
     jumps = [x for x in G["rising"] if x["jumps"]]
     text = (f"- **Not settled in the window** (three periods): at the c0 meeting 1 %, in {len(G['rising'])} of the "
             f"{G['scenes']} scenes that have one the max per period, carried one more period at its last rise, "
-            "passes 1 % (" + "; ".join(f"{x['scene']} at {x['c0']:.3g} U" for x in G["rising"]) + ").")
+            "passes 1 %, or jumped threefold in the last (" + "; ".join(f"{x['scene']} at {x['c0']:.3g} U" for x in G["rising"]) + ").")
     for x in jumps:
         j = x["jumps"]
         text += (f" In {x['scene']}, {j['count']} run{'s' if j['count'] != 1 else ''} from {j['c0_over_U'][0]:.3g} to "

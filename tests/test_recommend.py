@@ -400,7 +400,12 @@ def test_the_disordered_starts_are_the_files_and_warned_on_every_recommendation(
         assert e["factor"] == [min(cheap) / b, max(cheap) / b]
         assert e["rule_10U_met"] == sum(v["criteria"]["rule_10U"]["feasible"] for v in verdicts)
         assert sorted(e["jitters"]) == sorted({s.case["jitter"] for s in mine})
-    assert disordered_starts(0.004, TUNE_DIR) == []  # below every committed tolerance: nothing measured
+    # below every committed tolerance: the tightest committed one, said as such (the answer there
+    # is now the lattice start's own runs, and the warning must not vanish with it)
+    tight = disordered_starts(0.004, TUNE_DIR)
+    assert tight and all(e["eps_tol"] == 0.005 for e in tight)
+    rec = _solve(run_cli, "--kernel", "monaghan", "--eps", "0.004", "--layers", "16", "--re", "10")["recommendation"]
+    assert any("(at 0.005, the tightest tolerance committed: eps0 = 0.004 asks for no less)" in w for w in rec["warnings"])
     # the warning, on a measured answer, on another scene's and on a rule
     for args in (("--layers", "16", "--re", "10"), ("--layers", "20", "--re", "100"), ("--alpha", "0.05")):
         rec = json.loads(run_cli("solve", "--kernel", "morris", "--eps", "0.01", *args, "--json")[1])["recommendation"]
@@ -456,7 +461,9 @@ def test_a_tolerance_above_the_committed_ones_is_judged_on_the_runs_themselves(r
     assert rec["basis"] == "measured" and rec["refined_at"] == 0.02 and rec["eps_tol"] == 0.05
     assert rec["c0_over_U"] in {r["params"]["c0"] for r in tied} and rec["eps_max"] < 0.05
     assert "its search refined the tolerance 0.02, not this one" in out["summary"]
-    assert rec["tune_command"] and "--eps 0.05" in rec["tune_command"]
+    # on the viscous plateau (at or below c0x) no c0 costs fewer steps: nothing to refine
+    assert rec["c0_over_U"] * 1.0 <= out["c0x"] * (1 + 1e-9)
+    assert rec["tune_command"] is None and "no c0 costs fewer steps" in out["summary"]
 
 
 def test_the_nearest_cases_runs_are_ranked_by_this_scenes_time_step(run_cli, tmp_path):
@@ -831,3 +838,68 @@ def test_the_nearest_case_is_looked_for_in_the_scenes_own_regime(run_cli):
     rec = out["recommendation"]
     assert rec["basis"] == "nearest" and not _has_plateau(rec["case"]["layers"], rec["case"]["re"], 1.0)
     assert "NOT this one" in out["summary"]
+
+
+def test_above_every_committed_tolerance_the_committed_answer_is_judged_at_eps0(run_cli):
+    """Asked at 5 %, where the 2 % answer covers it: (a) larger runs stopped once past 2 % are no
+    failures at 5 % ('a larger c0 is not safe' named two runs stopped at 2.00 and 2.01 %);
+    (b) cheaper runs stopped past 2 % are named as not judged, with the tune command."""
+    out = _solve(run_cli, "--kernel", "monaghan", "--scheme", "wcsph", "--gamma", "7", "--eps", "0.05",
+                 "--layers", "16", "--re", "10")
+    rec = out["recommendation"]
+    s = _committed("monaghan_wcsph_N16_re10_a0.1_k1_j0_mrho0")
+    above = [r for r in s.results if r.c0 > rec["c0_over_U"] * (1 + 1e-12)]
+    assert any(r.stopped_early is not None and r.eps_max < 0.05 for r in above)  # the premise
+    f = rec["failed_above"]
+    assert (f is None) == (not any(r.fails(0.05) for r in above))
+    assert f is None or f["count"] == sum(r.fails(0.05) for r in above)
+    assert any("not safe" in w for w in rec["warnings"]) == (f is not None)
+    out = _solve(run_cli, "--kernel", "monaghan", "--eps", "0.05", "--layers", "16", "--re", "100")
+    rec = out["recommendation"]
+    assert rec["eps_tol"] == 0.02 and rec["unjudged_cheaper"]["count"] > 0
+    assert rec["tune_command"] == "c0tool tune --kernel monaghan --layers 16 --re 100 --eps 0.05"
+    assert "cheaper, were stopped early once past 2 %" in out["summary"]
+
+
+def test_a_velocity_tolerance_below_the_committed_ones_refines_off_the_plateau(run_cli):
+    """morris N16 Re10 at 0.2 % with --u-err 0.01: the run meeting both is 4.23 U, off the plateau,
+    so a cheaper c0 may meet both: the tune command is offered (it said 'no c0 costs fewer steps')."""
+    out = _solve(run_cli, "--kernel", "morris", "--eps", "0.002", "--layers", "16", "--re", "10", "--u-err", "0.01")
+    rec = out["recommendation"]
+    assert rec["c0_over_U"] * 1.0 > out["c0x"] and rec["u_err_l2"] <= 0.01
+    assert rec["tune_command"] and "no c0 costs fewer steps" not in out["summary"]
+
+
+def test_a_jump_in_the_last_period_is_warned_though_one_more_period_stays_under(run_cli):
+    """morris N24 Re10 at 1 % with --u-err 0.01 answers 6.83 U: 0.023, 0.023 and 0.344 % per period,
+    under 1 % one more period on, but a threefold jump in the last (the run beside it reached 1.96 %)."""
+    rec = _solve(run_cli, "--kernel", "morris", "--eps", "0.01", "--layers", "24", "--re", "10",
+                 "--u-err", "0.01")["recommendation"]
+    g = rec["growth"]
+    assert g is not None and g["jumped"] and g["next"] < 0.01
+    assert any("more than three times the earlier ones" in w for w in rec["warnings"])
+
+
+def test_a_p99_the_runs_did_not_record_is_no_failure_above(run_cli):
+    """The lattice-mass wendland-c2 scene recorded eps_p99 in 1 of its 27 runs: the table said
+    'runs at 2.82 to 17.7 above it failed' of runs that never measured it."""
+    from c0tool.study.table import cell_at
+
+    s = _committed("wendland-c2_summation_N16_re10_a0.1_k1_j0_mlattice")
+    cell = cell_at(s, 0.01, None, "p99")
+    assert cell["feasible"] and cell["failed_above"] is None or all(
+        math.isfinite(r.eps_p99) for r in s.results if cell["failed_above"][0] <= r.c0 <= cell["failed_above"][1]
+        and r.fails(0.01, metric="p99"))
+
+
+def test_the_plan_is_the_committed_one_wherever_the_tune_folder_points(run_cli, tmp_path):
+    """table --engine on C0TOOL_TUNE_DIR = a folder of one's own results exited 2 (no plan.toml there)."""
+    import shutil
+
+    shutil.copy(TUNE_DIR / "morris_summation_N16_re10_a0.1_k1_j0_mrho0.json", tmp_path)
+    code, out, err = run_cli("table", "--engine", "--csv", env={"C0TOOL_TUNE_DIR": str(tmp_path)})
+    assert code == 0, err
+    assert out.count("\n") > 1 and "morris_summation_N16_re10" in out
+    code, out, _ = run_cli("solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "16", "--re", "10",
+                           "--scheme", "wcsph", "--gamma", "5")
+    assert code == 0 and "the engine runs --scheme wcsph at gamma = 7 only, not at --gamma 5" in " ".join(out.split())

@@ -232,6 +232,8 @@ class RunResult:
         if not self.stable or self.truncated:
             return True
         if self.stopped_early is None:
+            if not math.isfinite(self.compaction(reference, metric)):
+                return False  # not recorded (eps_p99 came after the first committed runs): unknown
             return not any(self.passes(e, u_err_tol, reference=reference, metric=metric) for e in eps_tols)
         bound = self.stopped_early.get("u_err_bound")
         if u_err_tol is not None and bound is not None and bound > u_err_tol:

@@ -261,6 +261,12 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
     both = ("" if not only else
             f" It is the cheapest run of the scan meeting --u-err {rec['u_err_tol']:g} too; the cheapest meeting the "
             f"compaction tolerance alone, {only['c0_over_U']:.4g} U, had a velocity error of {_pc(only['u_err_l2'])}.")
+    if rec["basis"] == "measured" and rec.get("unfinished"):
+        part = rec["unfinished"]
+        resume = f" Resume it: {rec['tune_command']}{expect}." if rec["tune_command"] else ""
+        return (head + f"{c0}, measured in this scene's unfinished tune ({part['file']}, {part['runs']} runs so far: "
+                f"the cheapest of them meeting eps0; its search has not finished, so a cheaper c0 may meet it): "
+                f"{_evidence(rec)}.{both}{resume}")
     if rec["basis"] == "measured" and rec.get("refined_at"):
         return (head + f"{c0}, measured in this scene ({rec['file']}: the cheapest of its runs meeting eps0 = "
                 f"{sol['eps0']:.4g} itself; its search refined the tolerance {rec['refined_at']:g}, not this one"
@@ -270,10 +276,14 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
                    unjudged_words(rec["unjudged_cheaper"], rec["refined_at"], sol["eps0"])) + "): "
                 f"{_evidence(rec)}." + both + measure)
     if rec["basis"] == "measured":
-        tied = (verdict or {}).get("same_cost_c0_over_U") or []
+        # the verdict's tie is this scene's only where the verdict is (not for an unfinished tune's runs)
+        tied = [] if rec.get("unfinished") else (verdict or {}).get("same_cost_c0_over_U") or []
         same = (f" Every feasible c0 from {min(tied):.3g} U to {max(tied):.3g} U costs the same steps (the viscous "
                 "limit binds); this one compresses least." if len(tied) > 1 and not only else "")
-        return head + f"{c0}, measured in this scene ({rec['file']}{tol}): {_evidence(rec)}.{same}{both}"
+        unjudged = ("" if not rec.get("unjudged_cheaper") else
+                    unjudged_words(rec["unjudged_cheaper"], rec["eps_tol"], sol["eps0"]))
+        refine = f" Refine it at this tolerance: {rec['tune_command']}{expect}." if rec["tune_command"] else ""
+        return head + f"{c0}, measured in this scene ({rec['file']}{tol}{unjudged}): {_evidence(rec)}.{same}{both}{refine}"
     if rec["basis"] == "model":
         return head + f"{c0}, {rec['source']}: {_evidence(rec)}." + measure
     if rec["basis"] == "nearest":

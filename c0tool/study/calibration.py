@@ -179,7 +179,7 @@ def unfinished_scan(kernel: str, N: int, re: float, alpha: float, k: float, fold
     """This lattice-start scene's results file whose search has not finished (no ``summary``),
     or None: the runs an interrupted tune or study left, committed so that ``c0tool study``
     resumes them. Its runs are measurements of this very scene; no verdict is (the ``summary``
-    of the Study returned is empty)."""
+    of the Study returned holds the scene only: kernel, layers, re, alpha, k, nu)."""
     return next((s for s in _unfinished(*folder_stamps(folder))
                  if s.case.get("kernel") == kernel and s.case.get("N") == N and _close(_case_re(s.case), re)
                  and _close(s.case.get("alpha"), alpha) and _close(s.case.get("k"), k)
@@ -208,8 +208,14 @@ def _unfinished(folder: str, stamps: tuple) -> tuple[Study, ...]:
         if isinstance(doc.get("summary"), dict) and doc["summary"].get("by_tolerance"):
             continue  # finished: load_studies has it
         runs = tuple(r for r in doc.get("runs", []) if isinstance(r, dict) and isinstance(r.get("params"), dict))
-        if runs:
-            out.append(Study(_shown(Path(path)), doc["case"], {}, runs))
+        c, re = doc["case"], _case_re(doc["case"])
+        if runs and re is not None:
+            from ..core.channel import viscosity
+
+            # the scene, as a finished summary gives it (no verdict: by_tolerance is what it lacks)
+            scene = {"kernel": c.get("kernel"), "layers": c.get("N"), "re": re, "alpha": c.get("alpha"),
+                     "k": c.get("k"), "nu": c["nu"] if c.get("nu") is not None else viscosity(re, c["N"])}
+            out.append(Study(_shown(Path(path)), c, scene, runs))
     return tuple(out)
 
 

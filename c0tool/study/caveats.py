@@ -151,7 +151,9 @@ def disordered_starts(eps0: float, folder=None) -> list[dict]:
     out = []
     for key, members in groups.items():
         base = next((b for b in studies if scene(b) == key and plain_setup(b, key[6], key[5])), None)
-        got = [(s, v) for s in members for v, covers in [_tolerance(s, eps0)] if covers]
+        # the largest committed tolerance not above eps0; below every one, the smallest (a looser
+        # tolerance: what a disordered start needs at eps0 is no less, and the words say which)
+        got = [(s, v) for s in members for v, _ in [_tolerance(s, eps0)]]
         if base is None or not got:
             continue
         eps_tol = min(v["eps_tol"] for _, v in got)  # one tolerance for all (the seeds share their plan)
@@ -190,7 +192,7 @@ def _every_seed_by_amplitude(seeds: list[Study], eps_tol: float) -> list[dict]:
             for j, ss in sorted(by.items())]
 
 
-def _disorder_words(entries: list[dict], here: str | None = None) -> str | None:
+def _disorder_words(entries: list[dict], here: str | None = None, eps0: float = 1.0) -> str | None:
     """The warning that the recommended c0 is a lattice start's, with what disorder measured."""
     if not entries:
         return None
@@ -216,6 +218,8 @@ def _disorder_words(entries: list[dict], here: str | None = None) -> str | None:
         if e["rule_10U_c0"] is not None:
             got += (f"; the 10 U rule at {e['eps_tol']:g} (U/sqrt({e['eps_tol']:g}) = {e['rule_10U_c0']:.3g} U) met it "
                     f"in {e['rule_10U_met']} of {e['seeds']}")
+        if e["eps_tol"] > eps0 * (1 + 1e-9):
+            got += f" (at {e['eps_tol']:g}, the tightest tolerance committed: eps0 = {eps0:g} asks for no less)"
         parts.append(f"{e['scene']}, disordered by {amps} ({runs}): {got}")
     other = ("" if here is None or any(e["scene"] == here for e in entries) else
              f" None of these is this scene ({here}): how much more a disordered start needs here is not measured, "
@@ -342,7 +346,7 @@ def warnings_on(rec: dict, sol: dict, folder) -> list[str]:
         out.append(words)
     here = scene_label(sol["kernel"], sol["layers"], sol["re"], alpha=sol["alpha"], k=sol["k"],
                        scheme=sol.get("scheme", "summation"), mass=sol.get("mass", "rho0")) if sol.get("re") else None
-    if c0 is not None and (words := _disorder_words(rec["disordered_start"], here)):
+    if c0 is not None and (words := _disorder_words(rec["disordered_start"], here, sol["eps0"])):
         out.append(words)
     return out
 
@@ -377,7 +381,7 @@ def _neighbour_words(rec: dict, sol: dict, folder) -> str | None:
     """A prediction beside the committed scenes either side of it in N (same kernel, Re, alpha,
     k, mass, scheme; lattice start), where it lies below both or above both of their cheapest c0
     at the tolerance that covers eps0: within its stated error, but not where they are."""
-    from .calibration import _tolerance
+    from .table import cell_at
 
     side = {}
     for s in load_studies(folder):
@@ -386,12 +390,15 @@ def _neighbour_words(rec: dict, sol: dict, folder) -> str | None:
                 and math.isclose(s.summary["alpha"], sol["alpha"]) and math.isclose(s.summary["k"], sol["k"])):
             continue
         n = int(s.summary["layers"])
-        v, covers = _tolerance(s, sol["eps0"])
-        if n == sol["layers"] or not covers or v["cheapest"] is None:
+        if n == sol["layers"]:
+            continue
+        # its runs judged at eps0 itself (a tighter committed tolerance would overstate the gap)
+        cell = cell_at(s, sol["eps0"])
+        if not cell["feasible"]:
             continue
         below = n < sol["layers"]
         if below not in side or abs(n - sol["layers"]) < abs(side[below][0] - sol["layers"]):
-            side[below] = (n, v["cheapest"]["c0_over_U"], v["eps_tol"])
+            side[below] = (n, cell["c0"], sol["eps0"])
     if len(side) < 2:
         return None
     c0 = rec["c0_over_U"]
@@ -427,8 +434,10 @@ def _growth_words(rec: dict, sol: dict, folder) -> str | None:
              f"that went to the end ({_span_u(j['c0_over_U'])}) compressed {_span_pct(j['before'])} in the earlier "
              f"periods and {_span_pct(j['after'])} in the last: the window had not settled there either.")
     return (f"the compaction at the recommended c0{where} had not settled in the window it met eps0 over: its max per "
-            f"period was {peaks}, and one more period at the last rise would reach {pct(got['next'])}, past eps0 = "
-            f"{sol['eps0']:g}. The verdict holds for the simulated time measured; a longer simulation may need a larger "
+            f"period was {peaks}, and one more period at the last rise would reach {pct(got['next'])}"
+            + (f", past eps0 = {sol['eps0']:g}" if got["next"] > sol["eps0"] else
+               f" (under eps0 = {sol['eps0']:g}, but its last period compressed more than three times the earlier ones)")
+            + f". The verdict holds for the simulated time measured; a longer simulation may need a larger "
             f"c0 (c0tool tune --window P measures P periods).{jumps}")
 
 
@@ -438,8 +447,15 @@ def _measured_scans(rec: dict, folder) -> list[Study] | None:
     if not rec["measured"] or rec["c0_over_U"] is None:
         return None
     sources = (rec["disordered"] or {}).get("sources") or [rec["file"]]
-    scans = [s for s in (study_of(x, folder) for x in sources) if s is not None]
+    scans = [s for s in (study_of(x, folder) or _unfinished_of(x, folder) for x in sources) if s is not None]
     return scans if len(scans) == len(sources) else None
+
+
+def _unfinished_of(source: str, folder) -> Study | None:
+    """The unfinished tune of this results file (its runs, no verdict), or None."""
+    from .calibration import _unfinished, folder_stamps
+
+    return next((s for s in _unfinished(*folder_stamps(folder)) if s.source == source), None)
 
 
 def _span_u(v) -> str:
@@ -460,7 +476,8 @@ def _rarefaction_words(rec: dict, sol: dict, folder) -> str | None:
     if scans is None:
         return None
     physics = None if rec["this_scene"] else (sol["k"], sol["nu"] / (sol["U"] * sol["d"]))
-    got = rarefaction(rec["c0_over_U"], sol["eps0"], scans, physics)
+    got = rarefaction(rec["c0_over_U"], sol["eps0"], scans, physics,
+                      u_err_tol=rec["u_err_tol"] if rec.get("u_err_tol_given") else None)
     if got is None:
         return None
     U, tol, seeds = sol["U"], sol["eps0"], len(scans)
@@ -473,11 +490,12 @@ def _rarefaction_words(rec: dict, sol: dict, folder) -> str | None:
     cutoff = (" The cut-off EOS (13) puts p = 0 below rho0, so no pressure resists an expansion."
               if sol.get("scheme", "summation") == "summation" else "")
     a = got["abs"]
-    bounded = (f"bounding |rho/rho0 - 1| by {tol:g} as well (--metric abs), the cheapest c0 of {scan} is "
+    both = f" with the velocity error within --u-err {rec['u_err_tol']:g}" if rec.get("u_err_tol_given") else ""
+    bounded = (f"bounding |rho/rho0 - 1| by {tol:g} as well (--metric abs){both}, the cheapest c0 of {scan} is "
                f"{a['c0_over_U']:.4g} U ({seen}max |eps| {pct(a['eps'])}, velocity error {pct(a['u_err_l2'])}"
                f"{' in the worst seed' if seeds > 1 else ''}, {a['steps_vs_10U']:.3g} x the steps per unit time "
                f"of c0 = 10 U)" if a is not None else
-               f"no c0 of {scan} ({seen}up to {got['scan_top']:.3g} U) kept |rho/rho0 - 1| within {tol:g}: "
+               f"no c0 of {scan} ({seen}up to {got['scan_top']:.3g} U) kept |rho/rho0 - 1| within {tol:g}{both}: "
                f"{tune_command(sol, tol) or 'c0tool tune'} --metric abs --c0-max {2 * got['scan_top']:.3g} measures "
                "whether a larger c0 does")
     where = "" if rec["this_scene"] else " (measured in the case named)"

@@ -22,12 +22,12 @@ __all__ = ["growth"]
 
 def growth(c0_over_U: float, eps_tol: float, scans: list[Study]) -> Optional[dict]:
     """The per-period compaction at ``c0_over_U`` where, carried one period further at its last
-    rise, it passes ``eps_tol`` in one of ``scans`` (one scan, or the seeds of a disordered
+    rise, it passes ``eps_tol``, or where its last period jumped more than threefold, in one of ``scans`` (one scan, or the seeds of a disordered
     start); else None.
 
     Returns ``peaks`` (the max of rho/rho0 - 1 in each period of the run where the next period
     comes closest to the tolerance, or passes it most), ``next`` (that run's last max plus its
-    last rise), ``seeds`` (how many scans' runs rise so) and ``jumps``, the runs of those scans
+    last rise), ``jumped`` (its last period more than three times the earlier ones), ``seeds`` (how many scans' runs rise so) and ``jumps``, the runs of those scans
     that went to the end and whose last period compressed more than three times the earlier
     periods' max: ``count``, ``c0_over_U`` and ``before``/``after`` [lowest, highest].
 
@@ -38,18 +38,23 @@ def growth(c0_over_U: float, eps_tol: float, scans: list[Study]) -> Optional[dic
     for s in scans:
         run = s.result_at(c0_over_U)
         peaks = _peaks(run)
-        if len(peaks) > 1 and (nxt := peaks[-1] + (peaks[-1] - peaks[-2])) > eps_tol:
+        if len(peaks) > 1 and ((nxt := peaks[-1] + (peaks[-1] - peaks[-2])) > eps_tol or _jumped(peaks)):
             rising.append((nxt, peaks))
     if not rising:
         return None
     nxt, peaks = max(rising)
     jumps = [(r.c0, max(p[:-1]), p[-1]) for s in scans for r in s.results if r.complete
-             and len(p := _peaks(r)) > 1 and p[-1] > 3 * max(p[:-1])]
-    return {"peaks": peaks, "next": nxt, "seeds": len(rising),
+             and len(p := _peaks(r)) > 1 and _jumped(p)]
+    return {"peaks": peaks, "next": nxt, "jumped": _jumped(peaks), "seeds": len(rising),
             "jumps": None if not jumps else {
                 "count": len(jumps), "c0_over_U": [min(j[0] for j in jumps), max(j[0] for j in jumps)],
                 "before": [min(j[1] for j in jumps), max(j[1] for j in jumps)],
                 "after": [min(j[2] for j in jumps), max(j[2] for j in jumps)]}}
+
+
+def _jumped(peaks: list[float]) -> bool:
+    """The last period compressed more than three times the earlier periods' max."""
+    return len(peaks) > 1 and peaks[-1] > 3 * max(peaks[:-1])
 
 
 def _peaks(run) -> list[float]:

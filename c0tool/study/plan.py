@@ -117,7 +117,8 @@ def load_plan(path) -> Plan:
 
 
 def committed_plan_path() -> Path:
-    """The committed plan: ``reports/tune/plan.toml`` of the committed study."""
-    from .calibration import _folder
+    """The committed plan: ``reports/tune/plan.toml`` of the committed study (wherever
+    ``$C0TOOL_TUNE_DIR`` points: a folder of one's own results holds no plan)."""
+    from .calibration import TUNE_DIR
 
-    return _folder(None) / "plan.toml"
+    return TUNE_DIR / "plan.toml"

@@ -57,6 +57,17 @@ def _cheaper(sol: dict, run: dict | None, than: dict | None) -> bool:
                                 < steps_here(sol, than["c0_over_U"] * U)[0] * (1 - 1e-9))
 
 
+def _stopped(study, run: dict) -> bool:
+    """Whether this run (a verdict's ``closest``) was stopped early: its max eps is a lower bound."""
+    r = study.result_at(run["c0_over_U"]) if study is not None else None
+    return r is not None and r.stopped_early is not None
+
+
+def _free(sol: dict, c0_over_U: float) -> bool:
+    """No c0 costs fewer steps than this one: it lies on the viscous plateau (at or below c0x)."""
+    return sol.get("c0x") is not None and c0_over_U * sol["U"] <= sol["c0x"] * (1 + 1e-9)
+
+
 def _unrefined(sol: dict, verdict: dict, folder) -> dict | None:
     """Where eps0 lies above the committed tolerance used: the run of this scene's scan that meets
     eps0 itself, where it is cheaper than the committed cheapest (or there is none)."""
@@ -90,6 +101,11 @@ def _unfinished(rec: dict, sol: dict, folder) -> dict | None:
     _as_unfinished(rec, sol)
     if not cell["feasible"]:
         return rec
+    if rec["u_err_tol_given"] and (cell["u_err"] is None or cell["u_err"] > rec["u_err_tol"]):
+        both = cell_at(part, eps0, rec["u_err_tol"], physics=(sol["k"], sol["nu"] / (U * sol["d"])))
+        if both["feasible"]:  # a given --u-err is a tolerance of the answer (see _meeting_both)
+            rec["compaction_only"] = {"c0_over_U": cell["c0"], "eps_max": cell["eps"], "u_err_l2": cell["u_err"]}
+            cell = both
     c0 = cell["c0"] * U
     steps, limit = steps_here(sol, c0)
     rec.update(c0_over_U=cell["c0"], c0=c0, measured=True, mach=U / c0, eps_max=cell["eps"], u_err_l2=cell["u_err"],
@@ -110,8 +126,11 @@ def _as_unfinished(rec: dict, sol: dict) -> None:
                      "scheme": sol.get("scheme", "summation"), "mass": sol.get("mass", "rho0")},
                source=f"this scene, measured in part: {part['file']}, whose tune has not finished",
                reason=(f"none of the {part['runs']} runs of this scene's unfinished tune met eps0 = {sol['eps0']:g}"
-                       + (f" ({part['failed_count']} failed it, from {span(*part['failed'], ' U')})"
-                          if part["failed"] else "") + ", and the model between scenes predicts no c0 above them"))
+                       + (f" ({part['failed_count']} failed it, from {span(*part['failed'], ' U')}"
+                          + (f"; {unknown} stopped early before showing it" if (unknown := part["runs"]
+                             - part["failed_count"]) else "") + ")" if part["failed"] else
+                          " (each stopped early before showing it)" if part["runs"] else "")
+                       + ", and no prediction of the model between scenes lies above them"))
 
 
 def _contradicted(model: dict, rec: dict, U: float) -> bool:
@@ -140,11 +159,18 @@ def _meeting_both(rec: dict, sol: dict, best: dict, u_err_tol: float, folder) ->
     from .table import cell_at
 
     study = study_of(rec["file"], folder)
-    cell = cell_at(study, rec["eps_tol"], u_err_tol) if study is not None else {"feasible": False}
+    # judged at eps0 itself (every run is, up to the largest tolerance the search stopped runs at;
+    # above it a run stopped early is judged neither way, so only runs that went to the end pass)
+    eps0 = sol["eps0"]
+    cell = cell_at(study, eps0, u_err_tol) if study is not None else {"feasible": False}
     if not cell["feasible"]:
         return best
     rec["compaction_only"] = {"c0_over_U": best["c0_over_U"], "eps_max": best["eps_max"], "u_err_l2": best["u_err_l2"]}
     rec["source"] += f", the cheapest of its runs meeting --u-err {u_err_tol:g} too"
+    if rec.get("eps_tol") is not None and not math.isclose(rec["eps_tol"], eps0):
+        rec.update(refined_at=rec.get("refined_at") or rec["eps_tol"], eps_tol=eps0)
+        if rec.get("tune_command") is None and not _free(sol, cell["c0"]):
+            rec["tune_command"] = tune_command(sol, eps0)
     return {"c0_over_U": cell["c0"], "eps_max": cell["eps"], "u_err_l2": cell["u_err"]}
 
 
@@ -233,7 +259,10 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
         # same (a run stopped early passed a larger tolerance first), but no search refined it
         study = study_of(verdict["source"], folder)
         best = runs_at(study, eps0, sol) if study is not None else None
-        free = best is not None and sol.get("c0x") is not None and best["c0_over_U"] * U <= sol["c0x"] * (1 + 1e-9)
+        rec.update(file=verdict["source"], eps_tol=eps0)
+        if best is not None and u_err_tol is not None:
+            best = _meeting_both(rec, sol, best, u_err_tol, folder)
+        free = best is not None and _free(sol, best["c0_over_U"])
         rec.update(this_scene=True, file=verdict["source"], case=verdict["case"], scene_distance=0.0, eps_tol=eps0,
                    basis="measured", measured=best is not None, refined_at=verdict["eps_tol"],
                    tune_command=None if free else tune_command(sol, eps0),
@@ -255,11 +284,14 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
         own = _unrefined(sol, verdict, folder)
         if own is not None:
             unjudged = unjudged_cheaper(study_of(verdict["source"], folder), sol, own["c0_over_U"], eps0)
-            rec.update(basis="measured", measured=True, eps_tol=eps0, tune_command=tune_command(sol, eps0),
+            free = _free(sol, own["c0_over_U"])
+            rec.update(basis="measured", measured=True, eps_tol=eps0,
+                       tune_command=None if free else tune_command(sol, eps0),
                        refined_at=verdict["eps_tol"], unjudged_cheaper=unjudged,
                        source=(f"this scene, measured: {verdict['source']}, the cheapest of its runs meeting eps0 = "
                                f"{eps0:g} itself (its search refined the tolerance {verdict['eps_tol']:g}, not "
-                               f"eps0: the tune command refines it"
+                               + ("eps0: no c0 costs fewer steps, the viscous limit binding up to c0x" if free else
+                                  "eps0: the tune command refines it")
                                + ("" if unjudged is None else unjudged_words(unjudged, verdict["eps_tol"], eps0))
                                + ")"))
             best = own
@@ -272,7 +304,8 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
             scan = f" ({span(c0s[0], c0s[-1], ' U')})" if c0s else ""
             rec.update(basis="measured", source=f"this scene, measured: {verdict['source']}",
                        reason=f"no c0 of the committed scan{scan} met {verdict['eps_tol']:g}"
-                       + (f" (closest: c0 = {closest['c0_over_U']:.4g} U, max eps {pct(closest['eps_max'])})"
+                       + (f" (closest: c0 = {closest['c0_over_U']:.4g} U, max eps "
+                          f"{'at least ' if _stopped(study, closest) else ''}{pct(closest['eps_max'])})"
                           if closest else "")
                        + (f"; its run{'s' if len(blew) > 1 else ''} at {', '.join(f'{c:.3g}' for c in blew)} U blew up"
                           if blew else "") + ": loosen the tolerance")
@@ -286,6 +319,11 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
             return rec
         else:
             rec.update(basis="measured", measured=True, source=f"this scene, measured: {verdict['source']}")
+            if eps0 > verdict["eps_tol"] * (1 + 1e-9):  # the committed answer covers eps0; cheaper runs may too
+                unjudged = unjudged_cheaper(study_of(verdict["source"], folder), sol, best["c0_over_U"], eps0)
+                if unjudged is not None:
+                    rec.update(unjudged_cheaper=unjudged, tune_command=tune_command(sol, eps0),
+                               source=rec["source"] + unjudged_words(unjudged, verdict["eps_tol"], eps0))
     elif (model := _model(sol, verdict, folder)) is not None and not _contradicted(model, rec, U):
         c0 = model["c0_over_U"] * U
         steps, limit = steps_here(sol, c0)
@@ -324,8 +362,14 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
                    scene_distance=verdict["scene_distance"], eps_tol=verdict["eps_tol"], source=source)
     else:
         name, rule = _rule(sol)
+        from ..engine.kernelmap import SCHEME_GAMMA, runs_eos
+
+        scheme = sol.get("scheme", "summation")
         why = ("no committed engine case of this kernel, alpha, k and mass"
-               + ("" if sol.get("scheme", "summation") == "summation" else f" with --scheme {sol['scheme']}"))
+               + ("" if scheme == "summation" else f" with --scheme {scheme}"))
+        if scheme in SCHEME_GAMMA and not runs_eos(scheme, sol.get("gamma", 1.0)):
+            why = (f"the engine runs --scheme {scheme} at gamma = {SCHEME_GAMMA[scheme]:g} only, not at --gamma "
+                   f"{sol.get('gamma', 1.0):g}")
         if verdict is not None:
             c = verdict["case"]
             where = f"N = {c['layers']}, Re = {c['re']:.3g}"
@@ -350,7 +394,9 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
     steps, limit = steps_here(sol, c0)
     rec.update(c0_over_U=best["c0_over_U"], c0=c0, mach=U / c0, eps_max=best["eps_max"],
                u_err_l2=best["u_err_l2"], steps_vs_10U=steps, dt_limit=limit,
-               failed_above=larger_failed(study_of(rec["file"], folder), best["c0_over_U"], rec["eps_tol"]))
+               # judged at eps0, the user's tolerance: a run that failed the committed one (stopped
+               # once past 2 %) may meet a larger eps0, and is no failure there
+               failed_above=larger_failed(study_of(rec["file"], folder), best["c0_over_U"], eps0))
     rec["warnings"] = warnings_on(rec, sol, folder)
     return rec
 
