@@ -903,3 +903,15 @@ def test_the_plan_is_the_committed_one_wherever_the_tune_folder_points(run_cli, 
     code, out, _ = run_cli("solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "16", "--re", "10",
                            "--scheme", "wcsph", "--gamma", "5")
     assert code == 0 and "the engine runs --scheme wcsph at gamma = 7 only, not at --gamma 5" in " ".join(out.split())
+
+
+def test_a_band_one_scene_alone_met_is_not_carried_to_its_neighbours(run_cli):
+    """morris N30 Re10 borrowed morris N24 Re10's 0.0109 U (Mach 91), a band below that scene's
+    c0_up that no other morris scene at alpha 0.1 met; the answer is the case's cheapest run
+    inside what every scene of the regime that met 1 % shares."""
+    out = _solve(run_cli, "--kernel", "morris", "--eps", "0.01", "--layers", "30", "--re", "10")
+    rec = out["recommendation"]
+    assert rec["basis"] == "nearest" and rec["file"].endswith("morris_summation_N24_re10_a0.1_k1_j0_mrho0.json")
+    assert rec["case_cheapest_c0_over_U"] < 0.02 < 1.0 < rec["c0_over_U"]
+    lo, hi = rec["shared_band"]["c0_over_U"][0]
+    assert lo <= rec["c0_over_U"] <= hi and rec["eps_max"] <= 0.01

@@ -291,8 +291,8 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
                 f"{rec['file']}{tol}), where it gave {_evidence(rec, here='and in this scene ')}."
                 + ("" if rec.get("case_cheapest_c0_over_U") is None else
                    f" Of that case's runs meeting {rec['eps_tol']:g} it is the one cheapest in this scene's time step "
-                   f"that lies in a band of every committed scene of {sol['kernel']} at alpha {sol['alpha']:g} whose "
-                   f"answer lies in a band ({'; '.join(band['scenes'])}: "
+                   f"that lies in a band of every committed scene of {sol['kernel']} at alpha {sol['alpha']:g} in this "
+                   f"time-step regime that met it ({'; '.join(band['scenes'])}: "
                    + " and ".join(span(a, b, " U") for a, b in band["c0_over_U"])
                    + f"): its own cheapest, {rec['case_cheapest_c0_over_U']:.4g} U, lies outside a band of another "
                    "of them." if (band := rec.get("shared_band")) else

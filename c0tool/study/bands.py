@@ -17,12 +17,13 @@ from .scan import case_c0x, larger_failed, span, steps_here, study_of
 __all__ = ["band_scenes", "band_words", "in_bands", "in_shared_band"]
 
 
-def band_scenes(sol: dict, eps_tol: float, folder) -> tuple[list[tuple], list[tuple]]:
+def band_scenes(sol: dict, eps_tol: float, folder, every: bool = False) -> tuple[list[tuple], list[tuple]]:
     """Every committed lattice scene of this kernel, alpha, k, mass and scheme, in this scene's time-step
     regime (a band is not carried across regimes, as no answer is), whose cheapest at eps_tol
     lies in a band (runs above it failed), in order of N and Re, each as (N, Re, bands, words, study),
     the words 'N 10, Re 100: 0.0532 to 0.0834 U (velocity error 2.4 to 3.1 %) and 10.9 to 17.7 U
-    (...)'; and what their bands share (the c0 inside a band of each), as (lowest, highest) in U."""
+    (...)'; and what their bands share (the c0 inside a band of each), as (lowest, highest) in U.
+    ``every``: every scene with a feasible c0 counts, one feasible range being one band."""
     from .table import bands_of, cell_at, failures_above
 
     out = []
@@ -33,7 +34,7 @@ def band_scenes(sol: dict, eps_tol: float, folder) -> tuple[list[tuple], list[tu
                 or (case_c0x({"k": c["k"], "re": s.re, "layers": int(c["N"])}) is None) != (sol.get("c0x") is None)):
             continue
         cell = cell_at(s, eps_tol)
-        if not cell["feasible"] or failures_above(s, cell["c0"], eps_tol) is None:
+        if not cell["feasible"] or (not every and failures_above(s, cell["c0"], eps_tol) is None):
             continue
         bands = bands_of(s, eps_tol)
         top = max(r.c0 for r in s.results)
@@ -71,7 +72,7 @@ def in_bands(c0_over_U: float, bands) -> bool:
 
 def in_shared_band(sol: dict, verdict: dict, best: dict, folder) -> dict | None:
     """Where the nearest case's answer lies in a band (runs above it failed) and two or more
-    committed scenes of this kernel and alpha have such bands: the bands move from scene to scene,
+    committed scenes of this kernel and alpha met the tolerance: the bands move from scene to scene,
     so the case's cheapest may lie where a neighbour failed (morris, alpha 0.02, Re 100: N 16 met
     1 % from 0.019 U, N 10 not below 0.0349 U). Then the answer is the run of the case's scan,
     cheapest in this scene's time step, that lies in a band of every one of them: measured in the
@@ -80,7 +81,10 @@ def in_shared_band(sol: dict, verdict: dict, best: dict, folder) -> dict | None:
     study = study_of(verdict["source"], folder)
     if study is None or larger_failed(study, best["c0_over_U"], verdict["eps_tol"]) is None:
         return None
-    scenes, shared = band_scenes(sol, verdict["eps_tol"], folder)  # this scene's regime only
+    # this scene's regime only; every scene with a feasible c0 counts, so that a band one scene
+    # alone met (morris N24 Re10 met 1 % at 0.0109 U, its runs from 0.0155 to 6.6 U failed) is
+    # not carried to its neighbours, whose feasible c0 all lie higher
+    scenes, shared = band_scenes(sol, verdict["eps_tol"], folder, every=True)
     if len(scenes) < 2:
         return None
     if in_bands(best["c0_over_U"], shared):

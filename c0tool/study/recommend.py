@@ -351,7 +351,7 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
             best = here
         if (band := in_shared_band(sol, verdict, best, folder)) is not None:
             source += (f", the run of its scan cheapest in this scene's time step that lies in a band of every "
-                       f"committed scene of {sol['kernel']} at alpha {sol['alpha']:g} whose answer lies in a band ("
+                       f"committed scene of {sol['kernel']} at alpha {sol['alpha']:g} in this time-step regime that met it ("
                        + "; ".join(band["scenes"]) + ": " + " and ".join(span(a, b, " U") for a, b in band["shared"])
                        + f"); its own cheapest, {best['c0_over_U']:.4g} U, lies outside a band of another of them")
             if rec["case_cheapest_c0_over_U"] is None:  # (the c0x rule above may have set it already)
