@@ -233,6 +233,8 @@ def test_the_summary_names_the_scene_it_answered(run_cli):
     first = out.splitlines()[0]
     if rec["basis"] == "nearest":
         assert rec["case"]["re"] >= 50 and "NOT this one" in first  # the acoustic regime, like Re = 100 here
+    elif rec["basis"] == "model":  # inside the acoustic regime's fitted span (N 10 to 24 once N 24 was committed)
+        assert "predicted, not measured" in first and "in the acoustic regime" in first
     else:
         assert rec["basis"] == "rule" and "another time-step regime" in first
 
