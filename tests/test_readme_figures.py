@@ -210,6 +210,8 @@ def test_what_the_study_teaches_in_readme_is_the_files():
     last = [g["peaks"][1] for g in rising]
     quoted(f"except at Re = 1, where every c0 of the scan met 1 % over the window, though at the paper's c0 the "
            f"compaction was still rising (to {span([min(last), max(last)], ' %', 100)} in the last of {periods} periods).")
+    for g in pl["paper_gap"]:  # a band at the bottom of the scan, the paper's c0 above it failing
+        quoted(gap_text(g))
     quoted(f"(c0x <= 0; {ac['scenes']} scenes, {ac['met']} met 1 %): the cheapest was {span(ac['cheapest'], ' U')}, at "
            f"{span(ac['cost_vs_10U'])} times the steps of 10 U, with a velocity error of {span(ac['u_err'], ' %', 100)}")
     assert ac["met_both"] == 0  # no c0 met a 1 % velocity tolerance at alpha = 0.1
@@ -291,6 +293,12 @@ def floor_text(L: dict) -> str:
             f"{lo['c0_over_U']:.3g} U). wendland-c2 with the mass of rho0 at k = 1 (lattice "
             f"{100 * same['floor']:.3g} %) compressed no less than {100 * same['eps_max']:.3g} % in any run of its "
             f"{same['scenes']} scenes. tune searches a tolerance below it, and solve answers from the runs.")
+
+
+def gap_text(g: dict) -> str:
+    """README's sentence on a plateau scene whose scan bottom met 1 % and whose paper c0 did not."""
+    return (f"In {g['scene']} the bottom of the scan, {g['bottom']:.3g} U, met 1 %, but the paper's c0 above it, "
+            f"{g['paper']:.3g} U, did not ({100 * g['eps_paper']:.3g} %).")
 
 
 def growth_text(L: dict) -> str:
