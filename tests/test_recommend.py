@@ -917,3 +917,11 @@ def test_a_band_one_scene_alone_met_is_not_carried_to_its_neighbours(run_cli):
     assert rec["case_cheapest_c0_over_U"] < 0.02 < 1.0 < rec["c0_over_U"]
     lo, hi = rec["shared_band"]["c0_over_U"][0]
     assert lo <= rec["c0_over_U"] <= hi and rec["eps_max"] <= 0.01
+
+
+def test_a_neighbours_band_below_its_upper_range_is_not_its_c0(run_cli):
+    """morris N20 Re10 at 1 % was warned to lie above both neighbours, N 24's being 0.0109 U, a band
+    below that scene's upper feasible range (6.83 U up); judged as the model is, it lies between."""
+    rec = _solve(run_cli, "--kernel", "morris", "--eps", "0.01", "--layers", "20", "--re", "10")["recommendation"]
+    assert rec["basis"] == "model"
+    assert not any("either side of this N" in w for w in rec["warnings"])

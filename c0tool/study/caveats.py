@@ -392,13 +392,15 @@ def _neighbour_words(rec: dict, sol: dict, folder) -> str | None:
         n = int(s.summary["layers"])
         if n == sol["layers"]:
             continue
-        # its runs judged at eps0 itself (a tighter committed tolerance would overstate the gap)
-        cell = cell_at(s, sol["eps0"])
-        if not cell["feasible"]:
+        # its runs judged at eps0 itself (a tighter committed tolerance would overstate the gap), and,
+        # as the model is judged, the cheapest of the feasible range reaching the top of its scan: a
+        # band below it (morris N24 Re10 met 1 % at 0.0109 U, then failed up to 6.6 U) is no neighbour's c0
+        up = _upper_cheapest(s, sol["eps0"])
+        if up is None:
             continue
         below = n < sol["layers"]
         if below not in side or abs(n - sol["layers"]) < abs(side[below][0] - sol["layers"]):
-            side[below] = (n, cell["c0"], sol["eps0"])
+            side[below] = (n, up, sol["eps0"])
     if len(side) < 2:
         return None
     c0 = rec["c0_over_U"]
@@ -406,10 +408,26 @@ def _neighbour_words(rec: dict, sol: dict, folder) -> str | None:
     if not ((lo > c0 * (1 + 1e-9) and hi > c0 * (1 + 1e-9)) or (lo < c0 * (1 - 1e-9) and hi < c0 * (1 - 1e-9))):
         return None
     where = "below" if lo > c0 else "above"
-    return (f"the predicted c0 = {c0:.4g} U lies {where} the cheapest c0 of both committed scenes either side of "
+    return (f"the predicted c0 = {c0:.4g} U lies {where} the cheapest c0 of the upper feasible range of both committed "
+            f"scenes either side of "
             f"this N at Re = {sol['re']:g}: N {n_lo}, {lo:.4g} U (at {t_lo:g}), and N {n_hi}, {hi:.4g} U (at "
             f"{t_hi:g}). The model states an error up to x{rec['model_error']:.3g}, but the engine measured both "
             f"neighbours {'above' if where == 'below' else 'below'} it; c0tool tune measures this scene.")
+
+
+def _upper_cheapest(s: Study, eps0: float) -> float | None:
+    """The cheapest c0 of a scan's feasible range that reaches its top, at eps0: the lowest run of
+    that range, or c0x where the range starts below it (every c0 up to c0x costs c0x's step)."""
+    from .table import bands_of
+
+    bands = bands_of(s, eps0)
+    top = max(r.c0 for r in s.results)
+    if not bands or bands[-1][1] < top * (1 - 1e-9):
+        return None
+    c0x = case_c0x({"k": s.summary["k"], "re": s.re, "layers": s.summary["layers"]})
+    lo = bands[-1][0]
+    return lo if c0x is None or lo >= c0x else min((r.c0 for r in s.results if r.c0 >= c0x * (1 - 1e-9)
+                                                     and r.passes(eps0)), default=lo)
 
 
 def _growth_words(rec: dict, sol: dict, folder) -> str | None:
