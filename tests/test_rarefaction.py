@@ -115,6 +115,8 @@ def test_a_prediction_says_how_far_its_regimes_scenes_fell_below_rho0(run_cli):
     lows = []
     for f in sorted(TUNE_DIR.glob("*_summation_N*_re100_a0.1_k1_j0_mrho0.json")):
         doc = json.loads(f.read_text())
+        if "summary" not in doc:  # an unfinished tune, committed for the resume: no verdict yet
+            continue
         v = next(v for v in doc["summary"]["by_tolerance"] if v["eps_tol"] == 0.01)
         if v["cheapest"] is not None:  # (a scene no c0 met has no cheapest to read)
             lows.append(_at(doc["runs"], v["cheapest"]["c0_over_U"])["eps_min"])
