@@ -870,6 +870,7 @@ def test_a_velocity_tolerance_below_the_committed_ones_refines_off_the_plateau(r
     rec = out["recommendation"]
     assert rec["c0_over_U"] * 1.0 > out["c0x"] and rec["u_err_l2"] <= 0.01
     assert rec["tune_command"] and "no c0 costs fewer steps" not in out["summary"]
+    assert rec["compaction_only"] is not None and rec["source"].endswith("meeting --u-err 0.01 too")
 
 
 def test_a_jump_in_the_last_period_is_warned_though_one_more_period_stays_under(run_cli):

@@ -231,7 +231,7 @@ def _files(sources: list[str]) -> str:
 
 def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
     """The first line of ``solve``: the recommended c0, its source and its evidence."""
-    from ..study.scan import span, unjudged_words
+    from ..study.scan import costs_least, span, unjudged_words
 
     head = f"Summary for eps0 = {sol['eps0']:.4g} ({scene_words(sol)}): "
     tol = ("" if rec["eps_tol"] is None or abs(rec["eps_tol"] - sol["eps0"]) <= 1e-12 * sol["eps0"]
@@ -270,8 +270,8 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
     if rec["basis"] == "measured" and rec.get("refined_at"):
         return (head + f"{c0}, measured in this scene ({rec['file']}: the cheapest of its runs meeting eps0 = "
                 f"{sol['eps0']:.4g} itself; its search refined the tolerance {rec['refined_at']:g}, not this one"
-                + ("" if rec["tune_command"] or sol.get("c0x") is None else
-                   "; no c0 costs fewer steps, the viscous limit binding up to c0x")
+                + ("; no c0 costs fewer steps, the viscous limit binding up to c0x"
+                   if costs_least(sol, rec["c0_over_U"]) else "")
                 + ("" if not rec.get("unjudged_cheaper") else
                    unjudged_words(rec["unjudged_cheaper"], rec["refined_at"], sol["eps0"])) + "): "
                 f"{_evidence(rec)}." + both + measure)

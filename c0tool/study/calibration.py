@@ -27,7 +27,8 @@ from pathlib import Path
 from ..core.channel import reynolds
 
 __all__ = ["TUNE_DIR", "TUNE_FORMAT", "TUNE_DIR_ENV", "Study", "load_studies", "folder_stamps", "committed_case", "scene_distance",
-           "committed_name", "plain_setup", "scene_label", "setup_words", "unfinished_scan"]
+           "committed_name", "plain_setup", "scene_label", "setup_words", "scene_c0x", "unfinished_scan",
+           "unfinished_scans"]
 
 #: the repository's folder of the committed study, as users and the report name it
 COMMITTED = "reports/tune"
@@ -174,13 +175,19 @@ def _studies(folder: str, stamps: tuple) -> tuple[Study, ...]:
     return tuple(out)
 
 
+def unfinished_scans(folder=None) -> tuple[Study, ...]:
+    """Every tune results file of the folder whose search has not finished, with its runs
+    (:func:`unfinished_scan` finds a scene's)."""
+    return _unfinished(*folder_stamps(folder))
+
+
 def unfinished_scan(kernel: str, N: int, re: float, alpha: float, k: float, folder=None, mass: str = "rho0",
                     scheme: str = "summation") -> Study | None:
     """This lattice-start scene's results file whose search has not finished (no ``summary``),
     or None: the runs an interrupted tune or study left, committed so that ``c0tool study``
     resumes them. Its runs are measurements of this very scene; no verdict is (the ``summary``
     of the Study returned holds the scene only: kernel, layers, re, alpha, k, nu)."""
-    return next((s for s in _unfinished(*folder_stamps(folder))
+    return next((s for s in unfinished_scans(folder)
                  if s.case.get("kernel") == kernel and s.case.get("N") == N and _close(_case_re(s.case), re)
                  and _close(s.case.get("alpha"), alpha) and _close(s.case.get("k"), k)
                  and s.case.get("scheme") == scheme and not s.case.get("jitter") and s.case.get("mass") == mass
@@ -219,12 +226,17 @@ def _unfinished(folder: str, stamps: tuple) -> tuple[Study, ...]:
     return tuple(out)
 
 
-def _has_plateau(N: int, re: float, k: float) -> bool:
-    """Whether the scene has a viscous plateau, c0x = 2 nu/h - U > 0 (units U = d = 1)."""
+def scene_c0x(N: int, re: float, k: float) -> float | None:
+    """c0x = 2 nu/h - U of a scene (units U = d = 1, h = k d), None where it has no viscous plateau."""
     from ..core.channel import viscosity
     from ..core.timestep import viscous_crossover
 
-    return viscous_crossover(1.0, k, viscosity(re, N)) is not None
+    return viscous_crossover(1.0, k, viscosity(re, N))
+
+
+def _has_plateau(N: int, re: float, k: float) -> bool:
+    """Whether the scene has a viscous plateau, c0x = 2 nu/h - U > 0."""
+    return scene_c0x(N, re, k) is not None
 
 
 def _close(a, b) -> bool:

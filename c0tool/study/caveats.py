@@ -379,10 +379,9 @@ def _floor_words(rec: dict, sol: dict, folder) -> str | None:
 
 def _neighbour_words(rec: dict, sol: dict, folder) -> str | None:
     """A prediction beside the committed scenes either side of it in N (same kernel, Re, alpha,
-    k, mass, scheme; lattice start), where it lies below both or above both of their cheapest c0
-    at the tolerance that covers eps0: within its stated error, but not where they are."""
-    from .table import cell_at
-
+    k, mass, scheme; lattice start), where it lies below both or above both of the cheapest c0
+    of their upper feasible range at eps0 (:func:`_upper_cheapest`): within its stated error,
+    but not where they are."""
     side = {}
     for s in load_studies(folder):
         if not (plain_setup(s, sol.get("mass", "rho0"), sol.get("scheme", "summation"))
@@ -400,34 +399,33 @@ def _neighbour_words(rec: dict, sol: dict, folder) -> str | None:
             continue
         below = n < sol["layers"]
         if below not in side or abs(n - sol["layers"]) < abs(side[below][0] - sol["layers"]):
-            side[below] = (n, up, sol["eps0"])
+            side[below] = (n, up)
     if len(side) < 2:
         return None
-    c0 = rec["c0_over_U"]
-    (n_lo, lo, t_lo), (n_hi, hi, t_hi) = side[True], side[False]
+    c0, eps0 = rec["c0_over_U"], sol["eps0"]
+    (n_lo, lo), (n_hi, hi) = side[True], side[False]
     if not ((lo > c0 * (1 + 1e-9) and hi > c0 * (1 + 1e-9)) or (lo < c0 * (1 - 1e-9) and hi < c0 * (1 - 1e-9))):
         return None
     where = "below" if lo > c0 else "above"
     return (f"the predicted c0 = {c0:.4g} U lies {where} the cheapest c0 of the upper feasible range of both committed "
             f"scenes either side of "
-            f"this N at Re = {sol['re']:g}: N {n_lo}, {lo:.4g} U (at {t_lo:g}), and N {n_hi}, {hi:.4g} U (at "
-            f"{t_hi:g}). The model states an error up to x{rec['model_error']:.3g}, but the engine measured both "
+            f"this N at Re = {sol['re']:g}: N {n_lo}, {lo:.4g} U (at {eps0:g}), and N {n_hi}, {hi:.4g} U (at "
+            f"{eps0:g}). The model states an error up to x{rec['model_error']:.3g}, but the engine measured both "
             f"neighbours {'above' if where == 'below' else 'below'} it; c0tool tune measures this scene.")
 
 
 def _upper_cheapest(s: Study, eps0: float) -> float | None:
-    """The cheapest c0 of a scan's feasible range that reaches its top, at eps0: the lowest run of
-    that range, or c0x where the range starts below it (every c0 up to c0x costs c0x's step)."""
+    """The cheapest c0 of a scan's feasible range that reaches its top, at eps0, as the model's
+    predictions are judged (:func:`c0tool.study.model.cheapest` of that range's lowest run:
+    c0x where the range starts on the plateau below it); None where no such range was met."""
+    from ..core.channel import cell_reynolds
+    from .model import cheapest
     from .table import bands_of
 
     bands = bands_of(s, eps0)
-    top = max(r.c0 for r in s.results)
-    if not bands or bands[-1][1] < top * (1 - 1e-9):
+    if not bands or bands[-1][1] < max(r.c0 for r in s.results) * (1 - 1e-9):
         return None
-    c0x = case_c0x({"k": s.summary["k"], "re": s.re, "layers": s.summary["layers"]})
-    lo = bands[-1][0]
-    return lo if c0x is None or lo >= c0x else min((r.c0 for r in s.results if r.c0 >= c0x * (1 - 1e-9)
-                                                     and r.passes(eps0)), default=lo)
+    return cheapest(bands[-1][0], cell_reynolds(float(s.summary["nu"]), float(s.summary["k"])))
 
 
 def _growth_words(rec: dict, sol: dict, folder) -> str | None:
@@ -471,9 +469,9 @@ def _measured_scans(rec: dict, folder) -> list[Study] | None:
 
 def _unfinished_of(source: str, folder) -> Study | None:
     """The unfinished tune of this results file (its runs, no verdict), or None."""
-    from .calibration import _unfinished, folder_stamps
+    from .calibration import unfinished_scans
 
-    return next((s for s in _unfinished(*folder_stamps(folder)) if s.source == source), None)
+    return next((s for s in unfinished_scans(folder) if s.source == source), None)
 
 
 def _span_u(v) -> str:

@@ -40,7 +40,8 @@ from ..core.criteria import LABELS
 from .bands import in_shared_band
 from .calibration import load_studies
 from .caveats import disordered_starts, warnings_on
-from .scan import case_c0x, larger_failed, pct, runs_at, span, steps_here, study_of, tune_command, unjudged_cheaper, unjudged_words
+from .scan import (case_c0x, costs_least, larger_failed, pct, runs_at, span, steps_here, study_of, tune_command,
+                   unjudged_cheaper, unjudged_words)
 
 __all__ = ["DEFAULT_U_ERR", "BASES", "recommend", "paper_c0_measured", "expected_tune_time"]
 
@@ -63,11 +64,6 @@ def _stopped(study, run: dict) -> bool:
     return r is not None and r.stopped_early is not None
 
 
-def _free(sol: dict, c0_over_U: float) -> bool:
-    """No c0 costs fewer steps than this one: it lies on the viscous plateau (at or below c0x)."""
-    return sol.get("c0x") is not None and c0_over_U * sol["U"] <= sol["c0x"] * (1 + 1e-9)
-
-
 def _unrefined(sol: dict, verdict: dict, folder) -> dict | None:
     """Where eps0 lies above the committed tolerance used: the run of this scene's scan that meets
     eps0 itself, where it is cheaper than the committed cheapest (or there is none)."""
@@ -78,31 +74,33 @@ def _unrefined(sol: dict, verdict: dict, folder) -> dict | None:
     return own if _cheaper(sol, own, verdict["cheapest"]) else None
 
 
-def _unfinished(rec: dict, sol: dict, folder) -> dict | None:
-    """This scene's unfinished tune (:func:`c0tool.study.calibration.unfinished_scan`), or None.
+def _unfinished(rec: dict, sol: dict, folder) -> bool:
+    """Whether this scene's unfinished tune (:func:`c0tool.study.calibration.unfinished_scan`)
+    answers ``rec``.
 
     Its runs measured this very scene, so they are never set aside for a prediction. Where one
     met eps0, the cheapest such run is the answer, measured but not searched (a cheaper c0 may
-    meet it: the tune resumes). Where none did, ``rec`` records them (``unfinished``: ``file``,
-    ``runs``, ``failed``, the c0 range that failed eps0 for sure) with no c0; the model may still
-    answer above them, and where it does not, the recommendation is that no c0 is known yet."""
+    meet it: the tune resumes), and ``rec`` is complete. Where none did, ``rec`` only records them
+    (``unfinished``: ``file``, ``runs``, ``failed``, the c0 range that failed eps0 for sure,
+    ``failed_count``): the model may still answer above them, and where it does not, the
+    recommendation is that no c0 is known yet (:func:`_as_unfinished`)."""
     from .calibration import unfinished_scan
     from .table import cell_at, failed_above_all
 
     part = unfinished_scan(sol["kernel"], sol["layers"], sol.get("re") or 0.0, sol["alpha"], sol["k"], folder,
                            sol.get("mass", "rho0"), sol.get("scheme", "summation"))
     if part is None:
-        return None
+        return False
     eps0, U = sol["eps0"], sol["U"]
     failed = sorted(r.c0 for r in part.results if r.fails(eps0))
     rec["unfinished"] = {"file": part.source, "runs": len(part.runs),
                          "failed": [failed[0], failed[-1]] if failed else None, "failed_count": len(failed)}
-    cell = cell_at(part, eps0, physics=(sol["k"], sol["nu"] / (U * sol["d"])))
-    _as_unfinished(rec, sol)
+    cell = cell_at(part, eps0)  # the scan is this scene's: its own h and nu
     if not cell["feasible"]:
-        return rec
+        return False
+    _as_unfinished(rec, sol)
     if rec["u_err_tol_given"] and (cell["u_err"] is None or cell["u_err"] > rec["u_err_tol"]):
-        both = cell_at(part, eps0, rec["u_err_tol"], physics=(sol["k"], sol["nu"] / (U * sol["d"])))
+        both = cell_at(part, eps0, rec["u_err_tol"])
         if both["feasible"]:  # a given --u-err is a tolerance of the answer (see _meeting_both)
             rec["compaction_only"] = {"c0_over_U": cell["c0"], "eps_max": cell["eps"], "u_err_l2": cell["u_err"]}
             cell = both
@@ -112,9 +110,22 @@ def _unfinished(rec: dict, sol: dict, folder) -> dict | None:
                steps_vs_10U=steps, dt_limit=limit, failed_above=failed_above_all([part], cell["c0"], eps0),
                source=(f"this scene, measured in part: {part.source}, the cheapest of the {len(part.runs)} runs of its "
                        "unfinished tune that met eps0 (its search has not finished: a cheaper c0 may meet it; the "
-                       "tune command resumes it)"))
+                       "tune command resumes it)" + _both_words(rec)))
     rec["warnings"] = warnings_on(rec, sol, folder)
-    return rec
+    return True
+
+
+def _both_words(rec: dict) -> str:
+    """The source's clause where a given --u-err moved the answer (``compaction_only`` set)."""
+    return "" if rec["compaction_only"] is None else f", the cheapest of its runs meeting --u-err {rec['u_err_tol']:g} too"
+
+
+def _unrefined_source(verdict: dict, eps0: float, free: bool, unjudged: dict | None = None) -> str:
+    """The source of an answer read from the scene's runs at eps0, a tolerance its search did not refine."""
+    return (f"this scene, measured: {verdict['source']}, the cheapest of its runs meeting eps0 = {eps0:g} itself "
+            f"(its search refined the tolerance {verdict['eps_tol']:g}, not eps0: "
+            + ("no c0 costs fewer steps, the viscous limit binding up to c0x" if free else "the tune command refines it")
+            + ("" if unjudged is None else unjudged_words(unjudged, verdict["eps_tol"], eps0)) + ")")
 
 
 def _as_unfinished(rec: dict, sol: dict) -> None:
@@ -133,7 +144,7 @@ def _as_unfinished(rec: dict, sol: dict) -> None:
                        + ", and no prediction of the model between scenes lies above them"))
 
 
-def _contradicted(model: dict, rec: dict, U: float) -> bool:
+def _contradicted(model: dict, rec: dict) -> bool:
     """This scene's unfinished tune failed eps0 for sure at the predicted c0 or above it."""
     part = rec.get("unfinished")
     return bool(part and part["failed"] and part["failed"][1] >= model["c0_over_U"] * (1 - 1e-9))
@@ -166,10 +177,9 @@ def _meeting_both(rec: dict, sol: dict, best: dict, u_err_tol: float, folder) ->
     if not cell["feasible"]:
         return best
     rec["compaction_only"] = {"c0_over_U": best["c0_over_U"], "eps_max": best["eps_max"], "u_err_l2": best["u_err_l2"]}
-    rec["source"] += f", the cheapest of its runs meeting --u-err {u_err_tol:g} too"
     if rec.get("eps_tol") is not None and not math.isclose(rec["eps_tol"], eps0):
         rec.update(refined_at=rec.get("refined_at") or rec["eps_tol"], eps_tol=eps0)
-        if rec.get("tune_command") is None and not _free(sol, cell["c0"]):
+        if rec.get("tune_command") is None and not costs_least(sol, cell["c0"]):
             rec["tune_command"] = tune_command(sol, eps0)
     return {"c0_over_U": cell["c0"], "eps_max": cell["eps"], "u_err_l2": cell["u_err"]}
 
@@ -247,29 +257,20 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
     if sol.get("jitter"):
         return _disordered(rec, sol, folder)
     case_ok = verdict is not None and verdict.get("covers", True)
-    if not (verdict is not None and verdict["this_scene"]):
-        saved = dict(rec)
-        part = _unfinished(rec, sol, folder)
-        if part is not None and part["c0"] is not None:  # measured in part: its cheapest run meeting eps0
-            return part
-        if part is not None:  # none met eps0: a prediction above them may still answer
-            rec.update({k: v for k, v in saved.items() if k != "unfinished"})
+    if not (verdict is not None and verdict["this_scene"]) and _unfinished(rec, sol, folder):
+        return rec  # measured in part: the cheapest run of this scene's unfinished tune meeting eps0
     if verdict is not None and verdict["this_scene"] and not case_ok:
         # eps0 below every committed tolerance: each run of the scan is judged at eps0 all the
         # same (a run stopped early passed a larger tolerance first), but no search refined it
         study = study_of(verdict["source"], folder)
         best = runs_at(study, eps0, sol) if study is not None else None
-        rec.update(file=verdict["source"], eps_tol=eps0)
+        rec.update(this_scene=True, file=verdict["source"], case=verdict["case"], scene_distance=0.0, eps_tol=eps0,
+                   basis="measured", measured=best is not None, refined_at=verdict["eps_tol"])
         if best is not None and u_err_tol is not None:
             best = _meeting_both(rec, sol, best, u_err_tol, folder)
-        free = best is not None and _free(sol, best["c0_over_U"])
-        rec.update(this_scene=True, file=verdict["source"], case=verdict["case"], scene_distance=0.0, eps_tol=eps0,
-                   basis="measured", measured=best is not None, refined_at=verdict["eps_tol"],
-                   tune_command=None if free else tune_command(sol, eps0),
-                   source=(f"this scene, measured: {verdict['source']}, the cheapest of its runs meeting eps0 = "
-                           f"{eps0:g} itself (its search refined the tolerance {verdict['eps_tol']:g}, not eps0"
-                           + (": no c0 costs fewer steps, the viscous limit binding up to c0x" if free else
-                              ": the tune command refines it") + ")"))
+        free = best is not None and costs_least(sol, best["c0_over_U"])
+        rec.update(tune_command=None if free else tune_command(sol, eps0),
+                   source=_unrefined_source(verdict, eps0, free) + _both_words(rec))
         if best is None:
             c0s = sorted(r.c0 for r in study.results) if study is not None else []
             scan = f" ({span(c0s[0], c0s[-1], ' U')})" if c0s else ""
@@ -284,16 +285,11 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
         own = _unrefined(sol, verdict, folder)
         if own is not None:
             unjudged = unjudged_cheaper(study_of(verdict["source"], folder), sol, own["c0_over_U"], eps0)
-            free = _free(sol, own["c0_over_U"])
+            free = costs_least(sol, own["c0_over_U"])
             rec.update(basis="measured", measured=True, eps_tol=eps0,
                        tune_command=None if free else tune_command(sol, eps0),
                        refined_at=verdict["eps_tol"], unjudged_cheaper=unjudged,
-                       source=(f"this scene, measured: {verdict['source']}, the cheapest of its runs meeting eps0 = "
-                               f"{eps0:g} itself (its search refined the tolerance {verdict['eps_tol']:g}, not "
-                               + ("eps0: no c0 costs fewer steps, the viscous limit binding up to c0x" if free else
-                                  "eps0: the tune command refines it")
-                               + ("" if unjudged is None else unjudged_words(unjudged, verdict["eps_tol"], eps0))
-                               + ")"))
+                       source=_unrefined_source(verdict, eps0, free, unjudged))
             best = own
         elif best is None:
             closest = verdict.get("closest")
@@ -324,7 +320,7 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
                 if unjudged is not None:
                     rec.update(unjudged_cheaper=unjudged, tune_command=tune_command(sol, eps0),
                                source=rec["source"] + unjudged_words(unjudged, verdict["eps_tol"], eps0))
-    elif (model := _model(sol, verdict, folder)) is not None and not _contradicted(model, rec, U):
+    elif (model := _model(sol, verdict, folder)) is not None and not _contradicted(model, rec):
         c0 = model["c0_over_U"] * U
         steps, limit = steps_here(sol, c0)
         rec.update(basis="model", c0_over_U=model["c0_over_U"], c0=c0, mach=U / c0, steps_vs_10U=steps,
@@ -388,8 +384,9 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
                    mach=U / c0, steps_vs_10U=steps, dt_limit=limit)
         rec["warnings"] = warnings_on(rec, sol, folder)
         return rec
-    if rec["basis"] == "measured" and u_err_tol is not None:
+    if rec["basis"] == "measured" and u_err_tol is not None and rec["compaction_only"] is None:
         best = _meeting_both(rec, sol, best, u_err_tol, folder)
+        rec["source"] += _both_words(rec)
     c0 = best["c0_over_U"] * U
     steps, limit = steps_here(sol, c0)
     rec.update(c0_over_U=best["c0_over_U"], c0=c0, mach=U / c0, eps_max=best["eps_max"],

@@ -11,10 +11,10 @@ from __future__ import annotations
 
 from ..core.channel import viscosity
 from ..core.timestep import binding, time_step, viscous_crossover
-from .calibration import Study, load_studies
+from .calibration import Study, load_studies, scene_c0x
 
 __all__ = ["MASS_WORDS", "pct", "span", "tune_command", "steps_here", "case_c0x", "study_of", "runs_at",
-           "larger_failed", "met_both", "unjudged_cheaper", "unjudged_words"]
+           "larger_failed", "met_both", "unjudged_cheaper", "unjudged_words", "costs_least"]
 
 
 #: each particle mass in words
@@ -63,8 +63,14 @@ def steps_here(sol: dict, c0: float) -> tuple[float, str]:
 
 
 def case_c0x(case: dict) -> float | None:
-    """c0x of a committed case (units U = d = 1, h = k d)."""
-    return viscous_crossover(1.0, case["k"], viscosity(case["re"], case["layers"]))
+    """c0x of a committed case (units U = d = 1, h = k d): :func:`c0tool.study.calibration.scene_c0x`."""
+    return scene_c0x(case["layers"], case["re"], case["k"])
+
+
+def costs_least(sol: dict, c0_over_U: float) -> bool:
+    """No c0 costs fewer steps in this scene than this one: it lies on the viscous plateau (at or
+    below c0x), where every c0 costs c0x's step."""
+    return sol.get("c0x") is not None and c0_over_U * sol["U"] <= sol["c0x"] * (1 + 1e-9)
 
 
 def study_of(source: str, folder) -> Study | None:
