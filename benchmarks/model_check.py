@@ -39,7 +39,13 @@ CHECK = {1: [("morris", 12, 10.0), ("monaghan", 13, 10.0)],
          # round 5, after monaghan N = 24, Re = 10 widened the plateau's span to N = 24: the N = 24 scenes
          # of the plan still to run (frozen before any of them was committed; the fit holds no k = 1.3 scene)
          5: [("morris", 24, 10.0), ("monaghan", 24, 100.0), ("morris", 24, 100.0), ("monaghan", 24, 1.0),
-             ("morris", 24, 1.0)]}
+             ("morris", 24, 1.0)],
+         # round 6, after monaghan N = 24, Re = 100 widened the acoustic regime's span to N = 24: morris
+         # there is now inside it. Frozen before its scene finished; its first 14 runs (scan to 3.31 U, all
+         # stopped early or blown up; the 14.1 U criterion run met 1 %) were committed for the resume, and the
+         # fit reads finished scenes only. The other scenes still to run, to record that they are refused
+         6: [("morris", 24, 100.0), ("wendland-c2", 24, 100.0), ("monaghan", 24, 1.0), ("morris", 24, 1.0),
+             ("wendland-c2", 24, 1.0)]}
 TOLS = (0.005, 0.01, 0.02)
 
 
