@@ -153,6 +153,16 @@ def folder_stamps(folder=None) -> tuple[str, tuple[tuple[str, int, int], ...]]:
     return str(where), tuple(stamps)
 
 
+@functools.lru_cache(maxsize=4)
+def _docs(folder: str, stamps: tuple) -> dict:
+    """The folder's parsed files, read once per process for both the finished studies and
+    the unfinished scans (each load of the index unpickles every file; loaded once for
+    each, it took about a third of the engine's answer to a new question)."""
+    from .index import parsed
+
+    return parsed(folder, stamps)
+
+
 @functools.lru_cache(maxsize=16)
 def _studies(folder: str, stamps: tuple) -> tuple[Study, ...]:
     """The studies of these files as they are now: one solve asks for them several times
@@ -160,9 +170,8 @@ def _studies(folder: str, stamps: tuple) -> tuple[Study, ...]:
     changes (:mod:`c0tool.study.index` keeps the parsed files between runs). Callers must
     not modify what they get (it is shared)."""
     from ..engine.spec import TUNE_FORMAT  # here, not at the top: a solve answered from its memo needs only the stamps
-    from .index import parsed
 
-    docs = parsed(folder, stamps)
+    docs = _docs(folder, stamps)
     out = []
     for path, *_ in stamps:
         doc = docs[path]
@@ -204,9 +213,8 @@ def _case_re(case: dict) -> float | None:
 def _unfinished(folder: str, stamps: tuple) -> tuple[Study, ...]:
     """The tune results files of this folder whose search has not finished, with their runs."""
     from ..engine.spec import TUNE_FORMAT
-    from .index import parsed
 
-    docs = parsed(folder, stamps)
+    docs = _docs(folder, stamps)
     out = []
     for path, *_ in stamps:
         doc = docs[path]
