@@ -359,3 +359,28 @@ def test_the_disordered_start_answer_readme_gives(run_cli):
     quoted(f"gives {rec['c0_over_U']:.3g} U, the cheapest c0 that met 1 % in each of its "
            f"{len(rec['disordered']['seeds'])} seeds (their own cheapest: {own} U), against "
            f"{lattice['c0_over_U']:.3g} U from the lattice")
+
+
+def test_each_variant_is_set_beside_the_scene_of_its_own_h_over_d():
+    """A variant (alpha, scheme, start, mass) is compared with the ideal scene of the same kernel,
+    N, Re and k: the k = 1.3 scenes, whose file names sort first, stood in for the k = 1 ones
+    (the seeds were set beside 0.204 U instead of the lattice start's 1.77 U)."""
+    from c0tool.report.build import speed_section
+
+    def cheapest_at(path, eps):
+        s = json.loads(path.read_text())["summary"]
+        v = next(v for v in s["by_tolerance"] if math.isclose(v["eps_tol"], eps))
+        return v["cheapest"]
+
+    sp = speed_section(TUNE)
+    variants = sp["facts"]["variants"]
+    assert len(variants) >= 10
+    for x in variants:
+        k = 1.3 if ", k 1.3" in x["label"] else 1
+        assert (", k 1.3" in x["base"]) == (k == 1.3), x
+        name = f"{x['kernel']}_summation_N{x['layers']}_re{x['re']:g}_a0.1_k{k:g}_j0_mrho0.json"
+        mine = cheapest_at(TUNE / name, sp["eps0"])
+        if mine is None:
+            assert x["base_cheapest"] is None, x
+        else:
+            assert math.isclose(x["base_cheapest"]["c0_over_U"], mine["c0_over_U"]), x

@@ -668,12 +668,14 @@ def speed_section(tune_dir: Path) -> dict:
     # which cheapest runs still rose by more than 0.01 % of rho0 in their last period
     growing = [{"label": v.label, "growth": v.cheapest_growth} for v in main
                if v.cheapest_growth is not None and v.cheapest_growth > GROWTH_SHOWN]
-    # each variant beside the ideal-lattice scene it varies (same kernel, N, Re; alpha = 0.1)
+    # each variant beside the ideal-lattice scene it varies (same kernel, N, Re and h/d; alpha = 0.1):
+    # h/d too, or a k = 1.3 scene, whose name sorts first, stood in for the k = 1 one
     variants = []
     for v in main:
         if v.ideal and v.alpha == 0.1:
             continue
-        base = next((b for b in ideal if (b.kernel, b.layers, b.re, b.alpha) == (v.kernel, v.layers, v.re, 0.1)), None)
+        base = next((b for b in ideal if (b.kernel, b.layers, b.re, b.alpha) == (v.kernel, v.layers, v.re, 0.1)
+                     and math.isclose(b.k, v.k)), None)
         if base is not None:
             variants.append({"label": v.label, "base": base.label, "smallest": v.smallest_feasible, "mass": v.mass,
                              "kernel": v.kernel, "layers": v.layers, "re": v.re,
