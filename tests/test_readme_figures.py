@@ -126,14 +126,16 @@ def test_readme_no_longer_says_what_the_files_contradict():
 
 def test_the_study_status_readme_gives_is_the_files():
     """README's count of the study's done scenes is the plan's own status over reports/tune."""
-    from c0tool.study.calibration import load_studies
+    from c0tool.study.calibration import load_studies, unfinished_scans
     from c0tool.study.speed import plan_status
 
-    status = plan_status(load_studies(TUNE))
+    status = plan_status(load_studies(TUNE), unfinished=unfinished_scans(TUNE))
     quoted(f"The committed study holds {sum(s['done'] for s in status)} of the {len(status)} scenes of its plan")
     from c0tool.report.build import _left
 
     left = _left(status)
+    # an unfinished scene's time so far is taken off its expected time, as the report's is
+    assert left["spent"] == len(unfinished_scans(TUNE))
     assert left["scenes"] == len(status) - sum(s["done"] for s in status)
     if left["scenes"]:
         quoted(f"Of the {left['scenes']} left, the {left['timed']} at an N already timed would take about "

@@ -926,3 +926,37 @@ def test_a_neighbours_band_below_its_upper_range_is_not_its_c0(run_cli):
     rec = _solve(run_cli, "--kernel", "morris", "--eps", "0.01", "--layers", "20", "--re", "10")["recommendation"]
     assert rec["basis"] == "model"
     assert not any("either side of this N" in w for w in rec["warnings"])
+
+
+def test_the_expected_tune_time_knows_the_kernel_and_fits_what_is_not_committed():
+    """A tune's wall time depends on the kernel as much as on N and Re (morris's plain tunes
+    took 2.2 to 10 times wendland-c2's at the same N and Re). This kernel's own tunes at this N and Re
+    answer first; else the kernel, N and Re fit over the plain tunes, whose stated
+    leave-one-out error holds for a tune it is not given."""
+    import statistics
+
+    from c0tool.study.walltime import expected_tune_time
+
+    studies = load_studies(TUNE_DIR)
+
+    def plain(s, kernel, N, re):
+        m = s.summary
+        return (s.ideal and m["kernel"] == kernel and m["layers"] == N and math.isclose(s.re, re)
+                and math.isclose(m["alpha"], 0.1) and math.isclose(m["k"], 1.0))
+
+    mine = [s.summary["tune_wall_time_s"] for s in studies if s.summary["kernel"] == "morris"
+            and s.summary["layers"] == 16 and math.isclose(s.re, 10.0)]
+    got = expected_tune_time(16, re=10.0, kernel="morris", studies=studies)
+    assert got["basis"] == "kernel" and got["median_s"] == pytest.approx(statistics.median(mine))
+    # left out, a committed tune is predicted by the others within the fit's stated worst error
+    for kernel, N, re in (("monaghan", 16, 1.0), ("morris", 10, 100.0), ("wendland-c2", 16, 100.0)):
+        (held,) = [s for s in studies if plain(s, kernel, N, re)]
+        others = [s for s in studies if not (s.summary["kernel"] == kernel and s.summary["layers"] == N
+                                             and math.isclose(s.re, re))]
+        est = expected_tune_time(N, re=re, kernel=kernel, studies=others)
+        assert est["basis"] == "fit", (kernel, N, re)
+        t = held.summary["tune_wall_time_s"]
+        assert max(est["median_s"] / t, t / est["median_s"]) <= est["fit_error"]["worst"], (kernel, N, re)
+    # at Re = 1 every kernel's tunes took longer than at Re = 10: the fit carries that to N = 24
+    at_24_10 = [s.summary["tune_wall_time_s"] for s in studies if plain(s, "morris", 24, 10.0)]
+    assert expected_tune_time(24, re=1.0, kernel="morris", studies=studies)["median_s"] > max(at_24_10)

@@ -396,12 +396,17 @@ def _factor(x) -> str:
 
 def _left(plan: list[dict]) -> dict:
     """The scenes of the plan left to run: how many, the expected wall time of those at an N
-    the study has timed (``hours``, summed from each scene's ``expected_s``), and the N of the
-    others (no tune at that N is committed, so no time is expected for them)."""
+    the study has timed (``hours``, summed from each scene's ``expected_s`` less its ``spent_s``;
+    ``bases``, how each was estimated, and the fit's ``fit_error``), and the N of the others (no
+    tune at that N is committed, so no time is expected for them)."""
     left = [p for p in plan if not p["done"]]
-    timed = [p["expected_s"] for p in left if p["expected_s"] is not None]
+    # an unfinished scene's sessions are part of its expected time: what is left is the rest (or none)
+    timed = [max(0.0, p["expected_s"] - (p.get("spent_s") or 0.0)) for p in left if p["expected_s"] is not None]
     untimed = [p for p in left if p["expected_s"] is None]
     return {"scenes": len(left), "timed": len(timed), "hours": sum(timed) / 3600,
+            "spent": len([p for p in left if p.get("spent_s")]),
+            "bases": sorted({p["expected_basis"] for p in left if p["expected_s"] is not None}),
+            "fit_error": next((p["fit_error"] for p in left if p.get("fit_error")), None),
             "untimed": len(untimed), "untimed_N": sorted({p["N"] for p in untimed})}
 
 
@@ -647,11 +652,11 @@ def speed_section(tune_dir: Path) -> dict:
     the ideal reference scenes (N = 16, Re = 10).
     """
     # longer than 60 lines and read better whole: every fact the speed prose states, computed in one place so that no template computes
-    from ..study.calibration import load_studies
+    from ..study.calibration import load_studies, unfinished_scans
     from ..study.speed import STUDY_TOLERANCES, plan_status, rule_checks, scene_verdicts
 
     studies = load_studies(tune_dir)
-    plan = plan_status(studies)
+    plan = plan_status(studies, unfinished=unfinished_scans(tune_dir))
     by_tol = {tol: scene_verdicts(studies, tol) for tol in STUDY_TOLERANCES}
     main = by_tol.get(SPEED_EPS0, [])
     ideal = [v for v in main if v.ideal]

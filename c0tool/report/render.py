@@ -135,6 +135,11 @@ def _evidence(rec: dict, here: str = "", worst: str = "") -> str:
     return ", ".join(parts)
 
 
+def _duration(seconds: float) -> str:
+    """A wall time as a user reads one: minutes below 1.5 h, hours above."""
+    return f"{seconds / 60:.2g} min" if seconds < 5400 else f"{seconds / 3600:.2g} h"
+
+
 def _outside_n(N: int, span) -> str:
     """What the committed tunes' N range says of a tune at N outside it (more particles and more
     steps per period take longer; no more than that is measured)."""
@@ -237,10 +242,10 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
     tol = ("" if rec["eps_tol"] is None or abs(rec["eps_tol"] - sol["eps0"]) <= 1e-12 * sol["eps0"]
            else f", at the committed tolerance {rec['eps_tol']:g}")
     took = rec.get("tune_wall_time_s")
-    expect = ("" if not took else f" (expected about {took['median_s'] / 60:.2g} min: the median wall time of the "
-              f"{took['scenes']} committed tune{'s' if took['scenes'] != 1 else ''} at "
-              f"{'this N and Re' if took.get('same_re') else 'this N' if took['same_N'] else 'every N'}"
-              + _outside_n(sol["layers"], took.get("N_range")) + ")")
+    spent = (rec.get("unfinished") or {}).get("spent_s")
+    expect = ("" if not took else f" (expected about {_duration(took['median_s'])}{' in all' if spent else ''}"
+              f": {took['words']}" + _outside_n(sol["layers"], took.get("N_range"))
+              + (f"; its sessions so far took {_duration(spent)}" if spent else "") + ")")
     measure = ((f" Refine it at this tolerance: {rec['tune_command']}{expect}." if rec["tune_command"] else "")
                if rec.get("refined_at")
                else f" Measure this scene: {rec['tune_command']}{expect}." if rec["tune_command"]

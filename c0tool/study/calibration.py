@@ -195,7 +195,8 @@ def unfinished_scan(kernel: str, N: int, re: float, alpha: float, k: float, fold
     """This lattice-start scene's results file whose search has not finished (no ``summary``),
     or None: the runs an interrupted tune or study left, committed so that ``c0tool study``
     resumes them. Its runs are measurements of this very scene; no verdict is (the ``summary``
-    of the Study returned holds the scene only: kernel, layers, re, alpha, k, nu)."""
+    of the Study returned holds the scene only: kernel, layers, re, alpha, k, nu, and the
+    ``tune_wall_time_s`` its sessions took so far)."""
     return next((s for s in unfinished_scans(folder)
                  if s.case.get("kernel") == kernel and s.case.get("N") == N and _close(_case_re(s.case), re)
                  and _close(s.case.get("alpha"), alpha) and _close(s.case.get("k"), k)
@@ -228,8 +229,14 @@ def _unfinished(folder: str, stamps: tuple) -> tuple[Study, ...]:
             from ..core.channel import viscosity
 
             # the scene, as a finished summary gives it (no verdict: by_tolerance is what it lacks)
+            from ..engine.tune import session_wall_time
+
+            # and what its sessions took so far, by the rule a finished summary's tune_wall_time_s sums
+            sessions = [x for x in doc.get("sessions", []) if isinstance(x, dict)]
+            spent = session_wall_time(sessions, sum(float(r.get("wall_time_s") or 0.0) for r in runs))
             scene = {"kernel": c.get("kernel"), "layers": c.get("N"), "re": re, "alpha": c.get("alpha"),
-                     "k": c.get("k"), "nu": c["nu"] if c.get("nu") is not None else viscosity(re, c["N"])}
+                     "k": c.get("k"), "nu": c["nu"] if c.get("nu") is not None else viscosity(re, c["N"]),
+                     "tune_wall_time_s": spent}
             out.append(Study(_shown(Path(path)), c, scene, runs))
     return tuple(out)
 

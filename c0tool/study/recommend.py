@@ -42,6 +42,7 @@ from .calibration import load_studies
 from .caveats import disordered_starts, warnings_on
 from .scan import (case_c0x, costs_least, larger_failed, pct, runs_at, span, steps_here, study_of, tune_command,
                    unjudged_cheaper, unjudged_words)
+from .walltime import expected_tune_time
 
 __all__ = ["DEFAULT_U_ERR", "BASES", "recommend", "paper_c0_measured", "expected_tune_time"]
 
@@ -93,7 +94,7 @@ def _unfinished(rec: dict, sol: dict, folder) -> bool:
         return False
     eps0, U = sol["eps0"], sol["U"]
     failed = sorted(r.c0 for r in part.results if r.fails(eps0))
-    rec["unfinished"] = {"file": part.source, "runs": len(part.runs),
+    rec["unfinished"] = {"file": part.source, "runs": len(part.runs), "spent_s": part.summary.get("tune_wall_time_s"),
                          "failed": [failed[0], failed[-1]] if failed else None, "failed_count": len(failed)}
     cell = cell_at(part, eps0)  # the scan is this scene's: its own h and nu
     if not cell["feasible"]:
@@ -249,7 +250,7 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
            "u_err_l2": None, "steps_vs_10U": None, "dt_limit": None,
            "u_err_tol": DEFAULT_U_ERR if u_err_tol is None else u_err_tol, "u_err_tol_given": u_err_tol is not None,
            "tune_command": tune_command(sol, eps0), "reason": None, "warnings": [], "model_error": None,
-           "tune_wall_time_s": expected_tune_time(sol["layers"], folder, sol.get("re")),
+           "tune_wall_time_s": expected_tune_time(sol["layers"], folder, sol.get("re"), kernel=sol.get("kernel")),
            "disordered_start": disordered_starts(sol["eps0"], folder), "refined_at": None,
            "case_cheapest_c0_over_U": None, "failed_above": None, "disordered": None, "shared_band": None,
            "rarefaction": None, "unjudged_cheaper": None, "unfinished": None, "growth": None,
@@ -443,28 +444,6 @@ def _disordered(rec: dict, sol: dict, folder) -> dict:
         rec["tune_command"] = tune_command(sol, eps0)
     rec["warnings"] = warnings_on(rec, sol, folder)
     return rec
-
-
-def expected_tune_time(N: int, folder=None, re: float | None = None, studies: list | None = None) -> dict | None:
-    """What a ``c0tool tune`` of this scene is expected to take, from the committed study's own
-    timings: the median wall time of its scenes at this N and Re, else at this N, else at
-    every N, with how many (``same_N``, ``same_re``) and the committed tunes' ``N_range``.
-
-    Re matters as much as N: the committed N = 16 tunes took 4.4 to 15 min at Re = 10 (5
-    tunes), 26 and 43 min at Re = 100 and 36 min at Re = 1 (monaghan), whose viscous limit
-    doubles the steps of a run."""
-    import statistics
-
-    times = [(s.summary["layers"], s.re, s.summary.get("tune_wall_time_s"))
-             for s in (load_studies(folder) if studies is None else studies)]
-    times = [(n, r, t) for n, r, t in times if isinstance(t, (int, float)) and t > 0]
-    same_n = [(r, t) for n, r, t in times if n == N]
-    same_re = [t for r, t in same_n if re is not None and math.isclose(r, re, rel_tol=1e-9)]
-    pool = same_re or [t for _, t in same_n] or [t for *_, t in times]
-    if not pool:
-        return None
-    return {"median_s": statistics.median(pool), "scenes": len(pool), "same_N": bool(same_n),
-            "same_re": bool(same_re), "N_range": [min(n for n, *_ in times), max(n for n, *_ in times)]}
 
 
 def _model(sol: dict, verdict: dict | None, folder) -> dict | None:

@@ -200,27 +200,32 @@ def rule_checks(verdicts: list[SceneVerdict], train_layers: int = 16) -> list[Ru
 STUDY_TOLERANCES = (0.005, 0.01, 0.02)
 
 
-def plan_status(studies: list[Study], plan=None) -> list[dict]:
+def plan_status(studies: list[Study], plan=None, unfinished=()) -> list[dict]:
     """Each scene of the plan (default: the committed one) with ``done`` (a finished study of
-    that case is committed), the ``c0tool tune`` command that runs it alone, and ``expected_s`` for a scene left to run:
-    the median wall time of the committed tunes at its N and Re, else at its N
-    (:func:`c0tool.study.recommend.expected_tune_time`), None where no tune at its N is
-    committed (a larger N takes longer; how much is not measured)."""
+    that case is committed), the ``c0tool tune`` command that runs it alone, and ``expected_s`` for a scene left to run
+    (:func:`c0tool.study.walltime.expected_tune_time`: its kernel's tunes at its N and Re, else the
+    kernel, N and Re fit, else the tunes at its N), None where no tune at its N is committed (a
+    larger N takes longer; how much is not measured), and ``spent_s``, what the sessions of its
+    unfinished results file (one of ``unfinished``: :func:`c0tool.study.calibration.unfinished_scans`)
+    took so far."""
     from pathlib import Path
 
     from ..engine.tune import TuneCase
     from .plan import committed_plan_path, load_plan
-    from .recommend import expected_tune_time
     from .run import scene_command
+    from .walltime import expected_tune_time
 
     plan = plan if plan is not None else load_plan(committed_plan_path())
     finished = {Path(s.source).stem for s in studies}
+    spent = {Path(s.source).stem: s.summary.get("tune_wall_time_s") for s in unfinished}
     out = []
     for i in range(len(plan.scenes)):
         case = TuneCase(**plan.case_arguments(i))
         done = case.name() in finished
-        took = None if done else expected_tune_time(case.N, re=case.re, studies=studies)
+        took = None if done else expected_tune_time(case.N, re=case.re, studies=studies, kernel=case.kernel)
         out.append({"case": case.name(), "kernel": case.kernel, "N": case.N, "k": case.k, "mass": case.mass, "done": done,
                     "command": scene_command(plan, i, "reports/tune"),
-                    "expected_s": took["median_s"] if took and took["same_N"] else None})
+                    "expected_s": took["median_s"] if took and took["same_N"] else None,
+                    "spent_s": None if done else spent.get(case.name()),
+                    "expected_basis": took["basis"] if took else None, "fit_error": took["fit_error"] if took else None})
     return out
