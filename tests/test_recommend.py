@@ -960,3 +960,21 @@ def test_the_expected_tune_time_knows_the_kernel_and_fits_what_is_not_committed(
     # at Re = 1 every kernel's tunes took longer than at Re = 10: the fit carries that to N = 24
     at_24_10 = [s.summary["tune_wall_time_s"] for s in studies if plain(s, "morris", 24, 10.0)]
     assert expected_tune_time(24, re=1.0, kernel="morris", studies=studies)["median_s"] > max(at_24_10)
+
+
+@pytest.mark.parametrize("eps0", [0.015, 0.007])
+def test_the_alpha_lever_is_found_between_the_committed_tolerances(run_cli, eps0):
+    """An eps0 between the committed tolerances found no committed verdict at another alpha, so
+    solve said 'no other alpha is committed' of a scene whose alpha = 0.02 twin is committed.
+    The lever is then the cheapest of the twin's runs meeting eps0, read from its file here."""
+    twin = next(s for s in load_studies(TUNE_DIR) if s.source.endswith("monaghan_summation_N10_re100_a0.02_k1_j0_mrho0.json"))
+    ok = [r for r in twin.results if r.passes(eps0)]
+    h, nu = 1.0, viscosity(100.0, 10)
+    best = min(ok, key=lambda r: (time_step(r.c0, 1.0, h, nu).steps_per_time(), r.c0))
+    code, out, err = run_cli("solve", "--kernel", "monaghan", "--layers", "10", "--re", "100", "--eps", str(eps0),
+                             "--json")
+    assert code == 0, err
+    (w,) = [w for w in _own(json.loads(out)["recommendation"]["warnings"]) if "alpha c0 h" in w]
+    assert "no other alpha is committed" not in w
+    assert twin.source in w and f"the cheapest of its runs meeting {eps0:g} was {best.c0:.3g} U" in w
+    assert f"velocity error of {100 * best.u_err_l2:.3g} %" in w

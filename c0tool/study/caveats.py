@@ -28,8 +28,16 @@ def _alpha_lever(case: dict, alpha: float, eps_tol: float, mass: str, folder,
     in alpha only (the pair named)."""
     studies = [s for s in load_studies(folder) if any(plain_setup(s, m, scheme) for m in MASS_WORDS)]
 
+    from .table import cell_at
+
     def verdict_at(s):
-        return next((v for v in s.summary["by_tolerance"] if math.isclose(v["eps_tol"], eps_tol)), None)
+        """The search's verdict at eps_tol where it refined it, else the cheapest of the scan's
+        runs meeting it (an eps0 between or beyond the committed tolerances found no lever)."""
+        v = next((v for v in s.summary["by_tolerance"] if math.isclose(v["eps_tol"], eps_tol)), None)
+        if v is not None:
+            return v
+        c = cell_at(s, eps_tol)
+        return {"cheapest": {"c0_over_U": c["c0"], "u_err_l2": c["u_err"]} if c["feasible"] else None, "runs": True}
 
     def key(s):
         return (s.summary["kernel"], s.summary["layers"], round(s.re, 9), s.summary["k"], s.case.get("mass", "rho0"))
@@ -51,7 +59,7 @@ def _alpha_lever(case: dict, alpha: float, eps_tol: float, mass: str, folder,
     return {"source": s.source, "kernel": s.summary["kernel"], "layers": s.summary["layers"], "re": s.re,
             "alpha": s.summary["alpha"], "base_alpha": alpha, "eps_tol": eps_tol, "cheapest": v["cheapest"],
             "base_cheapest": vb["cheapest"], "this_case": key(s) == here, "k": s.summary["k"],
-            "mass": s.case.get("mass", "rho0")}
+            "mass": s.case.get("mass", "rho0"), "from_runs": bool(v.get("runs"))}
 
 
 def _alpha_words(lever: dict | None, sol: dict, u_err_tol: float) -> str:
@@ -69,7 +77,8 @@ def _alpha_words(lever: dict | None, sol: dict, u_err_tol: float) -> str:
         scene += f", {MASS_WORDS[lever['mass']]}"
     here = lever["cheapest"]
     there = lever["base_cheapest"]
-    got = (f"its cheapest c0 meeting {lever['eps_tol']:g} was {here['c0_over_U']:.3g} U with a velocity error of "
+    cheapest = ("the cheapest of its runs meeting" if lever.get("from_runs") else "its cheapest c0 meeting")
+    got = (f"{cheapest} {lever['eps_tol']:g} was {here['c0_over_U']:.3g} U with a velocity error of "
            f"{pct(here['u_err_l2'])}" if here else f"no c0 of its scan met {lever['eps_tol']:g}")
     base = (f"{there['c0_over_U']:.3g} U and {pct(there['u_err_l2'])}" if there else "none feasible")
     where = "this case's scene" if lever["this_case"] else "another scene of the study"
