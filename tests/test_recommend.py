@@ -357,7 +357,7 @@ def test_a_prediction_warns_with_the_velocity_error_its_regime_measured(run_cli)
     cheapest = [next(v for v in s.summary["by_tolerance"] if v["eps_tol"] == 0.01)["cheapest"] for s in acoustic]
     errs = [c["u_err_l2"] for c in cheapest if c is not None]  # (wendland-c2 with mass rho0 meets nothing)
     assert errs and max(errs) > 0.05
-    (w,) = [w for w in _own(rec["warnings"]) if "is not measured" in w]
+    (w,) = [w for w in _own(rec["warnings"]) if w.startswith("the velocity error at the predicted c0 is not measured")]
     assert f"in the {len(errs)} committed scene(s) of the acoustic regime" in w
     assert f"{100 * min(errs):.3g} % to {100 * max(errs):.3g} %" in w
     assert f"above 5 % (the default without --u-err) in {sum(e > 0.05 for e in errs)} of them" in w
@@ -978,3 +978,24 @@ def test_the_alpha_lever_is_found_between_the_committed_tolerances(run_cli, eps0
     assert "no other alpha is committed" not in w
     assert twin.source in w and f"the cheapest of its runs meeting {eps0:g} was {best.c0:.3g} U" in w
     assert f"velocity error of {100 * best.u_err_l2:.3g} %" in w
+
+
+def test_an_answer_not_measured_here_is_warned_where_the_scenes_next_to_it_failed_it(run_cli):
+    """The 10 U rule's 14.1 U at morris N 13, Re 100 (wcsph), 0.5 %, was printed as 'not measured'
+    while the committed scenes at N 10 and 16 had run exactly that c0 and failed 0.5 %: the warning
+    names both, with what their runs measured (read here from the files)."""
+    code, out, err = run_cli("solve", "--kernel", "morris", "--layers", "13", "--re", "100", "--scheme", "wcsph",
+                             "--eps", "0.005", "--json")
+    assert code == 0, err
+    rec = json.loads(out)["recommendation"]
+    assert rec["basis"] == "rule"
+    (w,) = [w for w in rec["warnings"] if "next to this N" in w]
+    assert w.startswith(f"the rule's c0 = {rec['c0_over_U']:.4g} U failed eps 0.005 in both committed scenes")
+    for n in (10, 16):
+        s = next(s for s in load_studies(TUNE_DIR) if s.source.endswith(f"morris_wcsph_N{n}_re100_a0.1_k1_j0_mrho0.json"))
+        run = s.result_at(rec["c0_over_U"])
+        assert run is not None and run.fails(0.005)
+        assert f"N {n} ({s.source}): its run at {run.c0:.4g} U measured {100 * run.eps_max:.3g} %" in w
+    # a c0 measured in this very scene is not warned so
+    code, out, _ = run_cli("solve", "--kernel", "morris", "--layers", "16", "--re", "100", "--eps", "0.01", "--json")
+    assert not [w for w in json.loads(out)["recommendation"]["warnings"] if "next to this N" in w]

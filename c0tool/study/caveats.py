@@ -270,6 +270,8 @@ def warnings_on(rec: dict, sol: dict, folder) -> list[str]:
                 "c0tool tune --u-err measures this scene.")
     if rec["basis"] == "model" and (words := _neighbour_words(rec, sol, folder)) is not None:
         out.append(words)
+    if rec["basis"] in ("model", "rule", "nearest") and (words := _failed_nearby(rec, sol, folder)) is not None:
+        out.append(words)
     if rec["basis"] == "model" and (low := _regime_eps_min(sol, sol["eps0"], folder)):
         under = [e for e, t in low if -e > t]
         if under:  # as the velocity error: what the prediction cannot measure, the regime's scenes did
@@ -386,6 +388,62 @@ def _floor_words(rec: dict, sol: dict, folder) -> str | None:
     return text + ("; c0tool tune measures this scene." if not rec["this_scene"] and tune_command(sol, eps0) else ".")
 
 
+def _beside_in_n(s: Study, sol: dict) -> bool:
+    """Whether a committed scene is this one but for N: same kernel, Re, alpha, k, mass and
+    scheme, lattice start."""
+    return (plain_setup(s, sol.get("mass", "rho0"), sol.get("scheme", "summation"))
+            and s.summary["kernel"] == sol["kernel"] and math.isclose(s.re, sol["re"], rel_tol=1e-9)
+            and math.isclose(s.summary["alpha"], sol["alpha"]) and math.isclose(s.summary["k"], sol["k"])
+            and int(s.summary["layers"]) != sol["layers"])
+
+
+def _failed_at(s: Study, c0: float, eps0: float) -> str | None:
+    """How a committed scan says c0 fails eps0: its run at c0 failed for sure, or its runs on
+    either side of c0 both did (c0 lies in a stretch of its scan that failed); else None."""
+    runs = sorted(s.results, key=lambda r: r.c0)
+    at = next((r for r in runs if math.isclose(r.c0, c0, rel_tol=1e-6)), None)
+
+    def got(r):
+        return "unstable" if not r.stable or r.truncated else f"{pct(r.eps_max)}" + (
+            " when stopped early" if r.stopped_early is not None else "")
+
+    if at is not None:
+        return f"its run at {at.c0:.4g} U measured {got(at)}" if at.fails(eps0) else None
+    lo = next((r for r in reversed(runs) if r.c0 < c0), None)
+    hi = next((r for r in runs if r.c0 > c0), None)
+    if lo is None or hi is None or not (lo.fails(eps0) and hi.fails(eps0)):
+        return None
+    return f"its runs either side, at {lo.c0:.4g} U ({got(lo)}) and {hi.c0:.4g} U ({got(hi)}), failed"
+
+
+def _failed_nearby(rec: dict, sol: dict, folder) -> str | None:
+    """An answer not measured in this scene (a prediction, a rule, a nearest case's c0) that the
+    committed scenes next to it in N (:func:`_beside_in_n`, the nearest N on each side) measured
+    failing eps0 (:func:`_failed_at`): the reviewer's case was the 10 U rule's 14.1 U at morris,
+    N 13, Re 100 (wcsph), 0.5 %, which failed at N = 10 and at N = 16 and was called 'not measured'."""
+    c0, eps0 = rec["c0_over_U"], sol["eps0"]
+    if c0 is None or sol.get("re") is None:
+        return None
+    side: dict[bool, Study] = {}
+    for s in load_studies(folder):
+        if not _beside_in_n(s, sol):
+            continue
+        below = int(s.summary["layers"]) < sol["layers"]
+        if below not in side or abs(s.summary["layers"] - sol["layers"]) < abs(side[below].summary["layers"] - sol["layers"]):
+            side[below] = s
+    failed = [(s, how) for s in side.values() if (how := _failed_at(s, c0, eps0)) is not None]
+    if not failed:
+        return None
+    what = {"model": "predicted", "rule": "rule's", "nearest": "nearest case's"}[rec["basis"]]
+    where = "; ".join(f"N {s.summary['layers']} ({s.source}): {how}" for s, how in
+                      sorted(failed, key=lambda x: x[0].summary["layers"]))
+    of = ("both committed scenes" if len(failed) == 2 else "the committed scene" if len(side) == 1
+          else f"1 of the {len(side)} committed scenes")
+    return (f"the {what} c0 = {c0:.4g} U failed eps {eps0:g} in {of} next to this N ({sol['kernel']}, "
+            f"Re = {sol['re']:g}, the same set-up): {where}. It is not measured in this scene; c0tool tune "
+            "measures it.")
+
+
 def _neighbour_words(rec: dict, sol: dict, folder) -> str | None:
     """A prediction beside the committed scenes either side of it in N (same kernel, Re, alpha,
     k, mass, scheme; lattice start), where it lies below both or above both of the cheapest c0
@@ -393,13 +451,9 @@ def _neighbour_words(rec: dict, sol: dict, folder) -> str | None:
     but not where they are."""
     side = {}
     for s in load_studies(folder):
-        if not (plain_setup(s, sol.get("mass", "rho0"), sol.get("scheme", "summation"))
-                and s.summary["kernel"] == sol["kernel"] and math.isclose(s.re, sol["re"], rel_tol=1e-9)
-                and math.isclose(s.summary["alpha"], sol["alpha"]) and math.isclose(s.summary["k"], sol["k"])):
+        if not _beside_in_n(s, sol):
             continue
         n = int(s.summary["layers"])
-        if n == sol["layers"]:
-            continue
         # its runs judged at eps0 itself (a tighter committed tolerance would overstate the gap), and,
         # as the model is judged, the cheapest of the feasible range reaching the top of its scan: a
         # band below it (morris N24 Re10 met 1 % at 0.0109 U, then failed up to 6.6 U) is no neighbour's c0
