@@ -394,3 +394,23 @@ def test_a_library_error_is_worded_with_the_option(args, line, capsys):
     with pytest.raises(SolveError, match="^eps0 must"):  # the library itself names the quantity
         from c0tool.core.solve import check_eps0
         check_eps0(0.0)
+
+
+def test_a_reader_that_stops_reading_is_no_failure():
+    """`c0tool solve ... | head -1` exited 1 with nothing on stderr: rich catches the broken pipe
+    and exits 1 itself, which a `set -o pipefail` script reads as c0tool's bug (exit 1). A reader
+    that closes the pipe is not one: exit 0, nothing on stderr. (The read end is closed before
+    c0tool writes, so that its first write meets the closed pipe.)"""
+    import os
+    import subprocess
+    import sys
+
+    r, w = os.pipe()
+    os.close(r)
+    try:
+        proc = subprocess.run([sys.executable, "-m", "c0tool", "solve", "--kernel", "morris", "--eps", "0.01",
+                               "--layers", "16", "--re", "10"], stdout=w, stderr=subprocess.PIPE,
+                              env=dict(os.environ, COLUMNS="120"), timeout=120)
+    finally:
+        os.close(w)
+    assert proc.returncode == 0 and proc.stderr == b"", proc.stderr

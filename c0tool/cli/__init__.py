@@ -235,13 +235,32 @@ def main(argv: Optional[list[str]] = None) -> int:
         sys.stderr.write(f"c0tool: internal error: {type(exc).__name__}: {_one_line(exc.format_message())}\n")
         return 1
     except BrokenPipeError:
-        return 0
+        return _reader_gone()
+    except SystemExit as exc:
+        # rich (Console.on_broken_pipe) and click (its PacifyFlushWrapper) catch EPIPE themselves
+        # and exit 1, silently, so `c0tool solve ... | head -1` failed a pipefail script; a reader
+        # that stops reading is no fault of c0tool, as a BrokenPipeError raised here is not
+        if isinstance(exc.__context__, BrokenPipeError) or type(sys.stdout).__name__ == "PacifyFlushWrapper":
+            return _reader_gone()
+        raise
     except Exception as exc:  # the tool's own fault: still one line, exit 1
         sys.stderr.write(f"c0tool: internal error: {type(exc).__name__}: {_one_line(str(exc))}\n")
         return 1
     # click returns the code of a typer.Exit raised inside a command (standalone_mode=False):
     # tune's exits after a signal, 130 and 143
     return code if isinstance(code, int) else 0
+
+
+def _reader_gone() -> int:
+    """Exit 0 where stdout's reader closed the pipe, with stdout pointed at /dev/null so that the
+    interpreter's last flush at exit cannot fail again (Python's own advice for SIGPIPE)."""
+    import os
+
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.__stdout__.fileno())
+    except (OSError, AttributeError, ValueError):
+        pass
+    return 0
 
 
 def _one_line(text: str) -> str:
