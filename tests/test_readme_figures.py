@@ -157,7 +157,9 @@ def disorder_text(L: dict) -> str:
         if j["seeds"] == 1 or not j["range"]:
             return f"at {100 * j['jitter']:g} % of d, {seeds}, {j['cheapest']:.3g} U{short}"
         # the answer is what every seed met, never one seed's or the median (which may have failed in a seed)
-        every = f"{j['every_seed']:.3g} U met it in every seed" if j["every_seed"] else "no c0 met it in every seed"
+        every = (f"{j['every_seed']:.3g} U met it in every seed, with a velocity error of "
+                 f"{100 * j['every_seed_u_err'][0]:.3g} to {100 * j['every_seed_u_err'][1]:.3g} %"
+                 if j["every_seed"] else "no c0 met it in every seed")
         return (f"at {100 * j['jitter']:g} % of d, {seeds}: {every} (the seeds' own cheapest {j['range'][0]:.3g} to "
                 f"{j['range'][1]:.3g} U, median {j['cheapest']:.3g} U{short})")
 
@@ -167,7 +169,7 @@ def disorder_text(L: dict) -> str:
     parts = [f"{base} (lattice start {js[0]['base_cheapest']:.3g} U): "
              + "; ".join(amplitude(j) for j in sorted(js, key=lambda j: -j["jitter"]))
              for base, js in sorted(groups.items())]
-    return "- **Disordered start**, the cheapest c0 at 1 % (so far): " + "; ".join(parts) + "."
+    return "- **Disordered start**, the cheapest c0 at 1 %: " + "; ".join(parts) + "."
 
 
 def alpha_text(L: dict) -> str:
@@ -240,15 +242,19 @@ def wcsph_text() -> str:
     def one(w, with_u):
         name = ", ".join(w["scene"].removesuffix(" (wcsph)").split(", ")[:2])
         got = f"{w['cheapest']:.3g} U" if w["cheapest"] else "none"
-        if w["unstable"]:  # runs that blew up (PySPH's continuity density can fly apart)
-            got += f", its run{'s' if len(w['unstable']) > 1 else ''} at " + (
-                ", ".join(f"{c:.3g}" for c in w["unstable"][:-1]) + " and " if len(w["unstable"]) > 1 else "") + (
-                f"{w['unstable'][-1]:.3g} U blew up")
         base = (f"{w['base_cheapest']:.3g} U" if w["base_cheapest"] else
                 "none" if w["base"] is not None else "not committed yet")
         u = (f", velocity error {100 * w['u_err']:.3g} % ({100 * w['base_u_err']:.3g} %)"
              if with_u and w["cheapest"] and w["base_cheapest"] else "")
-        return f"{name}: {got} ({base}){u}"
+        more = ""
+        if w["cheapest"] and w["failed_above"]:  # a band: larger c0 failed (the answer may stand alone)
+            lo, hi = w["failed_above"]
+            more += f", larger c0 failed ({lo:.3g} U)" if math.isclose(lo, hi) else f", larger c0 failed ({lo:.3g} to {hi:.3g} U)"
+        if w["unstable"]:  # runs that blew up (PySPH's continuity density can fly apart)
+            more += f", its run{'s' if len(w['unstable']) > 1 else ''} at " + (
+                ", ".join(f"{c:.3g}" for c in w["unstable"][:-1]) + " and " if len(w["unstable"]) > 1 else "") + (
+                f"{w['unstable'][-1]:.3g} U blew up")
+        return f"{name}: {got} ({base}){u}{more}"
 
     def re_of(w):  # "monaghan, N 10, Re 100 (wcsph)" -> 100.0
         return float(w["scene"].split(", Re ")[1].split()[0].rstrip(","))
@@ -256,11 +262,11 @@ def wcsph_text() -> str:
     parts = []
     for re_, regime in sorted({(re_of(w), w["regime"]) for w in at1}):
         ws = [w for w in at1 if re_of(w) == re_]
-        where = ("on the plateau, where it costs what c0x costs" if regime == "plateau" else
+        where = ("on the plateau, where every c0 up to c0x costs the same step" if regime == "plateau" else
                  "where the acoustic limit binds, with the velocity errors")
         parts.append(f"At Re = {re_:g} ({where}): " + "; ".join(one(w, regime != "plateau") for w in ws))
     (mon,) = [w for w in regime_lessons(rows, eps=0.005)["scheme"] if w["scene"].startswith("monaghan, N 10, Re 10 ")]
-    return (f"- **PySPH's WCSPHScheme** (continuity density, Tait EOS; {len(at1)} scenes so far), its cheapest at 1 % "
+    return (f"- **PySPH's WCSPHScheme** (continuity density, Tait EOS; {len(at1)} scenes), its cheapest at 1 % "
             f"and, in brackets, the summation density's. " + ". ".join(parts)
             + f". At 0.5 % monaghan, N 10, Re 10 needed {mon['cheapest']:.3g} U, against {mon['base_cheapest']:.3g} U.")
 
@@ -386,3 +392,30 @@ def test_each_variant_is_set_beside_the_scene_of_its_own_h_over_d():
             assert x["base_cheapest"] is None, x
         else:
             assert math.isclose(x["base_cheapest"]["c0_over_U"], mine["c0_over_U"]), x
+
+
+def test_the_disordered_answer_carries_its_velocity_error_from_the_seed_files():
+    """README and the report give the c0 every seed met with the velocity error the seeds measured
+    there (10 to 12 % for monaghan, N 16: a practitioner acting on 17.7 U should know), read here
+    from each seed's results file."""
+    from c0tool.report.build import speed_section
+
+    L = speed_section(TUNE)["lessons"]
+    seen = 0
+    for j in L["jitter"]:
+        if not j["every_seed"]:
+            assert j["every_seed_u_err"] is None
+            continue
+        kernel = j["base"].split(",")[0]
+        tag = f"{kernel}_summation_N16_re10_a0.1_k1_j{j['jitter']:g}s"
+        errs = []
+        for f in sorted(TUNE.glob(f"{tag}*_mrho0.json")):
+            run = next(r for r in json.loads(f.read_text())["runs"]
+                       if math.isclose(r["params"]["c0"], j["every_seed"], rel_tol=1e-9))
+            errs.append(run["u_err_l2"])
+        assert len(errs) == j["seeds"] > 1
+        assert j["every_seed_u_err"] == pytest.approx([min(errs), max(errs)])
+        quoted(f"{j['every_seed']:.3g} U met it in every seed, with a velocity error of {100 * min(errs):.3g} to "
+               f"{100 * max(errs):.3g} %")
+        seen += 1
+    assert seen >= 3
