@@ -636,7 +636,7 @@ ENGINE_TABLE_U_ERR = (0.01, 0.02, 0.05)
 #: the engine's c0 table as one figure
 ENGINE_TABLE_FIGURE = ("engine_table.png", "the engine's c0 table: the cheapest feasible c0 against Re_h = U h/nu, "
                        "per kernel and tolerance (ideal scenes, alpha = 0.1), with the end of the viscous plateau c0x "
-                       "and the regime boundary Re_h = 2")
+                       "and the regime boundary Re_h = 2; ringed, a cheapest c0 with failed runs above it (a band)")
 
 
 def _speed_figure_name(v) -> str:

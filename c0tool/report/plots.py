@@ -410,25 +410,40 @@ def engine_table_figure(rows, eps_tols=(0.005, 0.01, 0.02)):
     import math
 
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(7.2, 4.6))
+    fig, ax = plt.subplots(figsize=(7.8, 4.6))
     ideal = [r for r in rows if r.scheme == "summation" and not r.jitter and r.mass == "rho0"
              and math.isclose(r.alpha, 0.1) and math.isclose(r.k, 1.0)]
     markers = {"monaghan": "o", "morris": "s", "wendland-c2": "^"}
     styles = {0.005: ":", 0.01: "-", 0.02: "--"}
     kernels = sorted({r.kernel for r in ideal})
-    xs, ys = [], []
+    xs, ys, banded, empty = [], [], [], []
     for i, kernel in enumerate(kernels):
+        drawn = False
         for eps in eps_tols:
             pts = []
             for r in sorted((r for r in ideal if r.kernel == kernel), key=lambda r: r.Re_h):
                 cell = next((c for c in r.cells if math.isclose(c.eps_tol, eps) and c.u_err_tol is None), None)
                 if cell and cell.feasible:
                     pts.append((r.Re_h, cell.cheapest_c0_over_U))
+                    if cell.failed_above:  # a band: larger c0 of that scan failed (not c0_up's range)
+                        banded.append((r.Re_h, cell.cheapest_c0_over_U, f"C{i}", markers.get(kernel, "o")))
             if pts:
+                drawn = True
                 xs += [p[0] for p in pts]
                 ys += [p[1] for p in pts]
                 ax.plot(*zip(*pts), ls=styles.get(eps, "-"), marker=markers.get(kernel, "o"), color=f"C{i}",
                         label=f"{kernel}, eps {eps * 100:g} %")
+        if not drawn:  # said in the legend, lest a missing kernel read as not run
+            n = len([r for r in ideal if r.kernel == kernel])
+            empty.append(f"{kernel}: none feasible ({n} scene{'s' if n != 1 else ''}, "
+                         f"{min(eps_tols) * 100:g} to {max(eps_tols) * 100:g} %)")
+    if banded:  # ringed: a c0 with failures above it, which the next scene need not share
+        ax.scatter([b[0] for b in banded], [b[1] for b in banded], s=150, facecolors="none",
+                   edgecolors=[b[2] for b in banded], linewidths=1.3, zorder=5)
+        ax.scatter([], [], s=150, facecolors="none", edgecolors="0.3", linewidths=1.3,
+                   label="ringed: larger c0 failed there (a band)")
+    for text in empty:
+        ax.plot([], [], " ", label=text)
     lo, hi = (min(xs) / 1.5, max(xs) * 1.5) if xs else (0.1, 20.0)
     floor = min(ys) / 3 if ys else 1e-2
     # c0x falls to 0 at Re_h = 2: drawn down to a third of the lowest measured c0
