@@ -414,3 +414,24 @@ def test_a_reader_that_stops_reading_is_no_failure():
     finally:
         os.close(w)
     assert proc.returncode == 0 and proc.stderr == b"", proc.stderr
+
+
+def test_a_results_file_that_is_not_json_is_said_not_skipped_silently(run_cli, tmp_path):
+    """A corrupt file in a tune folder of one's own was skipped without a word, and solve then
+    answered from the rest (or the 10 U rule): the answer now warns, and the table notes it."""
+    import json
+    import shutil
+    from pathlib import Path
+
+    src = Path(__file__).resolve().parents[1] / "reports" / "tune" / "morris_summation_N16_re10_a0.1_k1_j0_mrho0.json"
+    shutil.copy(src, tmp_path / src.name)
+    (tmp_path / "broken.json").write_text('{"format": ')
+    args = ("solve", "--kernel", "morris", "--eps", "0.01", "--layers", "16", "--re", "10", "--json")
+    code, out, err = run_cli(*args, env={"C0TOOL_TUNE_DIR": str(tmp_path)})
+    assert code == 0, err
+    rec = json.loads(out)["recommendation"]
+    assert rec["basis"] == "measured"  # the good file still answers
+    (w,) = [w for w in rec["warnings"] if "could not be read as JSON" in w]
+    assert str(tmp_path / "broken.json") in w
+    code, out, err = run_cli("table", "--engine", "--tune-dir", str(tmp_path))
+    assert code == 0 and "could not be read as JSON" in err and str(tmp_path / "broken.json") in err

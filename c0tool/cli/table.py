@@ -82,7 +82,7 @@ def table_cmd(
 def _engine_table(csv_out: bool, as_json: bool, metric: str, tune_dir: Optional[str], quiet: bool = False) -> None:
     from pathlib import Path
 
-    from ..study.calibration import load_studies
+    from ..study.calibration import load_studies, unreadable_files
     from ..study.plan import committed_plan_path, load_plan
     from ..study.table import engine_table, table_csv, table_json, table_markdown
 
@@ -92,6 +92,10 @@ def _engine_table(csv_out: bool, as_json: bool, metric: str, tune_dir: Optional[
     studies = load_studies(tune_dir)
     if not studies and not quiet:  # an empty table, said (on stderr: stdout stays the table)
         print(f"note: no finished c0tool tune results in {tune_dir or 'the committed study'}: the table is empty",
+              file=sys.stderr)
+    bad = unreadable_files(tune_dir)
+    if bad and not quiet:  # skipped, said (a corrupt file is a scene missing from the table)
+        print(f"note: {len(bad)} results file(s) could not be read as JSON and were skipped: {', '.join(bad)}",
               file=sys.stderr)
     rows = engine_table(studies, plan.eps, (None, *plan.u_err), metric)
     if as_json:

@@ -42,7 +42,7 @@ from .. import __version__
 from ..core.cache import cache_dir
 from ..core.fileio import atomic_write_bytes
 from ..core.kernels import builtin_names
-from .calibration import folder_stamps
+from .calibration import folder_stamps, unreadable_files
 
 __all__ = ["committed_verdict", "paper_engine", "engine_answer"]
 
@@ -97,8 +97,14 @@ def _computed(problem, sol, out: dict, u_err: Optional[float]) -> dict:
 
     # a disordered start (--jitter) is answered by its own seeds: the lattice start's verdict is another scene's
     verdict = None if out.get("jitter") else committed_verdict(sol, out["scheme"])
-    return {"verdict": verdict, "recommendation": recommend(out, verdict, u_err_tol=u_err),
-            "paper_engine": paper_engine(problem, sol, verdict)}
+    rec = recommend(out, verdict, u_err_tol=u_err)
+    bad = unreadable_files()
+    if bad:  # the answer is from the other files: said, not silent
+        rec["warnings"].append(
+            f"{len(bad)} results file{'s' if len(bad) != 1 else ''} of the tune folder could not be read as JSON and "
+            f"{'were' if len(bad) != 1 else 'was'} skipped: {', '.join(bad[:3])}{', ...' if len(bad) > 3 else ''}; "
+            "this answer is from the others.")
+    return {"verdict": verdict, "recommendation": rec, "paper_engine": paper_engine(problem, sol, verdict)}
 
 
 @functools.lru_cache(maxsize=1)

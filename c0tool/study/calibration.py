@@ -184,6 +184,15 @@ def _studies(folder: str, stamps: tuple) -> tuple[Study, ...]:
     return tuple(out)
 
 
+def unreadable_files(folder=None) -> list[str]:
+    """The results files of the folder (:func:`folder_stamps`) that could not be read as JSON:
+    skipped by every reader here, so an answer from the rest says so (a corrupt file in a
+    ``$C0TOOL_TUNE_DIR`` of one's own otherwise left solve answering from the 10 U rule, silently)."""
+    folder, stamps = folder_stamps(folder)
+    docs = _docs(folder, stamps)
+    return [_shown(Path(path)) for path, *_ in stamps if docs.get(path) is None]
+
+
 def unfinished_scans(folder=None) -> tuple[Study, ...]:
     """Every tune results file of the folder whose search has not finished, with its runs
     (:func:`unfinished_scan` finds a scene's)."""
