@@ -13,15 +13,15 @@ from c0tool.engine.spec import RunResult
 from c0tool.engine.tune import ENGINE_ENV
 from c0tool.study.plan import PLAN_FORMAT, committed_plan_path, load_plan
 
-#: the criteria are the default's, 10U: with "all", the paper's c0 of the wendland-c2 scene (once
-#: refused by the lattice, now run) is a scan point that a spare worker may run in full before the
-#: search asks for it, and the 2 % crossing then moves within rel_tol with the order runs finish
-#: (a known limitation, docs/engine.md "Criteria"); this test holds the jobs to the same answers
+#: the criteria are the committed study's, all: the paper's c0 of the wendland-c2 scene is a point
+#: of its scan, which a spare worker once ran in full before the search asked for it, moving the
+#: 2 % crossing within rel_tol with the order runs finished; a criterion's point is now run in full
+#: whoever asks first (test_tune.py), and this test holds the jobs to the same answers
 PLAN = f'''format = "{PLAN_FORMAT}"
 eps = [0.01, 0.02]
 u_err = [0.05]
 find = "smallest"
-criteria = "10U"
+criteria = "all"
 [[scene]]
 kernel = "monaghan"
 layers = 10
@@ -200,3 +200,41 @@ def test_sigterm_stops_the_study_with_143_and_a_rerun_resumes(plan_file, tmp_pat
     doc = json.loads(done.stdout)
     after = _runs(out)
     assert set(kept) <= set(after) and doc["runs_new"] == len(after) - len(kept)
+
+
+@pytest.mark.slow  # every committed scene's search replayed from its file: about 4 s
+def test_the_committed_study_resumes_without_a_run(tmp_path):
+    """`c0tool study` on the committed plan replays each finished scene's search from its file: with
+    this code no finished scene asks the engine for a run (a change of the search that did would
+    rerun part of the study: holding the criteria back until the search was done would have)."""
+    import shutil
+    from pathlib import Path
+
+    from c0tool.engine.runner import SimulatedRunner
+    from c0tool.engine.tune import TuneCase, tune
+
+    class Asked(Exception):
+        pass
+
+    def engine(params, *a, **k):
+        raise Asked(params.c0)
+
+    engine.prepare = None
+    committed = Path(committed_plan_path()).parent
+    for f in committed.glob("*.json"):
+        shutil.copy(f, tmp_path / f.name)
+    plan = load_plan(committed_plan_path())
+    replayed = 0
+    for i in range(len(plan.scenes)):
+        case = TuneCase(**plan.case_arguments(i))
+        path = tmp_path / f"{case.name()}.json"
+        before = json.loads(path.read_text()) if path.exists() else {}
+        if "summary" not in before:
+            continue  # not run yet, or unfinished (its resume makes runs)
+        jobs = max((int(s.get("jobs") or 1) for s in before["sessions"]), default=1)
+        try:
+            tune(case, engine=engine, out_dir=tmp_path, runner=SimulatedRunner(engine, jobs=jobs))
+        except Asked as exc:
+            pytest.fail(f"{case.name()}: the resume asks for a run at {exc.args[0]:.6g} U")
+        replayed += 1
+    assert replayed >= 59

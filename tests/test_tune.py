@@ -431,3 +431,30 @@ def test_metric_other_than_max_is_against_rho0(tmp_path, capsys, monkeypatch):
     err = capsys.readouterr().err
     assert code == 2 and "--metric p99" in err and "--reference rest" in err and len(err.strip().splitlines()) == 1
     assert not list(tmp_path.iterdir())
+
+
+def test_a_criterion_that_is_a_point_of_the_scan_is_read_the_same_whoever_ran_it_first(tmp_path):
+    """With --criteria all and several workers, a criterion's c0 that is also a point of the scan
+    was run either by the search (stopped early) or in full by a spare worker first, and the
+    search read it two ways (bisecting beside a stopped run, interpolating beside a full one):
+    wendland-c2, N = 8, nu = 0.5 located its 2 % crossing at 0.0605 or 0.0625 U. Here the criteria
+    are run in full before the search starts (a results file holding them), as a spare worker may:
+    the answer and the runs are those of a tune that ran them itself."""
+    from c0tool.engine.tune import ResultsFile, criteria_c0
+
+    case = TuneCase("wendland-c2", N=8, nu=0.5, eps_tols=(0.01, 0.02), find="smallest", criteria="all")
+    engine = FakeEngine()
+    alone = tune(case, engine=engine)
+    store = ResultsFile(tmp_path / f"{case.name()}.json", case, "test")
+    first = sorted({c for d in (criteria_c0(case, e) for e in case.eps_tols) for c in d.values() if c})
+    for c0 in first:
+        params = case.params(c0)  # no early stop: as the criterion runs
+        store.add(params.key(), engine(params))
+    store.write()
+    ahead = tune(case, engine=engine, out_dir=tmp_path)
+    assert [(v.eps_tol, v.ranges, v.cheapest.c0) for v in ahead.verdicts] == \
+        [(v.eps_tol, v.ranges, v.cheapest.c0) for v in alone.verdicts]
+    assert sorted(r.c0 for r in ahead.runs) == pytest.approx(sorted(r.c0 for r in alone.runs))
+    # and the search's run at such a point is the full run the criterion needs
+    at = [r for r in alone.runs if any(math.isclose(r.c0, c, rel_tol=1e-12) for c in first)]
+    assert at and all(r.stopped_early is None and r.params.stop_eps is None for r in at)

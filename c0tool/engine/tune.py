@@ -818,7 +818,12 @@ class _Session:
                                                             metric=c.metric)
 
     def _job(self, req: Request, kind: str) -> Job:
-        stop = kind == "search" and self.case.find != "map"
+        # a point of the search that is also a criterion's c0 is run in full, as the criterion
+        # is: stopped early for the search, or run in full first by a spare worker for the
+        # criterion, the search read it two ways (it bisects beside a stopped run and
+        # interpolates beside a full one), so with several workers the crossing it located moved
+        # within rel_tol with the order runs finished (a failing one stopped early cost fewer steps)
+        stop = kind == "search" and self.case.find != "map" and not self._criterion_point(req.c0)
         params = self.case.params(req.c0, stop=stop)
         cost = float(physics(params).n_steps)  # the steps it will take: the longest start first
         src = self.key_of.get(req.warm_from) if (self.warm_start and req.warm_from is not None) else None
@@ -826,6 +831,11 @@ class _Session:
         if state is not None:
             return Job(f"{params.key()}+{src}", params, state, src, True, kind, cost)
         return Job(params.key(), params, keep_state=self.warm_start, kind=kind, cost=cost)
+
+    def _criterion_point(self, c0: float) -> bool:
+        """Whether c0 is the c0 of a criterion this tune runs (at any of its tolerances)."""
+        names = CRITERIA_CHOICES[self.case.criteria]
+        return any(c[n] is not None and math.isclose(c[n], c0, rel_tol=1e-12) for c in self.crit.values() for n in names)
 
     def _state_of(self, key: str) -> Optional[dict]:
         if key not in self.states and self.store is not None:
