@@ -944,10 +944,17 @@ def test_the_expected_tune_time_knows_the_kernel_and_fits_what_is_not_committed(
         return (s.ideal and m["kernel"] == kernel and m["layers"] == N and math.isclose(s.re, re)
                 and math.isclose(m["alpha"], 0.1) and math.isclose(m["k"], 1.0))
 
-    mine = [s.summary["tune_wall_time_s"] for s in studies if s.summary["kernel"] == "morris"
-            and s.summary["layers"] == 16 and math.isclose(s.re, 10.0)]
+    # this kernel's own tunes at this N and Re in this set-up (not its disordered seeds nor its wcsph twin)
+    mine = [s.summary["tune_wall_time_s"] for s in studies if plain(s, "morris", 16, 10.0)]
     got = expected_tune_time(16, re=10.0, kernel="morris", studies=studies)
     assert got["basis"] == "kernel" and got["median_s"] == pytest.approx(statistics.median(mine))
+    seeds = [s.summary["tune_wall_time_s"] for s in studies if s.summary["kernel"] == "morris"
+             and s.summary["layers"] == 16 and math.isclose(s.re, 10.0) and s.case.get("jitter")]
+    got = expected_tune_time(16, re=10.0, kernel="morris", studies=studies, setup=("summation", 0.1, 1.0, True, "rho0"))
+    assert got["basis"] == "kernel" and got["median_s"] == pytest.approx(statistics.median(seeds))
+    # a variant not committed here gets the plain fit, and says so
+    got = expected_tune_time(24, re=10.0, kernel="morris", studies=studies, setup=("wcsph", 0.1, 1.0, False, "rho0"))
+    assert got["basis"] == "fit" and got["plain_only"] and "for the plain set-up" in got["words"]
     # left out, a committed tune is predicted by the others within the fit's stated worst error
     for kernel, N, re in (("monaghan", 16, 1.0), ("morris", 10, 100.0), ("wendland-c2", 16, 100.0)):
         (held,) = [s for s in studies if plain(s, kernel, N, re)]
@@ -960,6 +967,10 @@ def test_the_expected_tune_time_knows_the_kernel_and_fits_what_is_not_committed(
     # at Re = 1 every kernel's tunes took longer than at Re = 10: the fit carries that to N = 24
     at_24_10 = [s.summary["tune_wall_time_s"] for s in studies if plain(s, "morris", 24, 10.0)]
     assert expected_tune_time(24, re=1.0, kernel="morris", studies=studies)["median_s"] > max(at_24_10)
+    # and between the committed N: N = 20 lies between morris's N = 16 and 24 tunes at Re = 10
+    at_16_10 = [s.summary["tune_wall_time_s"] for s in studies if plain(s, "morris", 16, 10.0)]
+    between = expected_tune_time(20, re=10.0, kernel="morris", studies=studies)
+    assert between["basis"] == "fit" and min(at_16_10) < between["median_s"] < max(at_24_10)
 
 
 @pytest.mark.parametrize("eps0", [0.015, 0.007])
@@ -996,6 +1007,10 @@ def test_an_answer_not_measured_here_is_warned_where_the_scenes_next_to_it_faile
         run = s.result_at(rec["c0_over_U"])
         assert run is not None and run.fails(0.005)
         assert f"N {n} ({s.source}): its run at {run.c0:.4g} U measured {100 * run.eps_max:.3g} %" in w
-    # a c0 measured in this very scene is not warned so
-    code, out, _ = run_cli("solve", "--kernel", "morris", "--layers", "16", "--re", "100", "--eps", "0.01", "--json")
-    assert not [w for w in json.loads(out)["recommendation"]["warnings"] if "next to this N" in w]
+    # a c0 measured in this very scene is not warned so; nor one between two failed runs far apart
+    # (morris N 24, Re 10 failed 0.5 % at 0.0221 and 3.16 U and ran nothing between: its compaction
+    # is not monotone in c0, it met 1 % at 0.0109 U), nor beside a scene more than twice as fine
+    for args in (("--layers", "16", "--re", "100", "--eps", "0.01"), ("--layers", "20", "--re", "10", "--eps", "0.005"),
+                 ("--layers", "60", "--re", "100", "--scheme", "wcsph", "--eps", "0.005")):
+        code, out, _ = run_cli("solve", "--kernel", "morris", *args, "--json")
+        assert code == 0 and not [w for w in json.loads(out)["recommendation"]["warnings"] if "next to this N" in w], args

@@ -397,9 +397,14 @@ def _beside_in_n(s: Study, sol: dict) -> bool:
             and int(s.summary["layers"]) != sol["layers"])
 
 
+#: how near, as a factor, a committed scene's N (and the runs either side of a c0) must be to count
+NEARBY = 2.0
+
+
 def _failed_at(s: Study, c0: float, eps0: float) -> str | None:
     """How a committed scan says c0 fails eps0: its run at c0 failed for sure, or its runs on
-    either side of c0 both did (c0 lies in a stretch of its scan that failed); else None."""
+    either side of c0, each within a factor :data:`NEARBY` of it, both did (c0 lies in a stretch
+    of its scan that failed); else None."""
     runs = sorted(s.results, key=lambda r: r.c0)
     at = next((r for r in runs if math.isclose(r.c0, c0, rel_tol=1e-6)), None)
 
@@ -411,22 +416,24 @@ def _failed_at(s: Study, c0: float, eps0: float) -> str | None:
         return f"its run at {at.c0:.4g} U measured {got(at)}" if at.fails(eps0) else None
     lo = next((r for r in reversed(runs) if r.c0 < c0), None)
     hi = next((r for r in runs if r.c0 > c0), None)
-    if lo is None or hi is None or not (lo.fails(eps0) and hi.fails(eps0)):
+    # only close either side: a scan's compaction need not be monotone in c0 (morris N24 Re10 met
+    # 1 % at 0.0109 U, failed from 0.022 to 6.6 U and met it from 6.83 U), so a wide gap says nothing
+    if lo is None or hi is None or lo.c0 < c0 / NEARBY or hi.c0 > c0 * NEARBY or not (lo.fails(eps0) and hi.fails(eps0)):
         return None
     return f"its runs either side, at {lo.c0:.4g} U ({got(lo)}) and {hi.c0:.4g} U ({got(hi)}), failed"
 
 
 def _failed_nearby(rec: dict, sol: dict, folder) -> str | None:
     """An answer not measured in this scene (a prediction, a rule, a nearest case's c0) that the
-    committed scenes next to it in N (:func:`_beside_in_n`, the nearest N on each side) measured
-    failing eps0 (:func:`_failed_at`): the reviewer's case was the 10 U rule's 14.1 U at morris,
+    committed scenes next to it in N (:func:`_beside_in_n`, the nearest N on each side, within a
+    factor :data:`NEARBY`) measured failing eps0 (:func:`_failed_at`): the reviewer's case was the 10 U rule's 14.1 U at morris,
     N 13, Re 100 (wcsph), 0.5 %, which failed at N = 10 and at N = 16 and was called 'not measured'."""
     c0, eps0 = rec["c0_over_U"], sol["eps0"]
     if c0 is None or sol.get("re") is None:
         return None
     side: dict[bool, Study] = {}
     for s in load_studies(folder):
-        if not _beside_in_n(s, sol):
+        if not _beside_in_n(s, sol) or not sol["layers"] / NEARBY <= s.summary["layers"] <= sol["layers"] * NEARBY:
             continue
         below = int(s.summary["layers"]) < sol["layers"]
         if below not in side or abs(s.summary["layers"] - sol["layers"]) < abs(side[below].summary["layers"] - sol["layers"]):

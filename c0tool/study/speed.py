@@ -222,7 +222,8 @@ def plan_status(studies: list[Study], plan=None, unfinished=()) -> list[dict]:
     for i in range(len(plan.scenes)):
         case = TuneCase(**plan.case_arguments(i))
         done = case.name() in finished
-        took = None if done else expected_tune_time(case.N, re=case.re, studies=studies, kernel=case.kernel)
+        took = None if done else expected_tune_time(case.N, re=case.re, studies=studies, kernel=case.kernel,
+                                                    setup=(case.scheme, case.alpha, case.k, bool(case.jitter), case.mass))
         out.append({"case": case.name(), "kernel": case.kernel, "N": case.N, "k": case.k, "mass": case.mass, "done": done,
                     "command": scene_command(plan, i, "reports/tune"),
                     "expected_s": took["median_s"] if took and took["same_N"] else None,
