@@ -1014,3 +1014,19 @@ def test_an_answer_not_measured_here_is_warned_where_the_scenes_next_to_it_faile
                  ("--layers", "60", "--re", "100", "--scheme", "wcsph", "--eps", "0.005")):
         code, out, _ = run_cli("solve", "--kernel", "morris", *args, "--json")
         assert code == 0 and not [w for w in json.loads(out)["recommendation"]["warnings"] if "next to this N" in w], args
+
+
+def test_the_disordered_warning_gives_the_velocity_error_at_the_c0_every_seed_met(run_cli):
+    """Beside every lattice-start answer, the disordered starts' cheapest c0 that every seed met is
+    given with the velocity error its seeds measured there (10 to 12 % for monaghan, N 16: the
+    lattice start's answer had 0.773 %), read here from the seeds' files."""
+    from c0tool.study.table import every_seed
+
+    code, out, _ = run_cli("solve", "--kernel", "morris", "--eps", "0.01", "--layers", "16", "--re", "10", "--json")
+    (w,) = [w for w in json.loads(out)["recommendation"]["warnings"] if w.startswith(DISORDER)]
+    seeds = [s for s in load_studies(TUNE_DIR) if s.summary["kernel"] == "monaghan" and s.case.get("jitter") == 0.01]
+    assert len(seeds) == 3
+    c0, runs = every_seed(seeds, 0.01)
+    errs = [json.loads((TUNE_DIR / Path(s.source).name).read_text()) for s in seeds]
+    got = [next(r["u_err_l2"] for r in d["runs"] if math.isclose(r["params"]["c0"], c0, rel_tol=1e-9)) for d in errs]
+    assert f"{c0:.3g} U at 1 % of d (velocity error {100 * min(got):.3g} to {100 * max(got):.3g} %)" in w

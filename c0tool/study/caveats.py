@@ -191,14 +191,21 @@ def disordered_starts(eps0: float, folder=None) -> list[dict]:
 
 def _every_seed_by_amplitude(seeds: list[Study], eps_tol: float) -> list[dict]:
     """Per amplitude, the cheapest c0 that every seed ran and met (:func:`c0tool.study.table.every_seed`),
-    or None where no c0 met it in every seed: ``jitter``, ``seeds``, ``c0_over_U``."""
+    or None where no c0 met it in every seed: ``jitter``, ``seeds``, ``c0_over_U``, and ``u_err``, the
+    [lowest, highest] velocity error of the seeds' runs there."""
     from .table import every_seed
 
     by: dict[float, list[Study]] = {}
     for s in seeds:
         by.setdefault(float(s.case["jitter"]), []).append(s)
-    return [{"jitter": j, "seeds": len(ss), "c0_over_U": (found[0] if (found := every_seed(ss, eps_tol)) else None)}
-            for j, ss in sorted(by.items())]
+    out = []
+    for j, ss in sorted(by.items()):
+        found = every_seed(ss, eps_tol)
+        errs = [r.u_err_l2 for r in found[1] if math.isfinite(r.u_err_l2)] if found else []
+        # the velocity error the seeds measured there: what acting on that c0 costs in accuracy
+        out.append({"jitter": j, "seeds": len(ss), "c0_over_U": found[0] if found else None,
+                    "u_err": [min(errs), max(errs)] if errs else None})
+    return out
 
 
 def _disorder_words(entries: list[dict], here: str | None = None, eps0: float = 1.0) -> str | None:
@@ -221,7 +228,9 @@ def _disorder_words(entries: list[dict], here: str | None = None, eps0: float = 
                         f" up to {e['none_up_to']:.3g} U, the top of {'its' if e['seeds'] - e['feasible'] == 1 else 'their'} scan")
                         + ")")
         if any(a["seeds"] > 1 for a in e.get("every_seed", [])):
-            each = [f"{a['c0_over_U']:.3g} U at {100 * a['jitter']:g} % of d" if a["c0_over_U"] is not None
+            each = [f"{a['c0_over_U']:.3g} U at {100 * a['jitter']:g} % of d"
+                    + ("" if not a.get("u_err") else f" (velocity error {span(100 * a['u_err'][0], 100 * a['u_err'][1], ' %')})")
+                    if a["c0_over_U"] is not None
                     else f"none at {100 * a['jitter']:g} % of d" for a in e["every_seed"] if a["seeds"] > 1]
             got += "; the cheapest that every seed of an amplitude ran and met: " + ", ".join(each)
         if e["rule_10U_c0"] is not None:
