@@ -536,8 +536,9 @@ def _speed_tables(sp: dict | None) -> dict:
                                   _factor(r["test_error"])] for r in sp["rules"]]}
     if sp:
         out["plan"] = {"header": ["done", "command"],
-                       "rows": [["yes" if p["done"] else "not yet", f"`{p['command']}`"]
-                                for p in sp["plan"]]}
+                       # an unfinished scene's runs are committed for the resume: "in part", not "not yet"
+                       "rows": [["yes" if p["done"] else "in part (its runs so far committed)" if p.get("spent_s")
+                                 else "not yet", f"`{p['command']}`"] for p in sp["plan"]]}
     return out
 
 
