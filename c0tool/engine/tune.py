@@ -791,6 +791,8 @@ class _Session:
         check_engine(self.engine, case, jobs, scheduler)
         self.floor = lattice_floor(case)
         self.crit = {e: criteria_c0(case, e) for e in case.eps_tols}
+        # the c0 of the criteria this tune runs (at every tolerance), each once
+        self.crit_c0 = search.distinct(c[n] for c in self.crit.values() for n in CRITERIA_CHOICES[case.criteria] if c[n])
         self.spec = search_spec(case, self.crit)
         self.store = ResultsFile(Path(out_dir) / f"{case.name()}.json", case, command) if out_dir is not None else None
         self.warm_start, self.on_answer, self.runner = warm_start, on_answer, runner
@@ -834,8 +836,7 @@ class _Session:
 
     def _criterion_point(self, c0: float) -> bool:
         """Whether c0 is the c0 of a criterion this tune runs (at any of its tolerances)."""
-        names = CRITERIA_CHOICES[self.case.criteria]
-        return any(c[n] is not None and math.isclose(c[n], c0, rel_tol=1e-12) for c in self.crit.values() for n in names)
+        return any(math.isclose(c, c0, rel_tol=1e-12) for c in self.crit_c0)
 
     def _state_of(self, key: str) -> Optional[dict]:
         if key not in self.states and self.store is not None:
@@ -859,10 +860,8 @@ class _Session:
         """Replay the search; add the criteria; (plan, criteria requests still missing)."""
         oracle = Oracle(self._lookup, self.priors)
         p = search.plan(self.spec, oracle, self.warm_start)
-        names = CRITERIA_CHOICES[self.case.criteria]
-        crit = search.distinct(c[n] for c in self.crit.values() for n in names if c[n])
         missing, found = [], {}
-        for c0 in crit:
+        for c0 in self.crit_c0:
             r = self._lookup(Request(c0), "criterion")
             if r is None:
                 missing.append(Request(c0))

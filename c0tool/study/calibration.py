@@ -236,13 +236,12 @@ def _unfinished(folder: str, stamps: tuple) -> tuple[Study, ...]:
         c, re = doc["case"], _case_re(doc["case"])
         if runs and re is not None:
             from ..core.channel import viscosity
-
-            # the scene, as a finished summary gives it (no verdict: by_tolerance is what it lacks)
             from ..engine.tune import session_wall_time
 
-            # and what its sessions took so far, by the rule a finished summary's tune_wall_time_s sums
+            # what its sessions took so far, by the rule a finished summary's tune_wall_time_s sums
             sessions = [x for x in doc.get("sessions", []) if isinstance(x, dict)]
             spent = session_wall_time(sessions, sum(float(r.get("wall_time_s") or 0.0) for r in runs))
+            # the scene, as a finished summary gives it (no verdict: by_tolerance is what it lacks)
             scene = {"kernel": c.get("kernel"), "layers": c.get("N"), "re": re, "alpha": c.get("alpha"),
                      "k": c.get("k"), "nu": c["nu"] if c.get("nu") is not None else viscosity(re, c["N"]),
                      "tune_wall_time_s": spent}

@@ -410,6 +410,19 @@ def _beside_in_n(s: Study, sol: dict) -> bool:
 NEARBY = 2.0
 
 
+def _sides_in_n(sol: dict, folder, keep=lambda s: True) -> dict[bool, Study]:
+    """The committed scene nearest in N below (``True``) and above (``False``) this one, among
+    those :func:`_beside_in_n` and ``keep`` accept."""
+    side: dict[bool, Study] = {}
+    for s in load_studies(folder):
+        if not (_beside_in_n(s, sol) and keep(s)):
+            continue
+        n, below = int(s.summary["layers"]), int(s.summary["layers"]) < sol["layers"]
+        if below not in side or abs(n - sol["layers"]) < abs(int(side[below].summary["layers"]) - sol["layers"]):
+            side[below] = s
+    return side
+
+
 def _failed_at(s: Study, c0: float, eps0: float) -> str | None:
     """How a committed scan says c0 fails eps0: its run at c0 failed for sure, or its runs on
     either side of c0, each within a factor :data:`NEARBY` of it, both did (c0 lies in a stretch
@@ -440,13 +453,7 @@ def _failed_nearby(rec: dict, sol: dict, folder) -> str | None:
     c0, eps0 = rec["c0_over_U"], sol["eps0"]
     if c0 is None or sol.get("re") is None:
         return None
-    side: dict[bool, Study] = {}
-    for s in load_studies(folder):
-        if not _beside_in_n(s, sol) or not sol["layers"] / NEARBY <= s.summary["layers"] <= sol["layers"] * NEARBY:
-            continue
-        below = int(s.summary["layers"]) < sol["layers"]
-        if below not in side or abs(s.summary["layers"] - sol["layers"]) < abs(side[below].summary["layers"] - sol["layers"]):
-            side[below] = s
+    side = _sides_in_n(sol, folder, lambda s: sol["layers"] / NEARBY <= s.summary["layers"] <= sol["layers"] * NEARBY)
     failed = [(s, how) for s in side.values() if (how := _failed_at(s, c0, eps0)) is not None]
     if not failed:
         return None
@@ -465,24 +472,14 @@ def _neighbour_words(rec: dict, sol: dict, folder) -> str | None:
     k, mass, scheme; lattice start), where it lies below both or above both of the cheapest c0
     of their upper feasible range at eps0 (:func:`_upper_cheapest`): within its stated error,
     but not where they are."""
-    side = {}
-    for s in load_studies(folder):
-        if not _beside_in_n(s, sol):
-            continue
-        n = int(s.summary["layers"])
-        # its runs judged at eps0 itself (a tighter committed tolerance would overstate the gap), and,
-        # as the model is judged, the cheapest of the feasible range reaching the top of its scan: a
-        # band below it (morris N24 Re10 met 1 % at 0.0109 U, then failed up to 6.6 U) is no neighbour's c0
-        up = _upper_cheapest(s, sol["eps0"])
-        if up is None:
-            continue
-        below = n < sol["layers"]
-        if below not in side or abs(n - sol["layers"]) < abs(side[below][0] - sol["layers"]):
-            side[below] = (n, up)
+    c0, eps0 = rec["c0_over_U"], sol["eps0"]
+    # its runs judged at eps0 itself (a tighter committed tolerance would overstate the gap), and,
+    # as the model is judged, the cheapest of the feasible range reaching the top of its scan: a
+    # band below it (morris N24 Re10 met 1 % at 0.0109 U, then failed up to 6.6 U) is no neighbour's c0
+    side = _sides_in_n(sol, folder, lambda s: _upper_cheapest(s, eps0) is not None)
     if len(side) < 2:
         return None
-    c0, eps0 = rec["c0_over_U"], sol["eps0"]
-    (n_lo, lo), (n_hi, hi) = side[True], side[False]
+    (n_lo, lo), (n_hi, hi) = ((int(side[b].summary["layers"]), _upper_cheapest(side[b], eps0)) for b in (True, False))
     if not ((lo > c0 * (1 + 1e-9) and hi > c0 * (1 + 1e-9)) or (lo < c0 * (1 - 1e-9) and hi < c0 * (1 - 1e-9))):
         return None
     where = "below" if lo > c0 else "above"
