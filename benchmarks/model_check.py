@@ -19,7 +19,7 @@ from pathlib import Path
 
 from c0tool.core.channel import viscosity
 from c0tool.study.calibration import load_studies
-from c0tool.study.model import answer, out_of_sample
+from c0tool.study.model import answer, model_summary, out_of_sample
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "reports" / "model_check.json"
@@ -84,10 +84,21 @@ def main() -> None:
         OUT.write_text(json.dumps({"rounds": {str(k): rounds[k] for k in sorted(rounds)}}, indent=1) + "\n")
         print(f"wrote round {args.write} to {OUT}")
         return
+    m = model_summary()
+    g = ", ".join(f"{v:.3g} for {k}" for k, v in sorted(m["g"].items()))
+    print(f"the fit on the committed study now: {m['formula']}; f = {m['f']:.3g}, beta = {m['beta']:.3g}, "
+          f"g_kernel = {g}; {m['scenes']} scenes; leave-one-scene-out error of the cheapest: "
+          + "; ".join(f"{name} x{r['worst_factor']:.3g} (median x{r['median_factor']:.3g}, {r['scenes']} scenes)"
+                      if r["worst_factor"] else f"{name}: too few scenes ({r['scenes']})"
+                      for name, r in m["by_regime"].items()))
+    met = [r for n in sorted(rounds) for r in check({"rounds": {str(n): rounds[n]}}) if r["c0_to_use_met"] is not None]
     for n in sorted(rounds):
         print(f"round {n} (fitted on {len(rounds[n]['fitted_on'])} scenes):")
         for r in check({"rounds": {str(n): rounds[n]}}):
             _print(r)
+    print(f"the c0 to use (the cheapest that each predicted c0_up times its stated error implies) met the measured tolerance in "
+          f"{sum(r['c0_to_use_met'] for r in met)} of {len(met)}; the prediction itself in "
+          f"{sum(r['prediction_met'] for r in met)}")
 
 
 def _print(r: dict) -> None:
@@ -98,8 +109,9 @@ def _print(r: dict) -> None:
                  "nothing below c0x costs less, and a band below c0_up is not the model's)")
     up = "" if r["c0_up_factor"] is None else (f"; c0_up predicted {r['c0_up']:.4g} U, measured "
                                                f"{r['c0_up_measured']:.4g} U (x{r['c0_up_factor']:.3g})")
+    use = "" if r["c0_to_use"] is None else (f"; c0 to use {r['c0_to_use']:.4g} U met: {r['c0_to_use_met']}")
     print(f"{r['kernel']} N = {r['N']} Re = {r['re']:g} eps = {r['eps']:g}: predicted {pred}; measured {meas}; "
-          f"within: {r['within_stated_error']}{up}")
+          f"within: {r['within_stated_error']}{up}{use}")
 
 
 if __name__ == "__main__":

@@ -11,25 +11,47 @@ from c0tool.study.calibration import load_studies
 from c0tool.study.model import Point, applies, cheapest, fit, leave_one_out, out_of_sample, points, regime
 
 
-def _synthetic(f=0.02, beta=1.2, g=0.5):
-    """Points that lie exactly on the model's formula, from several N, Re_h and eps."""
+def _synthetic(f=0.02, beta=1.2, g=0.5, morris_g=None):
+    """Points that lie exactly on the model's formula, from several N, Re_h and eps (with
+    ``morris_g``, two more acoustic scenes of morris, whose acoustic constant is its own)."""
     out = []
-    for i, (N, Re_h) in enumerate(((10, 1.15), (16, 0.72), (24, 0.48), (10, 11.5), (16, 7.2))):
+    scenes = [("monaghan", 10, 1.15, g), ("monaghan", 16, 0.72, g), ("monaghan", 24, 0.48, g),
+              ("monaghan", 10, 11.5, g), ("monaghan", 16, 7.2, g)]
+    if morris_g is not None:
+        scenes += [("morris", 10, 11.5, morris_g), ("morris", 24, 4.8, morris_g)]
+    for i, (kernel, N, Re_h, gk) in enumerate(scenes):
         for eps in (0.005, 0.01, 0.02):
             kin = 0.002
             sliding = f * (2 / N) * (eps - kin) ** -beta
-            c0 = max(sliding, g / math.sqrt(eps - kin)) if Re_h > 2 else sliding
-            out.append(Point(f"scene{i}", "monaghan", N, Re_h, eps, kin, c0))
+            c0 = max(sliding, gk / math.sqrt(eps - kin)) if Re_h > 2 else sliding
+            out.append(Point(f"scene{i}", kernel, N, Re_h, eps, kin, c0))
     return out
 
 
 def test_the_fit_recovers_the_constants_of_points_on_the_formula():
     m = fit(_synthetic())
     assert m.f == pytest.approx(0.02, rel=1e-6) and m.beta == pytest.approx(1.2, rel=1e-6)
-    assert m.g == pytest.approx(0.5, rel=1e-6)
+    assert m.g_of("monaghan") == pytest.approx(0.5, rel=1e-6)
     loo = leave_one_out(_synthetic())
     assert loo["c0_up_worst_factor"] == pytest.approx(1.0, abs=1e-6)
     assert loo["by_regime"]["acoustic"]["scenes"] == 2 and loo["by_regime"]["acoustic"]["worst_factor"] < 1 + 1e-6
+
+
+def test_each_kernel_has_its_own_acoustic_constant():
+    """One g for every kernel put morris's acoustic scenes below their measured c0_up and
+    monaghan's above: each kernel's constant is fitted on its own acoustic scenes, and a kernel
+    with none gets no acoustic prediction (the model refuses it there)."""
+    pts = _synthetic(morris_g=0.8)
+    m = fit(pts)
+    assert m.g_of("monaghan") == pytest.approx(0.5, rel=1e-6) and m.g_of("morris") == pytest.approx(0.8, rel=1e-6)
+    assert m.predict(16, 7.2, 0.01, 0.002, "morris") == pytest.approx(0.8 / math.sqrt(0.008), rel=1e-6)
+    assert leave_one_out(pts)["by_regime"]["acoustic"]["worst_factor"] < 1 + 1e-6
+    assert m.g_of("wendland-c2") is None and m.predict(16, 7.2, 0.01, 0.002, "wendland-c2") is None
+    # the plateau's sliding term is shared: a kernel's plateau scenes predict without an acoustic one
+    assert m.predict(16, 0.72, 0.01, 0.002, "wendland-c2") == pytest.approx(0.02 * (2 / 16) * 0.008 ** -1.2, rel=1e-6)
+    # left out, a morris scene is predicted from the other morris scene alone
+    rows = [r for r in leave_one_out(pts)["points"] if r["source"] == "scene5"]
+    assert len(rows) == 3 and max(r["factor"] for r in rows) < 1 + 1e-6
 
 
 def test_a_regime_with_one_scene_has_no_stated_error():

@@ -810,23 +810,54 @@ def test_the_alpha_lever_of_another_scene_is_of_the_same_kernel_where_one_is_com
     assert "(another scene of the study: morris, N = " in w
 
 
-def test_a_prediction_below_both_measured_neighbours_in_n_is_warned(run_cli):
-    """morris at Re = 100 and 0.5 %: the committed N = 10 and 16 scenes needed 13.8 and 13.5 U; the
-    model predicts less for every N between (within its stated error), and says where they lie."""
+def test_a_prediction_outside_both_measured_neighbours_in_n_is_warned(run_cli):
+    """morris at Re = 100: the committed N = 10 and 16 scenes needed 13.8 and 13.5 U at 0.5 %. The
+    model's central prediction for N 13 lies below both (it would fail); the c0 solve gives, that
+    times its stated error, lies above both, and the warning says so with the neighbours' c0 (a
+    smaller c0 may do). Between them (at 1 %) no such warning."""
     n10, n16 = (_committed(f"morris_summation_N{n}_re100_a0.1_k1_j0_mrho0") for n in (10, 16))
-    lo, hi = (next(v for v in s.summary["by_tolerance"] if v["eps_tol"] == 0.005)["cheapest"]["c0_over_U"]
-              for s in (n10, n16))
+
+    def cheapest(s, eps):
+        return next(v for v in s.summary["by_tolerance"] if v["eps_tol"] == eps)["cheapest"]["c0_over_U"]
+
+    lo, hi = cheapest(n10, 0.005), cheapest(n16, 0.005)
     rec = _solve(run_cli, "--kernel", "morris", "--eps", "0.005", "--layers", "13", "--re", "100")["recommendation"]
-    assert rec["basis"] == "model" and rec["c0_over_U"] < min(lo, hi)  # the premise
+    assert rec["basis"] == "model" and rec["model_c0_over_U"] < min(lo, hi) < max(lo, hi) < rec["c0_over_U"]
+    assert rec["c0_over_U"] == pytest.approx(rec["model_c0_over_U"] * rec["model_error"], rel=1e-12)
     (w,) = [w for w in rec["warnings"] if "either side of this N" in w]
+    assert w.startswith(f"the c0 given, {rec['c0_over_U']:.4g} U (the predicted cheapest {rec['model_c0_over_U']:.4g} U")
+    assert " lies above the cheapest c0" in w and "a smaller c0 may meet eps0 here" in w
     assert f"N 10, {lo:.4g} U (at 0.005), and N 16, {hi:.4g} U (at 0.005)" in w
     rec = _solve(run_cli, "--kernel", "morris", "--eps", "0.01", "--layers", "13", "--re", "100")["recommendation"]
     between = [w for w in rec["warnings"] if "either side of this N" in w]
     assert rec["basis"] == "model" and (between == []) == (
-        min(c for c in (next(v for v in s.summary["by_tolerance"] if v["eps_tol"] == 0.01)["cheapest"]["c0_over_U"]
-                        for s in (n10, n16))) <= rec["c0_over_U"]
-        <= max(next(v for v in s.summary["by_tolerance"] if v["eps_tol"] == 0.01)["cheapest"]["c0_over_U"]
-               for s in (n10, n16)))
+        min(cheapest(n10, 0.01), cheapest(n16, 0.01)) <= rec["c0_over_U"] <= max(cheapest(n10, 0.01), cheapest(n16, 0.01)))
+
+
+def test_the_model_gives_its_prediction_times_its_stated_error(run_cli):
+    """Most of the model's acoustic predictions lay below the measured cheapest (a c0 there fails):
+    the c0 given is the cheapest the predicted c0_up times the stated leave-one-scene-out error
+    implies. In the acoustic regime that is the prediction times the error; on the plateau, c0x
+    (every c0 up to it costs the same step, and scaling c0x would only add cost). The first line
+    says which, and the cost figure is the given c0's."""
+    from c0tool.study.scan import steps_here
+
+    for args, acoustic in ((("--layers", "20", "--re", "100"), True), (("--layers", "20", "--re", "10"), False)):
+        out = _solve(run_cli, "--kernel", "morris", "--eps", "0.01", *args)
+        rec = out["recommendation"]
+        assert rec["basis"] == "model" and rec["model_error"] > 1
+        assert out["engine"]["source"] == "model" and out["engine"]["model_error"] == rec["model_error"]
+        head = " ".join(out["summary"].split())
+        assert head.startswith(f"Summary for eps0 = 0.01 (morris, N = 20, Re = {args[3]}, alpha = 0.1, k = 1")
+        assert f"use c0 = {rec['c0_over_U']:.4g} U, predicted" in head
+        assert f"predicts a cheapest c0 of {rec['model_c0_over_U']:.4g} U" in head
+        if acoustic:
+            assert rec["c0_over_U"] == pytest.approx(rec["model_c0_over_U"] * rec["model_error"], rel=1e-12)
+            assert f"{rec['model_c0_over_U']:.4g} U x {rec['model_error']:.3g}" in head
+        else:
+            assert rec["c0_over_U"] == pytest.approx(out["c0x"] / out["U"], rel=1e-9) == rec["model_c0_over_U"]
+            assert "this is c0x" in head
+        assert rec["steps_vs_10U"] == pytest.approx(steps_here(out, rec["c0"])[0], rel=1e-9)
 
 
 def test_the_nearest_case_is_looked_for_in_the_scenes_own_regime(run_cli):
@@ -991,26 +1022,53 @@ def test_the_alpha_lever_is_found_between_the_committed_tolerances(run_cli, eps0
     assert f"velocity error of {100 * best.u_err_l2:.3g} %" in w
 
 
+def test_no_c0_is_given_where_the_nearest_scan_found_none_holding_the_rules_c0(run_cli):
+    """The 10 U rule's 14.1 U at morris N 13, Re 100 (wcsph), 0.5 %, was printed as the c0 to use
+    ('not measured') while the nearest committed scene, N 16, had run a scan holding it and found no
+    c0 meeting 0.5 %; wendland-c2's default scene got 10 U where none of its committed scenes went
+    below 2.94 %. Now no c0, the reason naming that scan (read here from the file), and -q none."""
+    for args, near in ((("--kernel", "morris", "--layers", "13", "--re", "100", "--scheme", "wcsph", "--eps", "0.005"),
+                        "morris_wcsph_N16_re100_a0.1_k1_j0_mrho0.json"),
+                       (("--kernel", "wendland-c2", "--eps", "0.01"), "wendland-c2_summation_N16_re100_a0.1_k1_j0_mrho0.json")):
+        code, out, err = run_cli("solve", *args, "--json")
+        assert code == 0, err
+        doc = json.loads(out)
+        rec = doc["recommendation"]
+        assert rec["basis"] == "none" and rec["c0"] is None and doc["engine"]["source"] == "none"
+        s = next(s for s in load_studies(TUNE_DIR) if s.source.endswith(near))
+        eps0 = doc["eps0"]
+        assert not [r for r in s.results if r.passes(eps0)]  # the premise: no run of that scan met eps0
+        c0s = sorted(r.c0 for r in s.results)
+        assert rec["tune_command"].startswith(f"c0tool tune --kernel {args[1]}")
+        assert s.source in rec["reason"] and f"{c0s[0]:.3g} to {c0s[-1]:.3g} U" in rec["reason"]
+        rule = max(doc["criteria"]["rule_10U"]["c0"], doc["criteria"]["morris1997"]["c0"])
+        assert c0s[0] <= rule <= c0s[-1] and f"{rule:.3g} U" in rec["reason"]
+        code, out, _ = run_cli("-q", "solve", *args)
+        assert code == 0 and out.strip() == "none"
+    # where the nearest scan met eps0 somewhere, or does not hold the rule's c0, the rule stays
+    code, out, _ = run_cli("solve", "--kernel", "wendland-c2", "--eps", "0.04", "--json")
+    assert code == 0 and json.loads(out)["recommendation"]["basis"] == "rule"
+
+
 def test_an_answer_not_measured_here_is_warned_where_the_scenes_next_to_it_failed_it(run_cli):
-    """The 10 U rule's 14.1 U at morris N 13, Re 100 (wcsph), 0.5 %, was printed as 'not measured'
-    while the committed scenes at N 10 and 16 had run exactly that c0 and failed 0.5 %: the warning
-    names both, with what their runs measured (read here from the files)."""
-    code, out, err = run_cli("solve", "--kernel", "morris", "--layers", "13", "--re", "100", "--scheme", "wcsph",
+    """An answer not measured in this scene that the committed scenes next to it in N ran and failed
+    is warned so (the reviewer's case was the 10 U rule at morris N 13, Re 100, wcsph, 0.5 %, now
+    given no c0): the nearest case's 16.9 U at monaghan N 12, Re 100, wcsph, 0.5 % failed at N 16."""
+    code, out, err = run_cli("solve", "--kernel", "monaghan", "--layers", "12", "--re", "100", "--scheme", "wcsph",
                              "--eps", "0.005", "--json")
     assert code == 0, err
     rec = json.loads(out)["recommendation"]
-    assert rec["basis"] == "rule"
-    (w,) = [w for w in rec["warnings"] if "next to this N" in w]
-    assert w.startswith(f"the rule's c0 = {rec['c0_over_U']:.4g} U failed eps 0.005 in both committed scenes")
-    for n in (10, 16):
-        s = next(s for s in load_studies(TUNE_DIR) if s.source.endswith(f"morris_wcsph_N{n}_re100_a0.1_k1_j0_mrho0.json"))
-        run = s.result_at(rec["c0_over_U"])
-        assert run is not None and run.fails(0.005)
-        assert f"N {n} ({s.source}): its run at {run.c0:.4g} U measured {100 * run.eps_max:.3g} %" in w
-    # a c0 measured in this very scene is not warned so; nor one between two failed runs far apart
-    # (morris N 24, Re 10 failed 0.5 % at 0.0221 and 3.16 U and ran nothing between: its compaction
-    # is not monotone in c0, it met 1 % at 0.0109 U), nor beside a scene more than twice as fine
-    for args in (("--layers", "16", "--re", "100", "--eps", "0.01"), ("--layers", "20", "--re", "10", "--eps", "0.005"),
+    assert rec["basis"] == "nearest"
+    warned = [w for w in rec["warnings"] if "next to this N" in w]
+    s = next(s for s in load_studies(TUNE_DIR) if s.source.endswith("monaghan_wcsph_N16_re100_a0.1_k1_j0_mrho0.json"))
+    c0 = rec["c0_over_U"]
+    lo = max((r for r in s.results if r.c0 < c0), key=lambda r: r.c0)
+    hi = min((r for r in s.results if r.c0 > c0), key=lambda r: r.c0)
+    assert lo.fails(0.005) and hi.fails(0.005) and len(warned) == 1  # the premise, read from the file
+    assert warned[0].startswith(f"the nearest case's c0 = {c0:.4g} U failed eps 0.005")
+    assert f"N 16 ({s.source}): its runs either side, at {lo.c0:.4g} U" in warned[0] and f"and {hi.c0:.4g} U" in warned[0]
+    # a c0 measured in this very scene is not warned so, nor one beside a scene more than twice as fine
+    for args in (("--layers", "16", "--re", "100", "--eps", "0.01"),
                  ("--layers", "60", "--re", "100", "--scheme", "wcsph", "--eps", "0.005")):
         code, out, _ = run_cli("solve", "--kernel", "morris", *args, "--json")
         assert code == 0 and not [w for w in json.loads(out)["recommendation"]["warnings"] if "next to this N" in w], args
@@ -1030,3 +1088,19 @@ def test_the_disordered_warning_gives_the_velocity_error_at_the_c0_every_seed_me
     errs = [json.loads((TUNE_DIR / Path(s.source).name).read_text()) for s in seeds]
     got = [next(r["u_err_l2"] for r in d["runs"] if math.isclose(r["params"]["c0"], c0, rel_tol=1e-9)) for d in errs]
     assert f"{c0:.3g} U at 1 % of d (velocity error {100 * min(got):.3g} to {100 * max(got):.3g} %)" in w
+
+
+def test_a_c0_between_two_failed_runs_far_apart_is_not_called_failed():
+    """A scan's compaction need not be monotone in c0: morris N 24, Re 10 failed 0.5 % at 0.0221 and
+    3.16 U, ran nothing between and met 1 % at 0.0109 U. A c0 between two failed runs more than a
+    factor 2 apart is not said to have failed there; one between two close failed runs is."""
+    from c0tool.study.caveats import NEARBY, _failed_at
+
+    s = _committed("morris_summation_N24_re10_a0.1_k1_j0_mrho0")
+    runs = sorted(s.results, key=lambda r: r.c0)
+    far = next((a, b) for a, b in zip(runs, runs[1:]) if b.c0 > a.c0 * NEARBY ** 2 and a.fails(0.005) and b.fails(0.005))
+    assert _failed_at(s, (far[0].c0 * far[1].c0) ** 0.5, 0.005) is None
+    near = next((a, b) for a, b in zip(runs, runs[1:]) if b.c0 < a.c0 * NEARBY and a.fails(0.005) and b.fails(0.005)
+                and a.c0 > 1)
+    got = _failed_at(s, (near[0].c0 * near[1].c0) ** 0.5, 0.005)
+    assert got is not None and f"{near[0].c0:.4g} U" in got and f"{near[1].c0:.4g} U" in got

@@ -483,11 +483,15 @@ def _neighbour_words(rec: dict, sol: dict, folder) -> str | None:
     if not ((lo > c0 * (1 + 1e-9) and hi > c0 * (1 + 1e-9)) or (lo < c0 * (1 - 1e-9) and hi < c0 * (1 - 1e-9))):
         return None
     where = "below" if lo > c0 else "above"
-    return (f"the predicted c0 = {c0:.4g} U lies {where} the cheapest c0 of the upper feasible range of both committed "
+    pred = rec.get("model_c0_over_U")
+    given = (f"the predicted c0 = {c0:.4g} U" if pred is None or math.isclose(pred, c0) else
+             f"the c0 given, {c0:.4g} U (the predicted cheapest {pred:.4g} U times the model's stated error),")
+    return (f"{given} lies {where} the cheapest c0 of the upper feasible range of both committed "
             f"scenes either side of "
             f"this N at Re = {sol['re']:g}: N {n_lo}, {lo:.4g} U (at {eps0:g}), and N {n_hi}, {hi:.4g} U (at "
             f"{eps0:g}). The model states an error up to x{rec['model_error']:.3g}, but the engine measured both "
-            f"neighbours {'above' if where == 'below' else 'below'} it; c0tool tune measures this scene.")
+            f"neighbours {'above' if where == 'below' else 'below'} it"
+            + ("" if where == "below" else ", so a smaller c0 may meet eps0 here") + "; c0tool tune measures this scene.")
 
 
 def _upper_cheapest(s: Study, eps0: float) -> float | None:

@@ -7,10 +7,14 @@ scheme, lattice start, mass from rho0, alpha = 0.1, k = 1) in the scene's dimens
 variables, with eps_kin the layer's kinematic compaction (the lattice alone, the
 c0 -> infinity limit) and Re_h = U h / nu:
 
-    c0_up = max( f (2 U / N) (eps - eps_kin)^(-beta),  g U / sqrt(eps - eps_kin) if Re_h > 2 )
+    c0_up = max( f (2 U / N) (eps - eps_kin)^(-beta),  g_kernel U / sqrt(eps - eps_kin) if Re_h > 2 )
 
 The first term is the row-sliding speed 2U/N over the compaction margin, the second the
-acoustic (Mach) bound that appears where the viscous limit no longer binds. The
+acoustic (Mach) bound that appears where the viscous limit no longer binds. Its constant
+is the kernel's own: one g for every kernel left morris's acoustic scenes 3 to 15 % below
+their measured c0_up and monaghan's above (a leave-one-scene-out error of x1.44 on the 6
+acoustic scenes, x1.29 with a g per kernel), so a kernel with no committed acoustic
+scene gets no acoustic answer. The
 cheapest feasible c0 follows from the time-step rule: max(c0_up, c0x) on the viscous
 plateau (every c0 <= c0x costs the same), c0_up where the acoustic limit binds.
 
@@ -38,7 +42,7 @@ from .calibration import Study
 __all__ = ["Point", "Fit", "points", "fit", "leave_one_out", "kinematic", "applies", "regime", "cheapest",
            "model_summary", "out_of_sample", "bands_below", "MODEL_FORMULA"]
 
-MODEL_FORMULA = "c0_up = max(f (2U/N) (eps - eps_kin)^-beta, g U/sqrt(eps - eps_kin) where Re_h > 2)"
+MODEL_FORMULA = "c0_up = max(f (2U/N) (eps - eps_kin)^-beta, g_kernel U/sqrt(eps - eps_kin) where Re_h > 2)"
 #: Re_h = U h / nu above which the acoustic term applies (the plateau ends near Re_h = 2)
 RE_H_ACOUSTIC = RE_H_PLATEAU
 
@@ -106,7 +110,8 @@ class Fit:
 
     f: float
     beta: float
-    g: float
+    #: the acoustic term's constant per kernel: ((kernel, g), ...), the kernels with an acoustic scene
+    g: tuple
     sources: tuple
     N_range: tuple
     Re_h_range: tuple
@@ -116,11 +121,18 @@ class Fit:
     #: span only (an acoustic scene at N = 16 is not inside acoustic scenes all at N = 10)
     regime_spans: tuple = ()  # ((regime, N_lo, N_hi, Re_h_lo, Re_h_hi), ...)
 
-    def predict(self, N: int, Re_h: float, eps: float, eps_kin: float) -> float:
+    def g_of(self, kernel: str) -> Optional[float]:
+        """The kernel's acoustic constant, None where no acoustic scene of it was fitted."""
+        return dict(self.g).get(kernel)
+
+    def predict(self, N: int, Re_h: float, eps: float, eps_kin: float, kernel: str) -> Optional[float]:
+        """c0_up / U, or None in the acoustic regime for a kernel without a fitted g."""
         margin = eps - eps_kin
         sliding = self.f * (2.0 / N) * margin ** (-self.beta)
-        acoustic = self.g / math.sqrt(margin) if Re_h > RE_H_ACOUSTIC else 0.0
-        return max(sliding, acoustic)
+        if Re_h <= RE_H_ACOUSTIC:
+            return sliding
+        g = self.g_of(kernel)
+        return None if g is None else max(sliding, g / math.sqrt(margin))
 
 
 def fit(pts: list[Point]) -> Fit:
@@ -136,22 +148,25 @@ def fit(pts: list[Point]) -> Fit:
     margin = np.array([p.eps - p.eps_kin for p in pts], float)
     y = np.log([p.c0_up for p in pts])
     acoustic = Re_h > RE_H_ACOUSTIC
+    # one acoustic constant per kernel measured there; a point's column picks its kernel's
+    loud = sorted({p.kernel for p, a in zip(pts, acoustic) if a})
+    which = np.array([loud.index(p.kernel) if a else 0 for p, a in zip(pts, acoustic)], int)
 
     def residual(x):
-        log_f, beta, log_g = x
+        log_f, beta, log_g = x[0], x[1], np.asarray(x[2:])
         sliding = log_f + np.log(2.0 / N) - beta * np.log(margin)
-        mach = np.where(acoustic, log_g - 0.5 * np.log(margin), -np.inf)
+        if not loud:
+            return sliding - y
+        mach = np.where(acoustic, log_g[which] - 0.5 * np.log(margin), -np.inf)
         return np.maximum(sliding, mach) - y
 
     best = None
     for start in ((0.0, 1.0, 0.0), (-3.0, 1.5, -1.0), (2.0, 0.5, 1.0)):
-        res = least_squares(residual, start)
+        res = least_squares(residual, [start[0], start[1]] + [start[2]] * len(loud))
         if best is None or res.cost < best.cost:
             best = res
-    log_f, beta, log_g = best.x
-    if not acoustic.any():
-        log_g = -math.inf  # nothing measured there: the acoustic term stays off
-    return Fit(f=math.exp(log_f), beta=float(beta), g=math.exp(log_g) if math.isfinite(log_g) else 0.0,
+    log_f, beta = best.x[0], best.x[1]
+    return Fit(f=math.exp(log_f), beta=float(beta), g=tuple((k, math.exp(v)) for k, v in zip(loud, best.x[2:])),
                sources=tuple(sorted({p.source for p in pts})), N_range=(int(N.min()), int(N.max())),
                Re_h_range=(float(Re_h.min()), float(Re_h.max())), kernels=tuple(sorted({p.kernel for p in pts})),
                eps_range=(min(p.eps for p in pts), max(p.eps for p in pts)),
@@ -190,7 +205,9 @@ def leave_one_out(pts: list[Point]) -> dict:
             continue
         m = fit(train)
         for p in (p for p in pts if p.source == source):
-            pred = m.predict(p.N, p.Re_h, p.eps, p.eps_kin)
+            pred = m.predict(p.N, p.Re_h, p.eps, p.eps_kin, p.kernel)
+            if pred is None:
+                continue  # no other acoustic scene of its kernel: the model would refuse it
             rows.append({"source": source, "regime": regime(p.Re_h), "eps": p.eps, "measured": p.c0_up,
                          "predicted": pred, "factor": _factor(pred, p.c0_up),
                          "cheapest_factor": _factor(cheapest(pred, p.Re_h), cheapest(p.c0_up, p.Re_h))})
@@ -216,6 +233,8 @@ def applies(model: Fit, *, kernel: str, N: int, Re_h: float, alpha: float, k: fl
         return "the model is fitted at alpha = 0.1 and k = 1 only (it cannot see alpha c0 h)"
     if kernel not in model.kernels:
         return f"no committed scene of {kernel} in the model"
+    if regime(Re_h) == "acoustic" and model.g_of(kernel) is None:
+        return f"no committed scene of {kernel} in the acoustic regime in the model"
     if not model.N_range[0] <= N <= model.N_range[1]:
         return f"N = {N} is outside the fitted N = {model.N_range[0]}..{model.N_range[1]}"
     lo, hi = model.Re_h_range
@@ -247,15 +266,15 @@ def _fitted(pts: list[Point]) -> tuple[Fit, dict]:
 def _fitted_memo(pts: tuple) -> tuple[Fit, dict]:
     from ..core import cache
 
-    key = {"formula": MODEL_FORMULA, "layout": 3, "points": [[p.source, p.kernel, p.N, p.Re_h, p.eps, p.eps_kin, p.c0_up]
+    key = {"formula": MODEL_FORMULA, "layout": 4, "points": [[p.source, p.kernel, p.N, p.Re_h, p.eps, p.eps_kin, p.c0_up]
                                                  for p in pts]}
     hit = cache.load("model", key)
     if hit is not None:
         f = hit["fit"]
-        return Fit(f["f"], f["beta"], f["g"], tuple(f["sources"]), tuple(f["N_range"]), tuple(f["Re_h_range"]),
+        return Fit(f["f"], f["beta"], tuple(tuple(x) for x in f["g"]), tuple(f["sources"]), tuple(f["N_range"]), tuple(f["Re_h_range"]),
                    tuple(f["kernels"]), tuple(f["eps_range"]), tuple(tuple(x) for x in f["regime_spans"])), hit["loo"]
     m, loo = fit(list(pts)), leave_one_out(list(pts))
-    cache.store("model", key, {"fit": {"f": m.f, "beta": m.beta, "g": m.g, "sources": list(m.sources),
+    cache.store("model", key, {"fit": {"f": m.f, "beta": m.beta, "g": [list(x) for x in m.g], "sources": list(m.sources),
                                        "N_range": list(m.N_range), "Re_h_range": list(m.Re_h_range),
                                        "kernels": list(m.kernels), "eps_range": list(m.eps_range),
                                        "regime_spans": [list(x) for x in m.regime_spans]},
@@ -282,7 +301,9 @@ def answer(sol: dict, folder=None) -> dict:
     """The model's cheapest c0 for the scene ``solve`` solved, or why it does not answer.
 
     Returns ``applies`` (bool), ``reason`` (None when it applies), and where it applies
-    ``c0_over_U`` (the cheapest feasible c0 it implies), ``c0_up``, ``regime``,
+    ``c0_over_U`` (the cheapest feasible c0 it implies, the prediction), ``c0_safe_over_U``
+    (the cheapest c0 implied by c0_up times the stated error: the c0 to use, since a c0 below
+    the true c0_up fails eps), ``c0_up``, ``regime``,
     ``model_error`` (the worst leave-one-scene-out factor of the cheapest in that regime),
     ``median_error``, ``scenes`` (the committed scenes it was fitted on) and ``formula``.
     """
@@ -304,8 +325,15 @@ def answer(sol: dict, folder=None) -> dict:
     if why is not None:
         out["reason"] = why
         return out
-    c0_up = m.predict(int(sol["layers"]), Re_h, sol["eps0"], eps_kin)
-    out.update(applies=True, c0_up=c0_up, c0_over_U=cheapest(c0_up, Re_h), regime=name,
+    c0_up = m.predict(int(sol["layers"]), Re_h, sol["eps0"], eps_kin, sol["kernel"])
+    # the c0 to use: the prediction is a central one, below the measured c0_up in about half the
+    # scenes left out, and a c0 below a scene's c0_up fails eps there. So the threshold is raised
+    # by the stated error, then the time-step rule applies: in the acoustic regime that is the
+    # prediction times the error; on the plateau, where every c0 up to c0x costs the same step,
+    # mostly c0x still (scaling c0x itself would only add cost: c0x met eps in 12 of the 15
+    # plateau predictions frozen before their scenes ran)
+    out.update(applies=True, c0_up=c0_up, c0_over_U=cheapest(c0_up, Re_h),
+               c0_safe_over_U=cheapest(c0_up * err["worst_factor"], Re_h), regime=name,
                model_error=err["worst_factor"], median_error=err["median_factor"], scenes=len(m.sources))
     return out
 
@@ -342,7 +370,7 @@ def model_summary(folder=None) -> Optional[dict]:
     if len({p.source for p in pts}) < 2:
         return None
     m, loo = _fitted(pts)
-    return {"formula": MODEL_FORMULA, "f": m.f, "beta": m.beta, "g": m.g, "scenes": len(m.sources),
+    return {"formula": MODEL_FORMULA, "f": m.f, "beta": m.beta, "g": dict(m.g), "scenes": len(m.sources),
             "kernels": list(m.kernels), "N_range": list(m.N_range), "Re_h_range": list(m.Re_h_range),
             "eps_range": list(m.eps_range), "by_regime": loo["by_regime"],
             "c0_up_median_factor": loo["c0_up_median_factor"], "c0_up_worst_factor": loo["c0_up_worst_factor"]}
@@ -356,7 +384,10 @@ def out_of_sample(frozen: dict, studies: list[Study]) -> list[dict]:
     the time-step rule, :func:`cheapest`, as the leave-one-out compares: c0x where it lies
     on the plateau below c0x), ``factor`` (exp|log| of the predicted cheapest against
     ``compared``), ``within_stated_error`` (that factor against the stated ``model_error``;
-    both None where the model refused or nothing was measured), and ``c0_up_measured`` with ``c0_up_factor`` (the prediction's
+    both None where the model refused or nothing was measured), ``c0_to_use`` (the prediction
+    times its stated error, what ``solve`` gives) with ``c0_to_use_met`` (it is at least
+    ``compared``: inside the measured range reaching the top of the scan), ``prediction_met``
+    (the same of the prediction itself), and ``c0_up_measured`` with ``c0_up_factor`` (the prediction's
     c0_up against the scene's, where both exist)."""
     from .table import engine_table
 
@@ -387,11 +418,20 @@ def out_of_sample(frozen: dict, studies: list[Study]) -> list[dict]:
             # scan met it (no c0_up), the table's cheapest
             base = up if up is not None else measured
             compared = cheapest(base, Re_h) if measured else None
-            within = factor = None
+            within = factor = safe = use_met = pred_met = None
             if p["applies"] and measured:
                 factor = _factor(cheapest(p["c0_over_U"], Re_h), compared)
                 within = factor <= p["model_error"] * (1 + 1e-9)
+                # the c0 solve gives beside such a prediction (its c0_safe_over_U, computed here from
+                # the frozen prediction and error): it meets eps where it is at least the cheapest
+                # the measured c0_up implies, being then inside the range reaching the scan's top
+                # (a frozen prediction without its c0_up: its cheapest is the threshold it had)
+                safe = cheapest((p.get("c0_up") or p["c0_over_U"]) * p["model_error"], Re_h)
+                use_met = safe >= compared * (1 - 1e-9)
+                pred_met = cheapest(p["c0_over_U"], Re_h) >= compared * (1 - 1e-9)
             out.append({**p, "round": int(name), "measured": measured, "compared": compared,
-                        "factor": factor, "within_stated_error": within, "c0_up_measured": up,
+                        "factor": factor, "within_stated_error": within, "c0_to_use": safe, "c0_to_use_met": use_met,
+                        "prediction_met": pred_met,
+                        "c0_up_measured": up,
                         "c0_up_factor": _factor(p["c0_up"], up) if up and p.get("c0_up") else None})
     return out

@@ -4,7 +4,9 @@ A scene (kernel, N, Re, alpha, k, mass, tolerance eps0) gets one recommended c0 
 it comes from, in this order:
 
 1. ``none``: a disordered start (``--jitter``) with no committed seeds of this scene (the
-   lattice start's c0 is not carried over);
+   lattice start's c0 is not carried over), or a scene below whose rule (5.) the nearest committed
+   case of its set-up ran a scan holding the rule's c0 and found no c0 meeting eps0 (wendland-c2
+   below its lattice's compaction, for one);
 2. ``measured``: a committed ``c0tool tune`` case is this scene, and its tolerance
    covers eps0 (:func:`c0tool.study.calibration.committed_case`): its cheapest feasible
    c0, with the max compaction and velocity error measured there;
@@ -148,7 +150,7 @@ def _as_unfinished(rec: dict, sol: dict) -> None:
 def _contradicted(model: dict, rec: dict) -> bool:
     """This scene's unfinished tune failed eps0 for sure at the predicted c0 or above it."""
     part = rec.get("unfinished")
-    return bool(part and part["failed"] and part["failed"][1] >= model["c0_over_U"] * (1 - 1e-9))
+    return bool(part and part["failed"] and part["failed"][1] >= model["c0_safe_over_U"] * (1 - 1e-9))
 
 
 def _unfinished_warning(rec: dict) -> list[str]:
@@ -256,7 +258,7 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
            "disordered_start": disordered_starts(sol["eps0"], folder), "refined_at": None,
            "case_cheapest_c0_over_U": None, "failed_above": None, "disordered": None, "shared_band": None,
            "rarefaction": None, "unjudged_cheaper": None, "unfinished": None, "growth": None,
-           "compaction_only": None}
+           "compaction_only": None, "model_c0_over_U": None}
     if sol.get("jitter"):
         return _disordered(rec, sol, folder)
     case_ok = verdict is not None and verdict.get("covers", True)
@@ -324,13 +326,19 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
                     rec.update(unjudged_cheaper=unjudged, tune_command=tune_command(sol, eps0),
                                source=rec["source"] + unjudged_words(unjudged, verdict["eps_tol"], eps0))
     elif (model := _model(sol, verdict, folder)) is not None and not _contradicted(model, rec):
-        c0 = model["c0_over_U"] * U
+        c0 = model["c0_safe_over_U"] * U
+        raised = model["c0_safe_over_U"] > model["c0_over_U"] * (1 + 1e-9)
         steps, limit = steps_here(sol, c0)
-        rec.update(basis="model", c0_over_U=model["c0_over_U"], c0=c0, mach=U / c0, steps_vs_10U=steps,
-                   dt_limit=limit, model_error=model["model_error"],
+        rec.update(basis="model", c0_over_U=model["c0_safe_over_U"], c0=c0, mach=U / c0, steps_vs_10U=steps,
+                   dt_limit=limit, model_error=model["model_error"], model_c0_over_U=model["c0_over_U"],
                    source=(f"predicted, not measured: the model between scenes fitted on {model['scenes']} committed "
-                           f"scenes, {model['formula']}; leave-one-scene-out error up to x{model['model_error']:.3g} "
-                           f"(median x{model['median_error']:.3g}) in the {model['regime']} regime"))
+                           f"scenes, {model['formula']}, predicts a cheapest c0 of {model['c0_over_U']:.4g} U, "
+                           f"within x{model['model_error']:.3g} (median x{model['median_error']:.3g}) of the measured "
+                           f"one in the {model['regime']} regime when each scene was left out"
+                           + (f"; this is {model['c0_over_U']:.4g} U x {model['model_error']:.3g}, so that it meets "
+                              "eps0 even where the model errs as much as it did (a c0 below the true cheapest fails)"
+                              if raised else "; this is c0x, where the predicted threshold c0_up times that error "
+                              "lies below it: no c0 up to c0x costs less")))
         rec["warnings"] = warnings_on(rec, sol, folder) + _unfinished_warning(rec)
         return rec
     elif rec["unfinished"] is not None:  # this scene's own runs, all failing eps0, and no model above them
@@ -382,6 +390,13 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
                        + (f"that case has {plateau}; this scene has none" if sol.get("c0x") is None
                           else f"this scene has {plateau}; that case has none") + ")")
         c0 = rule["c0"]
+        if (none := _none_next_door(sol, verdict, LABELS[name], c0 / U, folder)) is not None:
+            # the rule is a guess, and the scene next door ran it and every c0 around it without
+            # meeting eps0: printing it as the c0 to use would contradict the only measurement there
+            rec.update(basis="none", source=f"none: the {LABELS[name]} and every c0 of the nearest committed scan failed",
+                       reason=none)
+            rec["warnings"] = warnings_on(rec, sol, folder)
+            return rec
         steps, limit = steps_here(sol, c0)
         rec.update(c0_over_U=c0 / U, c0=c0, basis="rule", source=f"{LABELS[name]}, not measured", reason=why,
                    mach=U / c0, steps_vs_10U=steps, dt_limit=limit)
@@ -399,6 +414,27 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
                failed_above=larger_failed(study_of(rec["file"], folder), best["c0_over_U"], eps0))
     rec["warnings"] = warnings_on(rec, sol, folder)
     return rec
+
+
+def _none_next_door(sol: dict, verdict: dict | None, rule_words: str, rule_c0_over_U: float, folder) -> str | None:
+    """Why no c0 is recommended where the nearest committed case of this set-up (another scene)
+    found no run meeting eps0 anywhere in a scan reaching past the rule's c0, or None."""
+    if verdict is None or not verdict.get("covers", True) or verdict["this_scene"] or verdict["cheapest"] is not None:
+        return None
+    study = study_of(verdict["source"], folder)
+    if study is None or not study.results or runs_at(study, sol["eps0"], sol) is not None:
+        return None
+    c0s = sorted(r.c0 for r in study.results)
+    if rule_c0_over_U > c0s[-1] * (1 + 1e-9):
+        return None  # the rule lies above that scan: not measured next door either
+    c = verdict["case"]
+    closest = verdict.get("closest")
+    return (f"the nearest committed case of this set-up (N = {c['layers']}, Re = {c['re']:.3g}, "
+            f"{verdict['source']}) found no c0 meeting eps0 = {sol['eps0']:g} in its scan, "
+            f"{span(c0s[0], c0s[-1], ' U')}"
+            + (f" (closest: c0 = {closest['c0_over_U']:.4g} U, max eps "
+               f"{'at least ' if _stopped(study, closest) else ''}{pct(closest['eps_max'])})" if closest else "")
+            + f", which holds the {rule_words}'s {rule_c0_over_U:.3g} U")
 
 
 def _disordered(rec: dict, sol: dict, folder) -> dict:
