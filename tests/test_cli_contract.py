@@ -140,9 +140,10 @@ def test_human_solve_output_starts_with_the_summary(run_cli, tmp_path, monkeypat
     monkeypatch.setattr(calibration, "TUNE_DIR", tmp_path)  # no committed calibration
     code, out, err = run_cli("solve", "--kernel", "morris", "--eps", "0.01")
     assert code == 0 and err == ""
-    assert out.startswith("Summary for eps0 = 0.01 (morris, N = 20, Re = 100, alpha = 0.1, k = 1): use c0 = 10 U "
-                          "(10 U rule, not measured")
+    assert out.startswith("Summary for eps0 = 0.01 (morris, N = 20, Re = 100, alpha = 0.1, k = 1, summation")
     out = " ".join(out.split())
+    assert out.startswith("Summary for eps0 = 0.01 (morris, N = 20, Re = 100, alpha = 0.1, k = 1, summation density): "
+                          "use c0 = 10 U (10 U rule, not measured")
     for fragment in ("only the engine tells", "c0tool tune --kernel morris --layers 20 --re 100 --eps 0.01",
                      "$C0TOOL_TUNE_DIR", "SpeedSound", "c_f", "PySPH", "supersonic", "steps vs 10 U rule"):
         assert fragment in out, fragment
@@ -359,7 +360,7 @@ def test_solve_shows_the_engine_verdict_when_there_is_one(run_cli, tmp_path, mon
     same = json.loads(run_cli(*args[:-2], "--nu", repr(nu), "--json")[1])
     assert same["c0"] == pytest.approx(sol["c0"], rel=1e-14) and same["engine"] == sol["engine"]
     out = " ".join(run_cli(*args)[1].split())
-    assert out.startswith(f"Summary for eps0 = 0.01 (monaghan, N = 16, Re = 10, alpha = 0.1, k = 1): use c0 = "
+    assert out.startswith(f"Summary for eps0 = 0.01 (monaghan, N = 16, Re = 10, alpha = 0.1, k = 1, summation density): use c0 = "
                           f"{expected:.4g} U, measured in this scene")
     assert "Engine verdict, this scene" in out
     # another scene in the same regime (c0x > 0 at N = 24, Re = 10): the case's c0, marked as

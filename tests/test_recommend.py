@@ -226,7 +226,7 @@ def test_a_single_valued_option_given_twice_is_refused(run_cli):
 
 def test_the_summary_names_the_scene_it_answered(run_cli):
     out = run_cli("solve", "--kernel", "morris", "--eps", "0.01", env={"COLUMNS": "1000"})[1]
-    assert out.startswith("Summary for eps0 = 0.01 (morris, N = 20, Re = 100, alpha = 0.1, k = 1): ")
+    assert out.startswith("Summary for eps0 = 0.01 (morris, N = 20, Re = 100, alpha = 0.1, k = 1, summation density): ")
     # a committed case of another time-step regime (Re = 10: a viscous plateau) is never used;
     # one of this regime (no plateau) may be, marked as another scene's
     rec = json.loads(run_cli("solve", "--kernel", "morris", "--eps", "0.01", "--json")[1])["recommendation"]
@@ -1104,3 +1104,29 @@ def test_a_c0_between_two_failed_runs_far_apart_is_not_called_failed():
                 and a.c0 > 1)
     got = _failed_at(s, (near[0].c0 * near[1].c0) ** 0.5, 0.005)
     assert got is not None and f"{near[0].c0:.4g} U" in got and f"{near[1].c0:.4g} U" in got
+
+
+@pytest.mark.parametrize("args, same", [
+    (("--kernel", "monaghan", "--layers", "10", "--nu", "0.0866"), ("--kernel", "monaghan", "--layers", "10", "--re", "100")),
+    (("--kernel", "morris", "--layers", "16", "--nu", "1.3856"), ("--kernel", "morris", "--layers", "16", "--re", "10")),
+    (("--kernel", "morris", "--layers", "16", "--re", "10", "--alpha", "0.1000001"),
+     ("--kernel", "morris", "--layers", "16", "--re", "10")),
+    (("--kernel", "monaghan", "--layers", "16", "--re", "10", "--jitter", "0.0100000001"),
+     ("--kernel", "monaghan", "--layers", "16", "--re", "10", "--jitter", "0.01")),
+])
+def test_a_committed_scene_given_by_nu_or_a_rounded_value_is_that_scene(run_cli, args, same):
+    """Scenes were matched on exact floats: --nu 0.0866 (Re 100.003) at monaghan N 10 was 'from
+    another scene, NOT this one' with a tune command to re-measure it, and morris N 16 --nu 1.3856
+    got the model's c0 instead of the measured 1.771 U. Within 0.1 % it is the committed scene,
+    and a warning says which value was read."""
+    code, out, err = run_cli("solve", *args, "--eps", "0.01", "--json")
+    assert code == 0, err
+    code, ref, err = run_cli("solve", *same, "--eps", "0.01", "--json")
+    assert code == 0, err
+    got, want = json.loads(out)["recommendation"], json.loads(ref)["recommendation"]
+    assert got["basis"] == want["basis"] == "measured" and got["c0_over_U"] == want["c0_over_U"]
+    assert got["tune_command"] == want["tune_command"]
+    assert any(w.startswith(("Re = ", "alpha = ", "jitter = ")) and "is read as the committed" in w for w in got["warnings"])
+    # 1 % off is another scene
+    code, out, _ = run_cli("solve", "--kernel", "morris", "--layers", "16", "--re", "10.1", "--eps", "0.01", "--json")
+    assert json.loads(out)["recommendation"]["basis"] != "measured"

@@ -26,7 +26,8 @@ __all__ = ["console", "table", "line", "UNITS", "solve_summary", "scene_words", 
 #: what the number c0 is, and where it goes in an engine
 UNITS = (
     "Units: c0 is in the units of U (kappa = c0/U; d cancels), so c0 = kappa U_max of your flow. In an engine: "
-    "PySPH, the c0 argument of its schemes and equations of state (e.g. WCSPHScheme(c0=...)); DualSPHysics, "
+    "PySPH, the c0 argument of its schemes and equations of state (e.g. WCSPHScheme(c0=...), whose own answer "
+    "--scheme wcsph gives: the engine's answer is for the scheme its first line names); DualSPHysics, "
     "SpeedSound (or CoefSound = SpeedSound / SpeedSystem, SpeedSystem being the maximum system speed, by "
     "default sqrt(g H_swl)); SPHinXsys, c_f of WeaklyCompressibleFluid(rho0_f, c_f, mu_f)."
 )
@@ -104,11 +105,13 @@ def _pc_under(x: float, tol: float | None) -> str:
 
 
 def scene_words(sol: dict) -> str:
-    """The scene solve answered, in words: kernel, N, Re, alpha, k and the mass."""
+    """The scene solve answered, in words: kernel, N, Re, alpha, k, the mass and the scheme (the
+    engine's answer is the scheme's own: WCSPHScheme's cheapest c0 is not summation density's)."""
     re = f", Re = {sol['re']:.4g}" if sol.get("re") is not None else ""
     mass = ", lattice mass" if sol.get("mass") == "lattice" else ""
     start = f", start disordered by {sol['jitter']:g} d" if sol.get("jitter") else ""
-    return f"{sol['kernel']}, N = {sol['layers']}{re}, alpha = {sol['alpha']:g}, k = {sol['k']:g}{mass}{start}"
+    scheme = {"summation": ", summation density", "wcsph": ", PySPH's WCSPHScheme"}.get(sol.get("scheme", "summation"), f", scheme {sol.get('scheme')}")
+    return f"{sol['kernel']}, N = {sol['layers']}{re}, alpha = {sol['alpha']:g}, k = {sol['k']:g}{mass}{start}{scheme}"
 
 
 def _distance_words(rec: dict, sol: dict) -> str:

@@ -53,15 +53,52 @@ FORMAT_VERSION = 1
 MAX_ENTRIES = 1000
 
 
+#: how close (relative) a scene's Re, alpha, k, jitter or eps0 must be to a committed scene's to
+#: be read as that scene: a user who gives nu (PySPH's parameter) rounded to 4 digits lands some
+#: 1e-5 off the committed Re, and was sent to re-measure a committed scene; a 0.1 % change of
+#: any of them moves nothing the engine resolves
+SAME_SCENE_RTOL = 1e-3
+
+
+def snap_to_committed(out: dict) -> tuple[dict, list[str]]:
+    """The solve's result with its Re, alpha, k, jitter and eps0 replaced by a committed scene's
+    (of its kernel and N) or a committed tolerance where within :data:`SAME_SCENE_RTOL`, and one
+    line per value replaced (the engine's answer is read for the committed value; the paper's
+    c0 stays the user's)."""
+    from .calibration import load_studies
+
+    mine = [s for s in load_studies() if s.summary.get("kernel") == out.get("kernel")
+            and s.summary.get("layers") == out.get("layers")]
+    seen = {"re": {s.re for s in mine}, "alpha": {float(s.summary["alpha"]) for s in mine},
+            "k": {float(s.summary["k"]) for s in mine}, "jitter": {float(s.case.get("jitter") or 0.0) for s in mine},
+            "eps0": {float(v["eps_tol"]) for s in mine for v in s.summary["by_tolerance"]}}
+    snapped, said = dict(out), []
+    for key, values in seen.items():
+        x = out.get(key)
+        if not x:
+            continue
+        near = [v for v in values if v and v != x and abs(v / x - 1) <= SAME_SCENE_RTOL]
+        if near:
+            v = min(near, key=lambda v: abs(v / x - 1))
+            snapped[key] = v
+            name = {"re": "Re"}.get(key, key)
+            said.append(f"{name} = {x:.7g} is read as the committed {name} = {v:g} (within {100 * SAME_SCENE_RTOL:g} %: "
+                        "the same scene for the engine; the paper's c0 above is for the value given)")
+    return snapped, said
+
+
 def committed_verdict(sol, scheme: str) -> dict | None:
     """The committed engine verdict for this solve (:func:`c0tool.study.calibration.committed_case`),
-    None where the engine does not run the scene's kernel or EOS."""
+    None where the engine does not run the scene's kernel or EOS. ``sol`` is a solve result or its
+    dict (as :func:`snap_to_committed` gives it)."""
     from ..engine.kernelmap import runs_eos
     from .calibration import committed_case
 
-    if sol.kernel not in builtin_names(solvable=True) or not runs_eos(scheme, sol.gamma):
+    get = sol.get if isinstance(sol, dict) else (lambda key: getattr(sol, key))
+    if get("kernel") not in builtin_names(solvable=True) or not runs_eos(scheme, get("gamma")):
         return None  # the engine runs the built-in kernels, each scheme with its own EOS
-    return committed_case(sol.kernel, sol.layers, sol.re, sol.alpha, sol.k, sol.eps0, mass=sol.mass, scheme=scheme)
+    return committed_case(get("kernel"), get("layers"), get("re"), get("alpha"), get("k"), get("eps0"),
+                          mass=get("mass"), scheme=scheme)
 
 
 def paper_engine(problem, sol, verdict) -> dict | None:
@@ -96,8 +133,10 @@ def _computed(problem, sol, out: dict, u_err: Optional[float]) -> dict:
     from .recommend import recommend
 
     # a disordered start (--jitter) is answered by its own seeds: the lattice start's verdict is another scene's
-    verdict = None if out.get("jitter") else committed_verdict(sol, out["scheme"])
+    out, snapped = snap_to_committed(out) if out.get("kernel") in builtin_names(solvable=True) else (out, [])
+    verdict = None if out.get("jitter") else committed_verdict(out, out["scheme"])
     rec = recommend(out, verdict, u_err_tol=u_err)
+    rec["warnings"][:0] = snapped
     bad = unreadable_files()
     if bad:  # the answer is from the other files: said, not silent
         rec["warnings"].append(
