@@ -1029,13 +1029,14 @@ def test_no_c0_is_given_where_the_nearest_scan_found_none_holding_the_rules_c0(r
     below 2.94 %. Now no c0, the reason naming that scan (read here from the file), and -q none."""
     for args, near in ((("--kernel", "morris", "--layers", "13", "--re", "100", "--scheme", "wcsph", "--eps", "0.005"),
                         "morris_wcsph_N16_re100_a0.1_k1_j0_mrho0.json"),
-                       (("--kernel", "wendland-c2", "--eps", "0.01"), "wendland-c2_summation_N16_re100_a0.1_k1_j0_mrho0.json")):
+                       (("--kernel", "wendland-c2", "--eps", "0.01"), ("wendland-c2_summation_N16_re100", "wendland-c2_summation_N24_re100"))):
         code, out, err = run_cli("solve", *args, "--json")
         assert code == 0, err
         doc = json.loads(out)
         rec = doc["recommendation"]
         assert rec["basis"] == "none" and rec["c0"] is None and doc["engine"]["source"] == "none"
-        s = next(s for s in load_studies(TUNE_DIR) if s.source.endswith(near))
+        assert any(n in doc["engine"]["file"] for n in ((near,) if isinstance(near, str) else near))  # the nearest
+        s = next(s for s in load_studies(TUNE_DIR) if s.source == doc["engine"]["file"])
         eps0 = doc["eps0"]
         assert not [r for r in s.results if r.passes(eps0)]  # the premise: no run of that scan met eps0
         c0s = sorted(r.c0 for r in s.results)

@@ -196,3 +196,22 @@ def test_with_the_committed_study_the_report_opens_with_the_answer(tmp_path):
     failing = [r.c0 for r in map(RunResult.from_dict, doc["runs"]) if r.c0 > best and not r.passes(0.01, None)]
     assert (f"the cheapest c0 was {best:.3g} U with a velocity error of 4.06 % (a larger c0 is not safe: the runs at "
             f"{min(failing):.3g} to {max(failing):.3g} U above it failed)") in text
+
+
+def test_the_10u_fallback_is_qualified_where_wcsph_at_re_100_missed_it():
+    """The report's fallback 'use c0 = U / sqrt(eps0)' says it missed 1 % with PySPH's WCSPHScheme
+    at Re = 100 in every committed scene: true of the committed files (the run at 10 U of each)."""
+    import math
+    from pathlib import Path
+
+    from c0tool.study.calibration import load_studies
+
+    root = Path(__file__).resolve().parents[1]
+    text = " ".join((root / "reports" / "report.md").read_text(encoding="utf-8").split())
+    assert "with PySPH's WCSPHScheme at Re = 100 it missed 1 % in every committed scene" in text
+    wcsph = [s for s in load_studies(root / "reports" / "tune") if s.summary.get("scheme") == "wcsph"
+             and math.isclose(s.re, 100.0)]
+    assert len(wcsph) >= 4
+    for s in wcsph:
+        run = s.result_at(10.0)
+        assert run is not None and run.fails(0.01), s.source
