@@ -1131,3 +1131,27 @@ def test_a_committed_scene_given_by_nu_or_a_rounded_value_is_that_scene(run_cli,
     # 1 % off is another scene
     code, out, _ = run_cli("solve", "--kernel", "morris", "--layers", "16", "--re", "10.1", "--eps", "0.01", "--json")
     assert json.loads(out)["recommendation"]["basis"] != "measured"
+
+
+def test_a_c0_that_met_the_tolerance_alone_between_failures_is_not_the_one_given(run_cli):
+    """monaghan N 24, Re 100 met 1 % at 6.57 U alone (6.32 and 6.81 U either side failed, and one more
+    period would have passed 1 %): solve gave it, and -q printed it. The c0 given is the cheapest run
+    that met 1 % and not alone, read here from the file; the island is named."""
+    from c0tool.study.scan import steps_here
+
+    s = _committed("monaghan_summation_N24_re100_a0.1_k1_j0_mrho0")
+    runs = sorted(s.results, key=lambda r: r.c0)
+    alone = [i for i in range(1, len(runs) - 1) if runs[i].passes(0.01) and runs[i - 1].fails(0.01)
+             and runs[i + 1].fails(0.01)]
+    assert [runs[i].c0 for i in alone] == [pytest.approx(6.568, rel=1e-3)]  # the premise
+    out = _solve(run_cli, "--kernel", "monaghan", "--eps", "0.01", "--layers", "24", "--re", "100")
+    rec = out["recommendation"]
+    ok = [r for i, r in enumerate(runs) if r.passes(0.01) and i not in alone]
+    want = min(ok, key=lambda r: (steps_here(out, r.c0 * out["U"])[0], r.eps_max))
+    assert rec["basis"] == "measured" and rec["this_scene"] and rec["c0_over_U"] == want.c0
+    assert rec["eps_max"] == want.eps_max and want.c0 > runs[alone[0]].c0
+    i = alone[0]
+    assert rec["alone"] == {"c0_over_U": runs[i].c0, "below": runs[i - 1].c0, "above": runs[i + 1].c0}
+    assert "met it alone" in " ".join(out["summary"].split())
+    code, q, _ = run_cli("-q", "solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "24", "--re", "100")
+    assert code == 0 and float(q) == pytest.approx(want.c0, rel=1e-5)

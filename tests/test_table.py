@@ -293,3 +293,22 @@ def test_a_metric_the_runs_did_not_record_is_not_measured_not_infeasible():
     assert seen["none"] and seen["some"]  # both kinds are committed
     # max is recorded in every run: no mark
     assert all(c.recorded is None for r in engine_table(studies, (0.01,), (None,)) for c in r.cells)
+
+
+def test_engine_table_options_select_or_are_refused(run_cli):
+    """--kernels morris, --k 1.3, --alpha 0.02 ... all printed the whole engine table (exit 0), as if
+    they had selected it: --kernels now selects its rows, and an option of the paper's table alone
+    is refused, naming it (exit 2, nothing on stdout)."""
+    import json as _json
+
+    code, out, _ = run_cli("table", "--engine", "--json")
+    every = {r["kernel"] for r in _json.loads(out)["scenes"]}
+    assert {"monaghan", "morris"} <= every
+    code, out, _ = run_cli("table", "--engine", "--json", "--kernels", "morris")
+    assert code == 0 and {r["kernel"] for r in _json.loads(out)["scenes"]} == {"morris"}
+    for args, opt in ((("--k", "1.3"), "--k"), (("--alpha", "0.02"), "--alpha"), (("--layers", "10"), "--layers"),
+                      (("--p", "0.01"), "--p"), (("--laplacian", "morris"), "--laplacian")):
+        code, out, err = run_cli("table", "--engine", *args)
+        assert code == 2 and out == "" and err.startswith(f"c0tool: error: {opt} does not go with --engine"), args
+    code, out, err = run_cli("table", "--engine", "--kernels", "foo")
+    assert code == 2 and out == "" and "--kernels" in err

@@ -45,7 +45,19 @@ def table_cmd(
     if sum((md, csv_out, as_json)) > 1:  # one output format
         raise InputError("--md, --csv and --json are mutually exclusive")
     if engine:
-        _engine_table(csv_out, as_json, metric.value, tune_dir, quiet=settings(ctx).quiet)
+        # these shape the paper's table only: given with --engine they were ignored, the whole table
+        # printed as if they had selected it (--kernels selects the engine's rows too)
+        given = [opt for name, opt in (("k", "--k"), ("alpha", "--alpha"), ("layers", "--layers"), ("p", "--p"),
+                                       ("laplacian", "--laplacian"))
+                 # (by name: the click that typer runs on need not be the one importable as click)
+                 if getattr(ctx.get_parameter_source(name), "name", "DEFAULT") not in ("DEFAULT", "DEFAULT_MAP")]
+        if given:
+            raise InputError(f"{given[0]} does not go with --engine: its table lists every committed scene "
+                             "(--kernels selects kernels)")
+        for name in kernels or []:
+            if name not in builtin_names():
+                kernel_from_options(name, None, None, option="--kernels")  # raises, naming the option
+        _engine_table(csv_out, as_json, metric.value, tune_dir, quiet=settings(ctx).quiet, kernels=kernels)
         return
     if csv_out or tune_dir is not None or metric is not Metric.MAX:
         raise InputError("--csv, --metric and --tune-dir go with --engine")
@@ -79,7 +91,8 @@ def table_cmd(
     print_table2(rows)
 
 
-def _engine_table(csv_out: bool, as_json: bool, metric: str, tune_dir: Optional[str], quiet: bool = False) -> None:
+def _engine_table(csv_out: bool, as_json: bool, metric: str, tune_dir: Optional[str], quiet: bool = False,
+                  kernels: Optional[list[str]] = None) -> None:
     from pathlib import Path
 
     from ..study.calibration import load_studies, unreadable_files
@@ -98,6 +111,8 @@ def _engine_table(csv_out: bool, as_json: bool, metric: str, tune_dir: Optional[
         print(f"note: {len(bad)} results file(s) could not be read as JSON and were skipped: {', '.join(bad)}",
               file=sys.stderr)
     rows = engine_table(studies, plan.eps, (None, *plan.u_err), metric)
+    if kernels:
+        rows = [r for r in rows if r.kernel in kernels]
     if as_json:
         emit_json(table_json(rows))
     else:

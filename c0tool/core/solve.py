@@ -380,7 +380,8 @@ def arrangements(K: Kernel, n: int, N: int, k: float, compaction_stats=None) -> 
     nA = neighbours(K, n, N, k, Fraction(0))
     nB = neighbours(K, n, N, k, t_B)
     if not nA:
-        raise SolveError(f"the support H = {support_radius(K.R, k):g} d holds no neighbour: increase k or R")
+        raise SolveError.about("k", f"= {float(k):g}: the support H = {support_radius(K.R, k):g} d holds no neighbour; "
+                                    "increase it (or the kernel's R)")
     return Arrangements(stats, t_B, nA, nB, lattice_sums(K, k, nA), lattice_sums(K, k, nB))
 
 

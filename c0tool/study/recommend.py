@@ -258,7 +258,7 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
            "disordered_start": disordered_starts(sol["eps0"], folder), "refined_at": None,
            "case_cheapest_c0_over_U": None, "failed_above": None, "disordered": None, "shared_band": None,
            "rarefaction": None, "unjudged_cheaper": None, "unfinished": None, "growth": None,
-           "compaction_only": None, "model_c0_over_U": None}
+           "compaction_only": None, "model_c0_over_U": None, "alone": None}
     if sol.get("jitter"):
         return _disordered(rec, sol, folder)
     case_ok = verdict is not None and verdict.get("covers", True)
@@ -402,6 +402,13 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
                    mach=U / c0, steps_vs_10U=steps, dt_limit=limit)
         rec["warnings"] = warnings_on(rec, sol, folder)
         return rec
+    if rec["basis"] == "measured" and rec["this_scene"] and (other := _not_alone(rec, sol, best, folder)) is not None:
+        island, best = other
+        rec["alone"] = island
+        rec["source"] += (f": the cheapest of its runs meeting {rec['eps_tol']:g} that did not meet it alone; the run at "
+                          f"{island['c0_over_U']:.4g} U, cheaper, met it alone, its nearest runs below and above, at "
+                          f"{island['below']:.4g} and {island['above']:.4g} U, failing: a c0 that met a tolerance in one "
+                          "run between failures is no c0 to rely on")
     if rec["basis"] == "measured" and u_err_tol is not None and rec["compaction_only"] is None:
         best = _meeting_both(rec, sol, best, u_err_tol, folder)
         rec["source"] += _both_words(rec)
@@ -414,6 +421,33 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
                failed_above=larger_failed(study_of(rec["file"], folder), best["c0_over_U"], eps0))
     rec["warnings"] = warnings_on(rec, sol, folder)
     return rec
+
+
+def _not_alone(rec: dict, sol: dict, best: dict | None, folder) -> tuple[dict, dict] | None:
+    """Where this scene's cheapest run met eps alone (its nearest runs below and above both failed
+    it): the island (``c0_over_U``, ``below``, ``above``) and the cheapest run in this scene's time
+    step that met eps and not alone (ties: the least compaction), as ``cheapest`` is written; None
+    where the cheapest is no island or every run that met eps is one (the warning then says so).
+    monaghan N 24, Re 100 met 1 % at 6.57 U between failures at 6.32 and 6.81 U, and morris
+    N 24, Re 10 at 0.0109 U (Mach 91) between 0.0221 U... and 6.6 U failing."""
+    study = study_of(rec["file"], folder) if best is not None and rec.get("file") else None
+    if study is None:
+        return None
+    eps = rec["eps_tol"]
+    runs = sorted(study.results, key=lambda r: r.c0)
+
+    def island(i: int) -> bool:
+        return 0 < i < len(runs) - 1 and runs[i - 1].fails(eps) and runs[i + 1].fails(eps)
+
+    at = next((i for i, r in enumerate(runs) if math.isclose(r.c0, best["c0_over_U"], rel_tol=1e-9)), None)
+    if at is None or not island(at):
+        return None
+    ok = [r for i, r in enumerate(runs) if r.passes(eps) and not island(i)]
+    if not ok:
+        return None
+    r = min(ok, key=lambda r: (steps_here(sol, r.c0 * sol["U"])[0], r.eps_max))
+    return ({"c0_over_U": runs[at].c0, "below": runs[at - 1].c0, "above": runs[at + 1].c0},
+            {"c0_over_U": r.c0, "eps_max": r.eps_max, "u_err_l2": r.u_err_l2})
 
 
 def _none_next_door(sol: dict, verdict: dict | None, rule_words: str, rule_c0_over_U: float, folder) -> str | None:
