@@ -1,6 +1,7 @@
 """The default report: regenerated into a temporary folder, its numbers match the committed one."""
 
 import json
+import re
 import math
 from pathlib import Path
 
@@ -67,6 +68,12 @@ def test_report_without_verify_results_says_how_to_make_them(tmp_path):
     text = (tmp_path / "report.md").read_text()
     assert "No verification results: run `c0tool verify --sweep" in text
     assert not (tmp_path / "figures" / "verify_sweep.png").exists()
+    # the committed tune study still measured the paper's c0: the summary does not call it unchecked
+    # (it said "take c0 = U / sqrt(eps0) until it is" beside the study's measured answers)
+    flat = " ".join(text.split())
+    assert "the paper's c0 is unchecked" not in flat
+    assert re.search(r"the engine's tune study below ran the paper's c0 in \d+ ideal-lattice scenes, and it met 1 % "
+                     r"in \d+ of them", flat)
 
 
 def test_a_corrupt_verify_results_file_is_a_clear_error(run_cli, tmp_path):
