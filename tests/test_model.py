@@ -7,6 +7,7 @@ import math
 
 import pytest
 
+from c0tool.core.channel import viscosity
 from c0tool.study.calibration import load_studies
 from c0tool.study.model import Point, applies, cheapest, fit, leave_one_out, out_of_sample, points, regime
 
@@ -142,13 +143,26 @@ def test_the_reports_model_paragraph_is_the_fit_and_the_frozen_check():
     refused = sum(not c["applies"] for c in checks)
     pending = sum(c["applies"] and c["measured"] is None for c in checks)
     assert within + outside + refused + pending == len(checks) > 0
+    # the c0 to use (the cheapest that c0_up times the stated error implies) against the measured
+    # scene, and how many 'within' are c0x against c0x (recomputed here from the frozen rounds)
+    from c0tool.core.timestep import crossover_over_U
+    from c0tool.study.model import cheapest
+
+    met = [c for c in checks if c["applies"] and c["measured"] is not None]
+    used = [cheapest(c["c0_up"] * c["model_error"], c0_re_h(c)) >= c["compared"] * (1 - 1e-9) for c in met]
+    assert (f"met the measured scene's tolerance in {sum(used)} of {len(met)}") in text
+    flat = [c for c in met if c["within_stated_error"] and (x := crossover_over_U(c0_re_h(c))) is not None
+            and math.isclose(cheapest(c["c0_over_U"], c0_re_h(c)), x, rel_tol=1e-9)
+            and math.isclose(c["compared"], x, rel_tol=1e-9)]
+    assert f"once measured ({len(flat)} of them on the plateau with both the prediction and the measurement at c0x" in text
     assert (f"of {len(checks)} predictions (scene and tolerance) frozen in `reports/model_check.json`") in text
     ups = [c["c0_up_factor"] for c in checks if c["applies"] and c["c0_up_factor"]]
     assert (f"was off the measured one by x{statistics.median(ups):.3g} (median; worst x{max(ups):.3g}) over the "
             f"{len(ups)} predictions where both exist") in text
     assert (f"c0_up itself, the lower end of the feasible range that reaches the top of the scan, it predicted within "
             f"x{m['c0_up_worst_factor']:.3g} (median x{m['c0_up_median_factor']:.3g})") in text
-    assert (f"{within} were within the stated error once measured (compared as the leave-one-out compares: with the "
+    assert f"{within} were within the stated error once measured (" in text
+    assert ("lies below c0x; compared as the leave-one-out compares: with the "
             "cheapest c0 the measured c0_up implies, so that on the plateau a c0 below c0x counts as c0x, which costs the "
             f"same step, and a band below c0_up, which the model cannot see, is not what it is judged on), {outside} "
             "outside it") in text
@@ -205,3 +219,10 @@ def test_a_band_below_c0_up_is_not_what_a_prediction_is_judged_on():
     assert got["measured"] < c0x  # the table's cheapest: the band below
     assert got["compared"] == pytest.approx(up) and got["factor"] == pytest.approx(up / c0x)
     assert got["within_stated_error"] is False
+
+
+def c0_re_h(c: dict) -> float:
+    """Re_h of a frozen prediction's scene (U = d = 1)."""
+    from c0tool.core.channel import cell_reynolds
+
+    return cell_reynolds(viscosity(c["re"], c["N"]), c.get("k", 1.0))

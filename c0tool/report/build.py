@@ -742,6 +742,7 @@ def _model_section(tune_dir: Path, studies) -> dict | None:
             "check_use_met": sum(c["c0_to_use_met"] is True for c in checks),
             "check_use_failed": sum(c["c0_to_use_met"] is False for c in checks),
             "check_prediction_met": sum(c["prediction_met"] is True for c in checks),
+            "check_within_at_c0x": sum(c["within_stated_error"] is True and c["both_at_c0x"] is True for c in checks),
             "check_misses": _misses(checks), "bands_below": bands_below(studies),
             "check_refused": sum(not c["applies"] for c in checks),
             "check_pending": sum(c["applies"] and c["measured"] is None for c in checks),

@@ -418,7 +418,7 @@ def out_of_sample(frozen: dict, studies: list[Study]) -> list[dict]:
             # scan met it (no c0_up), the table's cheapest
             base = up if up is not None else measured
             compared = cheapest(base, Re_h) if measured else None
-            within = factor = safe = use_met = pred_met = None
+            within = factor = safe = use_met = pred_met = at_c0x = None
             if p["applies"] and measured:
                 factor = _factor(cheapest(p["c0_over_U"], Re_h), compared)
                 within = factor <= p["model_error"] * (1 + 1e-9)
@@ -429,9 +429,15 @@ def out_of_sample(frozen: dict, studies: list[Study]) -> list[dict]:
                 safe = cheapest((p.get("c0_up") or p["c0_over_U"]) * p["model_error"], Re_h)
                 use_met = safe >= compared * (1 - 1e-9)
                 pred_met = cheapest(p["c0_over_U"], Re_h) >= compared * (1 - 1e-9)
+                # both at c0x: on the plateau the time-step rule gives it exactly, so such a check
+                # tests only that the threshold lies below c0x (morris N 16, Re 1 was never run at its
+                # c0x of 26.7 U: its scan stopped at 25 U, which met, and c0x costs the same step)
+                c0x = crossover_over_U(Re_h)
+                at_c0x = (c0x is not None and math.isclose(cheapest(p["c0_over_U"], Re_h), c0x, rel_tol=1e-9)
+                          and math.isclose(compared, c0x, rel_tol=1e-9))
             out.append({**p, "round": int(name), "measured": measured, "compared": compared,
                         "factor": factor, "within_stated_error": within, "c0_to_use": safe, "c0_to_use_met": use_met,
-                        "prediction_met": pred_met,
+                        "prediction_met": pred_met, "both_at_c0x": at_c0x,
                         "c0_up_measured": up,
                         "c0_up_factor": _factor(p["c0_up"], up) if up and p.get("c0_up") else None})
     return out
