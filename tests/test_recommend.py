@@ -810,53 +810,78 @@ def test_the_alpha_lever_of_another_scene_is_of_the_same_kernel_where_one_is_com
     assert "(another scene of the study: morris, N = " in w
 
 
-def test_a_prediction_outside_both_measured_neighbours_in_n_is_warned(run_cli):
+def test_an_acoustic_prediction_between_two_measured_neighbours_is_capped_by_them(run_cli):
     """morris at Re = 100: the committed N = 10 and 16 scenes needed 13.8 and 13.5 U at 0.5 %. The
-    model's central prediction for N 13 lies below both (it would fail); the c0 solve gives, that
-    times its stated error, lies above both, and the warning says so with the neighbours' c0 (a
-    smaller c0 may do). Between them (at 1 %) no such warning."""
+    model's central prediction for N 13 lies below both (it would fail), and the prediction times its
+    stated error above both (it cost more steps than the 10 U rule): the c0 given is the larger of
+    the two neighbours' cheapest, the first line says so, and no neighbour warning is left."""
     n10, n16 = (_committed(f"morris_summation_N{n}_re100_a0.1_k1_j0_mrho0") for n in (10, 16))
 
     def cheapest(s, eps):
         return next(v for v in s.summary["by_tolerance"] if v["eps_tol"] == eps)["cheapest"]["c0_over_U"]
 
-    lo, hi = cheapest(n10, 0.005), cheapest(n16, 0.005)
-    rec = _solve(run_cli, "--kernel", "morris", "--eps", "0.005", "--layers", "13", "--re", "100")["recommendation"]
-    assert rec["basis"] == "model" and rec["model_c0_over_U"] < min(lo, hi) < max(lo, hi) < rec["c0_over_U"]
-    assert rec["c0_over_U"] == pytest.approx(rec["model_c0_over_U"] * rec["model_error"], rel=1e-12)
-    (w,) = [w for w in rec["warnings"] if "either side of this N" in w]
-    assert w.startswith(f"the c0 given, {rec['c0_over_U']:.4g} U (the predicted cheapest {rec['model_c0_over_U']:.4g} U")
-    assert " lies above the cheapest c0" in w and "a smaller c0 may meet eps0 here" in w
-    assert f"N 10, {lo:.4g} U (at 0.005), and N 16, {hi:.4g} U (at 0.005)" in w
-    rec = _solve(run_cli, "--kernel", "morris", "--eps", "0.01", "--layers", "13", "--re", "100")["recommendation"]
-    between = [w for w in rec["warnings"] if "either side of this N" in w]
-    assert rec["basis"] == "model" and (between == []) == (
-        min(cheapest(n10, 0.01), cheapest(n16, 0.01)) <= rec["c0_over_U"] <= max(cheapest(n10, 0.01), cheapest(n16, 0.01)))
+    for eps in (0.005, 0.01, 0.02):
+        lo, hi = cheapest(n10, eps), cheapest(n16, eps)
+        out = _solve(run_cli, "--kernel", "morris", "--eps", str(eps), "--layers", "13", "--re", "100")
+        rec = out["recommendation"]
+        assert rec["basis"] == "model" and rec["model_c0_over_U"] * rec["model_error"] > max(lo, hi)  # the premise
+        assert rec["c0_over_U"] == max(lo, hi)
+        head = " ".join(out["summary"].split())
+        assert (f"given: the larger of the cheapest c0 that the committed scenes either side of it in N measured meeting "
+                f"eps0 (N 10: {lo:.4g} U, N 16: {hi:.4g} U)") in head
+        assert not [w for w in rec["warnings"] if "either side of this N" in w]
+
+
+def test_the_cap_holds_where_the_study_can_check_it():
+    """The rule behind the cap, read from the committed files: every acoustic ideal scene with a
+    committed scene of its kernel and Re on both sides in N needed no more than the larger of their
+    cheapest c0, at every tolerance (monaghan and morris N 16, between N 10 and 24, when written)."""
+    from c0tool.study.caveats import _upper_cheapest
+
+    studies = [s for s in load_studies(TUNE_DIR) if s.ideal and s.summary["alpha"] == 0.1 and s.summary["k"] == 1
+               and s.re == 100.0 and s.summary["kernel"] in ("monaghan", "morris")]
+    checked = 0
+    for s in studies:
+        mine = [t for t in studies if t.summary["kernel"] == s.summary["kernel"]]
+        below = [t for t in mine if t.summary["layers"] < s.summary["layers"]]
+        above = [t for t in mine if t.summary["layers"] > s.summary["layers"]]
+        if not below or not above:
+            continue
+        lo = max(below, key=lambda t: t.summary["layers"])
+        hi = min(above, key=lambda t: t.summary["layers"])
+        for eps in (0.005, 0.01, 0.02):
+            own, a, b = (_upper_cheapest(t, eps) for t in (s, lo, hi))
+            if None in (own, a, b):
+                continue
+            assert own <= max(a, b) * (1 + 1e-9), (s.source, eps, own, a, b)
+            checked += 1
+    assert checked >= 6
 
 
 def test_the_model_gives_its_prediction_times_its_stated_error(run_cli):
-    """Most of the model's acoustic predictions lay below the measured cheapest (a c0 there fails):
-    the c0 given is the cheapest the predicted c0_up times the stated leave-one-scene-out error
-    implies. In the acoustic regime that is the prediction times the error; on the plateau, c0x
-    (every c0 up to it costs the same step, and scaling c0x would only add cost). The first line
-    says which, and the cost figure is the given c0's."""
+    """The model's acoustic predictions mostly lay below the measured cheapest (a c0 there fails): the
+    c0 given is the cheapest that the predicted c0_up times the stated leave-one-scene-out error
+    implies (capped, in the acoustic regime, by two measured neighbours in N: the test above). On
+    the plateau that is c0x where the scaled threshold stays below it, else the scaled threshold
+    itself; the first line says which, and the cost figure is the given c0's."""
+    from c0tool.study.model import answer
     from c0tool.study.scan import steps_here
 
-    for args, acoustic in ((("--layers", "20", "--re", "100"), True), (("--layers", "20", "--re", "10"), False)):
-        out = _solve(run_cli, "--kernel", "morris", "--eps", "0.01", *args)
+    for layers, eps, at_c0x in (("20", "0.01", True), ("12", "0.005", False)):
+        out = _solve(run_cli, "--kernel", "monaghan", "--eps", eps, "--layers", layers, "--re", "10")
         rec = out["recommendation"]
         assert rec["basis"] == "model" and rec["model_error"] > 1
         assert out["engine"]["source"] == "model" and out["engine"]["model_error"] == rec["model_error"]
+        m = answer(out)
+        c0x = out["c0x"] / out["U"]
+        assert rec["c0_over_U"] == pytest.approx(max(m["c0_up"] * m["model_error"], c0x), rel=1e-12)
         head = " ".join(out["summary"].split())
-        assert head.startswith(f"Summary for eps0 = 0.01 (morris, N = 20, Re = {args[3]}, alpha = 0.1, k = 1")
         assert f"use c0 = {rec['c0_over_U']:.4g} U, predicted" in head
         assert f"predicts a cheapest c0 of {rec['model_c0_over_U']:.4g} U" in head
-        if acoustic:
-            assert rec["c0_over_U"] == pytest.approx(rec["model_c0_over_U"] * rec["model_error"], rel=1e-12)
-            assert f"{rec['model_c0_over_U']:.4g} U x {rec['model_error']:.3g}" in head
+        if at_c0x:
+            assert rec["c0_over_U"] == pytest.approx(c0x, rel=1e-9) and "given: c0x" in head
         else:
-            assert rec["c0_over_U"] == pytest.approx(out["c0x"] / out["U"], rel=1e-9) == rec["model_c0_over_U"]
-            assert "this is c0x" in head
+            assert rec["c0_over_U"] > c0x and f"c0_up = {m['c0_up']:.4g} U times x{m['model_error']:.3g}" in head
         assert rec["steps_vs_10U"] == pytest.approx(steps_here(out, rec["c0"])[0], rel=1e-9)
 
 

@@ -113,6 +113,8 @@ def _engine_table(csv_out: bool, as_json: bool, metric: str, tune_dir: Optional[
     rows = engine_table(studies, plan.eps, (None, *plan.u_err), metric)
     if kernels:
         rows = [r for r in rows if r.kernel in kernels]
+        if not rows and studies and not quiet:  # an empty table, said
+            print(f"note: no committed scene of {', '.join(kernels)}: the table is empty", file=sys.stderr)
     if as_json:
         emit_json(table_json(rows))
     else:

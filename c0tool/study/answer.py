@@ -53,37 +53,30 @@ FORMAT_VERSION = 1
 MAX_ENTRIES = 1000
 
 
-#: how close (relative) a scene's Re, alpha, k, jitter or eps0 must be to a committed scene's to
-#: be read as that scene: a user who gives nu (PySPH's parameter) rounded to 4 digits lands some
-#: 1e-5 off the committed Re, and was sent to re-measure a committed scene; a 0.1 % change of
-#: any of them moves nothing the engine resolves
-SAME_SCENE_RTOL = 1e-3
-
-
 def snap_to_committed(out: dict) -> tuple[dict, list[str]]:
-    """The solve's result with its Re, alpha, k, jitter and eps0 replaced by a committed scene's
-    (of its kernel and N) or a committed tolerance where within :data:`SAME_SCENE_RTOL`, and one
-    line per value replaced (the engine's answer is read for the committed value; the paper's
-    c0 stays the user's)."""
-    from .calibration import load_studies
+    """The solve's result with its Re, alpha, k and jitter replaced by a committed scene's where
+    within :data:`c0tool.study.calibration.SAME_SCENE_RTOL` (of any kernel and N: the model and the
+    nearest case read them too), and eps0 by a committed tolerance just below it (never above:
+    that would loosen the user's tolerance), and one line per value replaced (the engine's answer
+    is read for the committed value; the paper's c0 is for the value given)."""
+    from .calibration import SAME_SCENE_RTOL, load_studies
 
-    mine = [s for s in load_studies() if s.summary.get("kernel") == out.get("kernel")
-            and s.summary.get("layers") == out.get("layers")]
-    seen = {"re": {s.re for s in mine}, "alpha": {float(s.summary["alpha"]) for s in mine},
-            "k": {float(s.summary["k"]) for s in mine}, "jitter": {float(s.case.get("jitter") or 0.0) for s in mine},
-            "eps0": {float(v["eps_tol"]) for s in mine for v in s.summary["by_tolerance"]}}
+    studies = load_studies()
+    seen = {"re": {s.re for s in studies}, "alpha": {float(s.summary["alpha"]) for s in studies},
+            "k": {float(s.summary["k"]) for s in studies}, "jitter": {float(s.case.get("jitter") or 0.0) for s in studies},
+            "eps0": {float(v["eps_tol"]) for s in studies for v in s.summary["by_tolerance"]}}
     snapped, said = dict(out), []
     for key, values in seen.items():
         x = out.get(key)
         if not x:
             continue
-        near = [v for v in values if v and v != x and abs(v / x - 1) <= SAME_SCENE_RTOL]
+        near = [v for v in values if v and v != x and abs(v / x - 1) <= SAME_SCENE_RTOL and (key != "eps0" or v < x)]
         if near:
             v = min(near, key=lambda v: abs(v / x - 1))
             snapped[key] = v
             name = {"re": "Re"}.get(key, key)
             said.append(f"{name} = {x:.7g} is read as the committed {name} = {v:g} (within {100 * SAME_SCENE_RTOL:g} %: "
-                        "the same scene for the engine; the paper's c0 above is for the value given)")
+                        "the same scene for the engine; the paper's c0 is computed for the value given)")
     return snapped, said
 
 

@@ -262,6 +262,13 @@ def _has_plateau(N: int, re: float, k: float) -> bool:
     return scene_c0x(N, re, k) is not None
 
 
+#: how close (relative) a scene's Re, alpha, k, jitter or eps0 must be to a committed scene's to
+#: be read as that scene (:func:`c0tool.study.answer.snap_to_committed`): a user who gives nu
+#: (PySPH's parameter) rounded to 4 digits lands some 1e-5 off the committed Re, and was sent to
+#: re-measure a committed scene; a 0.1 % change of any of them moves nothing the engine resolves
+SAME_SCENE_RTOL = 1e-3
+
+
 def _close(a, b) -> bool:
     try:
         return math.isclose(float(a), float(b), rel_tol=1e-9, abs_tol=1e-12)

@@ -485,7 +485,7 @@ def _neighbour_words(rec: dict, sol: dict, folder) -> str | None:
     where = "below" if lo > c0 else "above"
     pred = rec.get("model_c0_over_U")
     given = (f"the predicted c0 = {c0:.4g} U" if pred is None or math.isclose(pred, c0) else
-             f"the c0 given, {c0:.4g} U (the predicted cheapest {pred:.4g} U times the model's stated error),")
+             f"the c0 given, {c0:.4g} U (the model predicted {pred:.4g} U; the first line says how the c0 given follows),")
     return (f"{given} lies {where} the cheapest c0 of the upper feasible range of both committed "
             f"scenes either side of "
             f"this N at Re = {sol['re']:g}: N {n_lo}, {lo:.4g} U (at {eps0:g}), and N {n_hi}, {hi:.4g} U (at "

@@ -40,7 +40,7 @@ import math
 
 from ..core.criteria import LABELS
 from .bands import in_shared_band
-from .calibration import load_studies
+from .calibration import SAME_SCENE_RTOL, load_studies
 from .caveats import disordered_starts, warnings_on
 from .scan import (case_c0x, costs_least, larger_failed, pct, runs_at, span, steps_here, study_of, tune_command,
                    unjudged_cheaper, unjudged_words)
@@ -160,7 +160,7 @@ def _unfinished_warning(rec: dict) -> list[str]:
         return []
     return [f"this scene's own tune has not finished ({part['file']}, {part['runs']} runs): none of its runs met "
             f"eps0 yet" + (f"; {part['failed_count']} failed it, from {span(*part['failed'], ' U')}, below the "
-                           "predicted c0" if part["failed"] else "") + ". Resume it: " + (rec["tune_command"] or "")]
+                           "c0 given" if part["failed"] else "") + ". Resume it: " + (rec["tune_command"] or "")]
 
 
 def _meeting_both(rec: dict, sol: dict, best: dict, u_err_tol: float, folder) -> dict:
@@ -326,19 +326,15 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
                     rec.update(unjudged_cheaper=unjudged, tune_command=tune_command(sol, eps0),
                                source=rec["source"] + unjudged_words(unjudged, verdict["eps_tol"], eps0))
     elif (model := _model(sol, verdict, folder)) is not None and not _contradicted(model, rec):
-        c0 = model["c0_safe_over_U"] * U
-        raised = model["c0_safe_over_U"] > model["c0_over_U"] * (1 + 1e-9)
+        given, why = _model_c0(model, sol, folder)
+        c0 = given * U
         steps, limit = steps_here(sol, c0)
-        rec.update(basis="model", c0_over_U=model["c0_safe_over_U"], c0=c0, mach=U / c0, steps_vs_10U=steps,
+        rec.update(basis="model", c0_over_U=given, c0=c0, mach=U / c0, steps_vs_10U=steps,
                    dt_limit=limit, model_error=model["model_error"], model_c0_over_U=model["c0_over_U"],
                    source=(f"predicted, not measured: the model between scenes fitted on {model['scenes']} committed "
                            f"scenes, {model['formula']}, predicts a cheapest c0 of {model['c0_over_U']:.4g} U, "
                            f"within x{model['model_error']:.3g} (median x{model['median_error']:.3g}) of the measured "
-                           f"one in the {model['regime']} regime when each scene was left out"
-                           + (f"; this is {model['c0_over_U']:.4g} U x {model['model_error']:.3g}, so that it meets "
-                              "eps0 even where the model errs as much as it did (a c0 below the true cheapest fails)"
-                              if raised else "; this is c0x, where the predicted threshold c0_up times that error "
-                              "lies below it: no c0 up to c0x costs less")))
+                           f"one in the {model['regime']} regime when each scene was left out; given: {why}"))
         rec["warnings"] = warnings_on(rec, sol, folder) + _unfinished_warning(rec)
         return rec
     elif rec["unfinished"] is not None:  # this scene's own runs, all failing eps0, and no model above them
@@ -402,16 +398,19 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
                    mach=U / c0, steps_vs_10U=steps, dt_limit=limit)
         rec["warnings"] = warnings_on(rec, sol, folder)
         return rec
-    if rec["basis"] == "measured" and rec["this_scene"] and (other := _not_alone(rec, sol, best, folder)) is not None:
-        island, best = other
-        rec["alone"] = island
-        rec["source"] += (f": the cheapest of its runs meeting {rec['eps_tol']:g} that did not meet it alone; the run at "
-                          f"{island['c0_over_U']:.4g} U, cheaper, met it alone, its nearest runs below and above, at "
-                          f"{island['below']:.4g} and {island['above']:.4g} U, failing: a c0 that met a tolerance in one "
-                          "run between failures is no c0 to rely on")
     if rec["basis"] == "measured" and u_err_tol is not None and rec["compaction_only"] is None:
         best = _meeting_both(rec, sol, best, u_err_tol, folder)
         rec["source"] += _both_words(rec)
+    # after the velocity tolerance, so that the run given meets both where both were met
+    both = u_err_tol if u_err_tol is not None and rec["compaction_only"] is None else None
+    if rec["basis"] == "measured" and rec["this_scene"] and (other := _not_alone(rec, sol, best, folder, both)):
+        island, best = other
+        rec["alone"] = island
+        rec["source"] += (f": the cheapest of its runs meeting {rec['eps_tol']:g}"
+                          + (f" and --u-err {both:g}" if both is not None else "") + " that did not meet it alone; "
+                          f"the run at {island['c0_over_U']:.4g} U, cheaper, met it alone, its nearest runs below and "
+                          f"above, at {island['below']:.4g} and {island['above']:.4g} U, failing: a c0 that met a "
+                          "tolerance in one run between failures is no c0 to rely on")
     c0 = best["c0_over_U"] * U
     steps, limit = steps_here(sol, c0)
     rec.update(c0_over_U=best["c0_over_U"], c0=c0, mach=U / c0, eps_max=best["eps_max"],
@@ -423,13 +422,19 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
     return rec
 
 
-def _not_alone(rec: dict, sol: dict, best: dict | None, folder) -> tuple[dict, dict] | None:
-    """Where this scene's cheapest run met eps alone (its nearest runs below and above both failed
-    it): the island (``c0_over_U``, ``below``, ``above``) and the cheapest run in this scene's time
-    step that met eps and not alone (ties: the least compaction), as ``cheapest`` is written; None
-    where the cheapest is no island or every run that met eps is one (the warning then says so).
-    monaghan N 24, Re 100 met 1 % at 6.57 U between failures at 6.32 and 6.81 U, and morris
-    N 24, Re 10 at 0.0109 U (Mach 91) between 0.0221 U... and 6.6 U failing."""
+def _not_alone(rec: dict, sol: dict, best: dict | None, folder, u_err_tol: float | None = None
+               ) -> tuple[dict, dict] | None:
+    """Where the run given met eps alone (its nearest runs below and above, each within a factor
+    :data:`c0tool.study.caveats.NEARBY`, both failed eps for sure): the island (``c0_over_U``,
+    ``below``, ``above``) and the cheapest run in this scene's time step that met eps (and
+    ``u_err_tol``, where given) and not alone (ties: the least compaction), as ``cheapest`` is
+    written; None where the run is no island or no such other run exists (the warning then says
+    so). monaghan N 24, Re 100 met 1 % at 6.57 U between failures at 6.32 and 6.81 U. A run at
+    the bottom of a scan has none below (morris N 24, Re 10 met 1 % at 0.0109 U, its lowest, the
+    8 runs above to 6.6 U failing: it is kept, with its warnings), and one between failures far
+    apart lies in a stretch the scan did not sample."""
+    from .caveats import NEARBY
+
     study = study_of(rec["file"], folder) if best is not None and rec.get("file") else None
     if study is None:
         return None
@@ -437,12 +442,13 @@ def _not_alone(rec: dict, sol: dict, best: dict | None, folder) -> tuple[dict, d
     runs = sorted(study.results, key=lambda r: r.c0)
 
     def island(i: int) -> bool:
-        return 0 < i < len(runs) - 1 and runs[i - 1].fails(eps) and runs[i + 1].fails(eps)
+        return (0 < i < len(runs) - 1 and runs[i - 1].fails(eps) and runs[i + 1].fails(eps)
+                and runs[i - 1].c0 * NEARBY >= runs[i].c0 and runs[i + 1].c0 <= runs[i].c0 * NEARBY)
 
     at = next((i for i, r in enumerate(runs) if math.isclose(r.c0, best["c0_over_U"], rel_tol=1e-9)), None)
     if at is None or not island(at):
         return None
-    ok = [r for i, r in enumerate(runs) if r.passes(eps) and not island(i)]
+    ok = [r for i, r in enumerate(runs) if r.passes(eps, u_err_tol) and not island(i)]
     if not ok:
         return None
     r = min(ok, key=lambda r: (steps_here(sol, r.c0 * sol["U"])[0], r.eps_max))
@@ -450,13 +456,47 @@ def _not_alone(rec: dict, sol: dict, best: dict | None, folder) -> tuple[dict, d
             {"c0_over_U": r.c0, "eps_max": r.eps_max, "u_err_l2": r.u_err_l2})
 
 
+def _model_c0(model: dict, sol: dict, folder) -> tuple[float, str]:
+    """The c0/U to give for a model answer, and why, in words.
+
+    The prediction is a central one (5 of the 6 acoustic predictions frozen before their scenes
+    ran lay below the measured cheapest, where a c0 fails), so the threshold carries the stated
+    error: the cheapest c0 that c0_up times it implies (``c0_safe_over_U``). In the acoustic regime,
+    where the committed scenes either side in N (same kernel, Re and set-up) both met eps0, the
+    larger of their cheapest caps it: c0_up barely moves with N there (morris 8.02, 7.81 and 8.03 U
+    at N 10, 16 and 24, 1 %), and the margin alone cost more steps than the 10 U rule."""
+    from .caveats import _sides_in_n, _upper_cheapest
+
+    safe, err, up = model["c0_safe_over_U"], model["model_error"], model["c0_up"]
+    if model["regime"] == "acoustic":
+        side = _sides_in_n(sol, folder, lambda s: _upper_cheapest(s, sol["eps0"]) is not None)
+        if len(side) == 2:
+            (n_lo, lo), (n_hi, hi) = ((int(side[b].summary["layers"]), _upper_cheapest(side[b], sol["eps0"]))
+                                      for b in (True, False))
+            if max(lo, hi) < safe:
+                return max(lo, hi), (f"the larger of the cheapest c0 that the committed scenes either side of it in N "
+                                     f"measured meeting eps0 (N {n_lo}: {lo:.4g} U, N {n_hi}: {hi:.4g} U), below the "
+                                     f"predicted threshold times that error ({up:.4g} U x {err:.3g} = {safe:.4g} U): in "
+                                     "the acoustic regime the threshold barely moves with N")
+    if safe > model["c0_over_U"] * (1 + 1e-9):
+        return safe, (f"the cheapest c0 that the predicted threshold c0_up = {up:.4g} U times x{err:.3g} implies, so that "
+                      "it meets eps0 even where the model errs as much as it did (a c0 below the true threshold fails)")
+    return safe, ("c0x, where the predicted threshold c0_up times that error lies below it: no c0 up to c0x costs "
+                  "less")
+
+
 def _none_next_door(sol: dict, verdict: dict | None, rule_words: str, rule_c0_over_U: float, folder) -> str | None:
     """Why no c0 is recommended where the nearest committed case of this set-up (another scene)
     found no run meeting eps0 anywhere in a scan reaching past the rule's c0, or None."""
     if verdict is None or not verdict.get("covers", True) or verdict["this_scene"] or verdict["cheapest"] is not None:
         return None
+    from .caveats import NEARBY
+
     study = study_of(verdict["source"], folder)
-    if study is None or not study.results or runs_at(study, sol["eps0"], sol) is not None:
+    # every run failed eps0 for sure (a run stopped early past a smaller tolerance is not judged
+    # at eps0), in a scene within a factor NEARBY in N and in Re (further away it says nothing)
+    if (study is None or not study.results or not all(r.fails(sol["eps0"]) for r in study.results)
+            or verdict.get("scene_distance") is None or verdict["scene_distance"] > math.log(NEARBY)):
         return None
     c0s = sorted(r.c0 for r in study.results)
     if rule_c0_over_U > c0s[-1] * (1 + 1e-9):
@@ -535,15 +575,16 @@ def paper_c0_measured(c0_over_U: float | None, verdict: dict | None, eps0: float
     ``c0_over_U`` is the paper's c0 (34) computed as the engine's (Laplacian ``morris``, the
     engine's viscous term, as ``tune`` and ``verify`` compute it) for this scene. The
     committed case's verdict on its paper's c0 belongs to this number only when the case
-    is this scene, its tolerance is eps0 and its c0 is this one (to 1e-6): then
+    is this scene, its tolerance is eps0 and its c0 is this one (within SAME_SCENE_RTOL): then
     ``feasible``, ``eps_max``, ``u_err_l2``, ``eps_tol`` and ``source``; else None.
     """
     if c0_over_U is None or verdict is None or not verdict.get("this_scene"):
         return None
     c = (verdict.get("criteria") or {}).get("paper") or {}
     if (c.get("c0_over_U") is None or c.get("feasible") is None  # None: that tune did not run it
-            or not math.isclose(c["c0_over_U"], c0_over_U, rel_tol=1e-6)
-            or not math.isclose(verdict["eps_tol"], eps0, rel_tol=1e-9)):
+            # (the committed scene's own paper c0: a --nu rounded within SAME_SCENE_RTOL is that scene)
+            or not math.isclose(c["c0_over_U"], c0_over_U, rel_tol=SAME_SCENE_RTOL)
+            or not math.isclose(verdict["eps_tol"], eps0, rel_tol=SAME_SCENE_RTOL)):
         return None
     return {"feasible": bool(c["feasible"]), "eps_max": c.get("eps_max"), "u_err_l2": c.get("u_err_l2"),
             "eps_tol": verdict["eps_tol"], "source": verdict["source"]}
