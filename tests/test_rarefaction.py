@@ -58,8 +58,14 @@ def test_the_abs_answer_is_the_scans_cheapest_run_with_the_two_sided_bound(run_c
     assert got is not None and got["c0_over_U"] >= min(r["params"]["c0"] for r in met)
     run = _at(met, got["c0_over_U"])
     assert got["eps"] == run["compaction_max"] and got["u_err_l2"] == run["u_err_l2"]
-    # in the acoustic regime the cheapest is the smallest c0 that met it
-    assert got["c0_over_U"] == min(r["params"]["c0"] for r in met)
+    # in the acoustic regime the cheapest is the smallest c0 that met it and not alone between two
+    # failures (c0tool.study.table.lone_runs: 14.1 U met |eps| <= 1 % alone, 13.7 and 15 U failing)
+    from c0tool.study.calibration import load_studies
+    from c0tool.study.table import lone_runs
+
+    study = next(s for s in load_studies() if s.source.endswith(name))
+    lone = {r.c0 for r in study.results if id(r) in lone_runs(study, 0.01, metric="abs")}
+    assert got["c0_over_U"] == min(r["params"]["c0"] for r in met if r["params"]["c0"] not in lone)
     assert got["c0_over_U"] > rec["c0_over_U"] and got["steps_vs_10U"] > rec["steps_vs_10U"]
     words = " ".join(w for w in rec["warnings"] if "below rho0" in w)
     assert f"{got['c0_over_U']:.4g} U" in words and "cut-off" not in words

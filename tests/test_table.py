@@ -37,7 +37,11 @@ def _cost(run, study):
 def test_the_table_gives_each_search_its_own_answer_on_the_committed_study():
     """Where only a compaction tolerance is asked, the table's cheapest is the tune's own
     cheapest on every committed scene (both are the fewest steps per unit time among the
-    passing runs, ties broken by the smaller max eps)."""
+    passing runs, ties broken by the smaller max eps), except where that run met it alone
+    between two failures (:func:`c0tool.study.table.lone_runs`): then the cheapest of the others,
+    what solve gives too."""
+    from c0tool.study.table import cell_at, lone_runs
+
     studies = load_studies()
     assert len(studies) >= 10
     rows = engine_table(studies, (0.005, 0.01, 0.02), (None,))
@@ -48,7 +52,13 @@ def test_the_table_gives_each_search_its_own_answer_on_the_committed_study():
             answers = []
             for study in seeds:
                 tol = next(t for t in study.summary["by_tolerance"] if t["eps_tol"] == cell.eps_tol)
-                answers.append(None if tol["cheapest"] is None else tol["cheapest"]["c0_over_U"])
+                c0 = None if tol["cheapest"] is None else tol["cheapest"]["c0_over_U"]
+                lone = {r.c0 for r in study.results if id(r) in lone_runs(study, cell.eps_tol)}
+                others = [r for r in study.results if r.passes(cell.eps_tol) and r.c0 not in lone]
+                if c0 in lone and others:  # the cheapest of the runs not alone, as solve gives it
+                    c0 = cell_at(study, cell.eps_tol)["c0"]
+                    assert c0 not in lone and c0 > tol["cheapest"]["c0_over_U"]
+                answers.append(c0)
             met = [a for a in answers if a is not None]
             assert cell.feasible == (len(met) == len(answers)) and cell.feasible_seeds == len(met)
             if met:  # the median over the seeds, with their range

@@ -435,6 +435,8 @@ def engine_table_rows(rows: list[dict], eps0: float) -> dict:
             txt += f": {c['cost_vs_10U']:.3g} x 10 U's steps, u error {_pct(c['u_err_at'])}"
             if c.get("failed_above"):  # a larger c0 is not safe: two bands, or scatter at the top
                 txt += f"; {runs_at(c['failed_above'], ' U')} above it failed"
+        if c.get("alone_c0_over_U"):  # a cheaper run met it alone between failures: not the answer
+            txt += f" (not {c['alone_c0_over_U']:.3g} U, which met it alone between failures)"
         return txt
 
     us = sorted({c["u_err_tol"] for r in rows for c in r["cells"] if c["u_err_tol"] is not None})

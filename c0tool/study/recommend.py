@@ -424,8 +424,8 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
 
 def _not_alone(rec: dict, sol: dict, best: dict | None, folder, u_err_tol: float | None = None
                ) -> tuple[dict, dict] | None:
-    """Where the run given met eps alone (its nearest runs below and above, each within a factor
-    :data:`c0tool.study.caveats.NEARBY`, both failed eps for sure): the island (``c0_over_U``,
+    """Where the run given met eps alone (:func:`c0tool.study.table.lone_runs`, the one rule the
+    engine table follows too): the island (``c0_over_U``,
     ``below``, ``above``) and the cheapest run in this scene's time step that met eps (and
     ``u_err_tol``, where given) and not alone (ties: the least compaction), as ``cheapest`` is
     written; None where the run is no island or no such other run exists (the warning then says
@@ -433,22 +433,18 @@ def _not_alone(rec: dict, sol: dict, best: dict | None, folder, u_err_tol: float
     the bottom of a scan has none below (morris N 24, Re 10 met 1 % at 0.0109 U, its lowest, the
     8 runs above to 6.6 U failing: it is kept, with its warnings), and one between failures far
     apart lies in a stretch the scan did not sample."""
-    from .caveats import NEARBY
+    from .table import lone_runs
 
     study = study_of(rec["file"], folder) if best is not None and rec.get("file") else None
     if study is None:
         return None
     eps = rec["eps_tol"]
     runs = sorted(study.results, key=lambda r: r.c0)
-
-    def island(i: int) -> bool:
-        return (0 < i < len(runs) - 1 and runs[i - 1].fails(eps) and runs[i + 1].fails(eps)
-                and runs[i - 1].c0 * NEARBY >= runs[i].c0 and runs[i + 1].c0 <= runs[i].c0 * NEARBY)
-
+    lone = lone_runs(study, eps)  # (judged on the compaction: its neighbours failed eps)
     at = next((i for i, r in enumerate(runs) if math.isclose(r.c0, best["c0_over_U"], rel_tol=1e-9)), None)
-    if at is None or not island(at):
+    if at is None or id(runs[at]) not in lone:
         return None
-    ok = [r for i, r in enumerate(runs) if r.passes(eps, u_err_tol) and not island(i)]
+    ok = [r for r in runs if r.passes(eps, u_err_tol) and id(r) not in lone]
     if not ok:
         return None
     r = min(ok, key=lambda r: (steps_here(sol, r.c0 * sol["U"])[0], r.eps_max))

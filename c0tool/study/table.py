@@ -65,6 +65,9 @@ class Cell:
     # that holds in each; the median of the seeds' own cheapest may have failed, or not been run,
     # in another seed. None for one seed, or where no c0 met it in every seed
     every_seed_c0_over_U: Optional[float] = None
+    # the lowest c0 of the runs cheaper than the cheapest that met the pair alone (:func:`lone_runs`:
+    # their nearest runs below and above both failed it), over the seeds; None where none did
+    alone_c0_over_U: Optional[float] = None
     # (runs whose window recorded the metric, runs that went to the end) over the seeds, where
     # some did not (eps_p99 was added to the runs after the first scenes were committed); None
     # where every run recorded it. Recorded in none: ``feasible`` is None, not measured
@@ -196,6 +199,27 @@ def failed_above_all(studies: list[Study], c0_over_U: float, eps_tol: float) -> 
             "again_u_err": None if run is None else _num(run.u_err_l2)}
 
 
+#: a run met a tolerance alone where its nearest runs below and above, each within this factor in
+#: c0, both failed it for sure (further away, the scan did not sample what lies between)
+LONE_WITHIN = 2.0
+
+
+def lone_runs(study: Study, eps_tol: float, u_err_tol: Optional[float] = None, metric: str = "max") -> set:
+    """The ids of the runs of a scan that met the tolerance pair alone: between two runs, each within
+    :data:`LONE_WITHIN` of it, that failed it for sure (monaghan N 24, Re 100 met 1 % at 6.57 U, and
+    6.32 and 6.81 U failed, one more period at its last rise passing 1 %). A c0 that met a tolerance
+    in one run between failures is no c0 to rely on; a run at either end of a scan is no such run."""
+    reference = study.case.get("reference", "rho0")
+    runs = sorted(study.results, key=lambda r: r.c0)
+
+    def fails(r):
+        return r.fails(eps_tol, u_err_tol, reference=reference, metric=metric)
+
+    return {id(r) for lo, r, hi in zip(runs, runs[1:], runs[2:])
+            if r.passes(eps_tol, u_err_tol, reference=reference, metric=metric) and fails(lo) and fails(hi)
+            and lo.c0 * LONE_WITHIN >= r.c0 and hi.c0 <= r.c0 * LONE_WITHIN}
+
+
 def cell_at(study: Study, eps_tol: float, u_err_tol: Optional[float] = None, metric: str = "max",
             physics: Optional[tuple[float, float]] = None, prefer: Optional[float] = None) -> dict:
     """The cell of one seed at any tolerance pair, from its runs: ``feasible``, and where it is,
@@ -211,23 +235,27 @@ def cell_at(study: Study, eps_tol: float, u_err_tol: Optional[float] = None, met
     h, nu = _scene_physics(study) if physics is None else physics
     reference = study.case.get("reference", "rho0")
     # the engine's one pass rule and joint margin (RunResult.passes, search.margin)
-    ok = [r for r in study.results if r.passes(eps_tol, u_err_tol, reference=reference, metric=metric)]
-    if not ok:
+    met = [r for r in study.results if r.passes(eps_tol, u_err_tol, reference=reference, metric=metric)]
+    if not met:
         return {"feasible": False}
+    # the cheapest among the runs that did not meet it alone (all of them alone: kept, and warned)
+    lone = lone_runs(study, eps_tol, u_err_tol, metric)
+    ok = [r for r in met if id(r) not in lone] or met
     cost = {id(r): _steps_per_time(r.c0, h, nu) for r in ok}
     least = min(cost.values())
     tied = [r for r in ok if cost[id(r)] <= least * (1 + 1e-9)]
     kept = [r for r in tied if prefer is not None and math.isclose(r.c0, prefer, rel_tol=1e-12)]
     best = kept[0] if kept else min(tied, key=lambda r: margin(r, eps_tol, u_err_tol, reference, metric))
     ten = _steps_per_time(rule_10U(1.0, RULE_OF_THUMB_EPS), h, nu)
-    smallest = min(r.c0 for r in ok)
+    smallest = min(r.c0 for r in met)
+    skipped = [r.c0 for r in met if id(r) in lone and _steps_per_time(r.c0, h, nu) < least * (1 - 1e-9)]
     failed = [r.c0 for r in study.results if smallest < r.c0 < best.c0
               and r.fails(eps_tol, u_err_tol, reference=reference, metric=metric)]
     above = failures_above(study, best.c0, eps_tol, u_err_tol, metric)
     return {"feasible": True, "c0": best.c0, "cost_vs_10U": least / ten,
             "eps": _num(best.compaction(reference, metric)), "u_err": _num(best.u_err_l2),
             "smallest": smallest, "failed_between": (min(failed), max(failed)) if failed else None,
-            "failed_above": above["failed"] if above else None}
+            "failed_above": above["failed"] if above else None, "alone": min(skipped) if skipped else None}
 
 
 def _median(values):
@@ -259,6 +287,7 @@ def _merged_cell(seeds: list[Study], eps_tol: float, u_err_tol: Optional[float],
                 feasible_seeds=len(good), seeds=len(cells),
                 failed_between=_hull([c["failed_between"] for c in good if c["failed_between"]]),
                 failed_above=_hull([c["failed_above"] for c in good if c["failed_above"]]),
+                alone_c0_over_U=min((c["alone"] for c in good if c.get("alone")), default=None),
                 every_seed_c0_over_U=(both[0] if len(seeds) > 1 and (both := every_seed(seeds, eps_tol, u_err_tol, metric))
                                       else None))
 
@@ -343,6 +372,8 @@ def table_rows(rows: list[SceneRow]) -> list[list[str]]:
                 cheapest = _g(c.cheapest_c0_over_U, ".4g")
                 if c.failed_above:
                     cheapest += f" ({runs_at(c.failed_above)} above it failed)"
+                if c.alone_c0_over_U:
+                    cheapest += f" (not {_g(c.alone_c0_over_U, '.4g')}, which met it alone between failures)"
             elif c.feasible is None:
                 cheapest = f"not measured ({r.metric} not recorded in its runs)"
             elif c.feasible_seeds:
@@ -395,6 +426,9 @@ def table_json(rows: list[SceneRow]) -> dict:
                         "not safe there), or null",
         "every_seed_c0_over_U": "several seeds: the cheapest c0 that every seed ran and met the tolerance pair in "
                                 "(null: none, or one seed); the median cheapest may have failed in another seed",
+        "alone_c0_over_U": "the lowest c0 of the runs cheaper than the cheapest that met the tolerance pair alone "
+                           "(their nearest runs below and above, within a factor 2, both failed it): not taken as the "
+                           "cheapest, or null",
         "recorded": "[runs that recorded the metric, runs that went to the end], where some did not (null: all "
                     "did); where none did, feasible is null: not measured"},
         "scenes": [asdict(r) for r in rows]}
