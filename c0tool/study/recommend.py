@@ -12,7 +12,9 @@ it comes from, in this order:
    c0, with the max compaction and velocity error measured there;
 3. ``model``: the scene lies inside what the model between scenes was fitted on, in a
    regime where its leave-one-scene-out error is measured (:func:`c0tool.study.model.answer`):
-   its predicted cheapest c0, not measured, with that error;
+   not measured, the cheapest c0 that its predicted threshold times that error implies (in the
+   acoustic regime capped by the two committed scenes either side in N, :func:`_model_c0`),
+   beside the prediction itself;
 4. ``nearest``: the nearest committed case of the same kernel, alpha, k and mass, in the
    same time-step regime (c0x = 2 nu/h - U > 0 in both, or in neither,
    :func:`c0tool.core.timestep.viscous_crossover`): its cheapest feasible c0, marked as
