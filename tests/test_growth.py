@@ -44,7 +44,9 @@ def test_a_rise_that_one_more_period_carries_past_the_tolerance_is_found_from_th
 def test_solve_warns_where_the_window_had_not_settled(run_cli):
     args = ["solve", "--kernel", "morris", "--eps", "0.01", "--layers", "24", "--re", "10"]
     rec = json.loads(run_cli(*args, "--json")[1])["recommendation"]
-    assert rec["growth"] is not None and rec["growth"]["next"] > 0.01
+    # (6.83 U: the 0.0109 U run at the bottom of the scan met 1 % alone, its next above failing, and
+    # is not the answer; at 6.83 U the last period jumped)
+    assert rec["growth"] is not None and (rec["growth"]["next"] > 0.01 or rec["growth"]["jumped"])
     text = " ".join(run_cli(*args, env={"COLUMNS": "1000"})[1].split())
     peaks = ", ".join(f"{100 * p:.3g} %" for p in rec["growth"]["peaks"])
     assert f"had not settled in the window it met eps0 over: its max per period was {peaks}" in text

@@ -216,7 +216,9 @@ def test_a_band_below_c0_up_is_not_what_a_prediction_is_judged_on():
     assert up > c0x and at_c0x is not None and at_c0x.fails(0.01)  # the premise: c0x was run, and failed
     pred = dict(kernel="morris", N=24, re=10.0, eps=0.01, applies=True, model_error=1.5, c0_over_U=c0x)
     (got,) = out_of_sample({"rounds": {"1": {"predictions": [pred]}}}, studies)
-    assert got["measured"] < c0x  # the table's cheapest: the band below
+    # the table's cheapest: not the band below (0.0109 U, the lowest run of the scan, met 1 % alone,
+    # 0.0155 U failing above it), the cheapest run that did not, the start of the range above c0x
+    assert got["measured"] == pytest.approx(up)
     assert got["compared"] == pytest.approx(up) and got["factor"] == pytest.approx(up / c0x)
     assert got["within_stated_error"] is False
 

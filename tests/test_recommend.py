@@ -666,7 +666,8 @@ def test_the_bands_of_another_regime_are_not_listed():
 
 def test_a_c0_that_met_the_tolerance_alone_is_said_to(run_cli):
     """monaghan N16 Re100 with WCSPHScheme met 1 % at 14.1 U only: the nearest runs below (13.7 U,
-    which blew up) and above (17.7 U) failed. The warning says so, read from the committed file."""
+    which blew up) and above (17.7 U) failed. It was given, with a warning; no c0 is now, the
+    reason naming the lone run and both neighbours (read from the committed file), -q none."""
     from c0tool.engine.spec import RunResult
 
     doc = json.loads((TUNE_DIR / "monaghan_wcsph_N16_re100_a0.1_k1_j0_mrho0.json").read_text())
@@ -675,10 +676,12 @@ def test_a_c0_that_met_the_tolerance_alone_is_said_to(run_cli):
     assert not runs[i - 1].passes(0.01) and not runs[i + 1].passes(0.01)
     rec = _solve(run_cli, "--kernel", "monaghan", "--eps", "0.01", "--layers", "16", "--re", "100",
                  "--scheme", "wcsph")["recommendation"]
-    assert rec["c0_over_U"] == runs[i].c0
-    assert (f"This c0 met it alone: the nearest runs below and above it, at {runs[i - 1].c0:.3g} U"
-            f"{' (it blew up)' if not runs[i - 1].stable else ''} and {runs[i + 1].c0:.3g} U, failed."
-            ) in " ".join(rec["warnings"])
+    assert rec["c0_over_U"] is None and rec["c0"] is None and rec["alone"]["c0_over_U"] == runs[i].c0
+    assert (f"at {runs[i].c0:.4g} U, met it alone (its nearest runs below and above, at {runs[i - 1].c0:.4g} and "
+            f"{runs[i + 1].c0:.4g} U, failing)") in rec["reason"]
+    code, out, _ = run_cli("-q", "solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "16", "--re", "100",
+                           "--scheme", "wcsph")
+    assert code == 0 and out.strip() == "none"
 
 
 # -- a scene whose own tune has not finished -------------------------------------------------------

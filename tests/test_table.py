@@ -55,9 +55,9 @@ def test_the_table_gives_each_search_its_own_answer_on_the_committed_study():
                 c0 = None if tol["cheapest"] is None else tol["cheapest"]["c0_over_U"]
                 lone = {r.c0 for r in study.results if id(r) in lone_runs(study, cell.eps_tol)}
                 others = [r for r in study.results if r.passes(cell.eps_tol) and r.c0 not in lone]
-                if c0 in lone and others:  # the cheapest of the runs not alone, as solve gives it
-                    c0 = cell_at(study, cell.eps_tol)["c0"]
-                    assert c0 not in lone and c0 > tol["cheapest"]["c0_over_U"]
+                if c0 in lone:  # the cheapest of the runs not alone, as solve gives it (none: no c0)
+                    c0 = cell_at(study, cell.eps_tol).get("c0")
+                    assert (c0 is None) == (not others) and (c0 is None or c0 > tol["cheapest"]["c0_over_U"])
                 answers.append(c0)
             met = [a for a in answers if a is not None]
             assert cell.feasible == (len(met) == len(answers)) and cell.feasible_seeds == len(met)

@@ -423,7 +423,8 @@ def engine_table_rows(rows: list[dict], eps0: float) -> dict:
         if c is None:
             return "-"
         if not c["feasible_seeds"]:
-            return "none"
+            return "none" + (f" ({c['alone_c0_over_U']:.3g} U met it alone between failures)"
+                             if c.get("alone_c0_over_U") else "")
         txt = f"{c['cheapest_c0_over_U']:.3g} U"
         if c["cheapest_range"]:
             every = c.get("every_seed_c0_over_U")

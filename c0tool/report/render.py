@@ -293,9 +293,11 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
         refine = f" Refine it at this tolerance: {rec['tune_command']}{expect}." if rec["tune_command"] else ""
         island = rec.get("alone")
         alone = ("" if not island else
-                 f" Not the cheaper {island['c0_over_U']:.4g} U, which met it alone (its nearest runs below and above, "
-                 f"at {island['below']:.4g} and {island['above']:.4g} U, failed): a c0 that met a tolerance in one run "
-                 "between failures is no c0 to rely on.")
+                 f" Not the cheaper {island['c0_over_U']:.4g} U, which met it alone ("
+                 + (f"its nearest runs below and above, at {island['below']:.4g} and {island['above']:.4g} U, failed"
+                    if island["below"] is not None else
+                    f"the lowest run of its scan; the next above, at {island['above']:.4g} U, failed")
+                 + "): a c0 that met a tolerance in one run between failures is no c0 to rely on.")
         return (head + f"{c0}, measured in this scene ({rec['file']}{tol}{unjudged}): {_evidence(rec)}.{same}{alone}{both}"
                 f"{refine}")
     if rec["basis"] == "model":

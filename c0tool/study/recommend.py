@@ -408,10 +408,19 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
     if rec["basis"] == "measured" and rec["this_scene"] and (other := _not_alone(rec, sol, best, folder, both)):
         island, best = other
         rec["alone"] = island
+        where = (f"its nearest runs below and above, at {island['below']:.4g} and {island['above']:.4g} U, failing"
+                 if island["below"] is not None else
+                 f"the lowest run of its scan, the next above, at {island['above']:.4g} U, failing")
+        if best is None:  # every run that met it did so alone
+            rec.update(reason=(f"the only run of the committed scan that met {rec['eps_tol']:g}, at "
+                               f"{island['c0_over_U']:.4g} U, met it alone ({where}): a c0 that met a tolerance in one "
+                               "run between failures is no c0 to rely on; c0tool tune with more --points measures "
+                               "where it holds"), tune_command=tune_command(sol, eps0), measured=False)
+            rec["warnings"] = warnings_on(rec, sol, folder)
+            return rec
         rec["source"] += (f": the cheapest of its runs meeting {rec['eps_tol']:g}"
                           + (f" and --u-err {both:g}" if both is not None else "") + " that did not meet it alone; "
-                          f"the run at {island['c0_over_U']:.4g} U, cheaper, met it alone, its nearest runs below and "
-                          f"above, at {island['below']:.4g} and {island['above']:.4g} U, failing: a c0 that met a "
+                          f"the run at {island['c0_over_U']:.4g} U, cheaper, met it alone ({where}): a c0 that met a "
                           "tolerance in one run between failures is no c0 to rely on")
     c0 = best["c0_over_U"] * U
     steps, limit = steps_here(sol, c0)
@@ -446,12 +455,12 @@ def _not_alone(rec: dict, sol: dict, best: dict | None, folder, u_err_tol: float
     at = next((i for i, r in enumerate(runs) if math.isclose(r.c0, best["c0_over_U"], rel_tol=1e-9)), None)
     if at is None or id(runs[at]) not in lone:
         return None
+    island = {"c0_over_U": runs[at].c0, "below": runs[at - 1].c0 if at else None, "above": runs[at + 1].c0}
     ok = [r for r in runs if r.passes(eps, u_err_tol) and id(r) not in lone]
     if not ok:
-        return None
+        return island, None
     r = min(ok, key=lambda r: (steps_here(sol, r.c0 * sol["U"])[0], r.eps_max))
-    return ({"c0_over_U": runs[at].c0, "below": runs[at - 1].c0, "above": runs[at + 1].c0},
-            {"c0_over_U": r.c0, "eps_max": r.eps_max, "u_err_l2": r.u_err_l2})
+    return island, {"c0_over_U": r.c0, "eps_max": r.eps_max, "u_err_l2": r.u_err_l2}
 
 
 def _model_c0(model: dict, sol: dict, folder) -> tuple[float, str]:

@@ -208,16 +208,26 @@ def lone_runs(study: Study, eps_tol: float, u_err_tol: Optional[float] = None, m
     """The ids of the runs of a scan that met the tolerance pair alone: between two runs, each within
     :data:`LONE_WITHIN` of it, that failed it for sure (monaghan N 24, Re 100 met 1 % at 6.57 U, and
     6.32 and 6.81 U failed, one more period at its last rise passing 1 %). A c0 that met a tolerance
-    in one run between failures is no c0 to rely on; a run at either end of a scan is no such run."""
+    in one run between failures is no c0 to rely on. The lowest run of a scan counts so where the
+    run above it failed (morris N 24, Re 10 met 1 % at 0.0109 U, its lowest, rising 0.79, 0.89,
+    0.98 % over the periods, and 0.0155 and 0.0221 U failed); the highest does not (above the
+    runs that met a tolerance at the top of a scan, larger c0 compress less)."""
     reference = study.case.get("reference", "rho0")
     runs = sorted(study.results, key=lambda r: r.c0)
 
     def fails(r):
         return r.fails(eps_tol, u_err_tol, reference=reference, metric=metric)
 
-    return {id(r) for lo, r, hi in zip(runs, runs[1:], runs[2:])
-            if r.passes(eps_tol, u_err_tol, reference=reference, metric=metric) and fails(lo) and fails(hi)
-            and lo.c0 * LONE_WITHIN >= r.c0 and hi.c0 <= r.c0 * LONE_WITHIN}
+    def close(a, b):  # b within LONE_WITHIN above a
+        return b.c0 <= a.c0 * LONE_WITHIN
+
+    out = {id(r) for lo, r, hi in zip(runs, runs[1:], runs[2:])
+           if r.passes(eps_tol, u_err_tol, reference=reference, metric=metric) and fails(lo) and fails(hi)
+           and close(lo, r) and close(r, hi)}
+    if (len(runs) > 1 and runs[0].passes(eps_tol, u_err_tol, reference=reference, metric=metric) and fails(runs[1])
+            and close(runs[0], runs[1])):
+        out.add(id(runs[0]))
+    return out
 
 
 def cell_at(study: Study, eps_tol: float, u_err_tol: Optional[float] = None, metric: str = "max",
@@ -238,9 +248,12 @@ def cell_at(study: Study, eps_tol: float, u_err_tol: Optional[float] = None, met
     met = [r for r in study.results if r.passes(eps_tol, u_err_tol, reference=reference, metric=metric)]
     if not met:
         return {"feasible": False}
-    # the cheapest among the runs that did not meet it alone (all of them alone: kept, and warned)
+    # the cheapest among the runs that did not meet it alone; where every run that met it did so
+    # alone, no c0 to rely on: not feasible, the lone runs named
     lone = lone_runs(study, eps_tol, u_err_tol, metric)
-    ok = [r for r in met if id(r) not in lone] or met
+    ok = [r for r in met if id(r) not in lone]
+    if not ok:
+        return {"feasible": False, "alone": min(r.c0 for r in met)}
     cost = {id(r): _steps_per_time(r.c0, h, nu) for r in ok}
     least = min(cost.values())
     tied = [r for r in ok if cost[id(r)] <= least * (1 + 1e-9)]
@@ -287,7 +300,7 @@ def _merged_cell(seeds: list[Study], eps_tol: float, u_err_tol: Optional[float],
                 feasible_seeds=len(good), seeds=len(cells),
                 failed_between=_hull([c["failed_between"] for c in good if c["failed_between"]]),
                 failed_above=_hull([c["failed_above"] for c in good if c["failed_above"]]),
-                alone_c0_over_U=min((c["alone"] for c in good if c.get("alone")), default=None),
+                alone_c0_over_U=min((c["alone"] for c in cells if c.get("alone")), default=None),
                 every_seed_c0_over_U=(both[0] if len(seeds) > 1 and (both := every_seed(seeds, eps_tol, u_err_tol, metric))
                                       else None))
 
@@ -372,7 +385,7 @@ def table_rows(rows: list[SceneRow]) -> list[list[str]]:
                 cheapest = _g(c.cheapest_c0_over_U, ".4g")
                 if c.failed_above:
                     cheapest += f" ({runs_at(c.failed_above)} above it failed)"
-                if c.alone_c0_over_U:
+                if c.alone_c0_over_U and c.alone_c0_over_U < c.cheapest_c0_over_U:
                     cheapest += f" (not {_g(c.alone_c0_over_U, '.4g')}, which met it alone between failures)"
             elif c.feasible is None:
                 cheapest = f"not measured ({r.metric} not recorded in its runs)"
@@ -380,6 +393,8 @@ def table_rows(rows: list[SceneRow]) -> list[list[str]]:
                 cheapest = f"{_g(c.cheapest_c0_over_U, '.4g')} ({c.feasible_seeds} of {c.seeds} seeds)"
             else:
                 cheapest = "none feasible"
+                if c.alone_c0_over_U:
+                    cheapest += f" (only {_g(c.alone_c0_over_U, '.4g')} met it, alone between failures)"
             if c.recorded is not None and c.recorded[0]:
                 cheapest += f" ({r.metric} recorded in {c.recorded[0]} of its {c.recorded[1]} runs)"
             smallest = _g(c.smallest_c0_over_U, ".4g") if r.searched_below else (
