@@ -830,8 +830,12 @@ def test_an_acoustic_prediction_between_two_measured_neighbours_is_capped_by_the
         assert rec["basis"] == "model" and rec["model_c0_over_U"] * rec["model_error"] > max(lo, hi)  # the premise
         assert rec["c0_over_U"] == max(lo, hi)
         head = " ".join(out["summary"].split())
-        assert (f"given: the larger of the cheapest c0 that the committed scenes either side of it in N measured meeting "
-                f"eps0 (N 10: {lo:.4g} U, N 16: {hi:.4g} U)") in head
+        assert (f"given: the larger of the cheapest c0 that the committed scenes nearest in N at or below and at or "
+                f"above it (Re within a factor 2) measured meeting eps0 (N 10: {lo:.4g} U, N 16: {hi:.4g} U)") in head
+    # 1 % off in Re the same cap holds (it jumped from 7.81 to 10.5 U at Re 99 and 101)
+    for re in ("99", "101"):
+        rec = _solve(run_cli, "--kernel", "morris", "--eps", "0.01", "--layers", "16", "--re", re)["recommendation"]
+        assert rec["basis"] == "model" and rec["c0_over_U"] == cheapest(n16, 0.01)
         assert not [w for w in rec["warnings"] if "either side of this N" in w]
 
 
@@ -1183,3 +1187,21 @@ def test_a_c0_that_met_the_tolerance_alone_between_failures_is_not_the_one_given
     assert "met it alone" in " ".join(out["summary"].split())
     code, q, _ = run_cli("-q", "solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "24", "--re", "100")
     assert code == 0 and float(q) == pytest.approx(want.c0, rel=1e-5)
+
+
+def test_no_rule_is_given_below_what_every_run_of_the_kernel_compressed(run_cli):
+    """wendland-c2 N 16 at Re 3 (between committed scenes, 2.1 to 5 x from each in Re) got the 10 U
+    rule at 1 % while every run of its committed scenes had failed 1 %: no c0 now, the reason read
+    here from the files, and -q none; at a tolerance some run met the rule stays."""
+    mine = [s for s in load_studies(TUNE_DIR) if s.summary["kernel"] == "wendland-c2" and s.ideal
+            and s.summary["alpha"] == 0.1 and s.summary["k"] == 1]
+    assert len(mine) >= 3 and all(r.fails(0.01) for s in mine for r in s.results)  # the premise
+    doc = _solve(run_cli, "--kernel", "wendland-c2", "--layers", "16", "--re", "3", "--eps", "0.01")
+    rec = doc["recommendation"]
+    assert rec["basis"] == "none" and rec["c0"] is None
+    assert rec["reason"].startswith(f"every run of the {len(mine)} committed scenes of wendland-c2 with this set-up")
+    code, out, _ = run_cli("-q", "solve", "--kernel", "wendland-c2", "--layers", "16", "--re", "3", "--eps", "0.01")
+    assert code == 0 and out.strip() == "none"
+    assert any(r.passes(0.04) for s in mine for r in s.results)
+    rec = _solve(run_cli, "--kernel", "wendland-c2", "--layers", "16", "--re", "3", "--eps", "0.04")["recommendation"]
+    assert rec["basis"] == "rule" and rec["c0_over_U"] is not None

@@ -388,7 +388,8 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
                        + (f"that case has {plateau}; this scene has none" if sol.get("c0x") is None
                           else f"this scene has {plateau}; that case has none") + ")")
         c0 = rule["c0"]
-        if (none := _none_next_door(sol, verdict, LABELS[name], c0 / U, folder)) is not None:
+        none = _none_next_door(sol, verdict, LABELS[name], c0 / U, folder) or _below_every_run(sol, folder)
+        if none is not None:
             # the rule is a guess, and the scene next door ran it and every c0 around it without
             # meeting eps0: printing it as the c0 to use would contradict the only measurement there
             rec.update(basis="none", source=f"none: the {LABELS[name]} and every c0 of the nearest committed scan failed",
@@ -472,17 +473,30 @@ def _model_c0(model: dict, sol: dict, folder) -> tuple[float, str]:
     where the committed scenes either side in N (same kernel, Re and set-up) both met eps0, the
     larger of their cheapest caps it: c0_up barely moves with N there (morris 8.02, 7.81 and 8.03 U
     at N 10, 16 and 24, 1 %), and the margin alone cost more steps than the 10 U rule."""
-    from .caveats import _sides_in_n, _upper_cheapest
+    from .caveats import NEARBY, _upper_cheapest
+    from .calibration import plain_setup, scene_c0x
 
     safe, err, up = model["c0_safe_over_U"], model["model_error"], model["c0_up"]
     if model["regime"] == "acoustic":
-        side = _sides_in_n(sol, folder, lambda s: _upper_cheapest(s, sol["eps0"]) is not None)
-        if len(side) == 2:
-            (n_lo, lo), (n_hi, hi) = ((int(side[b].summary["layers"]), _upper_cheapest(side[b], sol["eps0"]))
-                                      for b in (True, False))
+        # the committed acoustic scenes of this kernel and set-up within a factor NEARBY in Re (the
+        # threshold barely moves with Re there either: Re 99 and 101 jumped 30 % above Re 100's),
+        # the nearest in N at or below this N and at or above it
+        near = [(int(s.summary["layers"]), c) for s in load_studies(folder)
+                if plain_setup(s, sol.get("mass", "rho0"), sol.get("scheme", "summation"))
+                and s.summary["kernel"] == sol["kernel"] and math.isclose(s.summary["alpha"], sol["alpha"])
+                and math.isclose(s.summary["k"], sol["k"]) and scene_c0x(int(s.summary["layers"]), s.re, float(s.summary["k"])) is None
+                and 1 / NEARBY <= s.re / sol["re"] <= NEARBY and (c := _upper_cheapest(s, sol["eps0"])) is not None]
+        lows = [x for x in near if x[0] <= sol["layers"]]
+        highs = [x for x in near if x[0] >= sol["layers"]]
+        if lows and highs:
+            n_lo = max(n for n, _ in lows)
+            n_hi = min(n for n, _ in highs)
+            lo = max(c for n, c in lows if n == n_lo)
+            hi = max(c for n, c in highs if n == n_hi)
             if max(lo, hi) < safe:
-                return max(lo, hi), (f"the larger of the cheapest c0 that the committed scenes either side of it in N "
-                                     f"measured meeting eps0 (N {n_lo}: {lo:.4g} U, N {n_hi}: {hi:.4g} U), below the "
+                return max(lo, hi), (f"the larger of the cheapest c0 that the committed scenes nearest in N at or below "
+                                     f"and at or above it (Re within a factor {NEARBY:g}) measured meeting eps0 (N "
+                                     f"{n_lo}: {lo:.4g} U, N {n_hi}: {hi:.4g} U), below the "
                                      f"predicted threshold times that error ({up:.4g} U x {err:.3g} = {safe:.4g} U): in "
                                      "the acoustic regime the threshold barely moves with N")
     if safe > model["c0_over_U"] * (1 + 1e-9):
@@ -490,6 +504,31 @@ def _model_c0(model: dict, sol: dict, folder) -> tuple[float, str]:
                       "it meets eps0 even where the model errs as much as it did (a c0 below the true threshold fails)")
     return safe, ("c0x, where the predicted threshold c0_up times that error lies below it: no c0 up to c0x costs "
                   "less")
+
+
+#: committed scenes of a kernel and set-up whose runs all compressed more than eps0 that make a
+#: guess at eps0 unsupported (one scene could be an outlier)
+FLOOR_SCENES = 3
+
+
+def _below_every_run(sol: dict, folder) -> str | None:
+    """Why no c0 is recommended where eps0 lies below what every run of every committed scene of
+    this kernel and set-up compressed (at least :data:`FLOOR_SCENES` of them), or None:
+    wendland-c2 at k = 1 with the mass of rho0 compressed no less than 2.94 % in any run of its
+    10 scenes (N 10 to 24, Re 1 to 100), and the 10 U rule at 1 % was given between them."""
+    from .calibration import plain_setup
+
+    mine = [s for s in load_studies(folder) if plain_setup(s, sol.get("mass", "rho0"), sol.get("scheme", "summation"))
+            and s.summary["kernel"] == sol["kernel"] and math.isclose(s.summary["k"], sol["k"])
+            and math.isclose(s.summary["alpha"], sol["alpha"])]
+    done = [r for s in mine for r in s.results if r.complete and r.stable]
+    # every run failed eps0 for sure (one stopped early had passed a tolerance above eps0)
+    if len(mine) < FLOOR_SCENES or not done or not all(r.fails(sol["eps0"]) for s in mine for r in s.results):
+        return None
+    return (f"every run of the {len(mine)} committed scenes of {sol['kernel']} with this set-up (N "
+            f"{min(s.summary['layers'] for s in mine)} to {max(s.summary['layers'] for s in mine)}, Re "
+            f"{min(s.re for s in mine):g} to {max(s.re for s in mine):g}) failed eps0 = {sol['eps0']:g} (the least "
+            f"compression of a run that went to the end: {pct(min(r.eps_max for r in done))}), so no rule's c0 is given")
 
 
 def _none_next_door(sol: dict, verdict: dict | None, rule_words: str, rule_c0_over_U: float, folder) -> str | None:
