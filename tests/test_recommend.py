@@ -1099,7 +1099,11 @@ def test_an_answer_not_measured_here_is_warned_where_the_scenes_next_to_it_faile
     hi = min((r for r in s.results if r.c0 > c0), key=lambda r: r.c0)
     assert lo.fails(0.005) and hi.fails(0.005) and len(warned) == 1  # the premise, read from the file
     assert warned[0].startswith(f"the nearest case's c0 = {c0:.4g} U failed eps 0.005")
-    assert f"N 16 ({s.source}): its runs either side, at {lo.c0:.4g} U" in warned[0] and f"and {hi.c0:.4g} U" in warned[0]
+    # named by its run within 5 % of the c0 (17.7 U), or by its runs either side
+    near = min(s.results, key=lambda r: abs(r.c0 - c0))
+    assert (f"N 16 ({s.source}): its run at {near.c0:.4g} U measured" in warned[0] and near.fails(0.005)
+            and abs(near.c0 / c0 - 1) <= 0.05) or (
+        f"N 16 ({s.source}): its runs either side, at {lo.c0:.4g} U" in warned[0] and f"and {hi.c0:.4g} U" in warned[0])
     # a c0 measured in this very scene is not warned so, nor one beside a scene more than twice as fine
     for args in (("--layers", "16", "--re", "100", "--eps", "0.01"),
                  ("--layers", "60", "--re", "100", "--scheme", "wcsph", "--eps", "0.005")):
@@ -1205,3 +1209,15 @@ def test_no_rule_is_given_below_what_every_run_of_the_kernel_compressed(run_cli)
     assert any(r.passes(0.04) for s in mine for r in s.results)
     rec = _solve(run_cli, "--kernel", "wendland-c2", "--layers", "16", "--re", "3", "--eps", "0.04")["recommendation"]
     assert rec["basis"] == "rule" and rec["c0_over_U"] is not None
+
+
+def test_a_c0_that_failed_in_a_scene_close_in_re_is_warned(run_cli):
+    """The model's c0x at morris N 24, Re 10.05 (3.14 U) came with no word, while N 24 at Re 10 had
+    run 3.157 U and failed 1 % (2.01 %, stopped early): the scenes next to it in N were those at its
+    own Re only. A committed scene within a factor 2 in N and Re together is read too."""
+    s = _committed("morris_summation_N24_re10_a0.1_k1_j0_mrho0")
+    rec = _solve(run_cli, "--kernel", "morris", "--eps", "0.01", "--layers", "24", "--re", "10.05")["recommendation"]
+    near = min(s.results, key=lambda r: abs(r.c0 - rec["c0_over_U"]))
+    assert abs(near.c0 / rec["c0_over_U"] - 1) <= 0.05 and near.fails(0.01)  # the premise
+    (w,) = [w for w in rec["warnings"] if "close to this one" in w]
+    assert f"N 24, Re 10 ({s.source}): its run at {near.c0:.4g} U measured {100 * near.eps_max:.3g} %" in w

@@ -428,7 +428,8 @@ def _failed_at(s: Study, c0: float, eps0: float) -> str | None:
     either side of c0, each within a factor :data:`NEARBY` of it, both did (c0 lies in a stretch
     of its scan that failed); else None."""
     runs = sorted(s.results, key=lambda r: r.c0)
-    at = next((r for r in runs if math.isclose(r.c0, c0, rel_tol=1e-6)), None)
+    # at c0: within the 5 % to which tune refines a crossing (a run at 3.157 U says how 3.136 U does)
+    at = min((r for r in runs if math.isclose(r.c0, c0, rel_tol=0.05)), key=lambda r: abs(r.c0 - c0), default=None)
 
     def got(r):
         return "unstable" if not r.stable or r.truncated else f"{pct(r.eps_max)}" + (
@@ -456,7 +457,7 @@ def _failed_nearby(rec: dict, sol: dict, folder) -> str | None:
     side = _sides_in_n(sol, folder, lambda s: sol["layers"] / NEARBY <= s.summary["layers"] <= sol["layers"] * NEARBY)
     failed = [(s, how) for s in side.values() if (how := _failed_at(s, c0, eps0)) is not None]
     if not failed:
-        return None
+        return _failed_close(rec, sol, folder)
     what = {"model": "predicted", "rule": "rule's", "nearest": "nearest case's"}[rec["basis"]]
     where = "; ".join(f"N {s.summary['layers']} ({s.source}): {how}" for s, how in
                       sorted(failed, key=lambda x: x[0].summary["layers"]))
@@ -465,6 +466,30 @@ def _failed_nearby(rec: dict, sol: dict, folder) -> str | None:
     return (f"the {what} c0 = {c0:.4g} U failed eps {eps0:g} in {of} next to this N ({sol['kernel']}, "
             f"Re = {sol['re']:g}, the same set-up): {where}. It is not measured in this scene; c0tool tune "
             "measures it.")
+
+
+def _failed_close(rec: dict, sol: dict, folder) -> str | None:
+    """The same, of the committed scenes of this set-up within a factor :data:`NEARBY` in N and
+    Re together (|ln N ratio| + |ln Re ratio| <= ln NEARBY) but at another Re: the model's c0x at
+    morris N 24, Re 10.05 was 3.14 U, and N 24 at Re 10 had failed 1 % at 3.16 U and every run to
+    6.6 U, with no word, since the scenes next to it in N are those at its own Re."""
+    from .calibration import scene_distance
+
+    c0, eps0 = rec["c0_over_U"], sol["eps0"]
+    close = [s for s in load_studies(folder)
+             if plain_setup(s, sol.get("mass", "rho0"), sol.get("scheme", "summation"))
+             and s.summary["kernel"] == sol["kernel"] and math.isclose(s.summary["alpha"], sol["alpha"])
+             and math.isclose(s.summary["k"], sol["k"]) and not math.isclose(s.re, sol["re"], rel_tol=1e-9)
+             and scene_distance(sol["layers"], sol["re"], int(s.summary["layers"]), s.re) <= math.log(NEARBY)]
+    # at the same c0 over U the two scenes differ in their time step only: the compaction it buys is close
+    failed = [(s, how) for s in close if (how := _failed_at(s, c0, eps0)) is not None]
+    if not failed:
+        return None
+    what = {"model": "predicted", "rule": "rule's", "nearest": "nearest case's"}[rec["basis"]]
+    where = "; ".join(f"N {s.summary['layers']}, Re {s.re:g} ({s.source}): {how}" for s, how in failed)
+    return (f"the {what} c0 = {c0:.4g} U failed eps {eps0:g} in {len(failed)} of the {len(close)} committed scenes "
+            f"close to this one ({sol['kernel']}, N and Re within a factor {NEARBY:g} together, the same set-up): "
+            f"{where}. It is not measured in this scene; c0tool tune measures it.")
 
 
 def _neighbour_words(rec: dict, sol: dict, folder) -> str | None:
