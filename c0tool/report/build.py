@@ -405,6 +405,10 @@ def _left(plan: list[dict]) -> dict:
     untimed = [p for p in left if p["expected_s"] is None]
     return {"scenes": len(left), "timed": len(timed), "hours": sum(timed) / 3600,
             "spent": len([p for p in left if p.get("spent_s")]),
+            # an unfinished scene that already took longer than expected (its sessions may have shared
+            # the machine): counted as nothing left, which is no estimate of its rest
+            "overrun": len([p for p in left if p.get("spent_s") and p["expected_s"] is not None
+                            and p["spent_s"] >= p["expected_s"]]),
             "bases": sorted({p["expected_basis"] for p in left if p["expected_s"] is not None}),
             "fit_error": next((p["fit_error"] for p in left if p.get("fit_error")), None),
             "untimed": len(untimed), "untimed_N": sorted({p["N"] for p in untimed})}
