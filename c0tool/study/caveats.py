@@ -397,12 +397,17 @@ def _floor_words(rec: dict, sol: dict, folder) -> str | None:
     return text + ("; c0tool tune measures this scene." if not rec["this_scene"] and tune_command(sol, eps0) else ".")
 
 
-def _beside_in_n(s: Study, sol: dict) -> bool:
-    """Whether a committed scene is this one but for N: same kernel, Re, alpha, k, mass and
-    scheme, lattice start."""
+def same_setup(s: Study, sol: dict) -> bool:
+    """Whether a committed scene has this one's kernel, alpha, k, mass and scheme, lattice start
+    (it may differ in N and Re)."""
     return (plain_setup(s, sol.get("mass", "rho0"), sol.get("scheme", "summation"))
-            and s.summary["kernel"] == sol["kernel"] and math.isclose(s.re, sol["re"], rel_tol=1e-9)
-            and math.isclose(s.summary["alpha"], sol["alpha"]) and math.isclose(s.summary["k"], sol["k"])
+            and s.summary["kernel"] == sol["kernel"] and math.isclose(s.summary["alpha"], sol["alpha"])
+            and math.isclose(s.summary["k"], sol["k"]))
+
+
+def _beside_in_n(s: Study, sol: dict) -> bool:
+    """Whether a committed scene is this one but for N (:func:`same_setup`, the same Re)."""
+    return (same_setup(s, sol) and math.isclose(s.re, sol["re"], rel_tol=1e-9)
             and int(s.summary["layers"]) != sol["layers"])
 
 
@@ -477,9 +482,7 @@ def _failed_close(rec: dict, sol: dict, folder) -> str | None:
 
     c0, eps0 = rec["c0_over_U"], sol["eps0"]
     close = [s for s in load_studies(folder)
-             if plain_setup(s, sol.get("mass", "rho0"), sol.get("scheme", "summation"))
-             and s.summary["kernel"] == sol["kernel"] and math.isclose(s.summary["alpha"], sol["alpha"])
-             and math.isclose(s.summary["k"], sol["k"]) and not math.isclose(s.re, sol["re"], rel_tol=1e-9)
+             if same_setup(s, sol) and not math.isclose(s.re, sol["re"], rel_tol=1e-9)
              and scene_distance(sol["layers"], sol["re"], int(s.summary["layers"]), s.re) <= math.log(NEARBY)]
     # at the same c0 over U the two scenes differ in their time step only: the compaction it buys is close
     failed = [(s, how) for s in close if (how := _failed_at(s, c0, eps0)) is not None]

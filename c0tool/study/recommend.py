@@ -473,8 +473,8 @@ def _model_c0(model: dict, sol: dict, folder) -> tuple[float, str]:
     where the committed scenes either side in N (same kernel, Re and set-up) both met eps0, the
     larger of their cheapest caps it: c0_up barely moves with N there (morris 8.02, 7.81 and 8.03 U
     at N 10, 16 and 24, 1 %), and the margin alone cost more steps than the 10 U rule."""
-    from .caveats import NEARBY, _upper_cheapest
-    from .calibration import plain_setup, scene_c0x
+    from .calibration import scene_c0x
+    from .caveats import NEARBY, _upper_cheapest, same_setup
 
     safe, err, up = model["c0_safe_over_U"], model["model_error"], model["c0_up"]
     if model["regime"] == "acoustic":
@@ -482,9 +482,7 @@ def _model_c0(model: dict, sol: dict, folder) -> tuple[float, str]:
         # threshold barely moves with Re there either: Re 99 and 101 jumped 30 % above Re 100's),
         # the nearest in N at or below this N and at or above it
         near = [(int(s.summary["layers"]), c) for s in load_studies(folder)
-                if plain_setup(s, sol.get("mass", "rho0"), sol.get("scheme", "summation"))
-                and s.summary["kernel"] == sol["kernel"] and math.isclose(s.summary["alpha"], sol["alpha"])
-                and math.isclose(s.summary["k"], sol["k"]) and scene_c0x(int(s.summary["layers"]), s.re, float(s.summary["k"])) is None
+                if same_setup(s, sol) and scene_c0x(int(s.summary["layers"]), s.re, float(s.summary["k"])) is None
                 and 1 / NEARBY <= s.re / sol["re"] <= NEARBY and (c := _upper_cheapest(s, sol["eps0"])) is not None]
         lows = [x for x in near if x[0] <= sol["layers"]]
         highs = [x for x in near if x[0] >= sol["layers"]]
@@ -516,11 +514,9 @@ def _below_every_run(sol: dict, folder) -> str | None:
     this kernel and set-up compressed (at least :data:`FLOOR_SCENES` of them), or None:
     wendland-c2 at k = 1 with the mass of rho0 compressed no less than 2.94 % in any run of its
     10 scenes (N 10 to 24, Re 1 to 100), and the 10 U rule at 1 % was given between them."""
-    from .calibration import plain_setup
+    from .caveats import same_setup
 
-    mine = [s for s in load_studies(folder) if plain_setup(s, sol.get("mass", "rho0"), sol.get("scheme", "summation"))
-            and s.summary["kernel"] == sol["kernel"] and math.isclose(s.summary["k"], sol["k"])
-            and math.isclose(s.summary["alpha"], sol["alpha"])]
+    mine = [s for s in load_studies(folder) if same_setup(s, sol)]
     done = [r for s in mine for r in s.results if r.complete and r.stable]
     # every run failed eps0 for sure (one stopped early had passed a tolerance above eps0)
     if len(mine) < FLOOR_SCENES or not done or not all(r.fails(sol["eps0"]) for s in mine for r in s.results):
