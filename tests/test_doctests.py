@@ -5,7 +5,7 @@ import importlib
 
 import pytest
 
-MODULES = ["", "core.channel", "core.jsonable", "core.errors", "core.assembly", "core.cache", "study.calibration", "study.walltime", "core.compaction", "core.compare", "core.criteria",
+MODULES = ["", "core.channel", "core.jsonable", "core.errors", "core.assembly", "core.cache", "study.calibration", "study.walltime", "study.holdout", "core.compaction", "core.compare", "core.criteria",
            "core.fileio", "core.kernels", "core.lattice", "core.solve", "core.timestep"]
 
 

@@ -725,7 +725,22 @@ def speed_section(tune_dir: Path) -> dict:
         "plan": plan, "done": sum(p["done"] for p in plan), "left": _left(plan),
         "figures": figures,
         "model": _model_section(tune_dir, studies),
+        "holdout": _holdout_section(tune_dir),
     }
+
+
+def _holdout_section(tune_dir: Path) -> dict | None:
+    """solve's answers for committed scenes held out of the study one at a time
+    (:func:`c0tool.study.holdout.committed`): per basis the answers and their verdicts, the
+    scenes held out, and whether the record was measured on the study as it is now."""
+    from ..study.holdout import committed
+
+    doc = committed(tune_dir)
+    if doc is None:
+        return None
+    return {"by_basis": doc["by_basis"], "current": doc["current"], "file": Path(doc["file"]).name,
+            "scenes": len({r["file"] for r in doc["rows"]}), "answers": len(doc["rows"]),
+            "u_err": sorted({r["u_err_tol"] for r in doc["rows"] if r.get("u_err_tol") is not None})}
 
 
 def _model_section(tune_dir: Path, studies) -> dict | None:

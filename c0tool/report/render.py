@@ -237,6 +237,21 @@ def _files(sources: list[str]) -> str:
     return ", ".join(sources)
 
 
+def holdout_words(rec: dict, kind: str) -> str:
+    """What the leave-one-scene-out record (:func:`c0tool.study.holdout.record`) says of answers of
+    this kind, as a sentence; empty without a record."""
+    h = rec.get("holdout")
+    if not h:
+        return ""
+    rest = [f"{w} in {h[k]}" for k, w in (("failed", "failed it"), ("between", "between a run that met it and one "
+                                                                        "that failed"), ("outside", "beyond its scan"))
+            if h[k]]
+    return (f" Held out of the committed study one scene at a time, {kind} met the held-out scene's tolerance in "
+            f"{h['met']} of {h['answers']} answers ("
+            + "; ".join([", ".join(rest)] * bool(rest) + ["measured on an earlier state of the study"] * (not h["current"])
+                        + [h["file"]]) + ").")
+
+
 def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
     """The first line of ``solve``: the recommended c0, its source and its evidence."""
     from ..study.scan import costs_least, span, unjudged_words
@@ -315,8 +330,9 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
                    f" Of that case's runs meeting {rec['eps_tol']:g} it is the one cheapest in this scene's time step: "
                    f"its own cheapest, {rec['case_cheapest_c0_over_U']:.4g} U, lies above this scene's c0x, where it "
                    "costs more.")
-                + measure)
-    return head + f"{c0} ({rec['source']}: {rec['reason']}): {_evidence(rec)}." + measure
+                + holdout_words(rec, "the nearest committed case's c0") + measure)
+    return (head + f"{c0} ({rec['source']}: {rec['reason']}): {_evidence(rec)}."
+            + holdout_words(rec, "the rule's c0 where solve gave it") + measure)
 
 
 def paper_line(sol: dict, verdict: dict | None, paper_engine: dict | None) -> str:

@@ -245,8 +245,21 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
         :func:`c0tool.study.rarefaction.rarefaction`, with ``steps_vs_10U`` of its ``abs`` run;
         else None), ``warnings``, and ``disordered_start``
         (:func:`c0tool.study.caveats.disordered_starts`: what the committed disordered starts needed, beside the
-        lattice start every answer is for; a warning says it wherever a c0 is recommended).
+        lattice start every answer is for; a warning says it wherever a c0 is recommended),
+        ``holdout`` (:func:`c0tool.study.holdout.record`: how often an answer of this basis met
+        the tolerance of a committed scene held out of the study it was given from; None where
+        the folder holds no record of it).
     """
+    rec = _decide(sol, verdict, u_err_tol=u_err_tol, folder=folder)
+    from .holdout import record
+
+    # measured beside every answer, so that one of a kind that often failed a scene it had not seen says so
+    rec["holdout"] = record(rec["basis"], folder) if rec["basis"] != "measured" else None
+    return rec
+
+
+def _decide(sol: dict, verdict: dict | None, *, u_err_tol: float | None, folder) -> dict:
+    """:func:`recommend` without the hold-out record."""
     # longer than 60 lines and read better whole: one decision in order (none, measured, model, nearest, rule): each branch returns, and split apart the order would hide
     eps0, U = sol["eps0"], sol["U"]
     rec = {"c0_over_U": None, "c0": None, "source": "", "basis": "rule", "this_scene": False, "measured": False,
@@ -260,7 +273,7 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
            "disordered_start": disordered_starts(sol["eps0"], folder), "refined_at": None,
            "case_cheapest_c0_over_U": None, "failed_above": None, "disordered": None, "shared_band": None,
            "rarefaction": None, "unjudged_cheaper": None, "unfinished": None, "growth": None,
-           "compaction_only": None, "model_c0_over_U": None, "alone": None}
+           "compaction_only": None, "model_c0_over_U": None, "alone": None, "holdout": None}
     if sol.get("jitter"):
         return _disordered(rec, sol, folder)
     case_ok = verdict is not None and verdict.get("covers", True)

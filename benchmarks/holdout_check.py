@@ -1,0 +1,139 @@
+"""solve's answer for each committed scene it was not allowed to read (leave one scene out).
+
+    python benchmarks/holdout_check.py             # print every answer and the record by basis
+    python benchmarks/holdout_check.py --write     # and commit it: reports/tune/holdout.json
+    python benchmarks/holdout_check.py --only NAME # the scenes whose file name holds NAME
+
+For each finished lattice-start scene of reports/tune and each of its committed tolerances,
+``c0tool solve --json`` is asked that scene's question (kernel, N, Re or nu, alpha, k,
+scheme, mass, eps) with the tune folder holding every other results file. The c0 it gives is
+judged against the held-out scene's own runs (c0tool.study.holdout.judge: met, failed,
+between a run that met and one that failed, or outside the scan), on the compaction, and
+with the velocity tolerance solve answered for beside it. Printed per basis (model, nearest,
+rule, none): the verdicts, and the steps per unit time of the c0 given over those of the
+scene's own cheapest run meeting the tolerance (the real time step: the smaller of the
+acoustic and the viscous limit). ``--write`` commits the record that ``solve`` quotes.
+About 12 minutes on this machine (some 150 questions, each a fresh process).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from collections import defaultdict
+from pathlib import Path
+
+from c0tool.core.fileio import atomic_write_text
+from c0tool.study.holdout import HOLDOUT_FORMAT, HOLDOUT_NAME, VERDICTS, held_out_scenes, judge, study_stamp
+from c0tool.study.table import _scene_physics, _steps_per_time
+
+ROOT = Path(__file__).resolve().parents[1]
+TUNE = ROOT / "reports" / "tune"
+
+
+def own_cheapest(study, eps_tol, u_tol):
+    """The c0/U of the scene's run meeting the tolerance that costs least in its time step."""
+    h, nu = _scene_physics(study)
+    reference = study.case.get("reference", "rho0")
+    good = [r for r in study.results if r.passes(eps_tol, u_tol, reference=reference)]
+    return min(good, key=lambda r: (_steps_per_time(r.c0, h, nu), r.c0)).c0 if good else None
+
+
+def ask(folder, case, eps_tol):
+    args = [sys.executable, "-m", "c0tool", "solve", "--kernel", case["kernel"], "--eps", repr(eps_tol),
+            "--layers", str(case["N"]), "--alpha", repr(case["alpha"]), "--k", repr(case["k"]),
+            "--scheme", case.get("scheme", "summation"), "--mass", case.get("mass", "rho0"), "--json"]
+    args += ["--nu", repr(case["nu"])] if case.get("nu") is not None else ["--re", repr(case["re"])]
+    env = {**os.environ, "C0TOOL_TUNE_DIR": str(folder), "C0TOOL_CACHE": "off"}
+    p = subprocess.run(args, capture_output=True, text=True, env=env, cwd=ROOT)
+    if p.returncode:
+        raise SystemExit(f"solve failed ({p.returncode}) for {args}: {p.stderr.strip()}")
+    return json.loads(p.stdout)["recommendation"]
+
+
+def rows_for(study, every):
+    """The rows of one held-out scene: the folder of every other results file, one question per tolerance."""
+    name = Path(study.source).name
+    with tempfile.TemporaryDirectory() as tmp:
+        for other in every:
+            if other.name != name:
+                os.symlink(other, Path(tmp) / other.name)
+        for v in study.summary["by_tolerance"]:
+            eps_tol = v["eps_tol"]
+            rec = ask(tmp, study.case, eps_tol)
+            u_tol, kappa = rec.get("u_err_tol"), rec.get("c0_over_U")
+            own = own_cheapest(study, eps_tol, None)
+            h, nu = _scene_physics(study)
+            yield {"file": name, "eps_tol": eps_tol, "basis": rec.get("basis"), "c0_over_U": kappa,
+                   "case_file": rec.get("file"), "distance": rec.get("scene_distance"), "own_cheapest": own,
+                   "own_cheapest_both": own_cheapest(study, eps_tol, u_tol), "u_err_tol": u_tol,
+                   # steps per unit time of the c0 given over those of the scene's own cheapest
+                   "cost_ratio": None if kappa is None or own is None
+                   else _steps_per_time(kappa, h, nu) / _steps_per_time(own, h, nu),
+                   "verdict": None if kappa is None else judge(study, kappa, eps_tol),
+                   "verdict_both": None if kappa is None else judge(study, kappa, eps_tol, u_tol)}
+
+
+def summarise(rows):
+    by = {}
+    for r in rows:
+        b = by.setdefault(r["basis"], {"answers": 0, **{v: 0 for v in VERDICTS}, "none_right": 0, "none_wrong": 0,
+                                       "both": {v: 0 for v in VERDICTS}, "cost_ratio": []})
+        b["answers"] += 1
+        if r["verdict"] is not None:
+            b[r["verdict"]] += 1
+            b["both"][r["verdict_both"]] += 1
+        else:  # no c0 given: right where no run of the scene met the tolerance
+            b["none_right" if r["own_cheapest"] is None else "none_wrong"] += 1
+        if r["cost_ratio"] is not None:
+            b["cost_ratio"].append(r["cost_ratio"])
+    for b in by.values():
+        q = sorted(b.pop("cost_ratio"))
+        b["cost_ratio"] = {"median": q[len(q) // 2], "min": q[0], "max": q[-1]} if q else None
+    return by
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--write", action="store_true", help=f"commit the record: reports/tune/{HOLDOUT_NAME}")
+    ap.add_argument("--only", help="substring of the results file names to hold out")
+    a = ap.parse_args(argv)
+    if a.write and a.only:
+        raise SystemExit("--write records every scene: not with --only")
+    every = [p for p in sorted(TUNE.glob("*.json")) if p.name != HOLDOUT_NAME]
+    rows = []
+    for study in held_out_scenes(TUNE):
+        if a.only and a.only not in Path(study.source).name:
+            continue
+        for row in rows_for(study, every):
+            rows.append(row)
+            kappa, own, cost = row["c0_over_U"], row["own_cheapest"], row["cost_ratio"]
+            print(f"{row['file'][:-5]:55s} {row['eps_tol']:<6g} {row['basis']:8s} "
+                  f"{'-' if kappa is None else f'{kappa:.3g}':>7s} own {'-' if own is None else f'{own:.3g}':>7s}"
+                  f" cost {'-' if cost is None else f'{cost:.3g}':>6s}"
+                  f"  {row['verdict'] or ('none: right' if own is None else 'none: one met')}"
+                  f" / with u_err {row['u_err_tol']:g}: {row['verdict_both'] or '-'}", flush=True)
+    by = summarise(rows)
+    print("\nbasis    answers  compaction verdicts against the held-out scene's runs; with the velocity tolerance; "
+          "steps of the c0 given / of the scene's own cheapest (median, range)")
+    for basis, b in sorted(by.items()):
+        counts = {v: b[v] for v in VERDICTS if b[v]}
+        if b["none_right"] or b["none_wrong"]:
+            counts.update(none_right=b["none_right"], none_wrong=b["none_wrong"])
+        c = b["cost_ratio"]
+        print(f"{basis:8s} {b['answers']:7d}  {counts}; {{{', '.join(f'{k}: {n}' for k, n in b['both'].items() if n)}}}; "
+              + (f"median {c['median']:.3g}, {c['min']:.3g} to {c['max']:.3g}" if c else "-"))
+    if a.write:
+        doc = {"format": HOLDOUT_FORMAT, "command": "python benchmarks/holdout_check.py --write",
+               "what": __doc__.split("\n\n")[1].replace("\n", " "), "study": study_stamp(TUNE),
+               "by_basis": by, "rows": rows}
+        atomic_write_text(TUNE / HOLDOUT_NAME, json.dumps(doc, indent=1) + "\n")
+        print(f"wrote {TUNE / HOLDOUT_NAME}")
+
+
+if __name__ == "__main__":
+    main()
