@@ -77,6 +77,13 @@ def test_a_nearest_case_answer_says_how_often_such_a_c0_met_a_scene_it_had_not_s
     assert code == 0 and f"met the held-out scene's tolerance in {b['met']} of {b['answers']} answers" in first
 
 
+def test_the_record_measured_the_nearest_case_where_solve_borrows_it(doc):
+    from c0tool.study.recommend import NEAREST_WITHIN
+
+    near = [r["distance"] for r in doc["rows"] if r["basis"] == "nearest"]
+    assert near and max(near) <= NEAREST_WITHIN * (1 + 1e-9)
+
+
 def test_a_measured_answer_carries_no_record(run_cli):
     rec = _json(run_cli, "solve", "--kernel", "morris", "--eps", "0.01", "--layers", "16", "--re", "10")["recommendation"]
     assert rec["basis"] == "measured" and rec["holdout"] is None

@@ -469,17 +469,15 @@ def test_a_tolerance_above_the_committed_ones_is_judged_on_the_runs_themselves(r
 
 
 def test_the_nearest_cases_runs_are_ranked_by_this_scenes_time_step(run_cli, tmp_path):
-    """morris N40 Re3 borrows morris N16 Re1, whose cheapest (25 U) was free below its own
-    c0x = 26.7 U but costs more than 10 U here (c0x = 22.1 U): the run cheapest here is given.
-    (The committed study minus the scenes at N = 24, which lie nearer N = 40.)"""
+    """morris N16 Re1.9 borrows morris N16 Re1 (a factor 1.9 in Re, within NEAREST_WITHIN), whose
+    cheapest (25 U) was free below its own c0x = 26.7 U but costs more than 10 U here (c0x = 13.6 U):
+    the run cheapest here is given. (A folder of that scene alone: no model between scenes.)"""
     import shutil
 
     folder = tmp_path / "tune"
     folder.mkdir()
-    for f in TUNE_DIR.glob("*.json"):
-        if "_N24_" not in f.name:
-            shutil.copy(f, folder / f.name)
-    code, raw, err = run_cli("solve", "--kernel", "morris", "--eps", "0.05", "--layers", "40", "--re", "3", "--json",
+    shutil.copy(TUNE_DIR / "morris_summation_N16_re1_a0.1_k1_j0_mrho0.json", folder)
+    code, raw, err = run_cli("solve", "--kernel", "morris", "--eps", "0.05", "--layers", "16", "--re", "1.9", "--json",
                              env={"C0TOOL_TUNE_DIR": str(folder)})
     assert code == 0, err
     out = json.loads(raw)
@@ -900,6 +898,14 @@ def test_the_nearest_case_is_looked_for_in_the_scenes_own_regime(run_cli):
 
     assert not _has_plateau(13, 30.0, 1.0) and _has_plateau(13, 10.0, 1.0)  # the premise
     out = _solve(run_cli, "--kernel", "monaghan", "--eps", "0.01", "--layers", "13", "--re", "30")
+    case = out["engine"]["case"]
+    assert not _has_plateau(case["layers"], case["re"], 1.0)
+    # that case (Re = 100) lies beyond a factor 2 (NEAREST_WITHIN): the rule, and the reason is the distance
+    rec = out["recommendation"]
+    assert rec["basis"] == "rule" and "beyond ln 2 = 0.693" in rec["reason"] and "another time-step regime" not in rec["reason"]
+    # within a factor 2 (N 13 against 16, Re 75 against 100) the nearest of its own regime answers, marked as
+    # another scene's
+    out = _solve(run_cli, "--kernel", "monaghan", "--eps", "0.01", "--layers", "13", "--re", "75", "--scheme", "wcsph")
     rec = out["recommendation"]
     assert rec["basis"] == "nearest" and not _has_plateau(rec["case"]["layers"], rec["case"]["re"], 1.0)
     assert "NOT this one" in out["summary"]

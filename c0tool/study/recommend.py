@@ -54,6 +54,13 @@ __all__ = ["DEFAULT_U_ERR", "BASES", "recommend", "paper_c0_measured", "expected
 DEFAULT_U_ERR = 0.05
 #: where a recommended c0 comes from (see the module docstring)
 BASES = ("none", "measured", "model", "nearest", "rule")
+#: the farthest (c0tool.study.calibration.scene_distance) a nearest committed case answers: a
+#: factor 2 in N and Re together (the product of the two ratios). Held out one scene at a time, a nearest case's c0 met the held-out
+#: scene's tolerance in about half its answers, every one of them at a factor 1.6 in N
+#: (reports/tune/holdout.json; tests/test_holdout.py checks that the record stays inside this);
+#: farther, nothing measured says it carries at all, and it jumped 80 x between neighbouring N
+#: (morris at Re 30, 1 %: 7.81 U at N 17 from N 16, Re 100; 0.0945 U at N 18 from N 16, Re 10)
+NEAREST_WITHIN = math.log(2.0)
 
 
 def _cheaper(sol: dict, run: dict | None, than: dict | None) -> bool:
@@ -357,7 +364,8 @@ def _decide(sol: dict, verdict: dict | None, *, u_err_tol: float | None, folder)
         rec["warnings"] = warnings_on(rec, sol, folder)
         return rec
     elif (case_ok and verdict["cheapest"] is not None
-          and (sol.get("c0x") is None) == (case_c0x(verdict["case"]) is None)):
+          and (sol.get("c0x") is None) == (case_c0x(verdict["case"]) is None)
+          and verdict["scene_distance"] <= NEAREST_WITHIN * (1 + 1e-9)):
         best = verdict["cheapest"]
         source = f"another scene: the nearest committed case, {verdict['source']}"
         here = _cheaper_here(sol, verdict, folder)
@@ -395,6 +403,12 @@ def _decide(sol: dict, verdict: dict | None, *, u_err_tol: float | None, folder)
                 why = f"the committed tolerances are all above eps0 = {eps0:.4g}"
             elif verdict["cheapest"] is None:
                 why = f"the nearest committed case ({where}) has no feasible c0 at {verdict['eps_tol']:g}"
+            elif ((sol.get("c0x") is None) == (case_c0x(verdict["case"]) is None)
+                  and verdict["scene_distance"] > NEAREST_WITHIN * (1 + 1e-9)):
+                why = (f"the nearest committed case ({where}) lies {verdict['scene_distance']:.3g} away in |ln N ratio| + "
+                       f"|ln Re ratio|, beyond ln 2 = {NEAREST_WITHIN:.3g} (a factor 2 in N and Re together), the "
+                       "farthest a nearest case is borrowed: held out of the study, a nearest case's c0 met about half the scenes it answered "
+                       "for at a factor 1.6, and nothing measured says it carries farther")
             else:
                 plateau = "a plateau of equal cost below c0x = 2 nu/h - U"
                 why = (f"the nearest committed case ({where}) is in another time-step regime ("
