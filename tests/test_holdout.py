@@ -77,6 +77,14 @@ def test_a_nearest_case_answer_says_how_often_such_a_c0_met_a_scene_it_had_not_s
     assert code == 0 and f"met the held-out scene's tolerance in {b['met']} of {b['answers']} answers" in first
 
 
+def test_a_model_answer_says_its_record_too(run_cli, doc):
+    code, out, _ = run_cli("solve", "--kernel", "morris", "--eps", "0.01")  # N 20, Re 100: between committed scenes
+    first = " ".join(out.split("\n\n")[0].split())
+    b = doc["by_basis"]["model"]
+    assert code == 0 and "predicted, not measured" in first
+    assert f"the model's c0 met the held-out scene's tolerance in {b['met']} of {b['answers']} answers" in first
+
+
 def test_the_record_measured_the_nearest_case_where_solve_borrows_it(doc):
     from c0tool.study.recommend import NEAREST_WITHIN
 

@@ -316,7 +316,7 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
         return (head + f"{c0}, measured in this scene ({rec['file']}{tol}{unjudged}): {_evidence(rec)}.{same}{alone}{both}"
                 f"{refine}")
     if rec["basis"] == "model":
-        return head + f"{c0}, {rec['source']}: {_evidence(rec)}." + measure
+        return head + f"{c0}, {rec['source']}: {_evidence(rec)}." + holdout_words(rec, "the model's c0") + measure
     if rec["basis"] == "nearest":
         return (head + f"{c0}, from another scene, NOT this one: the nearest committed case ({_distance_words(rec, sol)}; "
                 f"{rec['file']}{tol}), where it gave {_evidence(rec, here='and in this scene ')}."
