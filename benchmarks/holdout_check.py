@@ -3,6 +3,7 @@
     python benchmarks/holdout_check.py             # print every answer and the record by basis
     python benchmarks/holdout_check.py --write     # and commit it: reports/tune/holdout.json
     python benchmarks/holdout_check.py --only NAME # the scenes whose file name holds NAME
+    python benchmarks/holdout_check.py --write --jobs 2   # two scenes at once
 
 For each finished lattice-start scene of reports/tune and each of its committed tolerances,
 ``c0tool solve --json`` is asked that scene's question (kernel, N, Re or nu, alpha, k,
@@ -13,7 +14,7 @@ with the velocity tolerance solve answered for beside it. Printed per basis (mod
 rule, none): the verdicts, and the steps per unit time of the c0 given over those of the
 scene's own cheapest run meeting the tolerance (the real time step: the smaller of the
 acoustic and the viscous limit). ``--write`` commits the record that ``solve`` quotes.
-About 12 minutes on this machine (some 150 questions, each a fresh process).
+About 12 minutes on this machine with one job (some 150 questions, each a fresh process).
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import os
 import subprocess
 import sys
 import tempfile
-from collections import defaultdict
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from c0tool.core.fileio import atomic_write_text
@@ -101,22 +102,24 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--write", action="store_true", help=f"commit the record: reports/tune/{HOLDOUT_NAME}")
     ap.add_argument("--only", help="substring of the results file names to hold out")
+    ap.add_argument("--jobs", type=int, default=1, help="scenes held out at once (each question is a process)")
     a = ap.parse_args(argv)
     if a.write and a.only:
         raise SystemExit("--write records every scene: not with --only")
     every = [p for p in sorted(TUNE.glob("*.json")) if p.name != HOLDOUT_NAME]
+    scenes = [s for s in held_out_scenes(TUNE) if not a.only or a.only in Path(s.source).name]
     rows = []
-    for study in held_out_scenes(TUNE):
-        if a.only and a.only not in Path(study.source).name:
-            continue
-        for row in rows_for(study, every):
-            rows.append(row)
-            kappa, own, cost = row["c0_over_U"], row["own_cheapest"], row["cost_ratio"]
-            print(f"{row['file'][:-5]:55s} {row['eps_tol']:<6g} {row['basis']:8s} "
-                  f"{'-' if kappa is None else f'{kappa:.3g}':>7s} own {'-' if own is None else f'{own:.3g}':>7s}"
-                  f" cost {'-' if cost is None else f'{cost:.3g}':>6s}"
-                  f"  {row['verdict'] or ('none: right' if own is None else 'none: one met')}"
-                  f" / with u_err {row['u_err_tol']:g}: {row['verdict_both'] or '-'}", flush=True)
+    # the scenes in parallel threads (each question is a subprocess), printed and kept in file order
+    with ThreadPoolExecutor(max_workers=max(1, a.jobs)) as pool:
+        for got in pool.map(lambda study: list(rows_for(study, every)), scenes):
+            for row in got:
+                rows.append(row)
+                kappa, own, cost = row["c0_over_U"], row["own_cheapest"], row["cost_ratio"]
+                print(f"{row['file'][:-5]:55s} {row['eps_tol']:<6g} {row['basis']:8s} "
+                      f"{'-' if kappa is None else f'{kappa:.3g}':>7s} own {'-' if own is None else f'{own:.3g}':>7s}"
+                      f" cost {'-' if cost is None else f'{cost:.3g}':>6s}"
+                      f"  {row['verdict'] or ('none: right' if own is None else 'none: one met')}"
+                      f" / with u_err {row['u_err_tol']:g}: {row['verdict_both'] or '-'}", flush=True)
     by = summarise(rows)
     print("\nbasis    answers  compaction verdicts against the held-out scene's runs; with the velocity tolerance; "
           "steps of the c0 given / of the scene's own cheapest (median, range)")
