@@ -9,8 +9,9 @@ For each finished lattice-start scene of reports/tune and each of its committed 
 ``c0tool solve --json`` is asked that scene's question (kernel, N, Re or nu, alpha, k,
 scheme, mass, eps) with the tune folder holding every other results file. The c0 it gives is
 judged against the held-out scene's own runs (c0tool.study.holdout.judge: met, failed,
-between a run that met and one that failed, or outside the scan), on the compaction, and
-with the velocity tolerance solve answered for beside it. Printed per basis (model, nearest,
+between a run that met and one that failed, or above or below the scan), on the compaction
+(solve is asked without --u-err, so for the compaction alone), and also against the
+velocity error its warnings use by default (5 %). Printed per basis (model, nearest,
 rule, none): the verdicts, and the steps per unit time of the c0 given over those of the
 scene's own cheapest run meeting the tolerance (the real time step: the smaller of the
 acoustic and the viscous limit). ``--write`` commits the record that ``solve`` quotes.
@@ -119,9 +120,9 @@ def main(argv=None):
                       f"{'-' if kappa is None else f'{kappa:.3g}':>7s} own {'-' if own is None else f'{own:.3g}':>7s}"
                       f" cost {'-' if cost is None else f'{cost:.3g}':>6s}"
                       f"  {row['verdict'] or ('none: right' if own is None else 'none: one met')}"
-                      f" / with u_err {row['u_err_tol']:g}: {row['verdict_both'] or '-'}", flush=True)
+                      f" / and u_err {row['u_err_tol']:g}: {row['verdict_both'] or '-'}", flush=True)
     by = summarise(rows)
-    print("\nbasis    answers  compaction verdicts against the held-out scene's runs; with the velocity tolerance; "
+    print("\nbasis    answers  compaction verdicts against the held-out scene's runs; with the velocity error too; "
           "steps of the c0 given / of the scene's own cheapest (median, range)")
     for basis, b in sorted(by.items()):
         counts = {v: b[v] for v in VERDICTS if b[v]}

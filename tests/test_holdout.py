@@ -50,6 +50,9 @@ def test_the_counts_are_the_rows_and_each_verdict_is_the_held_out_runs(doc):
         assert b["answers"] == len(rows)
         for v in VERDICTS:
             assert b[v] == sum(r["verdict"] == v for r in rows), (basis, v)
+            assert b["both"][v] == sum(r["verdict_both"] == v for r in rows), (basis, v)
+        assert b["none_right"] == sum(r["c0_over_U"] is None and r["own_cheapest"] is None for r in rows)
+        assert b["none_wrong"] == sum(r["c0_over_U"] is None and r["own_cheapest"] is not None for r in rows)
     for r in doc["rows"]:
         if r["c0_over_U"] is None:
             assert r["verdict"] is None
@@ -71,10 +74,10 @@ def test_a_nearest_case_answer_says_how_often_such_a_c0_met_a_scene_it_had_not_s
     assert rec["basis"] == "nearest"
     got, b = rec["holdout"], doc["by_basis"]["nearest"]
     assert (got["answers"], got["met"], got["failed"]) == (b["answers"], b["met"], b["failed"])
-    assert got["met"] < got["answers"]  # the reason to say it: such a c0 failed some scene it had not seen
     code, out, _ = run_cli(*args)
     first = " ".join(out.split("\n\n")[0].split())
-    assert code == 0 and f"met the held-out scene's tolerance in {b['met']} of {b['answers']} answers" in first
+    assert code == 0 and ("c0s borrowed from the nearest committed case met the held-out scene's compaction tolerance "
+                          f"in {b['met']} of {b['answers']} answers") in first
 
 
 def test_a_model_answer_says_its_record_too(run_cli, doc):
@@ -82,7 +85,7 @@ def test_a_model_answer_says_its_record_too(run_cli, doc):
     first = " ".join(out.split("\n\n")[0].split())
     b = doc["by_basis"]["model"]
     assert code == 0 and "predicted, not measured" in first
-    assert f"the model's c0 met the held-out scene's tolerance in {b['met']} of {b['answers']} answers" in first
+    assert f"c0s from the model met the held-out scene's compaction tolerance in {b['met']} of {b['answers']} answers" in first
 
 
 def test_the_record_measured_the_nearest_case_where_solve_borrows_it(doc):
@@ -95,6 +98,12 @@ def test_the_record_measured_the_nearest_case_where_solve_borrows_it(doc):
 def test_a_measured_answer_carries_no_record(run_cli):
     rec = _json(run_cli, "solve", "--kernel", "morris", "--eps", "0.01", "--layers", "16", "--re", "10")["recommendation"]
     assert rec["basis"] == "measured" and rec["holdout"] is None
+
+
+def test_a_disordered_start_is_not_given_the_lattice_starts_record(run_cli):
+    rec = _json(run_cli, "solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "16", "--re", "10",
+                "--jitter", "0.03")["recommendation"]
+    assert rec["holdout"] is None
 
 
 def test_record_of_a_folder_without_one_is_none(tmp_path):

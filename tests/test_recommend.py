@@ -490,6 +490,25 @@ def test_the_nearest_cases_runs_are_ranked_by_this_scenes_time_step(run_cli, tmp
     assert rec["c0_over_U"] in {r["params"]["c0"] for r in near.runs}  # a measured run, not an interpolation
 
 
+@pytest.mark.parametrize("re, basis", [(20.0, "nearest"), (20.1, "rule")])
+def test_a_nearest_case_answers_up_to_ln_2_away_and_no_farther(run_cli, tmp_path, re, basis):
+    """morris N16 Re10 alone in the folder: Re 20 lies ln 2 away (NEAREST_WITHIN), Re 20.1 beyond."""
+    import shutil
+
+    folder = tmp_path / "tune"
+    folder.mkdir()
+    shutil.copy(TUNE_DIR / "morris_summation_N16_re10_a0.1_k1_j0_mrho0.json", folder)
+    code, raw, err = run_cli("solve", "--kernel", "morris", "--eps", "0.01", "--layers", "16", "--re", repr(re), "--json",
+                             env={"C0TOOL_TUNE_DIR": str(folder)})
+    assert code == 0, err
+    out = json.loads(raw)
+    rec = out["recommendation"]
+    assert out["c0x"] is not None and rec["basis"] == basis
+    if basis == "rule":
+        assert f"lies {math.log(re / 10):.3g} away" in rec["reason"] and "beyond ln 2 = 0.693" in rec["reason"]
+        assert rec["c0_over_U"] == pytest.approx(10.0)
+
+
 def test_alpha_is_called_the_lever_only_where_the_study_shows_it(run_cli):
     # wendland-c2 WCSPH N16: alpha c0 h is 0.6 % of nu and a larger c0 met both tolerances
     ws = _solve(run_cli, "--kernel", "wendland-c2", "--eps", "0.01", "--layers", "16", "--re", "10", "--scheme",
@@ -893,7 +912,9 @@ def test_the_model_gives_its_prediction_times_its_stated_error(run_cli):
 def test_the_nearest_case_is_looked_for_in_the_scenes_own_regime(run_cli):
     """monaghan N13 Re30 (no viscous plateau) fell back to the rule: 'the nearest committed case
     (N = 13, Re = 10) is in another time-step regime', though acoustic monaghan scenes are
-    committed. The nearest of its own regime answers, marked as another scene's."""
+    committed. The nearest of its own regime is the one looked for (and, at Re 100, lies beyond
+    NEAREST_WITHIN, so the rule answers for the distance); within it, it answers, marked as
+    another scene's."""
     from c0tool.study.calibration import _has_plateau
 
     assert not _has_plateau(13, 30.0, 1.0) and _has_plateau(13, 10.0, 1.0)  # the premise

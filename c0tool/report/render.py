@@ -241,13 +241,14 @@ def holdout_words(rec: dict, kind: str) -> str:
     """What the leave-one-scene-out record (:func:`c0tool.study.holdout.record`) says of answers of
     this kind, as a sentence; empty without a record."""
     h = rec.get("holdout")
-    if not h:
+    if not h or "met" not in h:
         return ""
-    rest = [f"{w} in {h[k]}" for k, w in (("failed", "failed it"), ("between", "between a run that met it and one "
-                                                                        "that failed"), ("outside", "beyond its scan"))
-            if h[k]]
-    return (f" Held out of the committed study one scene at a time, {kind} met the held-out scene's tolerance in "
-            f"{h['met']} of {h['answers']} answers ("
+    rest = [f"{h[k]} {w}" for k, w in (("failed", "failed it"),
+                                        ("between", "lay between a run that met it and one that failed"),
+                                        ("above_scan", "lay above the top of its scan"),
+                                        ("below_scan", "lay below its scan")) if h.get(k)]
+    return (f" In a leave-one-scene-out check of the committed study, {kind} met the held-out scene's compaction "
+            f"tolerance in {h['met']} of {h['answers']} answers ("
             + "; ".join([", ".join(rest)] * bool(rest) + ["measured on an earlier state of the study"] * (not h["current"])
                         + [h["file"]]) + ").")
 
@@ -316,7 +317,7 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
         return (head + f"{c0}, measured in this scene ({rec['file']}{tol}{unjudged}): {_evidence(rec)}.{same}{alone}{both}"
                 f"{refine}")
     if rec["basis"] == "model":
-        return head + f"{c0}, {rec['source']}: {_evidence(rec)}." + holdout_words(rec, "the model's c0") + measure
+        return head + f"{c0}, {rec['source']}: {_evidence(rec)}." + holdout_words(rec, "c0s from the model") + measure
     if rec["basis"] == "nearest":
         return (head + f"{c0}, from another scene, NOT this one: the nearest committed case ({_distance_words(rec, sol)}; "
                 f"{rec['file']}{tol}), where it gave {_evidence(rec, here='and in this scene ')}."
@@ -330,9 +331,9 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
                    f" Of that case's runs meeting {rec['eps_tol']:g} it is the one cheapest in this scene's time step: "
                    f"its own cheapest, {rec['case_cheapest_c0_over_U']:.4g} U, lies above this scene's c0x, where it "
                    "costs more.")
-                + holdout_words(rec, "the nearest committed case's c0") + measure)
+                + holdout_words(rec, "c0s borrowed from the nearest committed case") + measure)
     return (head + f"{c0} ({rec['source']}: {rec['reason']}): {_evidence(rec)}."
-            + holdout_words(rec, "the rule's c0 where solve gave it") + measure)
+            + holdout_words(rec, "the rule's c0, where solve gave it for a held-out scene,") + measure)
 
 
 def paper_line(sol: dict, verdict: dict | None, paper_engine: dict | None) -> str:

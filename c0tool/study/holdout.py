@@ -12,8 +12,9 @@ seen (:func:`record`), and a test can say when the record is older than the stud
 A c0 is judged as a user who ran it would see it: the held-out runs within 5 % of it
 (:data:`NEAR`) all met the tolerance (``met``), all failed it (``failed``), or both
 (``between``); where no run is that close, the nearest run below and the nearest above
-(both met, both failed, or one each: ``between``); ``outside`` where it lies beyond the
-scan. The pass rule is the engine's (:meth:`c0tool.engine.spec.RunResult.passes`).
+(both met, both failed, or one each: ``between``); ``above_scan`` or ``below_scan`` where it
+lies beyond the scan (above a scan whose top run met, a c0 most likely meets it too; below
+the lowest run, nothing says). The pass rule is the engine's (:meth:`c0tool.engine.spec.RunResult.passes`).
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ HOLDOUT_FORMAT = "c0tool-holdout/1"
 HOLDOUT_NAME = "holdout.json"
 #: a held-out run within 5 % of the c0 given judges it alone (the scan's own refinement step)
 NEAR = 0.05
-VERDICTS = ("met", "failed", "between", "outside")
+VERDICTS = ("met", "failed", "between", "above_scan", "below_scan")
 
 
 def held_out_scenes(folder=None) -> list[Study]:
@@ -42,8 +43,13 @@ def held_out_scenes(folder=None) -> list[Study]:
 
 
 def study_stamp(folder=None) -> list[list]:
-    """What a record was measured on: every finished results file's name and run count."""
-    return sorted([Path(s.source).name, len(s.runs)] for s in load_studies(folder))
+    """What a record was measured on: every finished results file's name, run count and a digest
+    of its runs' keys (a scene run again with as many runs is another study)."""
+    import hashlib
+
+    return sorted([Path(s.source).name, len(s.runs),
+                   hashlib.sha256(repr(sorted(str(r.get("key")) for r in s.runs)).encode()).hexdigest()[:16]]
+                  for s in load_studies(folder))
 
 
 def judge(study: Study, c0_over_U: float, eps_tol: float, u_err_tol: Optional[float] = None) -> str:
@@ -53,8 +59,11 @@ def judge(study: Study, c0_over_U: float, eps_tol: float, u_err_tol: Optional[fl
     ...     def __init__(self, c0, ok): self.c0, self.ok = c0, ok
     ...     def passes(self, eps, u, reference="rho0", metric="max"): return self.ok
     >>> class S: results, case = (R(1.0, False), R(2.0, True), R(4.0, True)), {}
-    >>> judge(S, 3.0, 0.01), judge(S, 1.5, 0.01), judge(S, 1.02, 0.01), judge(S, 8.0, 0.01)
-    ('met', 'between', 'failed', 'outside')
+    >>> judge(S, 3.0, 0.01), judge(S, 1.5, 0.01), judge(S, 1.02, 0.01), judge(S, 8.0, 0.01), judge(S, 0.5, 0.01)
+    ('met', 'between', 'failed', 'above_scan', 'below_scan')
+    >>> class T: results, case = (R(1.0, False), R(1.04, True), R(2.0, True)), {}   # both within 5 % of 1.02
+    >>> judge(T, 1.02, 0.01)
+    'between'
     """
     reference = study.case.get("reference", "rho0")
     runs = sorted(study.results, key=lambda r: r.c0)
@@ -67,7 +76,7 @@ def judge(study: Study, c0_over_U: float, eps_tol: float, u_err_tol: Optional[fl
         below = [r for r in runs if r.c0 < c0_over_U]
         above = [r for r in runs if r.c0 > c0_over_U]
         if not below or not above:
-            return "outside"
+            return "below_scan" if not below else "above_scan"
         near = [ok(below[-1]), ok(above[0])]
     return "met" if all(near) else "failed" if not any(near) else "between"
 
@@ -82,7 +91,8 @@ def committed(folder=None) -> Optional[dict]:
     from .calibration import _docs, _shown
 
     doc = _docs(where, stamps).get(str(path))
-    if not (isinstance(doc, dict) and doc.get("format") == HOLDOUT_FORMAT and isinstance(doc.get("by_basis"), dict)):
+    if not (isinstance(doc, dict) and doc.get("format") == HOLDOUT_FORMAT and isinstance(doc.get("by_basis"), dict)
+            and isinstance(doc.get("rows"), list)):
         return None
     return {**doc, "current": doc.get("study") == study_stamp(folder), "file": _shown(path)}
 
@@ -90,12 +100,13 @@ def committed(folder=None) -> Optional[dict]:
 def record(basis: str, folder=None) -> Optional[dict]:
     """The committed record of answers of this basis held out against the tune folder's
     scenes: ``answers``, the count of each of :data:`VERDICTS` (the c0 given, on the compaction
-    alone), ``none_right`` and ``none_wrong`` (no c0 given, where no run of the held-out scene
-    met the tolerance, or one did), ``file``, and ``current`` (measured on the folder's study as it is now). None where the folder
+    alone), or for ``none`` ``none_right`` and ``none_wrong`` (no run of the held-out scene met
+    the tolerance, or one did), ``file``, and ``current`` (measured on the folder's study as it is now). None where the folder
     holds no record, or none of this basis."""
     doc = committed(folder)
     got = None if doc is None else doc["by_basis"].get(basis)
     if not got or not got.get("answers"):
         return None
-    return {**{k: int(got.get(k, 0)) for k in ("answers",) + VERDICTS + ("none_right", "none_wrong")},
-            "file": doc["file"], "current": doc["current"]}
+    # a "none" answer gives no c0 to judge: only whether none was right
+    keys = ("answers", "none_right", "none_wrong") if basis == "none" else ("answers",) + VERDICTS
+    return {**{k: int(got.get(k, 0)) for k in keys}, "file": doc["file"], "current": doc["current"]}

@@ -261,7 +261,8 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
     from .holdout import record
 
     # measured beside every answer, so that one of a kind that often failed a scene it had not seen says so
-    rec["holdout"] = record(rec["basis"], folder) if rec["basis"] != "measured" else None
+    # (the record is of lattice starts: a disordered start's answer is its seeds', never held out)
+    rec["holdout"] = None if rec["basis"] == "measured" or sol.get("jitter") else record(rec["basis"], folder)
     return rec
 
 
@@ -407,8 +408,7 @@ def _decide(sol: dict, verdict: dict | None, *, u_err_tol: float | None, folder)
                   and verdict["scene_distance"] > NEAREST_WITHIN * (1 + 1e-9)):
                 why = (f"the nearest committed case ({where}) lies {verdict['scene_distance']:.3g} away in |ln N ratio| + "
                        f"|ln Re ratio|, beyond ln 2 = {NEAREST_WITHIN:.3g} (a factor 2 in N and Re together), the "
-                       "farthest a nearest case is borrowed: held out of the study, a nearest case's c0 met about half the scenes it answered "
-                       "for at a factor 1.6, and nothing measured says it carries farther")
+                       "farthest a nearest case is borrowed" + _nearest_record_words(folder))
             else:
                 plateau = "a plateau of equal cost below c0x = 2 nu/h - U"
                 why = (f"the nearest committed case ({where}) is in another time-step regime ("
@@ -489,6 +489,20 @@ def _not_alone(rec: dict, sol: dict, best: dict | None, folder, u_err_tol: float
         return island, None
     r = min(ok, key=lambda r: (steps_here(sol, r.c0 * sol["U"])[0], r.eps_max))
     return island, {"c0_over_U": r.c0, "eps_max": r.eps_max, "u_err_l2": r.u_err_l2}
+
+
+def _nearest_record_words(folder) -> str:
+    """Why a nearest case is not borrowed from farther, from the committed hold-out record."""
+    from .holdout import committed
+
+    doc = committed(folder)
+    near = [r for r in doc["rows"] if r.get("basis") == "nearest"] if doc else []
+    if not near:
+        return ""
+    met = sum(r.get("verdict") == "met" for r in near)
+    return (f": in a leave-one-scene-out check, a nearest case's c0 met the held-out scene's tolerance in {met} of "
+            f"{len(near)} answers, every one from a case within {max(r['distance'] for r in near):.3g}, and nothing "
+            "measured says it carries farther")
 
 
 def _model_c0(model: dict, sol: dict, folder) -> tuple[float, str]:
