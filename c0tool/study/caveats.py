@@ -193,7 +193,7 @@ def _every_seed_by_amplitude(seeds: list[Study], eps_tol: float) -> list[dict]:
     """Per amplitude, the cheapest c0 that every seed ran and met (:func:`c0tool.study.table.every_seed`),
     or None where no c0 met it in every seed: ``jitter``, ``seeds``, ``c0_over_U``, and ``u_err``, the
     [lowest, highest] velocity error of the seeds' runs there."""
-    from .table import every_seed
+    from .table import every_seed, u_err_span
 
     by: dict[float, list[Study]] = {}
     for s in seeds:
@@ -201,10 +201,8 @@ def _every_seed_by_amplitude(seeds: list[Study], eps_tol: float) -> list[dict]:
     out = []
     for j, ss in sorted(by.items()):
         found = every_seed(ss, eps_tol)
-        errs = [r.u_err_l2 for r in found[1] if math.isfinite(r.u_err_l2)] if found else []
-        # the velocity error the seeds measured there: what acting on that c0 costs in accuracy
         out.append({"jitter": j, "seeds": len(ss), "c0_over_U": found[0] if found else None,
-                    "u_err": [min(errs), max(errs)] if errs else None})
+                    "u_err": u_err_span(found[1]) if found else None})
     return out
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from typing import Optional
 
-from .table import SceneRow, at_bottom
+from .table import SceneRow, at_bottom, u_err_span
 
 __all__ = ["regime_lessons"]
 
@@ -181,11 +181,9 @@ def regime_lessons(rows: list[SceneRow], eps: float = 0.01, u_err: float = 0.01,
             out["alpha"].append({**entry, "alpha": r.alpha})
         elif r.jitter and math.isclose(r.alpha, 0.1):
             seeds = [x for x in (studies or []) if x.source in r.sources]
-            # the velocity error over the seeds at the c0 every seed met: what acting on it costs in accuracy
             at = [x.result_at(entry["every_seed"]) for x in seeds] if entry["every_seed"] else []
-            errs = [x.u_err_l2 for x in at if x is not None and math.isfinite(x.u_err_l2)]
             out["jitter"].append({**entry, "jitter": r.jitter, "top": _top_scatter(seeds) if seeds else None,
-                                  "every_seed_u_err": [min(errs), max(errs)] if errs else None})
+                                  "every_seed_u_err": u_err_span(at)})
     out["rarefaction"] = _rarefaction(rows, eps, studies)
     out["growth"] = _growth(rows, eps, studies)
     if studies:  # the lattice's own compaction against the runs: over the study, and wendland-c2's

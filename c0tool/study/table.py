@@ -132,6 +132,13 @@ def bands_of(study: Study, eps_tol: float, u_err_tol: Optional[float] = None, me
     return out + ([(lo, hi)] if lo is not None else [])
 
 
+def u_err_span(results) -> Optional[list]:
+    """[lowest, highest] velocity error of these runs (those with a finite one), None where none:
+    what acting on the c0 they ran costs in accuracy, over the seeds of a disordered start."""
+    errs = [r.u_err_l2 for r in results if r is not None and math.isfinite(r.u_err_l2)]
+    return [min(errs), max(errs)] if errs else None
+
+
 def every_seed(seeds: list[Study], eps_tol: float, u_err_tol: Optional[float] = None,
                metric: str = "max") -> Optional[tuple]:
     """The cheapest c0 that every seed ran and met the tolerance pair in, with the seeds' runs
