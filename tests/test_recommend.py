@@ -490,6 +490,26 @@ def test_the_nearest_cases_runs_are_ranked_by_this_scenes_time_step(run_cli, tmp
     assert rec["c0_over_U"] in {r["params"]["c0"] for r in near.runs}  # a measured run, not an interpolation
 
 
+def test_a_c0_at_the_edge_of_a_failing_stretch_next_door_is_warned(run_cli):
+    """The model's c0x at morris N 22, Re 10 (2.81 U) lies 12 % below N 24's run at 3.16 U, which
+    failed 1 % (2.01 %), as did its run below, at 0.0221 U: too far for 'either side within a
+    factor 2', and the answer had no word. Now the nearer run within EDGE_OF_FAILING says it."""
+    from c0tool.study.caveats import EDGE_OF_FAILING
+
+    out = _solve(run_cli, "--kernel", "morris", "--eps", "0.01", "--layers", "22", "--re", "10")
+    rec = out["recommendation"]
+    s = _committed("morris_summation_N24_re10_a0.1_k1_j0_mrho0")
+    above = min((r for r in s.runs if r["params"]["c0"] > rec["c0_over_U"]), key=lambda r: r["params"]["c0"])
+    below = max((r for r in s.runs if r["params"]["c0"] < rec["c0_over_U"]), key=lambda r: r["params"]["c0"])
+    assert above["eps_max"] > 0.01 and below["eps_max"] > 0.01  # the premise, from the file
+    assert above["params"]["c0"] / rec["c0_over_U"] <= EDGE_OF_FAILING < rec["c0_over_U"] / below["params"]["c0"]
+    (w,) = [w for w in rec["warnings"] if "failed eps 0.01" in w]
+    assert f"its run nearest it, at {above['params']['c0']:.4g} U" in w and "N 24" in w
+    # a c0 farther from every failing run than EDGE_OF_FAILING gets no such word (N 20: c0x 2.46 U)
+    out = _solve(run_cli, "--kernel", "morris", "--eps", "0.01", "--layers", "20", "--re", "10")
+    assert not [w for w in out["recommendation"]["warnings"] if "its run nearest it" in w]
+
+
 @pytest.mark.parametrize("re, basis", [(20.0, "nearest"), (20.1, "rule")])
 def test_a_nearest_case_answers_up_to_ln_2_away_and_no_farther(run_cli, tmp_path, re, basis):
     """morris N16 Re10 alone in the folder: Re 20 lies ln 2 away (NEAREST_WITHIN), Re 20.1 beyond."""

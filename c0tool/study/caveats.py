@@ -411,6 +411,11 @@ def _beside_in_n(s: Study, sol: dict) -> bool:
 
 #: how near, as a factor, a committed scene's N (and the runs either side of a c0) must be to count
 NEARBY = 2.0
+#: a run this near a c0 (a factor 1.25, closer than any step of a scan's first grid) that failed,
+#: with the run on the other side failing too however far: the c0 lies at the edge of a failing
+#: stretch (morris N 24, Re 10 failed 1 % at 3.16 U, 2.01 %, and at 0.0221 U; the model's c0x at
+#: N 22, 2.81 U, said nothing, the far side lying beyond NEARBY)
+EDGE_OF_FAILING = 1.25
 
 
 def _sides_in_n(sol: dict, folder, keep=lambda s: True) -> dict[bool, Study]:
@@ -429,7 +434,8 @@ def _sides_in_n(sol: dict, folder, keep=lambda s: True) -> dict[bool, Study]:
 def _failed_at(s: Study, c0: float, eps0: float) -> str | None:
     """How a committed scan says c0 fails eps0: its run at c0 failed for sure, or its runs on
     either side of c0, each within a factor :data:`NEARBY` of it, both did (c0 lies in a stretch
-    of its scan that failed); else None."""
+    of its scan that failed), or both did and the nearer lies within :data:`EDGE_OF_FAILING` of
+    it; else None."""
     runs = sorted(s.results, key=lambda r: r.c0)
     # at c0: within the 5 % to which tune refines a crossing (a run at 3.157 U says how 3.136 U does)
     at = min((r for r in runs if math.isclose(r.c0, c0, rel_tol=0.05)), key=lambda r: abs(r.c0 - c0), default=None)
@@ -444,9 +450,16 @@ def _failed_at(s: Study, c0: float, eps0: float) -> str | None:
     hi = next((r for r in runs if r.c0 > c0), None)
     # only close either side: a scan's compaction need not be monotone in c0 (morris N24 Re10 met
     # 1 % at 0.0109 U, failed from 0.022 to 6.6 U and met it from 6.83 U), so a wide gap says nothing
-    if lo is None or hi is None or lo.c0 < c0 / NEARBY or hi.c0 > c0 * NEARBY or not (lo.fails(eps0) and hi.fails(eps0)):
+    if lo is None or hi is None or not (lo.fails(eps0) and hi.fails(eps0)):
         return None
-    return f"its runs either side, at {lo.c0:.4g} U ({got(lo)}) and {hi.c0:.4g} U ({got(hi)}), failed"
+    if lo.c0 >= c0 / NEARBY and hi.c0 <= c0 * NEARBY:
+        return f"its runs either side, at {lo.c0:.4g} U ({got(lo)}) and {hi.c0:.4g} U ({got(hi)}), failed"
+    near = min((lo, hi), key=lambda r: abs(math.log(r.c0 / c0)))
+    if max(near.c0 / c0, c0 / near.c0) > EDGE_OF_FAILING:
+        return None
+    return (f"its run nearest it, at {near.c0:.4g} U ({100 * abs(near.c0 / c0 - 1):.0f} % {'above' if near is hi else 'below'}), "
+            f"measured {got(near)}, and the next on the other side, at {(lo if near is hi else hi).c0:.4g} U, failed "
+            "too (the scan did not sample between them)")
 
 
 def _failed_nearby(rec: dict, sol: dict, folder) -> str | None:
