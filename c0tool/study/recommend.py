@@ -285,6 +285,10 @@ def _decide(sol: dict, verdict: dict | None, *, u_err_tol: float | None, folder)
     if sol.get("jitter"):
         return _disordered(rec, sol, folder)
     case_ok = verdict is not None and verdict.get("covers", True)
+    # the nearest case may answer only in this scene's time-step regime and within NEAREST_WITHIN;
+    # the rule's reason below names whichever of the two it missed
+    same_regime = verdict is not None and (sol.get("c0x") is None) == (case_c0x(verdict["case"]) is None)
+    near_enough = verdict is not None and verdict["scene_distance"] <= NEAREST_WITHIN * (1 + 1e-9)
     if not (verdict is not None and verdict["this_scene"]) and _unfinished(rec, sol, folder):
         return rec  # measured in part: the cheapest run of this scene's unfinished tune meeting eps0
     if verdict is not None and verdict["this_scene"] and not case_ok:
@@ -365,8 +369,7 @@ def _decide(sol: dict, verdict: dict | None, *, u_err_tol: float | None, folder)
         rec["warnings"] = warnings_on(rec, sol, folder)
         return rec
     elif (case_ok and verdict["cheapest"] is not None
-          and (sol.get("c0x") is None) == (case_c0x(verdict["case"]) is None)
-          and verdict["scene_distance"] <= NEAREST_WITHIN * (1 + 1e-9)):
+          and same_regime and near_enough):
         best = verdict["cheapest"]
         source = f"another scene: the nearest committed case, {verdict['source']}"
         here = _cheaper_here(sol, verdict, folder)
@@ -404,8 +407,7 @@ def _decide(sol: dict, verdict: dict | None, *, u_err_tol: float | None, folder)
                 why = f"the committed tolerances are all above eps0 = {eps0:.4g}"
             elif verdict["cheapest"] is None:
                 why = f"the nearest committed case ({where}) has no feasible c0 at {verdict['eps_tol']:g}"
-            elif ((sol.get("c0x") is None) == (case_c0x(verdict["case"]) is None)
-                  and verdict["scene_distance"] > NEAREST_WITHIN * (1 + 1e-9)):
+            elif same_regime and not near_enough:
                 why = (f"the nearest committed case ({where}) lies {verdict['scene_distance']:.3g} away in |ln N ratio| + "
                        f"|ln Re ratio|, beyond ln 2 = {NEAREST_WITHIN:.3g} (a factor 2 in N and Re together), the "
                        "farthest a nearest case is borrowed" + _nearest_record_words(folder))
@@ -493,16 +495,15 @@ def _not_alone(rec: dict, sol: dict, best: dict | None, folder, u_err_tol: float
 
 def _nearest_record_words(folder) -> str:
     """Why a nearest case is not borrowed from farther, from the committed hold-out record."""
-    from .holdout import committed
+    from .holdout import committed, record
 
-    doc = committed(folder)
-    near = [r for r in doc["rows"] if r.get("basis") == "nearest"] if doc else []
-    if not near:
+    got, doc = record("nearest", folder), committed(folder)
+    if got is None:
         return ""
-    met = sum(r.get("verdict") == "met" for r in near)
-    return (f": in a leave-one-scene-out check, a nearest case's c0 met the held-out scene's tolerance in {met} of "
-            f"{len(near)} answers, every one from a case within {max(r['distance'] for r in near):.3g}, and nothing "
-            "measured says it carries farther")
+    farthest = max(r["distance"] for r in doc["rows"] if r.get("basis") == "nearest")
+    return (f": in a leave-one-scene-out check, a nearest case's c0 met the held-out scene's tolerance in {got['met']} "
+            f"of {got['answers']} answers, every one from a case within {farthest:.3g}, and nothing measured says it "
+            "carries farther")
 
 
 def _model_c0(model: dict, sol: dict, folder) -> tuple[float, str]:
