@@ -11,7 +11,8 @@ scheme, mass, eps) with the tune folder holding every other results file. The c0
 judged against the held-out scene's own runs (c0tool.study.holdout.judge: met, failed,
 between a run that met and one that failed, or above or below the scan), on the compaction
 (solve is asked without --u-err, so for the compaction alone), and also against the
-velocity error its warnings use by default (5 %). Printed per basis (model, nearest,
+velocity error its warnings use by default (5 %). Where solve gives the rule beside a
+nearest case's c0 (quoted as evidence), that c0 is judged too. Printed per basis (model,
 rule, none): the verdicts, and the steps per unit time of the c0 given over those of the
 scene's own cheapest run meeting the tolerance (the real time step: the smaller of the
 acoustic and the viscous limit). ``--write`` commits the record that ``solve`` quotes.
@@ -70,6 +71,8 @@ def rows_for(study, every):
             u_tol, kappa = rec.get("u_err_tol"), rec.get("c0_over_U")
             own = own_cheapest(study, eps_tol, None)
             h, nu = _scene_physics(study)
+            near = rec.get("nearest") or {}
+            borrowed = near.get("c0_over_U")  # a nearest case's c0, quoted beside the rule
             yield {"file": name, "eps_tol": eps_tol, "basis": rec.get("basis"), "c0_over_U": kappa,
                    "case_file": rec.get("file"), "distance": rec.get("scene_distance"), "own_cheapest": own,
                    "own_cheapest_both": own_cheapest(study, eps_tol, u_tol), "u_err_tol": u_tol,
@@ -77,7 +80,17 @@ def rows_for(study, every):
                    "cost_ratio": None if kappa is None or own is None
                    else _steps_per_time(kappa, h, nu) / _steps_per_time(own, h, nu),
                    "verdict": None if kappa is None else judge(study, kappa, eps_tol),
-                   "verdict_both": None if kappa is None else judge(study, kappa, eps_tol, u_tol)}
+                   "verdict_both": None if kappa is None else judge(study, kappa, eps_tol, u_tol),
+                   "borrowed_c0_over_U": borrowed, "borrowed_file": near.get("file"),
+                   "borrowed_distance": near.get("scene_distance"),
+                   "borrowed_verdict": None if borrowed is None else judge(study, borrowed, eps_tol),
+                   "borrowed_cost_ratio": None if borrowed is None or own is None
+                   else _steps_per_time(borrowed, h, nu) / _steps_per_time(own, h, nu)}
+
+
+def _median(xs):
+    q = sorted(x for x in xs if x is not None)
+    return q[len(q) // 2] if q else None
 
 
 def summarise(rows):
@@ -93,6 +106,18 @@ def summarise(rows):
             b["none_right" if r["own_cheapest"] is None else "none_wrong"] += 1
         if r["cost_ratio"] is not None:
             b["cost_ratio"].append(r["cost_ratio"])
+    # where solve gave the rule beside a nearest case's c0: how each of the two fared on the same questions
+    beside = [r for r in rows if r["basis"] == "rule" and r["borrowed_verdict"] is not None]
+    if beside:
+        by["rule"]["beside_borrowed"] = {
+            "answers": len(beside), "farthest": max(r["borrowed_distance"] for r in beside),
+            "rule_met": sum(r["verdict"] == "met" for r in beside),
+            "borrowed_met": sum(r["borrowed_verdict"] == "met" for r in beside),
+            "borrowed": {v: sum(r["borrowed_verdict"] == v for r in beside) for v in VERDICTS},
+            "rule": {v: sum(r["verdict"] == v for r in beside) for v in VERDICTS},
+            # steps per unit time over the scene's own cheapest, where it has one (median of each)
+            "cost_ratio": {"rule": _median([r["cost_ratio"] for r in beside]),
+                           "borrowed": _median([r["borrowed_cost_ratio"] for r in beside])}}
     for b in by.values():
         q = sorted(b.pop("cost_ratio"))
         b["cost_ratio"] = {"median": q[len(q) // 2], "min": q[0], "max": q[-1]} if q else None
@@ -120,7 +145,9 @@ def main(argv=None):
                       f"{'-' if kappa is None else f'{kappa:.3g}':>7s} own {'-' if own is None else f'{own:.3g}':>7s}"
                       f" cost {'-' if cost is None else f'{cost:.3g}':>6s}"
                       f"  {row['verdict'] or ('none: right' if own is None else 'none: one met')}"
-                      f" / and u_err {row['u_err_tol']:g}: {row['verdict_both'] or '-'}", flush=True)
+                      f" / and u_err {row['u_err_tol']:g}: {row['verdict_both'] or '-'}"
+                      + ("" if row["borrowed_verdict"] is None else
+                         f" / nearest case's {row['borrowed_c0_over_U']:.3g}: {row['borrowed_verdict']}"), flush=True)
     by = summarise(rows)
     print("\nbasis    answers  compaction verdicts against the held-out scene's runs; with the velocity error too; "
           "steps of the c0 given / of the scene's own cheapest (median, range)")
@@ -131,6 +158,9 @@ def main(argv=None):
         c = b["cost_ratio"]
         print(f"{basis:8s} {b['answers']:7d}  {counts}; {{{', '.join(f'{k}: {n}' for k, n in b['both'].items() if n)}}}; "
               + (f"median {c['median']:.3g}, {c['min']:.3g} to {c['max']:.3g}" if c else "-"))
+        if (bb := b.get("beside_borrowed")) is not None:
+            print(f"         beside a nearest case's c0 (within {bb['farthest']:.3g}), on the same {bb['answers']} "
+                  f"questions: the rule's {bb['rule']}, the nearest case's {bb['borrowed']}; median cost {bb['cost_ratio']}")
     if a.write:
         doc = {"format": HOLDOUT_FORMAT, "command": "python benchmarks/holdout_check.py --write",
                "what": __doc__.split("\n\n")[1].replace("\n", " "), "study": study_stamp(TUNE),

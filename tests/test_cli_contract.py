@@ -363,14 +363,19 @@ def test_solve_shows_the_engine_verdict_when_there_is_one(run_cli, tmp_path, mon
     assert out.startswith(f"Summary for eps0 = 0.01 (monaghan, N = 16, Re = 10, alpha = 0.1, k = 1, summation density): use c0 = "
                           f"{expected:.4g} U, measured in this scene")
     assert "Engine verdict, this scene" in out
-    # another scene in the same regime (c0x > 0 at N = 24, Re = 10): the case's c0, marked as
-    # another scene's, with the distance and the tune command for this one
+    # another scene in the same regime (c0x > 0 at N = 24, Re = 10): the rule, not measured, with
+    # the case's c0 beside it as another scene's evidence (never the answer), its distance, and
+    # the tune command for this one; -q prints the rule's c0
     rec = json.loads(run_cli(*args[:6], "24", *args[7:], "--json")[1])["recommendation"]
-    assert rec["basis"] == "nearest" and not rec["this_scene"] and rec["c0_over_U"] == expected
-    assert rec["scene_distance"] == pytest.approx(np.log(24 / 16)) and rec["tune_command"].startswith("c0tool tune")
+    assert rec["basis"] == "rule" and not rec["this_scene"] and rec["c0_over_U"] == 10.0 and rec["eps_max"] is None
+    near = rec["nearest"]
+    assert near["c0_over_U"] == expected and near["file"] == sol["engine"]["file"]
+    assert near["scene_distance"] == pytest.approx(np.log(24 / 16)) and rec["tune_command"].startswith("c0tool tune")
     out = " ".join(run_cli(*args[:6], "24", *args[7:])[1].split())
-    assert f"use c0 = {expected:.4g} U, from another scene, NOT this one: the nearest committed case (N = 16" in out
+    assert ("use c0 = 10 U (10 U rule, not measured: no committed case of this scene; the nearest, N = 16, Re = 10 ("
+            in out) and f"met 0.01 at {expected:.4g} U" in out and "but that is another scene's c0, not given" in out
     assert "Engine verdict of another scene" in out
+    assert run_cli(*args[:6], "24", *args[7:], "-q")[1].strip() == "10"
     # another regime (Re = 100: c0x < 0 at N = 16): the rule, not measured, never the case's c0
     rec = json.loads(run_cli(*args[:8], "100", "--json")[1])["recommendation"]
     assert rec["basis"] == "rule" and rec["c0_over_U"] == 10.0 and rec["eps_max"] is None

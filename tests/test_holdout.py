@@ -2,8 +2,9 @@
 
 The committed record must be the study's as it is (a scene added without rerunning the
 check fails here), its counts must be its rows', each row's verdict must be what the
-held-out scene's runs say of the c0 given, and solve must say the record beside an answer
-from the nearest case. The slow test asks solve again for held-out scenes and compares.
+held-out scene's runs say of the c0 given (and of a nearest case's c0 quoted beside the rule),
+and solve must say the record beside its answer. The slow test asks solve again for held-out
+scenes and compares.
 """
 
 from __future__ import annotations
@@ -54,11 +55,19 @@ def test_the_counts_are_the_rows_and_each_verdict_is_the_held_out_runs(doc):
         assert b["none_right"] == sum(r["c0_over_U"] is None and r["own_cheapest"] is None for r in rows)
         assert b["none_wrong"] == sum(r["c0_over_U"] is None and r["own_cheapest"] is not None for r in rows)
     for r in doc["rows"]:
+        if r["borrowed_c0_over_U"] is not None:  # a nearest case's c0, quoted beside the rule
+            assert r["basis"] == "rule"
+            assert r["borrowed_verdict"] == judge(studies[r["file"]], r["borrowed_c0_over_U"], r["eps_tol"]), r
         if r["c0_over_U"] is None:
             assert r["verdict"] is None
             continue
         assert r["verdict"] == judge(studies[r["file"]], r["c0_over_U"], r["eps_tol"]), r
         assert r["verdict_both"] == judge(studies[r["file"]], r["c0_over_U"], r["eps_tol"], r["u_err_tol"]), r
+    beside = [r for r in doc["rows"] if r["borrowed_verdict"] is not None]
+    bb = doc["by_basis"]["rule"]["beside_borrowed"]
+    assert bb["answers"] == len(beside) > 0 and bb["farthest"] == max(r["borrowed_distance"] for r in beside)
+    assert bb["rule_met"] == bb["rule"]["met"] == sum(r["verdict"] == "met" for r in beside)
+    assert bb["borrowed_met"] == bb["borrowed"]["met"] == sum(r["borrowed_verdict"] == "met" for r in beside)
 
 
 def _json(run_cli, *args):
@@ -67,17 +76,21 @@ def _json(run_cli, *args):
     return json.loads(out)
 
 
-def test_a_nearest_case_answer_says_how_often_such_a_c0_met_a_scene_it_had_not_seen(run_cli, doc):
-    # PySPH's WCSPHScheme at N 13 between the committed N 10 and 16: only the nearest case answers
+def test_a_rule_answer_beside_a_nearest_case_says_how_each_fared_on_scenes_it_had_not_seen(run_cli, doc):
+    # PySPH's WCSPHScheme at N 13 between the committed N 10 and 16: the rule answers, N 16's c0 quoted beside it
     args = ["solve", "--kernel", "monaghan", "--scheme", "wcsph", "--eps", "0.01", "--layers", "13", "--re", "100"]
     rec = _json(run_cli, *args)["recommendation"]
-    assert rec["basis"] == "nearest"
-    got, b = rec["holdout"], doc["by_basis"]["nearest"]
+    assert rec["basis"] == "rule" and rec["nearest"] is not None and rec["c0_over_U"] == pytest.approx(10.0)
+    got, b = rec["holdout"], doc["by_basis"]["rule"]
     assert (got["answers"], got["met"], got["failed"]) == (b["answers"], b["met"], b["failed"])
+    bb = b["beside_borrowed"]
     code, out, _ = run_cli(*args)
     first = " ".join(out.split("\n\n")[0].split())
-    assert code == 0 and ("c0s borrowed from the nearest committed case met the held-out scene's compaction tolerance "
-                          f"in {b['met']} of {b['answers']} answers") in first
+    assert code == 0 and (f"its c0 met the held-out scene's compaction tolerance in {bb['borrowed_met']} of "
+                          f"{bb['answers']} answers, the rule's in {bb['rule_met']} of the same {bb['answers']}") in first
+    assert (f"the rule's c0, where solve gave it for a held-out scene, met the held-out scene's compaction tolerance "
+            f"in {b['met']} of {b['answers']} answers") in first
+    assert run_cli(*args, "-q")[1].strip() == "10"  # the answer, not the other scene's c0
 
 
 def test_a_model_answer_says_its_record_too(run_cli, doc):
@@ -88,11 +101,12 @@ def test_a_model_answer_says_its_record_too(run_cli, doc):
     assert f"c0s from the model met the held-out scene's compaction tolerance in {b['met']} of {b['answers']} answers" in first
 
 
-def test_the_record_measured_the_nearest_case_where_solve_borrows_it(doc):
-    from c0tool.study.recommend import NEAREST_WITHIN
+def test_the_record_measured_the_nearest_cases_c0_where_solve_quotes_it(doc):
+    from c0tool.study.recommend import BASES, NEAREST_WITHIN
 
-    near = [r["distance"] for r in doc["rows"] if r["basis"] == "nearest"]
+    near = [r["borrowed_distance"] for r in doc["rows"] if r["borrowed_c0_over_U"] is not None]
     assert near and max(near) <= NEAREST_WITHIN * (1 + 1e-9)
+    assert set(doc["by_basis"]) <= set(BASES)  # the record is of solve's bases as they are
 
 
 def test_a_measured_answer_carries_no_record(run_cli):
@@ -107,7 +121,7 @@ def test_a_disordered_start_is_not_given_the_lattice_starts_record(run_cli):
 
 
 def test_record_of_a_folder_without_one_is_none(tmp_path):
-    assert committed(tmp_path) is None and record("nearest", tmp_path) is None
+    assert committed(tmp_path) is None and record("rule", tmp_path) is None
 
 
 @pytest.mark.slow
@@ -130,20 +144,24 @@ def test_solve_asked_again_gives_the_committed_rows(doc, stem):
 def test_readme_and_engine_md_quote_the_committed_record(doc):
     text = " ".join(" ".join((ROOT / n).read_text(encoding="utf-8") for n in ("README.md", "docs/engine.md")).split())
     b = doc["by_basis"]
-    near = [r for r in doc["rows"] if r["basis"] == "nearest"]
+    bb = b["rule"]["beside_borrowed"]
+    near = [r for r in doc["rows"] if r["borrowed_verdict"] is not None]
     wcsph = sum("_wcsph_" in r["file"] for r in near)
     low_alpha = sum("_a0.02_" in r["file"] for r in near)
     for quote in (
-            f"which met the tolerance in {b['nearest']['met']} of {b['nearest']['answers']} answers for committed scenes "
-            "held out of the study",
+            f"which met the tolerance in {b['model']['met']} of {b['model']['answers']} answers for committed scenes "
+            f"held out of the study, or the practitioners' rule marked \"not measured\", which met it in "
+            f"{b['rule']['met']} of {b['rule']['answers']}",
             f"({len({r['file'] for r in doc['rows']})} scenes held out, {len(doc['rows'])} answers)",
             f"the model's c0 met the compaction tolerance in {b['model']['met']} of {b['model']['answers']} answers, the "
-            f"nearest committed case's in {b['nearest']['met']} of {b['nearest']['answers']}, the rule's in "
-            f"{b['rule']['met']} of {b['rule']['answers']}, and \"no c0\" was right in {b['none']['none_right']} of "
-            f"{b['none']['answers']}",
-            f"{wcsph + low_alpha} of its {len(near)} answers were for a variant set-up ({wcsph} for `--scheme wcsph`, "
+            f"rule's in {b['rule']['met']} of {b['rule']['answers']}, and \"no c0\" was right in "
+            f"{b['none']['none_right']} of {b['none']['answers']}",
+            f"For {bb['answers']} of the rule's answers a nearest committed case",
+            f"its c0 met the held-out scene's compaction tolerance in {bb['borrowed_met']} of them, the rule's in "
+            f"{bb['rule_met']}",
+            f"{wcsph + low_alpha} of the {len(near)} were for a variant set-up ({wcsph} for `--scheme wcsph`, "
             f"{low_alpha} at alpha = 0.02)"):
         assert " ".join(quote.split()) in text, quote
     row = next(r for r in near if r["file"] == "monaghan_wcsph_N16_re100_a0.1_k1_j0_mrho0.json" and r["eps_tol"] == 0.01)
-    assert row["verdict"] == "failed"
-    assert f"N = 10's {row['c0_over_U']:.3g} U, where N = 16 needed {row['own_cheapest']:.3g} U" in text
+    assert row["borrowed_verdict"] == "failed"
+    assert f"N = 10's {row['borrowed_c0_over_U']:.3g} U, where N = 16 needed {row['own_cheapest']:.3g} U" in text

@@ -227,12 +227,12 @@ def test_a_single_valued_option_given_twice_is_refused(run_cli):
 def test_the_summary_names_the_scene_it_answered(run_cli):
     out = run_cli("solve", "--kernel", "morris", "--eps", "0.01", env={"COLUMNS": "1000"})[1]
     assert out.startswith("Summary for eps0 = 0.01 (morris, N = 20, Re = 100, alpha = 0.1, k = 1, summation density): ")
-    # a committed case of another time-step regime (Re = 10: a viscous plateau) is never used;
-    # one of this regime (no plateau) may be, marked as another scene's
+    # a committed case of another time-step regime (Re = 10: a viscous plateau) is never quoted;
+    # one of this regime (no plateau) may be, as another scene's beside the rule
     rec = json.loads(run_cli("solve", "--kernel", "morris", "--eps", "0.01", "--json")[1])["recommendation"]
     first = out.splitlines()[0]
-    if rec["basis"] == "nearest":
-        assert rec["case"]["re"] >= 50 and "NOT this one" in first  # the acoustic regime, like Re = 100 here
+    if rec["basis"] == "rule" and rec["nearest"] is not None:
+        assert rec["nearest"]["case"]["re"] >= 50 and "another scene's c0, not given" in first  # acoustic, like Re = 100
     elif rec["basis"] == "model":  # inside the acoustic regime's fitted span (N 10 to 24 once N 24 was committed)
         assert "predicted, not measured" in first and "in the acoustic regime" in first
     else:
@@ -482,12 +482,13 @@ def test_the_nearest_cases_runs_are_ranked_by_this_scenes_time_step(run_cli, tmp
     assert code == 0, err
     out = json.loads(raw)
     rec = out["recommendation"]
-    assert rec["file"].endswith("morris_summation_N16_re1_a0.1_k1_j0_mrho0.json")
-    assert rec["basis"] == "nearest" and rec["case_cheapest_c0_over_U"] == 25.0
-    assert rec["c0_over_U"] <= out["c0x"] and rec["steps_vs_10U"] <= 1.0 + 1e-9
+    near = rec["nearest"]  # quoted beside the rule, never the answer
+    assert rec["basis"] == "rule" and near["file"].endswith("morris_summation_N16_re1_a0.1_k1_j0_mrho0.json")
+    assert near["case_cheapest_c0_over_U"] == 25.0
+    assert near["c0_over_U"] <= out["c0x"] and near["steps_vs_10U"] <= 1.0 + 1e-9
     assert "lies above this scene's c0x" in out["summary"]
-    near = next(s for s in load_studies(folder) if s.source == rec["file"])
-    assert rec["c0_over_U"] in {r["params"]["c0"] for r in near.runs}  # a measured run, not an interpolation
+    study = next(s for s in load_studies(folder) if s.source == near["file"])
+    assert near["c0_over_U"] in {r["params"]["c0"] for r in study.runs}  # a measured run, not an interpolation
 
 
 def test_a_c0_at_the_edge_of_a_failing_stretch_next_door_is_warned(run_cli):
@@ -510,9 +511,10 @@ def test_a_c0_at_the_edge_of_a_failing_stretch_next_door_is_warned(run_cli):
     assert not [w for w in out["recommendation"]["warnings"] if "its run nearest it" in w]
 
 
-@pytest.mark.parametrize("re, basis", [(20.0, "nearest"), (20.1, "rule")])
-def test_a_nearest_case_answers_up_to_ln_2_away_and_no_farther(run_cli, tmp_path, re, basis):
-    """morris N16 Re10 alone in the folder: Re 20 lies ln 2 away (NEAREST_WITHIN), Re 20.1 beyond."""
+@pytest.mark.parametrize("re, quoted", [(20.0, True), (20.1, False)])
+def test_a_nearest_cases_c0_is_quoted_up_to_ln_2_away_and_no_farther(run_cli, tmp_path, re, quoted):
+    """morris N16 Re10 alone in the folder: Re 20 lies ln 2 away (NEAREST_WITHIN), Re 20.1 beyond.
+    Either way the rule answers; within, the case's c0 is quoted beside it."""
     import shutil
 
     folder = tmp_path / "tune"
@@ -523,10 +525,12 @@ def test_a_nearest_case_answers_up_to_ln_2_away_and_no_farther(run_cli, tmp_path
     assert code == 0, err
     out = json.loads(raw)
     rec = out["recommendation"]
-    assert out["c0x"] is not None and rec["basis"] == basis
-    if basis == "rule":
+    assert out["c0x"] is not None and rec["basis"] == "rule" and rec["c0_over_U"] == pytest.approx(10.0)
+    assert (rec["nearest"] is not None) is quoted
+    if quoted:
+        assert f"{math.log(re / 10):.3g} away" in rec["reason"] and "another scene's c0, not given" in rec["reason"]
+    else:
         assert f"lies {math.log(re / 10):.3g} away" in rec["reason"] and "beyond ln 2 = 0.693" in rec["reason"]
-        assert rec["c0_over_U"] == pytest.approx(10.0)
 
 
 def test_alpha_is_called_the_lever_only_where_the_study_shows_it(run_cli):
@@ -636,21 +640,17 @@ def test_a_band_from_another_scene_is_said_to_move_and_the_answer_lies_in_every_
         runs16 = runs
     shared = [(max(a, c), min(b, d)) for a, b in per[0] for c, d in per[1] if max(a, c) <= min(b, d)]
     inside = [r for r in runs16 if r.passes(0.01, None) and any(a <= r.c0 <= b for a, b in shared)]
-    assert code == 0 and rec["basis"] == "nearest" and rec["file"].endswith(f"{kernel}_summation_N16_re100_a0.02_k1_j0_mrho0.json")
-    assert rec["c0_over_U"] == min(r.c0 for r in inside)  # CFL limit binds: cheapest = smallest c0
-    assert rec["case_cheapest_c0_over_U"] == min(r.c0 for r in runs16 if r.passes(0.01, None))
-    assert not any(a <= rec["case_cheapest_c0_over_U"] <= b for a, b in shared)
-    assert rec["shared_band"]["c0_over_U"] == [list(x) for x in shared]  # the same runs' c0, exactly
+    near = rec["nearest"]  # quoted beside the rule, never the answer
+    assert code == 0 and rec["basis"] == "rule" and near["file"].endswith(f"{kernel}_summation_N16_re100_a0.02_k1_j0_mrho0.json")
+    assert near["c0_over_U"] == min(r.c0 for r in inside)  # CFL limit binds: cheapest = smallest c0
+    assert near["case_cheapest_c0_over_U"] == min(r.c0 for r in runs16 if r.passes(0.01, None))
+    assert not any(a <= near["case_cheapest_c0_over_U"] <= b for a, b in shared)
+    assert near["shared_band"]["c0_over_U"] == [list(x) for x in shared]  # the same runs' c0, exactly
     assert "lies outside a band of another of them" in _text(got["summary"])
-    said = _text(" ".join(rec["warnings"]))
-    if rec["failed_above"] is not None:
-        for N, bands in zip((10, 16), per):
-            assert f"N {N}, Re 100: {bands[0][0]:.3g} to {bands[0][1]:.3g} U (velocity error" in said
-        assert "lie in a band of every one of them" in said or "lies in a band of every one of them" in said
     if kernel == "monaghan":
         (low10, _), (low16, _) = per
         assert max(low10[0], low16[0]) > min(low10[1], low16[1])  # the low bands do not overlap
-        assert rec["u_err_l2"] > 0.05 and "outside what the bands of N 10, Re 100 and N 16, Re 100 share" in said
+        assert near["u_err_l2"] > 0.05 and f"velocity error {100 * near['u_err_l2']:.3g} %" in _text(got["summary"])
     # the scene itself is measured: its own band, no list of others
     rec = json.loads(run_cli("solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "16", "--re", "100",
                              "--alpha", "0.02", "--json")[1])["recommendation"]
@@ -659,9 +659,9 @@ def test_a_band_from_another_scene_is_said_to_move_and_the_answer_lies_in_every_
 @pytest.mark.parametrize("kernel", ["monaghan", "morris"])
 def test_the_shared_band_answer_was_measured_out_of_sample_and_the_old_one_failed(run_cli, kernel):
     """N 13 at alpha 0.02, Re 100 is not in the study. The engine ran both c0 there
-    (reports/verify/shared_band, by c0tool verify --json): the answer inside every neighbour's
-    band met 1 %, the nearest case's own cheapest, the answer before, did not. A change of the
-    rule that picks a c0 nobody measured here fails this test until it is measured."""
+    (reports/verify/shared_band, by c0tool verify --json): the nearest case's c0 quoted beside the
+    rule, inside every neighbour's band, met 1 %; the case's own cheapest, quoted before, did not. A
+    change of the rule that quotes a c0 nobody measured here fails this test until it is measured."""
     rec = _solve(run_cli, "--kernel", kernel, "--eps", "0.01", "--layers", "13", "--re", "100",
                  "--alpha", "0.02")["recommendation"]
     folder = Path(__file__).resolve().parents[1] / "reports" / "verify" / "shared_band"
@@ -669,7 +669,8 @@ def test_the_shared_band_answer_was_measured_out_of_sample_and_the_old_one_faile
     assert all((c["problem"]["N"], c["problem"]["re"], c["problem"]["alpha"], c["eps0"]) == (13, 100.0, 0.02, 0.01)
                for c in checks)
     at = {round(c["c0_over_U"], 12): c for c in checks}
-    new, old = at[round(rec["c0_over_U"], 12)], at[round(rec["case_cheapest_c0_over_U"], 12)]
+    near = rec["nearest"]
+    new, old = at[round(near["c0_over_U"], 12)], at[round(near["case_cheapest_c0_over_U"], 12)]
     assert new["within_eps0"] and new["measured"]["eps_max"] <= 0.01 and new["stable"]
     assert not old["within_eps0"] and old["measured"]["eps_max"] > 0.01
 
@@ -776,8 +777,9 @@ def test_a_scenes_unfinished_tune_answers_it_before_any_prediction(run_cli, tmp_
 
 def test_asked_at_the_lower_alpha_the_other_alpha_is_not_called_a_lower_one(run_cli):
     """At --alpha 0.02 the committed scene at the other alpha is the alpha = 0.1 one: solve said
-    'A lower alpha lowers alpha c0 h: the committed study at alpha = 0.1', a lever the wrong way."""
-    out = _solve(run_cli, "--kernel", "monaghan", "--eps", "0.01", "--layers", "13", "--re", "100", "--alpha", "0.02")
+    'A lower alpha lowers alpha c0 h: the committed study at alpha = 0.1', a lever the wrong way.
+    (monaghan N 16, Re 100 at alpha 0.02 and 0.5 %: measured, velocity error 20 %.)"""
+    out = _solve(run_cli, "--kernel", "monaghan", "--eps", "0.005", "--layers", "16", "--re", "100", "--alpha", "0.02")
     (w,) = [w for w in out["recommendation"]["warnings"] if "the committed study at alpha = 0.1" in w]
     assert "A lower alpha" not in w and "A higher alpha raises alpha c0 h" in w
 
@@ -944,12 +946,12 @@ def test_the_nearest_case_is_looked_for_in_the_scenes_own_regime(run_cli):
     # that case (Re = 100) lies beyond a factor 2 (NEAREST_WITHIN): the rule, and the reason is the distance
     rec = out["recommendation"]
     assert rec["basis"] == "rule" and "beyond ln 2 = 0.693" in rec["reason"] and "another time-step regime" not in rec["reason"]
-    # within a factor 2 (N 13 against 16, Re 75 against 100) the nearest of its own regime answers, marked as
-    # another scene's
+    # within a factor 2 (N 13 against 16, Re 75 against 100) the nearest of its own regime is quoted beside
+    # the rule, as another scene's
     out = _solve(run_cli, "--kernel", "monaghan", "--eps", "0.01", "--layers", "13", "--re", "75", "--scheme", "wcsph")
     rec = out["recommendation"]
-    assert rec["basis"] == "nearest" and not _has_plateau(rec["case"]["layers"], rec["case"]["re"], 1.0)
-    assert "NOT this one" in out["summary"]
+    assert rec["basis"] == "rule" and not _has_plateau(rec["nearest"]["case"]["layers"], rec["nearest"]["case"]["re"], 1.0)
+    assert "another scene's c0, not given for this one" in out["summary"]
 
 
 def test_above_every_committed_tolerance_the_committed_answer_is_judged_at_eps0(run_cli):
@@ -1020,14 +1022,14 @@ def test_the_plan_is_the_committed_one_wherever_the_tune_folder_points(run_cli, 
 
 def test_a_band_one_scene_alone_met_is_not_carried_to_its_neighbours(run_cli):
     """morris N30 Re10 borrowed morris N24 Re10's 0.0109 U (Mach 91), a band below that scene's
-    c0_up that no other morris scene at alpha 0.1 met; the answer is the case's cheapest run
-    inside what every scene of the regime that met 1 % shares."""
+    c0_up that no other morris scene at alpha 0.1 met; the c0 quoted beside the rule is the case's
+    cheapest run inside what every scene of the regime that met 1 % shares."""
     out = _solve(run_cli, "--kernel", "morris", "--eps", "0.01", "--layers", "30", "--re", "10")
-    rec = out["recommendation"]
-    assert rec["basis"] == "nearest" and rec["file"].endswith("morris_summation_N24_re10_a0.1_k1_j0_mrho0.json")
-    assert rec["case_cheapest_c0_over_U"] < 0.02 < 1.0 < rec["c0_over_U"]
-    lo, hi = rec["shared_band"]["c0_over_U"][0]
-    assert lo <= rec["c0_over_U"] <= hi and rec["eps_max"] <= 0.01
+    near = out["recommendation"]["nearest"]  # quoted beside the rule
+    assert near["file"].endswith("morris_summation_N24_re10_a0.1_k1_j0_mrho0.json")
+    assert near["case_cheapest_c0_over_U"] < 0.02 < 1.0 < near["c0_over_U"]
+    lo, hi = near["shared_band"]["c0_over_U"][0]
+    assert lo <= near["c0_over_U"] <= hi and near["eps_max"] <= 0.01
 
 
 def test_a_neighbours_band_below_its_upper_range_is_not_its_c0(run_cli):
@@ -1133,19 +1135,19 @@ def test_no_c0_is_given_where_the_nearest_scan_found_none_holding_the_rules_c0(r
 def test_an_answer_not_measured_here_is_warned_where_the_scenes_next_to_it_failed_it(run_cli):
     """An answer not measured in this scene that the committed scenes next to it in N ran and failed
     is warned so (the reviewer's case was the 10 U rule at morris N 13, Re 100, wcsph, 0.5 %, now
-    given no c0): the nearest case's 16.9 U at monaghan N 12, Re 100, wcsph, 0.5 % failed at N 16."""
+    given no c0): the rule's 14.1 U at monaghan N 12, Re 100, wcsph, 0.5 % failed at N 10 and N 16."""
     code, out, err = run_cli("solve", "--kernel", "monaghan", "--layers", "12", "--re", "100", "--scheme", "wcsph",
                              "--eps", "0.005", "--json")
     assert code == 0, err
     rec = json.loads(out)["recommendation"]
-    assert rec["basis"] == "nearest"
+    assert rec["basis"] == "rule"
     warned = [w for w in rec["warnings"] if "next to this N" in w]
     s = next(s for s in load_studies(TUNE_DIR) if s.source.endswith("monaghan_wcsph_N16_re100_a0.1_k1_j0_mrho0.json"))
     c0 = rec["c0_over_U"]
     lo = max((r for r in s.results if r.c0 < c0), key=lambda r: r.c0)
     hi = min((r for r in s.results if r.c0 > c0), key=lambda r: r.c0)
     assert lo.fails(0.005) and hi.fails(0.005) and len(warned) == 1  # the premise, read from the file
-    assert warned[0].startswith(f"the nearest case's c0 = {c0:.4g} U failed eps 0.005")
+    assert warned[0].startswith(f"the rule's c0 = {c0:.4g} U failed eps 0.005")
     # named by its run within 5 % of the c0 (17.7 U), or by its runs either side
     near = min(s.results, key=lambda r: abs(r.c0 - c0))
     assert (f"N 16 ({s.source}): its run at {near.c0:.4g} U measured" in warned[0] and near.fails(0.005)

@@ -75,9 +75,9 @@ def solve_cmd(
 ):
     """The c0 to use for a tolerance eps0, first: the engine's measured cheapest c0 for this
     scene (committed c0tool tune results), else the model's prediction between the committed
-    scenes with its measured error, else the nearest committed case in the same time-step
-    regime (marked as another scene's), else the practitioners' rule (marked as not
-    measured), with its Mach number, measured compaction and velocity error, and its
+    scenes with its measured error, else the practitioners' rule (marked as not measured,
+    with the nearest committed case's c0 in the same time-step regime quoted beside it as
+    another scene's, never as the answer), with its Mach number, measured compaction and velocity error, and its
     steps against c0 = 10 U; then c0x = 2 nu/h - U, below which every c0 costs the same
     step. Then the paper's c0 = kappa U from F_A = F_B (eq. 34): the SPH x-force in the
     natural lattice A equals the one in the arrangement of maximal compaction B, whose

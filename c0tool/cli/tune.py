@@ -16,7 +16,7 @@ from typing import Optional
 import typer
 
 from ..core.errors import InputError
-from ..engine.spec import DEFAULT_WINDOW_PERIODS
+from ..engine.spec import DEFAULT_WINDOW_PERIODS, REFINE_REL_TOL
 from .common import (Criteria, EngineKernel, Find, Mass, Metric, Reference, Scheme, Steps, emit_json, interactive,
                      output_folder, settings, wants_json)
 
@@ -88,7 +88,7 @@ def tune_cmd(
     reference: Reference = typer.Option(Reference.RHO0, "--reference", help="Compaction against rho0 (the paper's) or rest (the rest lattice's own summation density)."),
     metric: Metric = typer.Option(Metric.MAX, "--metric", help="The compaction --eps bounds: max over the interior particles and the window (the paper's; default), its 99th percentile p99, the mean |rho/rho0 - 1|, or abs, the max of |rho/rho0 - 1| (rarefaction too, which the cut-off EOS does not resist). On a disordered start a few particles set the max."),
     points: int = typer.Option(12, "--points", help="Log-spaced c0 values of the scan (a passing band narrower than its step can be missed)."),
-    bracket: float = typer.Option(0.05, "--bracket", help="Refine each crossing the goal needs until hi/lo <= 1 + this."),
+    bracket: float = typer.Option(REFINE_REL_TOL, "--bracket", help="Refine each crossing the goal needs until hi/lo <= 1 + this."),
     c0_min: Optional[float] = typer.Option(None, "--c0-min", help="Lowest c0 of the scan, units of U (default: half the smallest paper's c0)."),
     c0_max: Optional[float] = typer.Option(None, "--c0-max", help="Highest c0 of the scan (default: 1.25 x the largest criterion, at least 12.5 U)."),
     window: float = typer.Option(DEFAULT_WINDOW_PERIODS, "--window", help="Measurement window after settling, in periods T = d N^2 / U (19); default 3, the engine's measured rule (docs/engine-convergence.md)."),

@@ -19,7 +19,7 @@ from typing import Optional
 
 from ..core.lattice import MASS_CHOICES as _MASS_CHOICES
 
-__all__ = ["SCHEMES", "lattice_bounds", "below_lattice_floor", "MASS_CHOICES", "METRICS", "RUNNING_MAX_BOUNDS", "DEFAULT_WINDOW_PERIODS", "STOP_FIELDS", "RunParams", "RunResult"]
+__all__ = ["SCHEMES", "lattice_bounds", "below_lattice_floor", "MASS_CHOICES", "METRICS", "RUNNING_MAX_BOUNDS", "DEFAULT_WINDOW_PERIODS", "STOP_FIELDS", "REFINE_REL_TOL", "within_refinement", "RunParams", "RunResult"]
 
 #: the SPH schemes the engine runs: ``summation`` (c0tool's set-up: summation density,
 #: the paper's cut-off linear EOS, velocity Verlet) and ``wcsph`` (PySPH's standard
@@ -69,6 +69,21 @@ METRICS = {"max": "eps_max", "p99": "eps_p99", "mean": "compaction_mean", "abs":
 #: the metrics that the running max of rho/rho0 - 1 bounds from below (|eps| >= eps), so that
 #: a run stopped early on it fails them for sure, and the lattice's own compaction is theirs too
 RUNNING_MAX_BOUNDS = ("max", "abs")
+#: tune refines a crossing of the tolerance until its bracket is hi/lo <= 1 + this (the default
+#: of ``--bracket``): a committed run within it of a c0 is as close as the study samples, so it
+#: stands for that c0 (:func:`within_refinement`; the hold-out check and the warnings read it so)
+REFINE_REL_TOL = 0.05
+
+
+def within_refinement(c0: float, of: float) -> bool:
+    """Whether a run at ``c0`` lies within :data:`REFINE_REL_TOL` of ``of`` (relative to ``of``).
+
+    >>> within_refinement(3.157, 3.01), within_refinement(3.2, 3.01)
+    (True, False)
+    """
+    return abs(c0 / of - 1.0) <= REFINE_REL_TOL
+
+
 #: the fields of :class:`RunParams` that only stop a failing run early (not in its key)
 STOP_FIELDS = ("stop_eps", "stop_u_err", "stop_reference")
 

@@ -61,7 +61,7 @@ from .results import versions
 from .spec import TUNE_FORMAT as RESULTS_FORMAT
 from .runner import Interrupted, Job, Runner, deferred_signals, interruptible
 from .search import GOALS, Oracle, Request, SearchSpec
-from .spec import (DEFAULT_WINDOW_PERIODS, MASS_CHOICES, METRICS, RUNNING_MAX_BOUNDS, SCHEMES, RunParams, RunResult,
+from .spec import (DEFAULT_WINDOW_PERIODS, MASS_CHOICES, REFINE_REL_TOL, METRICS, RUNNING_MAX_BOUNDS, SCHEMES, RunParams, RunResult,
                    below_lattice_floor, lattice_bounds)
 
 __all__ = [
@@ -126,7 +126,7 @@ class TuneCase:
     mass: str = "rho0"
     reference: str = "rho0"
     points: int = 12
-    rel_tol: float = 0.05
+    rel_tol: float = REFINE_REL_TOL
     c0_min: Optional[float] = None
     c0_max: Optional[float] = None
     window_periods: float = DEFAULT_WINDOW_PERIODS  # the engine's measured rule (docs/engine-convergence.md)

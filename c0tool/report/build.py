@@ -732,13 +732,19 @@ def speed_section(tune_dir: Path) -> dict:
 def _holdout_section(tune_dir: Path) -> dict | None:
     """solve's answers for committed scenes held out of the study one at a time
     (:func:`c0tool.study.holdout.committed`): per basis the answers and their verdicts, the
-    scenes held out, and whether the record was measured on the study as it is now."""
+    scenes held out, whether the record was measured on the study as it is now, and ``beside``:
+    where the rule answered beside a nearest case's c0, how each fared on the same questions."""
     from ..study.holdout import committed
 
     doc = committed(tune_dir)
     if doc is None:
         return None
-    return {"by_basis": doc["by_basis"], "current": doc["current"], "file": Path(doc["file"]).name,
+    bb = (doc["by_basis"].get("rule") or {}).get("beside_borrowed")
+    beside = None if not bb else {
+        "answers": bb["answers"], "farthest": bb["farthest"], "cost_ratio": bb["cost_ratio"],
+        # each as a basis's verdict counts, for the template's one way of saying them
+        "borrowed": {**bb["borrowed"], "answers": bb["answers"]}, "rule": {**bb["rule"], "answers": bb["answers"]}}
+    return {"by_basis": doc["by_basis"], "current": doc["current"], "file": Path(doc["file"]).name, "beside": beside,
             "scenes": len({r["file"] for r in doc["rows"]}), "answers": len(doc["rows"]),
             "u_err": sorted({r["u_err_tol"] for r in doc["rows"] if r.get("u_err_tol") is not None})}
 

@@ -114,16 +114,9 @@ def scene_words(sol: dict) -> str:
     return f"{sol['kernel']}, N = {sol['layers']}{re}, alpha = {sol['alpha']:g}, k = {sol['k']:g}{mass}{start}{scheme}"
 
 
-def _distance_words(rec: dict, sol: dict) -> str:
-    c = rec["case"]
-    return (f"N = {c['layers']} against {sol['layers']} here, Re = {c['re']:.3g} against {sol['re']:.3g}; "
-            f"distance |ln N ratio| + |ln Re ratio| = {rec['scene_distance']:.3g}")
-
-
-def _evidence(rec: dict, here: str = "", worst: str = "") -> str:
-    """Mach, the measured compaction and velocity error, and the cost against 10 U (``here``:
-    words that say the cost is this scene's when the measurements are another's; ``worst``,
-    that the measurements are the largest of several runs)."""
+def _evidence(rec: dict, worst: str = "") -> str:
+    """Mach, the measured compaction and velocity error, and the cost against 10 U (``worst``:
+    words that say the measurements are the largest of several runs)."""
     parts = [f"Mach {rec['mach']:.3g}"]
     if rec["measured"]:
         parts += [f"max compaction {_pc_under(rec['eps_max'], rec.get('eps_tol'))}",
@@ -134,7 +127,7 @@ def _evidence(rec: dict, here: str = "", worst: str = "") -> str:
 
     binds = ("the viscous and cfl limits are equal there" if rec["dt_limit"] == TIED
              else f"{rec['dt_limit']} limit binds")
-    parts.append(f"{here}{rec['steps_vs_10U']:.3g} x the steps per unit time of c0 = 10 U ({binds})")
+    parts.append(f"{rec['steps_vs_10U']:.3g} x the steps per unit time of c0 = 10 U ({binds})")
     return ", ".join(parts)
 
 
@@ -318,20 +311,6 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
                 f"{refine}")
     if rec["basis"] == "model":
         return head + f"{c0}, {rec['source']}: {_evidence(rec)}." + holdout_words(rec, "c0s from the model") + measure
-    if rec["basis"] == "nearest":
-        return (head + f"{c0}, from another scene, NOT this one: the nearest committed case ({_distance_words(rec, sol)}; "
-                f"{rec['file']}{tol}), where it gave {_evidence(rec, here='and in this scene ')}."
-                + ("" if rec.get("case_cheapest_c0_over_U") is None else
-                   f" Of that case's runs meeting {rec['eps_tol']:g} it is the one cheapest in this scene's time step "
-                   f"that lies in a band of every committed scene of {sol['kernel']} at alpha {sol['alpha']:g} in this "
-                   f"time-step regime that met it ({'; '.join(band['scenes'])}: "
-                   + " and ".join(span(a, b, " U") for a, b in band["c0_over_U"])
-                   + f"): its own cheapest, {rec['case_cheapest_c0_over_U']:.4g} U, lies outside a band of another "
-                   "of them." if (band := rec.get("shared_band")) else
-                   f" Of that case's runs meeting {rec['eps_tol']:g} it is the one cheapest in this scene's time step: "
-                   f"its own cheapest, {rec['case_cheapest_c0_over_U']:.4g} U, lies above this scene's c0x, where it "
-                   "costs more.")
-                + holdout_words(rec, "c0s borrowed from the nearest committed case") + measure)
     return (head + f"{c0} ({rec['source']}: {rec['reason']}): {_evidence(rec)}."
             + holdout_words(rec, "the rule's c0, where solve gave it for a held-out scene,") + measure)
 

@@ -3,7 +3,8 @@
 - ``calibration``: the committed ``c0tool tune`` results (format c0tool-tune/1), read once
   and matched to the scene a user asks about (``committed_case``).
 - ``recommend``: the one c0 ``solve`` answers first for a scene, with its evidence (this
-  scene measured, the nearest committed case in the same regime, or a rule, not measured).
+  scene measured, the model between scenes, or a rule, not measured, beside the nearest
+  committed case's c0 as another scene's).
 - ``answer``: the engine's whole answer to one ``solve`` (verdict, recommendation, the
   paper's c0 in the engine), kept on disk per question; ``index``: the parsed results
   files, kept on disk per folder.

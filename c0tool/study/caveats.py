@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import math
 
-from ..engine.spec import below_lattice_floor, lattice_bounds
-from .bands import band_words, in_bands
+from ..engine.spec import below_lattice_floor, lattice_bounds, within_refinement
+from .bands import band_words
 from .calibration import Study, committed_case, load_studies, plain_setup, scene_label
 from .scan import MASS_WORDS, case_c0x, met_both, pct, span, steps_here, study_of, tune_command
 
@@ -250,7 +250,7 @@ def warnings_on(rec: dict, sol: dict, folder) -> list[str]:
     """Warnings on the recommended c0 itself (not on the paper's)."""
     out = []
     c0, U = rec["c0"], sol["U"]
-    if c0 is not None and c0 < U and rec["basis"] in ("measured", "nearest", "model"):
+    if c0 is not None and c0 < U and rec["basis"] in ("measured", "model"):
         where = ("In the engine this channel met the tolerance there (measured"
                  + ("" if rec["this_scene"] else " in the committed case named") + "), so it is fine for this flow; "
                  if rec["basis"] != "model" else
@@ -277,7 +277,7 @@ def warnings_on(rec: dict, sol: dict, folder) -> list[str]:
                 "c0tool tune --u-err measures this scene.")
     if rec["basis"] == "model" and (words := _neighbour_words(rec, sol, folder)) is not None:
         out.append(words)
-    if rec["basis"] in ("model", "rule", "nearest") and (words := _failed_nearby(rec, sol, folder)) is not None:
+    if rec["basis"] in ("model", "rule") and (words := _failed_nearby(rec, sol, folder)) is not None:
         out.append(words)
     if rec["basis"] == "model" and (low := _regime_eps_min(sol, sol["eps0"], folder)):
         under = [e for e, t in low if -e > t]
@@ -312,9 +312,6 @@ def warnings_on(rec: dict, sol: dict, folder) -> list[str]:
                     f"{both['c0_over_U']:.4g} U (max eps {pct(both['eps_max'])}, velocity error "
                     f"{pct(both['u_err_l2'])})" if both else
                     f"no c0 of the committed scan met both eps {rec['eps_tol']:g} and u-err {tol:g}") if study else ""
-            if both and (band := rec.get("shared_band")) and not in_bands(both["c0_over_U"], band["c0_over_U"]):
-                scan += (", outside what the bands of " + " and ".join(band["scenes"]) + " share, so not carried over "
-                         "to this scene")
             out.append(
                 f"the velocity error at the recommended c0 is {pct(u)}, above {above}: the artificial viscosity "
                 f"alpha c0 h = {av:.3g} is {av / nu:.3g} x nu = {nu:.3g} here"
@@ -437,8 +434,8 @@ def _failed_at(s: Study, c0: float, eps0: float) -> str | None:
     of its scan that failed), or both did and the nearer lies within :data:`EDGE_OF_FAILING` of
     it; else None."""
     runs = sorted(s.results, key=lambda r: r.c0)
-    # at c0: within the 5 % to which tune refines a crossing (a run at 3.157 U says how 3.136 U does)
-    at = min((r for r in runs if math.isclose(r.c0, c0, rel_tol=0.05)), key=lambda r: abs(r.c0 - c0), default=None)
+    # at c0: within the bracket to which tune refines a crossing (a run at 3.157 U says how 3.136 U does)
+    at = min((r for r in runs if within_refinement(r.c0, c0)), key=lambda r: abs(r.c0 - c0), default=None)
 
     def got(r):
         return "unstable" if not r.stable or r.truncated else f"{pct(r.eps_max)}" + (
@@ -463,7 +460,7 @@ def _failed_at(s: Study, c0: float, eps0: float) -> str | None:
 
 
 def _failed_nearby(rec: dict, sol: dict, folder) -> str | None:
-    """An answer not measured in this scene (a prediction, a rule, a nearest case's c0) that the
+    """An answer not measured in this scene (a prediction or a rule) that the
     committed scenes next to it in N (:func:`_beside_in_n`, the nearest N on each side, within a
     factor :data:`NEARBY`) measured failing eps0 (:func:`_failed_at`): the reviewer's case was the 10 U rule's 14.1 U at morris,
     N 13, Re 100 (wcsph), 0.5 %, which failed at N = 10 and at N = 16 and was called 'not measured'."""
@@ -474,7 +471,7 @@ def _failed_nearby(rec: dict, sol: dict, folder) -> str | None:
     failed = [(s, how) for s in side.values() if (how := _failed_at(s, c0, eps0)) is not None]
     if not failed:
         return _failed_close(rec, sol, folder)
-    what = {"model": "predicted", "rule": "rule's", "nearest": "nearest case's"}[rec["basis"]]
+    what = {"model": "predicted", "rule": "rule's"}[rec["basis"]]
     where = "; ".join(f"N {s.summary['layers']} ({s.source}): {how}" for s, how in
                       sorted(failed, key=lambda x: x[0].summary["layers"]))
     of = ("both committed scenes" if len(failed) == 2 else "the committed scene" if len(side) == 1
@@ -499,7 +496,7 @@ def _failed_close(rec: dict, sol: dict, folder) -> str | None:
     failed = [(s, how) for s in close if (how := _failed_at(s, c0, eps0)) is not None]
     if not failed:
         return None
-    what = {"model": "predicted", "rule": "rule's", "nearest": "nearest case's"}[rec["basis"]]
+    what = {"model": "predicted", "rule": "rule's"}[rec["basis"]]
     where = "; ".join(f"N {s.summary['layers']}, Re {s.re:g} ({s.source}): {how}" for s, how in failed)
     return (f"the {what} c0 = {c0:.4g} U failed eps {eps0:g} in {len(failed)} of the {len(close)} committed scenes "
             f"close to this one ({sol['kernel']}, N and Re within a factor {NEARBY:g} together, the same set-up): "

@@ -22,6 +22,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Optional
 
+from ..engine.spec import REFINE_REL_TOL, within_refinement
 from .calibration import Study, folder_stamps, load_studies
 
 __all__ = ["HOLDOUT_FORMAT", "HOLDOUT_NAME", "NEAR", "VERDICTS", "held_out_scenes", "judge", "record",
@@ -71,7 +72,7 @@ def judge(study: Study, c0_over_U: float, eps_tol: float, u_err_tol: Optional[fl
     def ok(r):
         return r.passes(eps_tol, u_err_tol, reference=reference)
 
-    near = [ok(r) for r in runs if abs(r.c0 / c0_over_U - 1) <= NEAR]
+    near = [ok(r) for r in runs if within_refinement(r.c0, c0_over_U)]
     if not near:
         below = [r for r in runs if r.c0 < c0_over_U]
         above = [r for r in runs if r.c0 > c0_over_U]

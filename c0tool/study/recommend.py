@@ -15,12 +15,14 @@ it comes from, in this order:
    not measured, the cheapest c0 that its predicted threshold times that error implies (in the
    acoustic regime capped by the two committed scenes either side in N, :func:`_model_c0`),
    beside the prediction itself;
-4. ``nearest``: the nearest committed case of the same kernel, alpha, k and mass, in the
-   same time-step regime (c0x = 2 nu/h - U > 0 in both, or in neither,
-   :func:`c0tool.core.timestep.viscous_crossover`): its cheapest feasible c0, marked as
-   another scene's, with the distance, and the ``c0tool tune`` command for this one;
-5. ``rule``: otherwise the larger of the 10 U rule U/sqrt(eps0) and Morris, Fox & Zhu
-   (1997), marked as not measured, with the ``c0tool tune`` command.
+4. ``rule``: otherwise the larger of the 10 U rule U/sqrt(eps0) and Morris, Fox & Zhu
+   (1997), marked as not measured, with the ``c0tool tune`` command. Where the nearest
+   committed case of the same kernel, alpha, k and mass lies in the same time-step regime
+   (c0x = 2 nu/h - U > 0 in both, or in neither, :func:`c0tool.core.timestep.viscous_crossover`)
+   and within :data:`NEAREST_WITHIN`, the c0 it measured is given beside the rule as evidence
+   (``nearest``, :func:`_borrowed`), never as the answer: held out one scene at a time, such a
+   borrowed c0 met the held-out scene's tolerance less often than the rule's did on the same
+   questions (``reports/tune/holdout.json``).
 
 A c0 measured in another regime is never carried over: across the boundary the cost of
 c0 behaves differently (a plateau of equal cost below c0x, or none). Each recommendation
@@ -53,13 +55,13 @@ __all__ = ["DEFAULT_U_ERR", "BASES", "recommend", "paper_c0_measured", "expected
 #: the velocity error above which the recommendation is warned when no --u-err is given
 DEFAULT_U_ERR = 0.05
 #: where a recommended c0 comes from (see the module docstring)
-BASES = ("none", "measured", "model", "nearest", "rule")
-#: the farthest (c0tool.study.calibration.scene_distance) a nearest committed case answers: a
-#: factor 2 in N and Re together (the product of the two ratios). Held out one scene at a time, a nearest case's c0 met the held-out
-#: scene's tolerance in about half its answers, every one of them at a factor 1.6 in N
-#: (reports/tune/holdout.json; tests/test_holdout.py checks that the record stays inside this);
-#: farther, nothing measured says it carries at all, and it jumped 80 x between neighbouring N
-#: (morris at Re 30, 1 %: 7.81 U at N 17 from N 16, Re 100; 0.0945 U at N 18 from N 16, Re 10)
+BASES = ("none", "measured", "model", "rule")
+#: the farthest (c0tool.study.calibration.scene_distance) a nearest committed case's c0 is quoted
+#: beside the rule: a factor 2 in N and Re together (the product of the two ratios). The hold-out
+#: record measured such c0s at a factor 1.6 in N (tests/test_holdout.py checks that it stays inside
+#: this); farther, nothing measured says they carry at all, and they jumped 80 x between
+#: neighbouring N (morris at Re 30, 1 %: 7.81 U at N 17 from N 16, Re 100; 0.0945 U at N 18 from
+#: N 16, Re 10)
 NEAREST_WITHIN = math.log(2.0)
 
 
@@ -196,13 +198,39 @@ def _meeting_both(rec: dict, sol: dict, best: dict, u_err_tol: float, folder) ->
     return {"c0_over_U": cell["c0"], "eps_max": cell["eps"], "u_err_l2": cell["u_err"]}
 
 
-def _cheaper_here(sol: dict, verdict: dict, folder) -> dict | None:
-    """Of the nearest case's runs that met its tolerance, the one cheapest in this scene's time
-    step, where it is cheaper here than the case's own cheapest (which may have been free below
-    that case's c0x, and lie above this scene's)."""
+def _borrowed(sol: dict, verdict: dict, folder) -> dict:
+    """The c0 the nearest committed case (same set-up and time-step regime, within
+    :data:`NEAREST_WITHIN`) measured for this scene's tolerance: evidence beside the rule, never the
+    answer. Of the case's runs that met its tolerance, the one cheapest in this scene's time step (a
+    case's cheapest that was free below its own c0x can lie above this scene's: then
+    ``case_cheapest_c0_over_U``), and where that lies in a band another committed scene of the
+    kernel and alpha does not share, the run inside what they all share (``shared_band``)."""
+    U = sol["U"]
+    best = verdict["cheapest"]
+    out = {"file": verdict["source"], "case": verdict["case"], "scene_distance": verdict["scene_distance"],
+           "eps_tol": verdict["eps_tol"], "case_cheapest_c0_over_U": None, "shared_band": None, "chosen": ""}
     study = study_of(verdict["source"], folder)
     here = runs_at(study, verdict["eps_tol"], sol) if study is not None else None
-    return here if _cheaper(sol, here, verdict["cheapest"]) and verdict["cheapest"] is not None else None
+    if _cheaper(sol, here, best):
+        out["chosen"] += (f", the run of its scan meeting it that costs least in this scene's time step (its own "
+                         f"cheapest, {best['c0_over_U']:.4g} U, lies above this scene's c0x, where it would cost "
+                         f"{steps_here(sol, best['c0_over_U'] * U)[0]:.3g} x the steps of 10 U)")
+        out["case_cheapest_c0_over_U"] = best["c0_over_U"]
+        best = here
+    if (band := in_shared_band(sol, verdict, best, folder)) is not None:
+        out["chosen"] += (f", the run of its scan cheapest in this scene's time step that lies in a band of every "
+                         f"committed scene of {sol['kernel']} at alpha {sol['alpha']:g} in this time-step regime that "
+                         "met it (" + "; ".join(band["scenes"]) + ": "
+                         + " and ".join(span(a, b, " U") for a, b in band["shared"])
+                         + f"; its own cheapest, {best['c0_over_U']:.4g} U, lies outside a band of another of them)")
+        if out["case_cheapest_c0_over_U"] is None:  # (the c0x rule above may have set it already)
+            out["case_cheapest_c0_over_U"] = best["c0_over_U"]
+        out["shared_band"] = {"c0_over_U": band["shared"], "scenes": band["scenes"]}
+        best = band
+    steps, limit = steps_here(sol, best["c0_over_U"] * U)
+    out.update(c0_over_U=best["c0_over_U"], eps_max=best["eps_max"], u_err_l2=best["u_err_l2"], steps_vs_10U=steps,
+               dt_limit=limit)
+    return out
 
 
 def _rule(sol: dict) -> tuple[str, dict]:
@@ -242,12 +270,15 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
         measured or the engine cannot run it), ``reason`` (why there is no c0, or why a
         rule: None otherwise), ``refined_at`` (set where eps0 lies above the committed
         tolerance and a run of this scene's scan meets eps0 itself more cheaply: the tolerance
-        the search refined, the answer being that run), ``case_cheapest_c0_over_U`` (set where
-        the nearest case's own cheapest costs more in this scene than another run of its scan
-        meeting the tolerance: that cheapest; the answer is the run cheapest here), ``failed_above``
-        (measured or nearest: the committed runs above the recommended c0 that failed its tolerance,
+        the search refined, the answer being that run), ``nearest`` (a rule's answer beside
+        a nearest committed case in the same regime within :data:`NEAREST_WITHIN`: the c0 that case
+        measured, :func:`_borrowed`, with ``file``, ``case``, ``scene_distance``, ``eps_tol``,
+        ``c0_over_U``, ``eps_max``, ``u_err_l2``, ``steps_vs_10U`` and ``dt_limit`` in this scene,
+        ``case_cheapest_c0_over_U``, ``shared_band`` and ``chosen`` (how the run was chosen, in
+        words); else None), ``failed_above``
+        (measured: the committed runs above the recommended c0 that failed its tolerance,
         ``c0_over_U`` [lowest, highest], ``count`` of ``runs``, ``band_top``, ``again_from``; None if
-        every run above it passed), ``rarefaction`` (measured or nearest, where the density at the
+        every run above it passed), ``rarefaction`` (measured, where the density at the
         recommended c0 fell below rho0 by more than its tolerance:
         :func:`c0tool.study.rarefaction.rarefaction`, with ``steps_vs_10U`` of its ``abs`` run;
         else None), ``warnings``, and ``disordered_start``
@@ -268,7 +299,7 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
 
 def _decide(sol: dict, verdict: dict | None, *, u_err_tol: float | None, folder) -> dict:
     """:func:`recommend` without the hold-out record."""
-    # longer than 60 lines and read better whole: one decision in order (none, measured, model, nearest, rule): each branch returns, and split apart the order would hide
+    # longer than 60 lines and read better whole: one decision in order (none, measured, model, rule): each branch returns, and split apart the order would hide
     eps0, U = sol["eps0"], sol["U"]
     rec = {"c0_over_U": None, "c0": None, "source": "", "basis": "rule", "this_scene": False, "measured": False,
            "file": None, "case": None, "scene_distance": None, "eps_tol": None, "mach": None, "eps_max": None,
@@ -279,7 +310,7 @@ def _decide(sol: dict, verdict: dict | None, *, u_err_tol: float | None, folder)
                                                   setup=(sol.get("scheme", "summation"), sol["alpha"], sol["k"],
                                                          bool(sol.get("jitter")), sol.get("mass", "rho0"))),
            "disordered_start": disordered_starts(sol["eps0"], folder), "refined_at": None,
-           "case_cheapest_c0_over_U": None, "failed_above": None, "disordered": None, "shared_band": None,
+           "nearest": None, "failed_above": None, "disordered": None,
            "rarefaction": None, "unjudged_cheaper": None, "unfinished": None, "growth": None,
            "compaction_only": None, "model_c0_over_U": None, "alone": None, "holdout": None}
     if sol.get("jitter"):
@@ -368,68 +399,14 @@ def _decide(sol: dict, verdict: dict | None, *, u_err_tol: float | None, folder)
         _as_unfinished(rec, sol)
         rec["warnings"] = warnings_on(rec, sol, folder)
         return rec
-    elif (case_ok and verdict["cheapest"] is not None
-          and same_regime and near_enough):
-        best = verdict["cheapest"]
-        source = f"another scene: the nearest committed case, {verdict['source']}"
-        here = _cheaper_here(sol, verdict, folder)
-        if here is not None:
-            source += (f", the run of its scan meeting {verdict['eps_tol']:g} that costs least in this scene's time "
-                       f"step (its own cheapest, {best['c0_over_U']:.4g} U, lies above this scene's c0x, where it "
-                       f"would cost {steps_here(sol, best['c0_over_U'] * U)[0]:.3g} x the steps of 10 U)")
-            rec["case_cheapest_c0_over_U"] = best["c0_over_U"]
-            best = here
-        if (band := in_shared_band(sol, verdict, best, folder)) is not None:
-            source += (f", the run of its scan cheapest in this scene's time step that lies in a band of every "
-                       f"committed scene of {sol['kernel']} at alpha {sol['alpha']:g} in this time-step regime that met it ("
-                       + "; ".join(band["scenes"]) + ": " + " and ".join(span(a, b, " U") for a, b in band["shared"])
-                       + f"); its own cheapest, {best['c0_over_U']:.4g} U, lies outside a band of another of them")
-            if rec["case_cheapest_c0_over_U"] is None:  # (the c0x rule above may have set it already)
-                rec["case_cheapest_c0_over_U"] = best["c0_over_U"]
-            rec["shared_band"] = {"c0_over_U": band["shared"], "scenes": band["scenes"]}
-            best = band
-        rec.update(basis="nearest", measured=True, file=verdict["source"], case=verdict["case"],
-                   scene_distance=verdict["scene_distance"], eps_tol=verdict["eps_tol"], source=source)
+    elif case_ok and verdict["cheapest"] is not None and same_regime and near_enough:
+        # another scene's c0 is evidence, not the answer: held out one scene at a time, a c0 so
+        # borrowed met the held-out scene's tolerance less often than the rule did on the same
+        # questions (reports/tune/holdout.json, _borrowed_record_words)
+        rec["nearest"] = _borrowed(sol, verdict, folder)
+        return _rule_answer(rec, sol, verdict, case_ok, same_regime, near_enough, folder)
     else:
-        name, rule = _rule(sol)
-        from ..engine.kernelmap import SCHEME_GAMMA, runs_eos
-
-        scheme = sol.get("scheme", "summation")
-        why = ("no committed engine case of this kernel, alpha, k and mass"
-               + ("" if scheme == "summation" else f" with --scheme {scheme}"))
-        if scheme in SCHEME_GAMMA and not runs_eos(scheme, sol.get("gamma", 1.0)):
-            why = (f"the engine runs --scheme {scheme} at gamma = {SCHEME_GAMMA[scheme]:g} only, not at --gamma "
-                   f"{sol.get('gamma', 1.0):g}")
-        if verdict is not None:
-            c = verdict["case"]
-            where = f"N = {c['layers']}, Re = {c['re']:.3g}"
-            if not case_ok:
-                why = f"the committed tolerances are all above eps0 = {eps0:.4g}"
-            elif verdict["cheapest"] is None:
-                why = f"the nearest committed case ({where}) has no feasible c0 at {verdict['eps_tol']:g}"
-            elif same_regime and not near_enough:
-                why = (f"the nearest committed case ({where}) lies {verdict['scene_distance']:.3g} away in |ln N ratio| + "
-                       f"|ln Re ratio|, beyond ln 2 = {NEAREST_WITHIN:.3g} (a factor 2 in N and Re together), the "
-                       "farthest a nearest case is borrowed" + _nearest_record_words(folder))
-            else:
-                plateau = "a plateau of equal cost below c0x = 2 nu/h - U"
-                why = (f"the nearest committed case ({where}) is in another time-step regime ("
-                       + (f"that case has {plateau}; this scene has none" if sol.get("c0x") is None
-                          else f"this scene has {plateau}; that case has none") + ")")
-        c0 = rule["c0"]
-        none = _none_next_door(sol, verdict, LABELS[name], c0 / U, folder) or _below_every_run(sol, folder)
-        if none is not None:
-            # the rule is a guess, and the scene next door ran it and every c0 around it without
-            # meeting eps0: printing it as the c0 to use would contradict the only measurement there
-            rec.update(basis="none", source=f"none: the {LABELS[name]} and every c0 of the nearest committed scan failed",
-                       reason=none)
-            rec["warnings"] = warnings_on(rec, sol, folder)
-            return rec
-        steps, limit = steps_here(sol, c0)
-        rec.update(c0_over_U=c0 / U, c0=c0, basis="rule", source=f"{LABELS[name]}, not measured", reason=why,
-                   mach=U / c0, steps_vs_10U=steps, dt_limit=limit)
-        rec["warnings"] = warnings_on(rec, sol, folder)
-        return rec
+        return _rule_answer(rec, sol, verdict, case_ok, same_regime, near_enough, folder)
     if rec["basis"] == "measured" and u_err_tol is not None and rec["compaction_only"] is None:
         best = _meeting_both(rec, sol, best, u_err_tol, folder)
         rec["source"] += _both_words(rec)
@@ -493,17 +470,71 @@ def _not_alone(rec: dict, sol: dict, best: dict | None, folder, u_err_tol: float
     return island, {"c0_over_U": r.c0, "eps_max": r.eps_max, "u_err_l2": r.u_err_l2}
 
 
-def _nearest_record_words(folder) -> str:
-    """Why a nearest case is not borrowed from farther, from the committed hold-out record."""
-    from .holdout import committed, record
+def _rule_answer(rec: dict, sol: dict, verdict: dict | None, case_ok: bool, same_regime: bool, near_enough: bool,
+                 folder) -> dict:
+    """The rule's c0, not measured, with the reason no committed case answers (or no c0, where the
+    nearest committed scan held the rule's c0 and failed everywhere: :func:`_none_next_door`)."""
+    eps0, U = sol["eps0"], sol["U"]
+    name, rule = _rule(sol)
+    from ..engine.kernelmap import SCHEME_GAMMA, runs_eos
 
-    got, doc = record("nearest", folder), committed(folder)
-    if got is None:
+    scheme = sol.get("scheme", "summation")
+    why = ("no committed engine case of this kernel, alpha, k and mass"
+           + ("" if scheme == "summation" else f" with --scheme {scheme}"))
+    if scheme in SCHEME_GAMMA and not runs_eos(scheme, sol.get("gamma", 1.0)):
+        why = (f"the engine runs --scheme {scheme} at gamma = {SCHEME_GAMMA[scheme]:g} only, not at --gamma "
+               f"{sol.get('gamma', 1.0):g}")
+    if verdict is not None:
+        c = verdict["case"]
+        where = f"N = {c['layers']}, Re = {c['re']:.3g}"
+        if not case_ok:
+            why = f"the committed tolerances are all above eps0 = {eps0:.4g}"
+        elif verdict["cheapest"] is None:
+            why = f"the nearest committed case ({where}) has no feasible c0 at {verdict['eps_tol']:g}"
+        elif (near := rec.get("nearest")) is not None:
+            why = (f"no committed case of this scene; the nearest, {where} ({verdict['source']}, "
+                   f"{near['scene_distance']:.3g} away in |ln N ratio| + |ln Re ratio|), met {near['eps_tol']:g} at "
+                   f"{near['c0_over_U']:.4g} U (max eps {pct(near['eps_max'])}, velocity error {pct(near['u_err_l2'])}; "
+                   f"{near['steps_vs_10U']:.3g} x the steps of 10 U here){near['chosen']}, but that is another scene's "
+                   "c0, not given for this one" + _borrowed_record_words(folder))
+        elif same_regime and not near_enough:
+            why = (f"the nearest committed case ({where}) lies {verdict['scene_distance']:.3g} away in |ln N ratio| + "
+                   f"|ln Re ratio|, beyond ln 2 = {NEAREST_WITHIN:.3g} (a factor 2 in N and Re together), the "
+                   "farthest a nearest case's c0 is quoted" + _borrowed_record_words(folder))
+        else:
+            plateau = "a plateau of equal cost below c0x = 2 nu/h - U"
+            why = (f"the nearest committed case ({where}) is in another time-step regime ("
+                   + (f"that case has {plateau}; this scene has none" if sol.get("c0x") is None
+                      else f"this scene has {plateau}; that case has none") + ")")
+    c0 = rule["c0"]
+    none = _none_next_door(sol, verdict, LABELS[name], c0 / U, folder) or _below_every_run(sol, folder)
+    if none is not None:
+        # the rule is a guess, and the scene next door ran it and every c0 around it without
+        # meeting eps0: printing it as the c0 to use would contradict the only measurement there
+        rec.update(basis="none", source=f"none: the {LABELS[name]} and every c0 of the nearest committed scan failed",
+                   reason=none)
+        rec["warnings"] = warnings_on(rec, sol, folder)
+        return rec
+    steps, limit = steps_here(sol, c0)
+    rec.update(c0_over_U=c0 / U, c0=c0, basis="rule", source=f"{LABELS[name]}, not measured", reason=why,
+               mach=U / c0, steps_vs_10U=steps, dt_limit=limit)
+    rec["warnings"] = warnings_on(rec, sol, folder)
+    return rec
+
+
+def _borrowed_record_words(folder) -> str:
+    """How a nearest case's c0 fared beside the rule's, from the committed hold-out record: the
+    rule's answers for which a nearest case lay within :data:`NEAREST_WITHIN` in the same regime."""
+    from .holdout import committed
+
+    doc = committed(folder)
+    got = None if doc is None else (doc["by_basis"].get("rule") or {}).get("beside_borrowed")
+    if not got or not got.get("answers"):
         return ""
-    farthest = max(r["distance"] for r in doc["rows"] if r.get("basis") == "nearest")
-    return (f": in a leave-one-scene-out check, a nearest case's c0 met the held-out scene's tolerance in {got['met']} "
-            f"of {got['answers']} answers, every one from a case within {farthest:.3g}, and nothing measured says it "
-            "carries farther")
+    return (f": in a leave-one-scene-out check, where a held-out scene had such a case, every one within "
+            f"{got['farthest']:.3g}, its c0 met the held-out scene's compaction tolerance in {got['borrowed_met']} of "
+            f"{got['answers']} answers, the rule's in {got['rule_met']} of the same {got['answers']} "
+            f"({doc['file']})")
 
 
 def _model_c0(model: dict, sol: dict, folder) -> tuple[float, str]:
