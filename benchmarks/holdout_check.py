@@ -32,18 +32,28 @@ from pathlib import Path
 
 from c0tool.core.fileio import atomic_write_text
 from c0tool.study.holdout import HOLDOUT_FORMAT, HOLDOUT_NAME, VERDICTS, held_out_scenes, judge, study_stamp
-from c0tool.study.table import _scene_physics, _steps_per_time
+from c0tool.core.timestep import time_step
 
 ROOT = Path(__file__).resolve().parents[1]
 TUNE = ROOT / "reports" / "tune"
 
 
+def scene_physics(study):
+    """(h, nu) of a committed scene, units d = U = 1."""
+    return float(study.summary["k"]), float(study.summary["nu"])
+
+
+def steps_per_time(c0_over_U, h, nu):
+    """Steps per unit simulated time by the real rule (the smaller of the acoustic and the viscous limit)."""
+    return time_step(c0_over_U, 1.0, h, nu).steps_per_time()
+
+
 def own_cheapest(study, eps_tol, u_tol):
     """The c0/U of the scene's run meeting the tolerance that costs least in its time step."""
-    h, nu = _scene_physics(study)
+    h, nu = scene_physics(study)
     reference = study.case.get("reference", "rho0")
     good = [r for r in study.results if r.passes(eps_tol, u_tol, reference=reference)]
-    return min(good, key=lambda r: (_steps_per_time(r.c0, h, nu), r.c0)).c0 if good else None
+    return min(good, key=lambda r: (steps_per_time(r.c0, h, nu), r.c0)).c0 if good else None
 
 
 def ask(folder, case, eps_tol):
@@ -70,7 +80,7 @@ def rows_for(study, every):
             rec = ask(tmp, study.case, eps_tol)
             u_tol, kappa = rec.get("u_err_tol"), rec.get("c0_over_U")
             own = own_cheapest(study, eps_tol, None)
-            h, nu = _scene_physics(study)
+            h, nu = scene_physics(study)
             near = rec.get("nearest") or {}
             borrowed = near.get("c0_over_U")  # a nearest case's c0, quoted beside the rule
             yield {"file": name, "eps_tol": eps_tol, "basis": rec.get("basis"), "c0_over_U": kappa,
@@ -78,14 +88,14 @@ def rows_for(study, every):
                    "own_cheapest_both": own_cheapest(study, eps_tol, u_tol), "u_err_tol": u_tol,
                    # steps per unit time of the c0 given over those of the scene's own cheapest
                    "cost_ratio": None if kappa is None or own is None
-                   else _steps_per_time(kappa, h, nu) / _steps_per_time(own, h, nu),
+                   else steps_per_time(kappa, h, nu) / steps_per_time(own, h, nu),
                    "verdict": None if kappa is None else judge(study, kappa, eps_tol),
                    "verdict_both": None if kappa is None else judge(study, kappa, eps_tol, u_tol),
                    "borrowed_c0_over_U": borrowed, "borrowed_file": near.get("file"),
                    "borrowed_distance": near.get("scene_distance"),
                    "borrowed_verdict": None if borrowed is None else judge(study, borrowed, eps_tol),
                    "borrowed_cost_ratio": None if borrowed is None or own is None
-                   else _steps_per_time(borrowed, h, nu) / _steps_per_time(own, h, nu)}
+                   else steps_per_time(borrowed, h, nu) / steps_per_time(own, h, nu)}
 
 
 def _median(xs):
