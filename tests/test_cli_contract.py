@@ -372,8 +372,9 @@ def test_solve_shows_the_engine_verdict_when_there_is_one(run_cli, tmp_path, mon
     assert near["c0_over_U"] == expected and near["file"] == sol["engine"]["file"]
     assert near["scene_distance"] == pytest.approx(np.log(24 / 16)) and rec["tune_command"].startswith("c0tool tune")
     out = " ".join(run_cli(*args[:6], "24", *args[7:])[1].split())
-    assert ("use c0 = 10 U (10 U rule, not measured: no committed case of this scene; the nearest, N = 16, Re = 10 ("
-            in out) and f"met 0.01 at {expected:.4g} U" in out and "but that is another scene's c0, not given" in out
+    assert "use c0 = 10 U (10 U rule, not measured: no committed case of this scene): Mach 0.1" in out
+    assert "Another scene's c0, not the answer: the nearest committed case, N = 16, Re = 10 (" in out
+    assert f"met 0.01 at {expected:.4g} U (Mach {1 / expected:.3g}" in out
     assert "Engine verdict of another scene" in out
     assert run_cli(*args[:6], "24", *args[7:], "-q")[1].strip() == "10"
     # another regime (Re = 100: c0x < 0 at N = 16): the rule, not measured, never the case's c0

@@ -86,8 +86,10 @@ def test_a_rule_answer_beside_a_nearest_case_says_how_each_fared_on_scenes_it_ha
     bb = b["beside_borrowed"]
     code, out, _ = run_cli(*args)
     first = " ".join(out.split("\n\n")[0].split())
-    assert code == 0 and (f"its c0 met the held-out scene's compaction tolerance in {bb['borrowed_met']} of "
-                          f"{bb['answers']} answers, the rule's in {bb['rule_met']} of the same {bb['answers']}") in first
+    assert code == 0 and (f"Held out one scene at a time, such a c0 met the held-out scene's compaction tolerance in "
+                          f"{bb['borrowed_met']} of {bb['answers']} answers, the rule's in {bb['rule_met']} of the same "
+                          f"{bb['answers']}.") in first
+    assert rec["nearest"]["record"]["borrowed_met"] == bb["borrowed_met"]
     assert (f"the rule's c0, where solve gave it for a held-out scene, met the held-out scene's compaction tolerance "
             f"in {b['met']} of {b['answers']} answers") in first
     assert run_cli(*args, "-q")[1].strip() == "10"  # the answer, not the other scene's c0

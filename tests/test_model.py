@@ -111,8 +111,8 @@ def test_solve_answers_between_scenes_with_the_model_and_says_so(run_cli):
     fitted = fit(pts)
     acoustic_N = {p.N for p in pts if regime(p.Re_h) == "acoustic"}
     if 16 not in acoustic_N:
-        # the nearest committed case (labelled another scene's) or the rule; never the model
-        assert rec["basis"] in ("nearest", "rule") and eng["source"] == "none" and rec["model_error"] is None
+        # the rule (a nearest committed case's c0 at most quoted beside it); never the model
+        assert rec["basis"] == "rule" and eng["source"] == "none" and rec["model_error"] is None
         assert "acoustic regime's fitted N" in applies(fitted, kernel="morris", N=16, Re_h=7.22, alpha=0.1, k=1.0,
                                                        scheme="summation", jitter=0.0, mass="rho0", eps=0.01,
                                                        eps_kin=0.0001)

@@ -232,7 +232,7 @@ def test_the_summary_names_the_scene_it_answered(run_cli):
     rec = json.loads(run_cli("solve", "--kernel", "morris", "--eps", "0.01", "--json")[1])["recommendation"]
     first = out.splitlines()[0]
     if rec["basis"] == "rule" and rec["nearest"] is not None:
-        assert rec["nearest"]["case"]["re"] >= 50 and "another scene's c0, not given" in first  # acoustic, like Re = 100
+        assert rec["nearest"]["case"]["re"] >= 50 and "Another scene's c0, not the answer" in first  # acoustic, like Re = 100
     elif rec["basis"] == "model":  # inside the acoustic regime's fitted span (N 10 to 24 once N 24 was committed)
         assert "predicted, not measured" in first and "in the acoustic regime" in first
     else:
@@ -528,7 +528,7 @@ def test_a_nearest_cases_c0_is_quoted_up_to_ln_2_away_and_no_farther(run_cli, tm
     assert out["c0x"] is not None and rec["basis"] == "rule" and rec["c0_over_U"] == pytest.approx(10.0)
     assert (rec["nearest"] is not None) is quoted
     if quoted:
-        assert f"{math.log(re / 10):.3g} away" in rec["reason"] and "another scene's c0, not given" in rec["reason"]
+        assert rec["reason"] == "no committed case of this scene" and f"{math.log(re / 10):.3g} away" in out["summary"]
     else:
         assert f"lies {math.log(re / 10):.3g} away" in rec["reason"] and "beyond ln 2 = 0.693" in rec["reason"]
 
@@ -951,7 +951,7 @@ def test_the_nearest_case_is_looked_for_in_the_scenes_own_regime(run_cli):
     out = _solve(run_cli, "--kernel", "monaghan", "--eps", "0.01", "--layers", "13", "--re", "75", "--scheme", "wcsph")
     rec = out["recommendation"]
     assert rec["basis"] == "rule" and not _has_plateau(rec["nearest"]["case"]["layers"], rec["nearest"]["case"]["re"], 1.0)
-    assert "another scene's c0, not given for this one" in out["summary"]
+    assert "Another scene's c0, not the answer" in out["summary"]
 
 
 def test_above_every_committed_tolerance_the_committed_answer_is_judged_at_eps0(run_cli):
@@ -1132,6 +1132,30 @@ def test_no_c0_is_given_where_the_nearest_scan_found_none_holding_the_rules_c0(r
     assert code == 0 and json.loads(out)["recommendation"]["basis"] == "rule"
 
 
+def test_the_quoted_nearest_cases_c0_carries_what_the_scenes_next_to_it_measured(run_cli):
+    """The nearest case's c0 quoted beside the rule is what a reader may take: monaghan N 12, Re 100,
+    wcsph, 0.5 % quotes N 10's 16.9 U, which N 16 ran (17.7 U, within 5 %) and failed; the warning
+    says so, and the quote gives its Mach number and velocity error."""
+    code, out, err = run_cli("solve", "--kernel", "monaghan", "--layers", "12", "--re", "100", "--scheme", "wcsph",
+                             "--eps", "0.005", "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    near = doc["recommendation"]["nearest"]
+    s16 = next(s for s in load_studies(TUNE_DIR) if s.source.endswith("monaghan_wcsph_N16_re100_a0.1_k1_j0_mrho0.json"))
+    at = min(s16.results, key=lambda r: abs(r.c0 - near["c0_over_U"]))
+    assert abs(at.c0 / near["c0_over_U"] - 1) <= 0.05 and at.fails(0.005)  # the premise, read from the file
+    (w,) = [w for w in doc["recommendation"]["warnings"] if w.startswith("the quoted nearest case's c0")]
+    assert w.startswith(f"the quoted nearest case's c0 = {near['c0_over_U']:.4g} U failed eps 0.005") and "N 16" in w
+    assert near["failed_nearby"] == w
+    first = " ".join(doc["summary"].split())
+    assert (f"met 0.005 at {near['c0_over_U']:.4g} U (Mach {near['mach']:.3g}, max eps" in first
+            and f"velocity error {100 * near['u_err_l2']:.3g} %" in first)
+    # the scene the quote comes from, asked itself, is measured: nothing quoted
+    rec = json.loads(run_cli("solve", "--kernel", "monaghan", "--layers", "10", "--re", "100", "--scheme", "wcsph",
+                             "--eps", "0.005", "--json")[1])["recommendation"]
+    assert rec["nearest"] is None
+
+
 def test_an_answer_not_measured_here_is_warned_where_the_scenes_next_to_it_failed_it(run_cli):
     """An answer not measured in this scene that the committed scenes next to it in N ran and failed
     is warned so (the reviewer's case was the 10 U rule at morris N 13, Re 100, wcsph, 0.5 %, now
@@ -1141,14 +1165,14 @@ def test_an_answer_not_measured_here_is_warned_where_the_scenes_next_to_it_faile
     assert code == 0, err
     rec = json.loads(out)["recommendation"]
     assert rec["basis"] == "rule"
-    warned = [w for w in rec["warnings"] if "next to this N" in w]
+    warned = [w for w in rec["warnings"] if "next to this N" in w and w.startswith("the rule's")]
     s = next(s for s in load_studies(TUNE_DIR) if s.source.endswith("monaghan_wcsph_N16_re100_a0.1_k1_j0_mrho0.json"))
     c0 = rec["c0_over_U"]
     lo = max((r for r in s.results if r.c0 < c0), key=lambda r: r.c0)
     hi = min((r for r in s.results if r.c0 > c0), key=lambda r: r.c0)
     assert lo.fails(0.005) and hi.fails(0.005) and len(warned) == 1  # the premise, read from the file
     assert warned[0].startswith(f"the rule's c0 = {c0:.4g} U failed eps 0.005")
-    # named by its run within 5 % of the c0 (17.7 U), or by its runs either side
+    # named by its run within 5 % of the c0, or by its runs either side
     near = min(s.results, key=lambda r: abs(r.c0 - c0))
     assert (f"N 16 ({s.source}): its run at {near.c0:.4g} U measured" in warned[0] and near.fails(0.005)
             and abs(near.c0 / c0 - 1) <= 0.05) or (

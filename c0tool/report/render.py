@@ -246,6 +246,26 @@ def holdout_words(rec: dict, kind: str) -> str:
                         + [h["file"]]) + ").")
 
 
+def nearest_words(rec: dict) -> str:
+    """The nearest committed case's c0 quoted beside a rule's answer (``rec["nearest"]``), as
+    another scene's measurement with how such c0s fared held out; empty where none is quoted."""
+    near = rec.get("nearest")
+    if not near:
+        return ""
+    c, got = near["case"], near.get("record")
+    farther = got is not None and near["scene_distance"] > got["farthest"] * (1 + 1e-9)
+    how = "; ".join([f"Mach {near['mach']:.3g}, max eps {_pc(near['eps_max'])}, velocity error {_pc(near['u_err_l2'])}",
+                     f"{near['steps_vs_10U']:.3g} x the steps of 10 U in this scene"] + near["chosen"])
+    return (f" Another scene's c0, not the answer: the nearest committed case, N = {c['layers']}, Re = {c['re']:.3g} "
+            f"({near['file']}; {near['scene_distance']:.3g} away in |ln N ratio| + |ln Re ratio|"
+            + (f", farther than the {got['farthest']:.3g} the record's cases lay within" if farther else "")
+            + f"), met {near['eps_tol']:g} at {near['c0_over_U']:.4g} U ({how})."
+            + ("" if got is None else
+               f" Held out one scene at a time, such a c0 met the held-out scene's compaction tolerance in "
+               f"{got['borrowed_met']} of {got['answers']} answers, the rule's in {got['rule_met']} of the same "
+               f"{got['answers']}" + ("" if got["current"] else " (measured on an earlier state of the study)") + "."))
+
+
 def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
     """The first line of ``solve``: the recommended c0, its source and its evidence."""
     from ..study.scan import costs_least, span, unjudged_words
@@ -312,7 +332,8 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
     if rec["basis"] == "model":
         return head + f"{c0}, {rec['source']}: {_evidence(rec)}." + holdout_words(rec, "c0s from the model") + measure
     return (head + f"{c0} ({rec['source']}: {rec['reason']}): {_evidence(rec)}."
-            + holdout_words(rec, "the rule's c0, where solve gave it for a held-out scene,") + measure)
+            + holdout_words(rec, "the rule's c0, where solve gave it for a held-out scene,") + nearest_words(rec)
+            + measure)
 
 
 def paper_line(sol: dict, verdict: dict | None, paper_engine: dict | None) -> str:

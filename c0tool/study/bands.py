@@ -3,8 +3,8 @@
 At alpha = 0.02, Re = 100 the feasible c0 lie in bands that move with N (morris: N 16 met 1 %
 from 0.019 U, N 10 not below 0.0349 U), so a nearest case's cheapest c0 may lie outside what
 its neighbours met. :func:`in_shared_band` gives the run of the case that lies inside every
-band; :func:`band_words` says the bands. Only scenes of the asking scene's time-step regime
-count. Pure, apart from reading the committed studies.
+band (the c0 ``solve`` quotes beside the rule). Only scenes of the asking scene's time-step
+regime count. Pure, apart from reading the committed studies.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import math
 from .calibration import load_studies, plain_setup
 from .scan import case_c0x, larger_failed, span, steps_here, study_of
 
-__all__ = ["band_scenes", "band_words", "in_bands", "in_shared_band"]
+__all__ = ["band_scenes", "in_bands", "in_shared_band"]
 
 
 def band_scenes(sol: dict, eps_tol: float, folder, every: bool = False) -> tuple[list[tuple], list[tuple]]:
@@ -50,19 +50,6 @@ def band_scenes(sol: dict, eps_tol: float, folder, every: bool = False) -> tuple
     for entry in out[1:]:  # the c0 inside a band of every scene: intersect the band sets
         shared = [(max(a, c), min(b, d)) for a, b in shared for c, d in entry[2] if max(a, c) <= min(b, d)]
     return out, shared
-
-
-def band_words(sol: dict, eps_tol: float, folder) -> tuple[list[str], str]:
-    """:func:`band_scenes` in words: each scene's bands, and what they share ('' for one scene)."""
-    out, shared = band_scenes(sol, eps_tol, folder)
-    if len(out) < 2:
-        common = ""
-    elif not shared:
-        common = "no c0 lies in a band of every one of them"
-    else:
-        common = ("only " + " and ".join(span(a, b, " U") for a, b in shared)
-                  + f" {'lie' if len(shared) > 1 else 'lies'} in a band of every one of them")
-    return [o[3] for o in out], common
 
 
 def in_bands(c0_over_U: float, bands) -> bool:

@@ -14,11 +14,10 @@ from __future__ import annotations
 import math
 
 from ..engine.spec import below_lattice_floor, lattice_bounds, within_refinement
-from .bands import band_words
 from .calibration import Study, committed_case, load_studies, plain_setup, scene_label
 from .scan import MASS_WORDS, case_c0x, met_both, pct, span, steps_here, study_of, tune_command
 
-__all__ = ["warnings_on", "disordered_starts"]
+__all__ = ["warnings_on", "disordered_starts", "failed_nearby"]
 
 
 def _alpha_lever(case: dict, alpha: float, eps_tol: float, mass: str, folder,
@@ -251,8 +250,7 @@ def warnings_on(rec: dict, sol: dict, folder) -> list[str]:
     out = []
     c0, U = rec["c0"], sol["U"]
     if c0 is not None and c0 < U and rec["basis"] in ("measured", "model"):
-        where = ("In the engine this channel met the tolerance there (measured"
-                 + ("" if rec["this_scene"] else " in the committed case named") + "), so it is fine for this flow; "
+        where = ("In the engine this channel met the tolerance there (measured), so it is fine for this flow; "
                  if rec["basis"] != "model" else
                  "The model predicts this channel meets the tolerance there (not measured: c0tool tune measures it); ")
         out.append(
@@ -319,8 +317,7 @@ def warnings_on(rec: dict, sol: dict, folder) -> list[str]:
     if (f := rec.get("failed_above")) is not None:
         lo, hi = f["c0_over_U"]
         seeds = len((rec.get("disordered") or {}).get("seeds", []))
-        where = (f"this scene's committed scans ({seeds} seeds)" if seeds else
-                 "this scene's committed scan" if rec["this_scene"] else "the committed scan of the case named")
+        where = f"this scene's committed scans ({seeds} seeds)" if seeds else "this scene's committed scan"
         runs = (f"the run at {lo:.3g} U" if f["runs"] == 1 else
                 f"all {f['runs']} runs from {lo:.3g} to {hi:.3g} U" if f["count"] == f["runs"] else
                 f"{f['count']} of the {f['runs']} runs from {lo:.3g} to {hi:.3g} U")
@@ -336,11 +333,6 @@ def warnings_on(rec: dict, sol: dict, folder) -> list[str]:
         again = (f"; it met it again from {f['again_from']:.3g} U" + (
                  f", at a velocity error of {pct(f['again_u_err'])}" if f.get("again_u_err") is not None else "")
                  if f["again_from"] is not None else ", and no run above them met it")
-        bands, common = ([], "") if rec["this_scene"] else band_words(sol, rec["eps_tol"], folder)
-        other = ("" if rec["this_scene"] else
-                 " That band is the case's: where the feasible c0 lie in this scene is not measured"
-                 + (f", and the bands move from scene to scene ({sol['kernel']} at alpha {sol['alpha']:g}, eps "
-                    f"{rec['eps_tol']:g}: " + "; ".join(bands) + f"; {common})" if len(bands) > 1 else "") + ".")
         alone = ""
         study = study_of(rec["file"], folder) if rec.get("file") and not seeds else None
         if study is not None and math.isclose(f["band_top"], rec["c0_over_U"], rel_tol=1e-9):
@@ -351,7 +343,7 @@ def warnings_on(rec: dict, sol: dict, folder) -> list[str]:
                          f"{' (it blew up)' if not below.stable else ''} and {lo:.3g} U, failed.")
         out.append(f"a larger c0 is not safe here: in {where}, {runs} failed eps {rec['eps_tol']:g} "
                    f"(the band holding this c0 ends between {f['band_top']:.3g} U, its last run that met it, and "
-                   f"{lo:.3g} U{again}).{alone}{other} Do not round this c0 "
+                   f"{lo:.3g} U{again}).{alone} Do not round this c0 "
                    "up; c0tool tune measures the c0 you mean to use.")
     if (words := _floor_words(rec, sol, folder)) is not None:
         out.append(words)
@@ -459,6 +451,11 @@ def _failed_at(s: Study, c0: float, eps0: float) -> str | None:
             "too (the scan did not sample between them)")
 
 
+def failed_nearby(c0_over_U: float, what: str, sol: dict, folder) -> str | None:
+    """:func:`_failed_nearby` for any c0 (``what``: whose c0 it is, in words)."""
+    return _failed_nearby({"c0_over_U": c0_over_U, "what": what}, sol, folder)
+
+
 def _failed_nearby(rec: dict, sol: dict, folder) -> str | None:
     """An answer not measured in this scene (a prediction or a rule) that the
     committed scenes next to it in N (:func:`_beside_in_n`, the nearest N on each side, within a
@@ -471,12 +468,12 @@ def _failed_nearby(rec: dict, sol: dict, folder) -> str | None:
     failed = [(s, how) for s in side.values() if (how := _failed_at(s, c0, eps0)) is not None]
     if not failed:
         return _failed_close(rec, sol, folder)
-    what = {"model": "predicted", "rule": "rule's"}[rec["basis"]]
+    what = rec.get("what") or {"model": "the predicted", "rule": "the rule's"}[rec["basis"]]
     where = "; ".join(f"N {s.summary['layers']} ({s.source}): {how}" for s, how in
                       sorted(failed, key=lambda x: x[0].summary["layers"]))
     of = ("both committed scenes" if len(failed) == 2 else "the committed scene" if len(side) == 1
           else f"1 of the {len(side)} committed scenes")
-    return (f"the {what} c0 = {c0:.4g} U failed eps {eps0:g} in {of} next to this N ({sol['kernel']}, "
+    return (f"{what} c0 = {c0:.4g} U failed eps {eps0:g} in {of} next to this N ({sol['kernel']}, "
             f"Re = {sol['re']:g}, the same set-up): {where}. It is not measured in this scene; c0tool tune "
             "measures it.")
 
@@ -496,9 +493,9 @@ def _failed_close(rec: dict, sol: dict, folder) -> str | None:
     failed = [(s, how) for s in close if (how := _failed_at(s, c0, eps0)) is not None]
     if not failed:
         return None
-    what = {"model": "predicted", "rule": "rule's"}[rec["basis"]]
+    what = rec.get("what") or {"model": "the predicted", "rule": "the rule's"}[rec["basis"]]
     where = "; ".join(f"N {s.summary['layers']}, Re {s.re:g} ({s.source}): {how}" for s, how in failed)
-    return (f"the {what} c0 = {c0:.4g} U failed eps {eps0:g} in {len(failed)} of the {len(close)} committed scenes "
+    return (f"{what} c0 = {c0:.4g} U failed eps {eps0:g} in {len(failed)} of the {len(close)} committed scenes "
             f"close to this one ({sol['kernel']}, N and Re within a factor {NEARBY:g} together, the same set-up): "
             f"{where}. It is not measured in this scene; c0tool tune measures it.")
 
@@ -557,8 +554,7 @@ def _growth_words(rec: dict, sol: dict, folder) -> str | None:
         return None
     rec["growth"] = got
     seeds = len(scans)
-    where = ("" if rec["this_scene"] else " (in the case named)") + (
-        f" (in {got['seeds']} of {seeds} seeds; the one closest to it shown)" if seeds > 1 else "")
+    where = f" (in {got['seeds']} of {seeds} seeds; the one closest to it shown)" if seeds > 1 else ""
     peaks = ", ".join(pct(p) for p in got["peaks"])
     j = got["jumps"]
     jumps = ("" if j is None else
@@ -607,8 +603,7 @@ def _rarefaction_words(rec: dict, sol: dict, folder) -> str | None:
     scans = _measured_scans(rec, folder)
     if scans is None:
         return None
-    physics = None if rec["this_scene"] else (sol["k"], sol["nu"] / (sol["U"] * sol["d"]))
-    got = rarefaction(rec["c0_over_U"], sol["eps0"], scans, physics,
+    got = rarefaction(rec["c0_over_U"], sol["eps0"], scans,
                       u_err_tol=rec["u_err_tol"] if rec.get("u_err_tol_given") else None)
     if got is None:
         return None
@@ -616,8 +611,7 @@ def _rarefaction_words(rec: dict, sol: dict, folder) -> str | None:
     if got["abs"] is not None:
         got["abs"]["steps_vs_10U"] = steps_here(sol, got["abs"]["c0_over_U"] * U)[0]
     rec["rarefaction"] = got
-    scan = ("this scene's committed scans" if seeds > 1 else
-            "this scene's committed scan" if rec["this_scene"] else "the committed scan of the case named")
+    scan = "this scene's committed scans" if seeds > 1 else "this scene's committed scan"
     seen = f"{seeds} seeds, " if seeds > 1 else ""
     cutoff = (" The cut-off EOS (13) puts p = 0 below rho0, so no pressure resists an expansion."
               if sol.get("scheme", "summation") == "summation" else "")
@@ -630,8 +624,7 @@ def _rarefaction_words(rec: dict, sol: dict, folder) -> str | None:
                f"no c0 of {scan} ({seen}up to {got['scan_top']:.3g} U) kept |rho/rho0 - 1| within {tol:g}{both}: "
                f"{tune_command(sol, tol) or 'c0tool tune'} --metric abs --c0-max {2 * got['scan_top']:.3g} measures "
                "whether a larger c0 does")
-    where = "" if rec["this_scene"] else " (measured in the case named)"
-    return (f"the density falls below rho0 further than the tolerance at the recommended c0{where}: min (rho/rho0 - 1) = "
+    return (f"the density falls below rho0 further than the tolerance at the recommended c0: min (rho/rho0 - 1) = "
             f"{pct(got['eps_min'])} over the interior particles and the window"
             f"{' (the lowest over the seeds)' if seeds > 1 else ''}, while eps {tol:g} bounds the compression only, "
             f"max(rho/rho0 - 1), as the paper measures it.{cutoff} If the expansion matters to you, {bounded}.")

@@ -3,14 +3,14 @@
 For each finished lattice-start scene of the study and each of its committed tolerances,
 ``benchmarks/holdout_check.py`` asks ``c0tool solve`` that scene's question with the tune
 folder holding every other results file, and judges the c0 it gives against the held-out
-scene's own runs (:func:`judge`). The record, by basis (``model``, ``nearest``, ``rule``,
-``none``), is committed beside the results files as ``holdout.json`` (format
+scene's own runs (:func:`judge`), and where it gives the rule beside a nearest case's c0, that
+c0 too. The record, by basis (``model``, ``rule``, ``none``), is committed beside the results files as ``holdout.json`` (format
 :data:`HOLDOUT_FORMAT`) with the study it was measured on (:func:`study_stamp`), so that
 ``solve`` can say how often an answer of its kind met the tolerance of a scene it had not
 seen (:func:`record`), and a test can say when the record is older than the study.
 
 A c0 is judged as a user who ran it would see it: the held-out runs within 5 % of it
-(:data:`NEAR`) all met the tolerance (``met``), all failed it (``failed``), or both
+(:func:`c0tool.engine.spec.within_refinement`) all met the tolerance (``met``), all failed it (``failed``), or both
 (``between``); where no run is that close, the nearest run below and the nearest above
 (both met, both failed, or one each: ``between``); ``above_scan`` or ``below_scan`` where it
 lies beyond the scan (above a scan whose top run met, a c0 most likely meets it too; below
@@ -22,10 +22,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Optional
 
-from ..engine.spec import REFINE_REL_TOL, within_refinement
+from ..engine.spec import within_refinement
 from .calibration import Study, folder_stamps, load_studies
 
-__all__ = ["HOLDOUT_FORMAT", "HOLDOUT_NAME", "NEAR", "VERDICTS", "held_out_scenes", "judge", "record",
+__all__ = ["HOLDOUT_FORMAT", "HOLDOUT_NAME", "VERDICTS", "held_out_scenes", "judge", "record",
            "committed", "study_stamp"]
 
 HOLDOUT_FORMAT = "c0tool-holdout/1"

@@ -23,7 +23,7 @@ __all__ = ["rarefaction"]
 
 
 def rarefaction(c0_over_U: float, eps_tol: float, scans: list[Study],
-                physics: Optional[tuple[float, float]] = None, u_err_tol: Optional[float] = None) -> Optional[dict]:
+                u_err_tol: Optional[float] = None) -> Optional[dict]:
     """The rarefaction at ``c0_over_U`` in the committed ``scans`` (one scan, or the seeds of a
     disordered start), where it exceeds ``eps_tol``; else None.
 
@@ -35,9 +35,6 @@ def rarefaction(c0_over_U: float, eps_tol: float, scans: list[Study],
         The compaction tolerance that c0 met (max(rho/rho0 - 1) <= eps_tol).
     scans : list of Study
         The committed scans the c0 was measured in.
-    physics : (h, nu), optional
-        The scene's h and nu in units of d and U d, when the scan is another scene's (a
-        nearest case): the bounded-abs run is then the one cheapest in this scene's step.
     u_err_tol : float, optional
         A velocity tolerance the bounded-abs run must meet too (a given ``--u-err``).
 
@@ -62,7 +59,7 @@ def rarefaction(c0_over_U: float, eps_tol: float, scans: list[Study],
         return None
     found = None
     if len(scans) == 1:
-        cell = cell_at(scans[0], eps_tol, u_err_tol, "abs", physics=physics)
+        cell = cell_at(scans[0], eps_tol, u_err_tol, "abs")
         if cell["feasible"]:
             found = {"c0_over_U": cell["c0"], "eps": cell["eps"], "u_err_l2": cell["u_err"]}
     elif (both := every_seed(scans, eps_tol, u_err_tol, "abs")) is not None:

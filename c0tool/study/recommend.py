@@ -204,32 +204,38 @@ def _borrowed(sol: dict, verdict: dict, folder) -> dict:
     answer. Of the case's runs that met its tolerance, the one cheapest in this scene's time step (a
     case's cheapest that was free below its own c0x can lie above this scene's: then
     ``case_cheapest_c0_over_U``), and where that lies in a band another committed scene of the
-    kernel and alpha does not share, the run inside what they all share (``shared_band``)."""
+    kernel and alpha does not share, the run inside what they all share (``shared_band``); how it
+    was chosen in words (``chosen``, a list), how such c0s fared held out (``record``,
+    :func:`_borrowed_record`), and where the committed scenes next to this one failed it
+    (``failed_nearby``, the warning's words)."""
+    from .caveats import failed_nearby
+
     U = sol["U"]
     best = verdict["cheapest"]
     out = {"file": verdict["source"], "case": verdict["case"], "scene_distance": verdict["scene_distance"],
-           "eps_tol": verdict["eps_tol"], "case_cheapest_c0_over_U": None, "shared_band": None, "chosen": ""}
+           "eps_tol": verdict["eps_tol"], "case_cheapest_c0_over_U": None, "shared_band": None, "chosen": []}
     study = study_of(verdict["source"], folder)
     here = runs_at(study, verdict["eps_tol"], sol) if study is not None else None
     if _cheaper(sol, here, best):
-        out["chosen"] += (f", the run of its scan meeting it that costs least in this scene's time step (its own "
-                         f"cheapest, {best['c0_over_U']:.4g} U, lies above this scene's c0x, where it would cost "
-                         f"{steps_here(sol, best['c0_over_U'] * U)[0]:.3g} x the steps of 10 U)")
+        out["chosen"].append(f"the run of its scan meeting {verdict['eps_tol']:g} that costs least in this scene's time "
+                             f"step (its own cheapest, {best['c0_over_U']:.4g} U, lies above this scene's c0x, where "
+                             f"it would cost {steps_here(sol, best['c0_over_U'] * U)[0]:.3g} x the steps of 10 U)")
         out["case_cheapest_c0_over_U"] = best["c0_over_U"]
         best = here
     if (band := in_shared_band(sol, verdict, best, folder)) is not None:
-        out["chosen"] += (f", the run of its scan cheapest in this scene's time step that lies in a band of every "
-                         f"committed scene of {sol['kernel']} at alpha {sol['alpha']:g} in this time-step regime that "
-                         "met it (" + "; ".join(band["scenes"]) + ": "
-                         + " and ".join(span(a, b, " U") for a, b in band["shared"])
-                         + f"; its own cheapest, {best['c0_over_U']:.4g} U, lies outside a band of another of them)")
+        out["chosen"].append(f"the run of its scan cheapest in this scene's time step that lies in a band of every "
+                             f"committed scene of {sol['kernel']} at alpha {sol['alpha']:g} in this time-step regime "
+                             "that met it (" + "; ".join(band["scenes"]) + ": "
+                             + " and ".join(span(a, b, " U") for a, b in band["shared"])
+                             + f"; the run before, {best['c0_over_U']:.4g} U, lies outside a band of another of them)")
         if out["case_cheapest_c0_over_U"] is None:  # (the c0x rule above may have set it already)
             out["case_cheapest_c0_over_U"] = best["c0_over_U"]
         out["shared_band"] = {"c0_over_U": band["shared"], "scenes": band["scenes"]}
         best = band
     steps, limit = steps_here(sol, best["c0_over_U"] * U)
-    out.update(c0_over_U=best["c0_over_U"], eps_max=best["eps_max"], u_err_l2=best["u_err_l2"], steps_vs_10U=steps,
-               dt_limit=limit)
+    out.update(c0_over_U=best["c0_over_U"], mach=1.0 / best["c0_over_U"], eps_max=best["eps_max"],
+               u_err_l2=best["u_err_l2"], steps_vs_10U=steps, dt_limit=limit, record=_borrowed_record(folder))
+    out["failed_nearby"] = failed_nearby(best["c0_over_U"], "the quoted nearest case's", sol, folder)
     return out
 
 
@@ -412,7 +418,7 @@ def _decide(sol: dict, verdict: dict | None, *, u_err_tol: float | None, folder)
         rec["source"] += _both_words(rec)
     # after the velocity tolerance, so that the run given meets both where both were met
     both = u_err_tol if u_err_tol is not None and rec["compaction_only"] is None else None
-    if rec["basis"] == "measured" and rec["this_scene"] and (other := _not_alone(rec, sol, best, folder, both)):
+    if rec["basis"] == "measured" and (other := _not_alone(rec, sol, best, folder, both)):
         island, best = other
         rec["alone"] = island
         where = (f"its nearest runs below and above, at {island['below']:.4g} and {island['above']:.4g} U, failing"
@@ -491,16 +497,12 @@ def _rule_answer(rec: dict, sol: dict, verdict: dict | None, case_ok: bool, same
             why = f"the committed tolerances are all above eps0 = {eps0:.4g}"
         elif verdict["cheapest"] is None:
             why = f"the nearest committed case ({where}) has no feasible c0 at {verdict['eps_tol']:g}"
-        elif (near := rec.get("nearest")) is not None:
-            why = (f"no committed case of this scene; the nearest, {where} ({verdict['source']}, "
-                   f"{near['scene_distance']:.3g} away in |ln N ratio| + |ln Re ratio|), met {near['eps_tol']:g} at "
-                   f"{near['c0_over_U']:.4g} U (max eps {pct(near['eps_max'])}, velocity error {pct(near['u_err_l2'])}; "
-                   f"{near['steps_vs_10U']:.3g} x the steps of 10 U here){near['chosen']}, but that is another scene's "
-                   "c0, not given for this one" + _borrowed_record_words(folder))
+        elif rec.get("nearest") is not None:
+            why = "no committed case of this scene"
         elif same_regime and not near_enough:
             why = (f"the nearest committed case ({where}) lies {verdict['scene_distance']:.3g} away in |ln N ratio| + "
                    f"|ln Re ratio|, beyond ln 2 = {NEAREST_WITHIN:.3g} (a factor 2 in N and Re together), the "
-                   "farthest a nearest case's c0 is quoted" + _borrowed_record_words(folder))
+                   "farthest a nearest case's c0 is quoted")
         else:
             plateau = "a plateau of equal cost below c0x = 2 nu/h - U"
             why = (f"the nearest committed case ({where}) is in another time-step regime ("
@@ -519,22 +521,24 @@ def _rule_answer(rec: dict, sol: dict, verdict: dict | None, case_ok: bool, same
     rec.update(c0_over_U=c0 / U, c0=c0, basis="rule", source=f"{LABELS[name]}, not measured", reason=why,
                mach=U / c0, steps_vs_10U=steps, dt_limit=limit)
     rec["warnings"] = warnings_on(rec, sol, folder)
+    if rec.get("nearest") and rec["nearest"]["failed_nearby"]:  # said of the quoted c0, which a reader may take
+        rec["warnings"].append(rec["nearest"]["failed_nearby"])
     return rec
 
 
-def _borrowed_record_words(folder) -> str:
-    """How a nearest case's c0 fared beside the rule's, from the committed hold-out record: the
-    rule's answers for which a nearest case lay within :data:`NEAREST_WITHIN` in the same regime."""
+def _borrowed_record(folder) -> dict | None:
+    """How a nearest case's c0 fared beside the rule's in the committed hold-out record (the rule's
+    answers for which a nearest case lay within :data:`NEAREST_WITHIN` in the same regime):
+    ``answers``, ``borrowed_met``, ``rule_met``, ``farthest`` (the farthest such case) and
+    ``file``; None without a record of it."""
     from .holdout import committed
 
     doc = committed(folder)
     got = None if doc is None else (doc["by_basis"].get("rule") or {}).get("beside_borrowed")
     if not got or not got.get("answers"):
-        return ""
-    return (f": in a leave-one-scene-out check, where a held-out scene had such a case, every one within "
-            f"{got['farthest']:.3g}, its c0 met the held-out scene's compaction tolerance in {got['borrowed_met']} of "
-            f"{got['answers']} answers, the rule's in {got['rule_met']} of the same {got['answers']} "
-            f"({doc['file']})")
+        return None
+    return {**{k: got[k] for k in ("answers", "borrowed_met", "rule_met", "farthest")}, "file": doc["file"],
+            "current": doc["current"]}
 
 
 def _model_c0(model: dict, sol: dict, folder) -> tuple[float, str]:
