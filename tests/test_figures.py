@@ -112,3 +112,29 @@ def test_the_tune_figure_draws_the_tolerance_asked_and_coinciding_criteria_both(
             plots.tune_figure(doc, 0.03)  # not a tolerance of this tune
     finally:
         plots.pyplot().close(fig)
+
+
+def test_a_flat_cost_line_is_not_drawn_on_a_tolerance_line():
+    """wendland-c2 N 24, Re 1: the viscous limit binds for every c0 of the scan, so the cost is one
+    value; its grey line sat on the 2 % tolerance line. It is now drawn where no tolerance line or
+    run of the left axis lies, and its value is the right axis's one tick."""
+    import json
+    import math
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "reports" / "tune" / "wendland-c2_summation_N24_re1_a0.1_k1_j0_mrho0.json"
+    doc = json.loads(path.read_text())["summary"]
+    fig = plots.tune_figure(doc)
+    try:
+        ax, cost = fig.axes[0], fig.axes[1]
+        (line,) = cost.get_lines()
+        ys = set(line.get_ydata())
+        assert len(ys) == 1  # the premise: one cost for every run
+        y = cost.transAxes.inverted().transform(cost.transData.transform((1.0, ys.pop())))[1]
+        lo, hi = (math.log(v) for v in ax.get_ylim())
+        marks = [math.log(v["eps_tol"]) for v in doc["by_tolerance"]] + [
+            math.log(r[k]) for r in doc["runs"] if r["stable"] and r["eps_max"] for k in ("eps_max", "u_err_l2")]
+        assert min(abs(y - (m - lo) / (hi - lo)) for m in marks) > 0.05
+        assert [t.get_text() for t in cost.get_yticklabels()] == [f"{line.get_ydata()[0]:.3g}"]
+    finally:
+        plots.pyplot().close(fig)

@@ -376,9 +376,19 @@ def tune_figure(doc: dict, eps_tol: float | None = None, case: dict | None = Non
 
     steps = [time_step(r["c0_over_U"], 1.0, doc["k"], doc["nu"]).steps_per_time() for r in ok]
     cost.plot(x, steps, color="0.45", lw=1.5, alpha=0.8, label="cost: steps per unit time 1/dt")
-    if max(steps) < min(steps) * 1.05:  # one cost for every run: show it as the flat line it is
-        cost.set_ylim(min(steps) / 1.5, max(steps) * 1.5)
     cost.set_yscale("log")
+    if max(steps) < min(steps) * 1.05:  # one cost for every run: show it as the flat line it is,
+        # at the height of the left axis that is farthest from every tolerance line and run drawn
+        # there, so that it is not read as one of them (it sat on the 2 % line), its value the one tick
+        lo, hi = (math.log(v) for v in ax.get_ylim())
+        marks = [math.log(v["eps_tol"]) for v in tols] + [math.log(v) for r in ok for v in (r["eps_max"], r["u_err_l2"])
+                                                          if v is not None and v > 0]
+        marks = [(m - lo) / (hi - lo) for m in marks]
+        at = max((0.06 + 0.02 * i for i in range(45)), key=lambda f: min((abs(f - m) for m in marks), default=1.0))
+        flat, span_ = math.log(min(steps)), math.log(1.5 ** 2)  # the right axis spans a factor 2.25 in all
+        cost.set_ylim(math.exp(flat - at * span_), math.exp(flat + (1 - at) * span_))
+        cost.set_yticks([min(steps)], [f"{min(steps):.3g}"])
+        cost.minorticks_off()
     cost.set_ylabel("steps per unit simulated time (1/dt)", color="0.35")
     where = f"Re = {doc['re']:.3g}" if doc.get("re") else f"nu = {doc['nu']:.3g}"
     from ..study.calibration import setup_words
