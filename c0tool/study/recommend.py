@@ -279,9 +279,9 @@ def recommend(sol: dict, verdict: dict | None, *, u_err_tol: float | None = None
         the search refined, the answer being that run), ``nearest`` (a rule's answer beside
         a nearest committed case in the same regime within :data:`NEAREST_WITHIN`: the c0 that case
         measured, :func:`_borrowed`, with ``file``, ``case``, ``scene_distance``, ``eps_tol``,
-        ``c0_over_U``, ``eps_max``, ``u_err_l2``, ``steps_vs_10U`` and ``dt_limit`` in this scene,
-        ``case_cheapest_c0_over_U``, ``shared_band`` and ``chosen`` (how the run was chosen, in
-        words); else None), ``failed_above``
+        ``c0_over_U``, ``mach``, ``eps_max``, ``u_err_l2``, ``steps_vs_10U`` and ``dt_limit`` in this
+        scene, ``case_cheapest_c0_over_U``, ``shared_band``, ``chosen`` (how the run was chosen, in
+        words), ``record`` (:func:`_borrowed_record`) and ``failed_nearby``; else None), ``failed_above``
         (measured: the committed runs above the recommended c0 that failed its tolerance,
         ``c0_over_U`` [lowest, highest], ``count`` of ``runs``, ``band_top``, ``again_from``; None if
         every run above it passed), ``rarefaction`` (measured, where the density at the
@@ -405,13 +405,12 @@ def _decide(sol: dict, verdict: dict | None, *, u_err_tol: float | None, folder)
         _as_unfinished(rec, sol)
         rec["warnings"] = warnings_on(rec, sol, folder)
         return rec
-    elif case_ok and verdict["cheapest"] is not None and same_regime and near_enough:
-        # another scene's c0 is evidence, not the answer: held out one scene at a time, a c0 so
-        # borrowed met the held-out scene's tolerance less often than the rule did on the same
-        # questions (reports/tune/holdout.json, _borrowed_record_words)
-        rec["nearest"] = _borrowed(sol, verdict, folder)
-        return _rule_answer(rec, sol, verdict, case_ok, same_regime, near_enough, folder)
     else:
+        if case_ok and verdict["cheapest"] is not None and same_regime and near_enough:
+            # another scene's c0 is evidence, not the answer: held out one scene at a time, a c0 so
+            # borrowed met the held-out scene's tolerance less often than the rule did on the same
+            # questions (reports/tune/holdout.json, _borrowed_record)
+            rec["nearest"] = _borrowed(sol, verdict, folder)
         return _rule_answer(rec, sol, verdict, case_ok, same_regime, near_enough, folder)
     if rec["basis"] == "measured" and u_err_tol is not None and rec["compaction_only"] is None:
         best = _meeting_both(rec, sol, best, u_err_tol, folder)
