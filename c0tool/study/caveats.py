@@ -17,7 +17,7 @@ from ..engine.spec import below_lattice_floor, lattice_bounds, within_refinement
 from .calibration import Study, committed_case, load_studies, plain_setup, scene_label
 from .scan import MASS_WORDS, case_c0x, met_both, pct, span, steps_here, study_of, tune_command
 
-__all__ = ["warnings_on", "disordered_starts", "failed_nearby"]
+__all__ = ["warnings_on", "disordered_starts", "failed_nearby", "WHOSE"]
 
 
 def _alpha_lever(case: dict, alpha: float, eps_tol: float, mass: str, folder,
@@ -275,7 +275,8 @@ def warnings_on(rec: dict, sol: dict, folder) -> list[str]:
                 "c0tool tune --u-err measures this scene.")
     if rec["basis"] == "model" and (words := _neighbour_words(rec, sol, folder)) is not None:
         out.append(words)
-    if rec["basis"] in ("model", "rule") and (words := _failed_nearby(rec, sol, folder)) is not None:
+    if rec["basis"] in ("model", "rule") and (words := failed_nearby(rec["c0_over_U"], WHOSE[rec["basis"]], sol,
+                                                                     folder)) is not None:
         out.append(words)
     if rec["basis"] == "model" and (low := _regime_eps_min(sol, sol["eps0"], folder)):
         under = [e for e, t in low if -e > t]
@@ -451,24 +452,23 @@ def _failed_at(s: Study, c0: float, eps0: float) -> str | None:
             "too (the scan did not sample between them)")
 
 
-def failed_nearby(c0_over_U: float, what: str, sol: dict, folder) -> str | None:
-    """:func:`_failed_nearby` for any c0 (``what``: whose c0 it is, in words)."""
-    return _failed_nearby({"c0_over_U": c0_over_U, "what": what}, sol, folder)
+#: whose c0 a not-measured answer is, in the failed-nearby warning's words
+WHOSE = {"model": "the predicted", "rule": "the rule's", "nearest": "the quoted nearest case's"}
 
 
-def _failed_nearby(rec: dict, sol: dict, folder) -> str | None:
-    """An answer not measured in this scene (a prediction or a rule) that the
+def failed_nearby(c0: float, what: str, sol: dict, folder) -> str | None:
+    """A c0 not measured in this scene (a prediction, a rule, or the nearest case's c0 quoted
+    beside the rule; ``what``: whose it is, in words, :data:`WHOSE`) that the
     committed scenes next to it in N (:func:`_beside_in_n`, the nearest N on each side, within a
     factor :data:`NEARBY`) measured failing eps0 (:func:`_failed_at`): the reviewer's case was the 10 U rule's 14.1 U at morris,
     N 13, Re 100 (wcsph), 0.5 %, which failed at N = 10 and at N = 16 and was called 'not measured'."""
-    c0, eps0 = rec["c0_over_U"], sol["eps0"]
+    eps0 = sol["eps0"]
     if c0 is None or sol.get("re") is None:
         return None
     side = _sides_in_n(sol, folder, lambda s: sol["layers"] / NEARBY <= s.summary["layers"] <= sol["layers"] * NEARBY)
     failed = [(s, how) for s in side.values() if (how := _failed_at(s, c0, eps0)) is not None]
     if not failed:
-        return _failed_close(rec, sol, folder)
-    what = rec.get("what") or {"model": "the predicted", "rule": "the rule's"}[rec["basis"]]
+        return _failed_close(c0, what, sol, folder)
     where = "; ".join(f"N {s.summary['layers']} ({s.source}): {how}" for s, how in
                       sorted(failed, key=lambda x: x[0].summary["layers"]))
     of = ("both committed scenes" if len(failed) == 2 else "the committed scene" if len(side) == 1
@@ -478,14 +478,14 @@ def _failed_nearby(rec: dict, sol: dict, folder) -> str | None:
             "measures it.")
 
 
-def _failed_close(rec: dict, sol: dict, folder) -> str | None:
+def _failed_close(c0: float, what: str, sol: dict, folder) -> str | None:
     """The same, of the committed scenes of this set-up within a factor :data:`NEARBY` in N and
     Re together (|ln N ratio| + |ln Re ratio| <= ln NEARBY) but at another Re: the model's c0x at
     morris N 24, Re 10.05 was 3.14 U, and N 24 at Re 10 had failed 1 % at 3.16 U and every run to
     6.6 U, with no word, since the scenes next to it in N are those at its own Re."""
     from .calibration import scene_distance
 
-    c0, eps0 = rec["c0_over_U"], sol["eps0"]
+    eps0 = sol["eps0"]
     close = [s for s in load_studies(folder)
              if same_setup(s, sol) and not math.isclose(s.re, sol["re"], rel_tol=1e-9)
              and scene_distance(sol["layers"], sol["re"], int(s.summary["layers"]), s.re) <= math.log(NEARBY)]
@@ -493,7 +493,6 @@ def _failed_close(rec: dict, sol: dict, folder) -> str | None:
     failed = [(s, how) for s in close if (how := _failed_at(s, c0, eps0)) is not None]
     if not failed:
         return None
-    what = rec.get("what") or {"model": "the predicted", "rule": "the rule's"}[rec["basis"]]
     where = "; ".join(f"N {s.summary['layers']}, Re {s.re:g} ({s.source}): {how}" for s, how in failed)
     return (f"{what} c0 = {c0:.4g} U failed eps {eps0:g} in {len(failed)} of the {len(close)} committed scenes "
             f"close to this one ({sol['kernel']}, N and Re within a factor {NEARBY:g} together, the same set-up): "

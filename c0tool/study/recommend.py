@@ -208,7 +208,7 @@ def _borrowed(sol: dict, verdict: dict, folder) -> dict:
     was chosen in words (``chosen``, a list), how such c0s fared held out (``record``,
     :func:`_borrowed_record`), and where the committed scenes next to this one failed it
     (``failed_nearby``, the warning's words)."""
-    from .caveats import failed_nearby
+    from .caveats import WHOSE, failed_nearby
 
     U = sol["U"]
     best = verdict["cheapest"]
@@ -235,7 +235,7 @@ def _borrowed(sol: dict, verdict: dict, folder) -> dict:
     steps, limit = steps_here(sol, best["c0_over_U"] * U)
     out.update(c0_over_U=best["c0_over_U"], mach=1.0 / best["c0_over_U"], eps_max=best["eps_max"],
                u_err_l2=best["u_err_l2"], steps_vs_10U=steps, dt_limit=limit, record=_borrowed_record(folder))
-    out["failed_nearby"] = failed_nearby(best["c0_over_U"], "the quoted nearest case's", sol, folder)
+    out["failed_nearby"] = failed_nearby(best["c0_over_U"], WHOSE["nearest"], sol, folder)
     return out
 
 
