@@ -19,6 +19,7 @@ the lowest run, nothing says). The pass rule is the engine's (:meth:`c0tool.engi
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 from typing import Optional
 
@@ -30,8 +31,6 @@ __all__ = ["HOLDOUT_FORMAT", "HOLDOUT_NAME", "VERDICTS", "held_out_scenes", "jud
 
 HOLDOUT_FORMAT = "c0tool-holdout/1"
 HOLDOUT_NAME = "holdout.json"
-#: a held-out run within 5 % of the c0 given judges it alone (the scan's own refinement step)
-NEAR = 0.05
 VERDICTS = ("met", "failed", "between", "above_scan", "below_scan")
 
 
@@ -46,11 +45,19 @@ def held_out_scenes(folder=None) -> list[Study]:
 def study_stamp(folder=None) -> list[list]:
     """What a record was measured on: every finished results file's name, run count and a digest
     of its runs' keys (a scene run again with as many runs is another study)."""
+    return [list(x) for x in _stamp(*folder_stamps(folder))]
+
+
+@functools.lru_cache(maxsize=4)
+def _stamp(where: str, stamps: tuple) -> tuple:
+    """:func:`study_stamp` of a folder as its files are now (``stamps``: their paths, times and
+    sizes, :func:`c0tool.study.calibration.folder_stamps`), computed once per state of the folder,
+    as its studies are: solve reads the record twice (the answer's basis, a quoted nearest case)."""
     import hashlib
 
-    return sorted([Path(s.source).name, len(s.runs),
-                   hashlib.sha256(repr(sorted(str(r.get("key")) for r in s.runs)).encode()).hexdigest()[:16]]
-                  for s in load_studies(folder))
+    return tuple(sorted((Path(s.source).name, len(s.runs),
+                         hashlib.sha256(repr(sorted(str(r.get("key")) for r in s.runs)).encode()).hexdigest()[:16])
+                        for s in load_studies(where)))
 
 
 def judge(study: Study, c0_over_U: float, eps_tol: float, u_err_tol: Optional[float] = None) -> str:
