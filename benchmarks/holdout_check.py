@@ -81,21 +81,22 @@ def rows_for(study, every):
             u_tol, kappa = rec.get("u_err_tol"), rec.get("c0_over_U")
             own = own_cheapest(study, eps_tol, None)
             h, nu = scene_physics(study)
+
+            def cost_ratio(c0):  # steps per unit time of a c0 over those of the scene's own cheapest
+                return None if c0 is None or own is None else steps_per_time(c0, h, nu) / steps_per_time(own, h, nu)
+
             near = rec.get("nearest") or {}
             borrowed = near.get("c0_over_U")  # a nearest case's c0, quoted beside the rule
             yield {"file": name, "eps_tol": eps_tol, "basis": rec.get("basis"), "c0_over_U": kappa,
                    "case_file": rec.get("file"), "distance": rec.get("scene_distance"), "own_cheapest": own,
                    "own_cheapest_both": own_cheapest(study, eps_tol, u_tol), "u_err_tol": u_tol,
-                   # steps per unit time of the c0 given over those of the scene's own cheapest
-                   "cost_ratio": None if kappa is None or own is None
-                   else steps_per_time(kappa, h, nu) / steps_per_time(own, h, nu),
+                   "cost_ratio": cost_ratio(kappa),
                    "verdict": None if kappa is None else judge(study, kappa, eps_tol),
                    "verdict_both": None if kappa is None else judge(study, kappa, eps_tol, u_tol),
                    "borrowed_c0_over_U": borrowed, "borrowed_file": near.get("file"),
                    "borrowed_distance": near.get("scene_distance"),
                    "borrowed_verdict": None if borrowed is None else judge(study, borrowed, eps_tol),
-                   "borrowed_cost_ratio": None if borrowed is None or own is None
-                   else steps_per_time(borrowed, h, nu) / steps_per_time(own, h, nu)}
+                   "borrowed_cost_ratio": cost_ratio(borrowed)}
 
 
 def _median(xs):
