@@ -32,20 +32,10 @@ from pathlib import Path
 
 from c0tool.core.fileio import atomic_write_text
 from c0tool.study.holdout import HOLDOUT_FORMAT, HOLDOUT_NAME, VERDICTS, held_out_scenes, judge, study_stamp
-from c0tool.core.timestep import time_step
+from c0tool.study.table import scene_physics, steps_per_time
 
 ROOT = Path(__file__).resolve().parents[1]
 TUNE = ROOT / "reports" / "tune"
-
-
-def scene_physics(study):
-    """(h, nu) of a committed scene, units d = U = 1."""
-    return float(study.summary["k"]), float(study.summary["nu"])
-
-
-def steps_per_time(c0_over_U, h, nu):
-    """Steps per unit simulated time by the real rule (the smaller of the acoustic and the viscous limit)."""
-    return time_step(c0_over_U, 1.0, h, nu).steps_per_time()
 
 
 def own_cheapest(study, eps_tol, u_tol):

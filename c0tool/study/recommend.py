@@ -48,7 +48,7 @@ from .calibration import SAME_SCENE_RTOL, load_studies
 from .caveats import disordered_starts, warnings_on
 from .scan import (case_c0x, costs_least, larger_failed, pct, runs_at, span, steps_here, study_of, tune_command,
                    unjudged_cheaper, unjudged_words)
-from .walltime import expected_tune_time
+from .walltime import expected_tune_time, setup_key
 
 __all__ = ["DEFAULT_U_ERR", "BASES", "recommend", "paper_c0_measured", "expected_tune_time"]
 
@@ -313,8 +313,8 @@ def _decide(sol: dict, verdict: dict | None, *, u_err_tol: float | None, folder)
            "u_err_tol": DEFAULT_U_ERR if u_err_tol is None else u_err_tol, "u_err_tol_given": u_err_tol is not None,
            "tune_command": tune_command(sol, eps0), "reason": None, "warnings": [], "model_error": None,
            "tune_wall_time_s": expected_tune_time(sol["layers"], folder, sol.get("re"), kernel=sol.get("kernel"),
-                                                  setup=(sol.get("scheme", "summation"), sol["alpha"], sol["k"],
-                                                         bool(sol.get("jitter")), sol.get("mass", "rho0"))),
+                                                  setup=setup_key(sol.get("scheme", "summation"), sol["alpha"], sol["k"],
+                                                                  sol.get("jitter"), sol.get("mass", "rho0"))),
            "disordered_start": disordered_starts(sol["eps0"], folder), "refined_at": None,
            "nearest": None, "failed_above": None, "disordered": None,
            "rarefaction": None, "unjudged_cheaper": None, "unfinished": None, "growth": None,

@@ -213,7 +213,7 @@ def plan_status(studies: list[Study], plan=None, unfinished=()) -> list[dict]:
     from ..engine.tune import TuneCase
     from .plan import committed_plan_path, load_plan
     from .run import scene_command
-    from .walltime import expected_tune_time
+    from .walltime import expected_tune_time, setup_key
 
     plan = plan if plan is not None else load_plan(committed_plan_path())
     finished = {Path(s.source).stem for s in studies}
@@ -223,7 +223,7 @@ def plan_status(studies: list[Study], plan=None, unfinished=()) -> list[dict]:
         case = TuneCase(**plan.case_arguments(i))
         done = case.name() in finished
         took = None if done else expected_tune_time(case.N, re=case.re, studies=studies, kernel=case.kernel,
-                                                    setup=(case.scheme, case.alpha, case.k, bool(case.jitter), case.mass))
+                                                    setup=setup_key(case.scheme, case.alpha, case.k, case.jitter, case.mass))
         out.append({"case": case.name(), "kernel": case.kernel, "N": case.N, "k": case.k, "mass": case.mass, "done": done,
                     "command": scene_command(plan, i, "reports/tune"),
                     "expected_s": took["median_s"] if took and took["same_N"] else None,

@@ -35,7 +35,7 @@ from ..engine.search import margin
 from ..engine.spec import METRICS  # the metrics a tolerance may bound: the engine's, re-exported
 from .calibration import Study, scene_label
 
-__all__ = ["METRICS", "Cell", "SceneRow", "cell_at", "engine_table", "table_markdown", "table_csv", "table_json"]
+__all__ = ["METRICS", "Cell", "SceneRow", "cell_at", "engine_table", "scene_physics", "steps_per_time", "table_markdown", "table_csv", "table_json"]
 
 
 @dataclass(frozen=True)
@@ -108,14 +108,16 @@ def _num(x: float) -> Optional[float]:
     return float(x) if math.isfinite(x) else None
 
 
-def _scene_physics(study: Study) -> tuple[float, float]:
-    """(h, nu) of a scene, units d = U = 1."""
+def scene_physics(study: Study) -> tuple[float, float]:
+    """(h, nu) of a committed scene, units d = U = 1."""
     s = study.summary
     return float(s["k"]), float(s["nu"])
 
 
-def _steps_per_time(c0: float, h: float, nu: float) -> float:
-    return 1.0 / time_step(c0, 1.0, h, nu).dt
+def steps_per_time(c0: float, h: float, nu: float) -> float:
+    """Steps per unit simulated time of c0 (units of U) in a scene of (h, nu), by the real rule
+    (:func:`c0tool.core.timestep.time_step`, the smaller of the acoustic and the viscous limit)."""
+    return time_step(c0, 1.0, h, nu).steps_per_time()
 
 
 def bands_of(study: Study, eps_tol: float, u_err_tol: Optional[float] = None, metric: str = "max") -> list[tuple]:
@@ -145,13 +147,13 @@ def every_seed(seeds: list[Study], eps_tol: float, u_err_tol: Optional[float] = 
     there: (c0, runs), or None. Fewest steps per unit time; among equal cost, the smaller
     largest compaction. One c0 for a disordered scene has to hold in each seed measured, and
     the seeds' own cheapest (their median) may have failed, or not been run, in another."""
-    h, nu = _scene_physics(seeds[0])
+    h, nu = scene_physics(seeds[0])
     found = []
     for r in seeds[0].results:
         runs = [s.result_at(r.c0) for s in seeds]
         if all(x is not None and x.passes(eps_tol, u_err_tol, reference=s.case.get("reference", "rho0"), metric=metric)
                for x, s in zip(runs, seeds)):
-            found.append((_steps_per_time(r.c0, h, nu), max(x.compaction(seeds[0].case.get("reference", "rho0"), metric)
+            found.append((steps_per_time(r.c0, h, nu), max(x.compaction(seeds[0].case.get("reference", "rho0"), metric)
                                                            for x in runs), r.c0, runs))
     if not found:
         return None
@@ -249,7 +251,7 @@ def cell_at(study: Study, eps_tol: float, u_err_tol: Optional[float] = None, met
     joint margin is taken, except that ``prefer`` (a c0: the compaction-only cell's) is kept
     where it is one of them, so that a column with a velocity tolerance names the same c0 as
     the column without one wherever that c0 meets both."""
-    h, nu = _scene_physics(study) if physics is None else physics
+    h, nu = scene_physics(study) if physics is None else physics
     reference = study.case.get("reference", "rho0")
     # the engine's one pass rule and joint margin (RunResult.passes, search.margin)
     met = [r for r in study.results if r.passes(eps_tol, u_err_tol, reference=reference, metric=metric)]
@@ -261,14 +263,14 @@ def cell_at(study: Study, eps_tol: float, u_err_tol: Optional[float] = None, met
     ok = [r for r in met if id(r) not in lone]
     if not ok:
         return {"feasible": False, "alone": min(r.c0 for r in met)}
-    cost = {id(r): _steps_per_time(r.c0, h, nu) for r in ok}
+    cost = {id(r): steps_per_time(r.c0, h, nu) for r in ok}
     least = min(cost.values())
     tied = [r for r in ok if cost[id(r)] <= least * (1 + 1e-9)]
     kept = [r for r in tied if prefer is not None and math.isclose(r.c0, prefer, rel_tol=1e-12)]
     best = kept[0] if kept else min(tied, key=lambda r: margin(r, eps_tol, u_err_tol, reference, metric))
-    ten = _steps_per_time(rule_10U(1.0, RULE_OF_THUMB_EPS), h, nu)
+    ten = steps_per_time(rule_10U(1.0, RULE_OF_THUMB_EPS), h, nu)
     smallest = min(r.c0 for r in met)
-    skipped = [r.c0 for r in met if id(r) in lone and _steps_per_time(r.c0, h, nu) < least * (1 - 1e-9)]
+    skipped = [r.c0 for r in met if id(r) in lone and steps_per_time(r.c0, h, nu) < least * (1 - 1e-9)]
     failed = [r.c0 for r in study.results if smallest < r.c0 < best.c0
               and r.fails(eps_tol, u_err_tol, reference=reference, metric=metric)]
     above = failures_above(study, best.c0, eps_tol, u_err_tol, metric)
@@ -336,7 +338,7 @@ def engine_table(studies: list[Study], eps_tols=(0.005, 0.01, 0.02), u_err_tols=
     rows = []
     for seeds in groups.values():
         first = seeds[0]
-        h, nu = _scene_physics(first)
+        h, nu = scene_physics(first)
         c0x = viscous_crossover(1.0, h, nu)
         c = first.case
         name = first.source.rsplit("/", 1)[-1].removesuffix(".json")

@@ -35,16 +35,22 @@ import math
 import statistics
 from typing import Optional
 
-__all__ = ["expected_tune_time", "PLAIN"]
+__all__ = ["expected_tune_time", "PLAIN", "setup_key"]
 
 #: the plan's plain set-up: (scheme, alpha, k, disordered start, mass)
 PLAIN = ("summation", 0.1, 1.0, False, "rho0")
 
 
+def setup_key(scheme: str = "summation", alpha: float = 0.1, k: float = 1.0, jitter=False, mass: str = "rho0") -> tuple:
+    """A scene's set-up as :data:`PLAIN`'s fields, the one key the tunes' timings are grouped by
+    (alpha and k rounded so that a value read from a file and one typed compare equal)."""
+    return (scheme, round(float(alpha), 9), round(float(k), 9), bool(jitter), mass)
+
+
 def _setup(s) -> tuple:
     m, c = s.summary, s.case
-    return (c.get("scheme", "summation"), round(float(m.get("alpha", 0.0)), 9), round(float(m.get("k", 0.0)), 9),
-            bool(c.get("jitter")), c.get("mass", "rho0"))
+    return setup_key(c.get("scheme", "summation"), m.get("alpha", 0.0), m.get("k", 0.0), c.get("jitter"),
+                     c.get("mass", "rho0"))
 
 
 def _timed(studies) -> list[tuple]:
@@ -134,7 +140,7 @@ def expected_tune_time(N: int, folder=None, re: float | None = None, studies: li
     times = _timed(load_studies(folder) if studies is None else studies)
     if not times:
         return None
-    setup = (setup[0], round(float(setup[1]), 9), round(float(setup[2]), 9), bool(setup[3]), setup[4])
+    setup = setup_key(*setup)
     plain = setup == PLAIN
     same_n = [x for x in times if x[1] == N]
     same_re = [x for x in same_n if re is not None and math.isclose(x[2], re, rel_tol=1e-9)]
