@@ -1266,6 +1266,24 @@ def test_a_c0_that_met_the_tolerance_alone_between_failures_is_not_the_one_given
     assert code == 0 and float(q) == pytest.approx(want.c0, rel=1e-5)
 
 
+def test_a_velocity_tolerance_no_run_met_keeps_the_compaction_answer_past_an_island(run_cli):
+    """--u-err 0.2 at monaghan N 24, Re 100, where no run's velocity error is under 20 %, gave
+    "no c0: the only run that met 0.01 met it alone" (the run replacing the island was asked to
+    meet --u-err too), while 7.07 U and more met 1 % not alone: where no run meets both, the
+    answer is the compaction's (issue 17), the same run as without --u-err, and a warning says so."""
+    s = _committed("monaghan_summation_N24_re100_a0.1_k1_j0_mrho0")
+    assert not any(r.passes(0.01, 0.2) for r in s.results)  # the premise: none met both
+    plain = _solve(run_cli, "--kernel", "monaghan", "--eps", "0.01", "--layers", "24", "--re", "100")["recommendation"]
+    rec = _solve(run_cli, "--kernel", "monaghan", "--eps", "0.01", "--layers", "24", "--re", "100",
+                 "--u-err", "0.2")["recommendation"]
+    assert plain["alone"] is not None and rec["alone"] == plain["alone"]
+    assert rec["basis"] == "measured" and rec["c0_over_U"] == plain["c0_over_U"] and rec["u_err_l2"] > 0.2
+    assert any("met both eps 0.01 and u-err 0.2" in " ".join(w.split()) for w in rec["warnings"])
+    code, q, _ = run_cli("-q", "solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "24", "--re", "100",
+                         "--u-err", "0.2")
+    assert code == 0 and float(q) == pytest.approx(plain["c0_over_U"], rel=1e-5)
+
+
 def test_no_rule_is_given_below_what_every_run_of_the_kernel_compressed(run_cli):
     """wendland-c2 N 16 at Re 3 (between committed scenes, 2.1 to 5 x from each in Re) got the 10 U
     rule at 1 % while every run of its committed scenes had failed 1 %: no c0 now, the reason read

@@ -179,7 +179,7 @@ def _meeting_both(rec: dict, sol: dict, best: dict, u_err_tol: float, folder) ->
     the compaction tolerance missed it, the cheapest run of this scene's scan meeting both
     (``rec["compaction_only"]`` keeps the other); where none met both, ``best`` stays, and a
     warning says so."""
-    if best["u_err_l2"] is not None and best["u_err_l2"] <= u_err_tol:
+    if _meets(best["u_err_l2"], u_err_tol):
         return best
     from .table import cell_at
 
@@ -415,8 +415,9 @@ def _decide(sol: dict, verdict: dict | None, *, u_err_tol: float | None, folder)
     if rec["basis"] == "measured" and u_err_tol is not None and rec["compaction_only"] is None:
         best = _meeting_both(rec, sol, best, u_err_tol, folder)
         rec["source"] += _both_words(rec)
-    # after the velocity tolerance, so that the run given meets both where both were met
-    both = u_err_tol if u_err_tol is not None and rec["compaction_only"] is None else None
+    # after the velocity tolerance: where a run met both, the run given instead of an island meets
+    # both too; where none did, the answer is the compaction's (issue 17), and so is its replacement
+    both = u_err_tol if u_err_tol is not None and _meets(best["u_err_l2"], u_err_tol) else None
     if rec["basis"] == "measured" and (other := _not_alone(rec, sol, best, folder, both)):
         island, best = other
         rec["alone"] = island
@@ -443,6 +444,11 @@ def _decide(sol: dict, verdict: dict | None, *, u_err_tol: float | None, folder)
                failed_above=larger_failed(study_of(rec["file"], folder), best["c0_over_U"], eps0))
     rec["warnings"] = warnings_on(rec, sol, folder)
     return rec
+
+
+def _meets(u_err: float | None, u_err_tol: float) -> bool:
+    """A run's velocity error is within --u-err (a run without one is not)."""
+    return u_err is not None and u_err <= u_err_tol
 
 
 def _not_alone(rec: dict, sol: dict, best: dict | None, folder, u_err_tol: float | None = None
