@@ -775,6 +775,42 @@ def test_a_scenes_unfinished_tune_answers_it_before_any_prediction(run_cli, tmp_
         assert "none of the" in rec["reason"] and sol["engine"]["source"] == "committed"
 
 
+def test_an_unfinished_tune_on_the_viscous_plateau_says_nothing_is_cheaper_and_names_each_range(run_cli, tmp_path):
+    """monaghan N 24, Re 1, unfinished, answered 10 U with 'a cheaper c0 may meet it' and its JSON
+    reason 'none of the 21 runs met eps0' (left from the no-c0 branch), while every run met it at
+    the one cost of the viscous plateau. Here monaghan N 16, Re 1 is made unfinished (every run
+    kept, summary dropped): the reason is gone, nothing is cheaper, and the runs of equal cost are
+    named by range, split where runs failed between them (0.5 %: failing from 0.103 to 0.367 U)."""
+    from c0tool.engine.spec import RunResult
+
+    name = "monaghan_summation_N16_re1_a0.1_k1_j0_mrho0.json"
+    folder, doc = _unfinished_folder(tmp_path, name, lambda r: True)
+    out = json.loads(run_cli("solve", "--kernel", "monaghan", "--eps", "0.005", "--layers", "16", "--re", "1", "--json",
+                             env={"C0TOOL_TUNE_DIR": str(folder)})[1])
+    rec = out["recommendation"]
+    assert rec["basis"] == "measured" and rec["unfinished"] and rec["reason"] is None
+    assert rec["c0_over_U"] * out["U"] <= out["c0x"]  # the premise: on the plateau
+    runs = sorted((RunResult.from_dict(r) for r in doc["runs"]), key=lambda r: r.c0)
+    bands, lo = [], None
+    for r in runs:  # the runs that met 0.5 %, split where one did not
+        if r.passes(0.005):
+            lo, hi = (r.c0 if lo is None else lo), r.c0
+        elif lo is not None:
+            bands.append([lo, hi])
+            lo = None
+    bands += [[lo, hi]] if lo is not None else []
+    assert len(bands) == 2 and all(b[1] * out["U"] <= out["c0x"] for b in bands)  # the premise: both on the plateau
+    assert [c for b in rec["unfinished"]["same_cost"] for c in b] == pytest.approx([c for b in bands for c in b], rel=1e-12)
+    text = " ".join(out["summary"].split())
+    assert "no c0 costs fewer steps here" in text and "a cheaper c0 may meet it" not in text
+    assert (f"from {bands[0][0]:.3g} U to {bands[0][1]:.3g} U and from {bands[1][0]:.3g} U to {bands[1][1]:.3g} U costs "
+            "the same steps (the viscous limit binds; runs between these ranges failed)") in text
+    # the finished scene says the same of its feasible ranges
+    done = " ".join(_solve(run_cli, "--kernel", "monaghan", "--eps", "0.005", "--layers", "16", "--re", "1")["summary"].split())
+    assert (f"Every feasible c0 from {bands[0][0]:.3g} U to {bands[0][1]:.3g} U and from {bands[1][0]:.3g} U to "
+            f"{bands[1][1]:.3g} U costs the same steps") in done
+
+
 def test_asked_at_the_lower_alpha_the_other_alpha_is_not_called_a_lower_one(run_cli):
     """At --alpha 0.02 the committed scene at the other alpha is the alpha = 0.1 one: solve said
     'A lower alpha lowers alpha c0 h: the committed study at alpha = 0.1', a lever the wrong way.

@@ -131,6 +131,15 @@ def _evidence(rec: dict, worst: str = "") -> str:
     return ", ".join(parts)
 
 
+def same_cost_words(ranges) -> str:
+    """"from 0.0514 U to 0.0902 U and from 0.379 U to 25 U costs the same steps (the viscous limit
+    binds; runs between these ranges failed)": where failures split the c0 of equal cost, the
+    sentence names each range, so that it never reads as one."""
+    parts = [f"from {lo:.3g} U to {hi:.3g} U" if f"{lo:.3g}" != f"{hi:.3g}" else f"at {lo:.3g} U" for lo, hi in ranges]
+    return (" and ".join(parts) + " costs the same steps (the viscous limit binds"
+            + ("; runs between these ranges failed)" if len(parts) > 1 else ")"))
+
+
 def _duration(seconds: float) -> str:
     """A wall time as a user reads one: minutes below 1.5 h, hours above."""
     return f"{seconds / 60:.2g} min" if seconds < 5400 else f"{seconds / 3600:.2g} h"
@@ -269,6 +278,7 @@ def nearest_words(rec: dict) -> str:
 def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
     """The first line of ``solve``: the recommended c0, its source and its evidence."""
     from ..study.scan import costs_least, span, unjudged_words
+    from ..study.table import tied_ranges
 
     head = f"Summary for eps0 = {sol['eps0']:.4g} ({scene_words(sol)}): "
     tol = ("" if rec["eps_tol"] is None or abs(rec["eps_tol"] - sol["eps0"]) <= 1e-12 * sol["eps0"]
@@ -277,7 +287,10 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
     spent = (rec.get("unfinished") or {}).get("spent_s")
     expect = ("" if not took else f" (expected about {_duration(took['median_s'])}{' in all' if spent else ''}"
               f": {took['words']}" + _outside_n(sol["layers"], took.get("N_range"))
-              + (f"; its sessions so far took {_duration(spent)}" if spent else "") + ")")
+              + (f"; its sessions so far took {_duration(spent)}" if spent else "")
+              # an estimate already overrun is the fit's, not this scene's: its rest is not known
+              + (", more than the estimate: how much is left is not known" if spent and spent > took["median_s"] else "")
+              + ")")
     measure = ((f" Refine it at this tolerance: {rec['tune_command']}{expect}." if rec["tune_command"] else "")
                if rec.get("refined_at")
                else f" Measure this scene: {rec['tune_command']}{expect}." if rec["tune_command"]
@@ -301,9 +314,13 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
     if rec["basis"] == "measured" and rec.get("unfinished"):
         part = rec["unfinished"]
         resume = f" Resume it: {rec['tune_command']}{expect}." if rec["tune_command"] else ""
+        least = costs_least(sol, rec["c0_over_U"])
+        tied = part.get("same_cost")
+        same = "" if not tied or only else f" Every run of it meeting eps0 {same_cost_words(tied)}; this one compresses least."
         return (head + f"{c0}, measured in this scene's unfinished tune ({part['file']}, {part['runs']} runs so far: "
-                f"the cheapest of them meeting eps0; its search has not finished, so a cheaper c0 may meet it): "
-                f"{_evidence(rec)}.{both}{resume}")
+                "the cheapest of them meeting eps0; its search has not finished, "
+                + ("but no c0 costs fewer steps here, the viscous limit binding up to c0x" if least
+                   else "so a cheaper c0 may meet it") + f"): {_evidence(rec)}.{same}{both}{resume}")
     if rec["basis"] == "measured" and rec.get("refined_at"):
         return (head + f"{c0}, measured in this scene ({rec['file']}: the cheapest of its runs meeting eps0 = "
                 f"{sol['eps0']:.4g} itself; its search refined the tolerance {rec['refined_at']:g}, not this one"
@@ -315,8 +332,8 @@ def recommendation_line(sol: dict, verdict: dict | None, rec: dict) -> str:
     if rec["basis"] == "measured":
         # the verdict's tie is this scene's only where the verdict is (not for an unfinished tune's runs)
         tied = [] if rec.get("unfinished") else (verdict or {}).get("same_cost_c0_over_U") or []
-        same = (f" Every feasible c0 from {min(tied):.3g} U to {max(tied):.3g} U costs the same steps (the viscous "
-                "limit binds); this one compresses least." if len(tied) > 1 and not only else "")
+        same = (f" Every feasible c0 {same_cost_words(tied_ranges(tied, verdict['feasible_ranges']))}; this one "
+                "compresses least." if len(tied) > 1 and not only else "")
         unjudged = ("" if not rec.get("unjudged_cheaper") else
                     unjudged_words(rec["unjudged_cheaper"], rec["eps_tol"], sol["eps0"]))
         refine = f" Refine it at this tolerance: {rec['tune_command']}{expect}." if rec["tune_command"] else ""

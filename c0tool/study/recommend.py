@@ -108,7 +108,8 @@ def _unfinished(rec: dict, sol: dict, folder) -> bool:
     eps0, U = sol["eps0"], sol["U"]
     failed = sorted(r.c0 for r in part.results if r.fails(eps0))
     rec["unfinished"] = {"file": part.source, "runs": len(part.runs), "spent_s": part.summary.get("tune_wall_time_s"),
-                         "failed": [failed[0], failed[-1]] if failed else None, "failed_count": len(failed)}
+                         "failed": [failed[0], failed[-1]] if failed else None, "failed_count": len(failed),
+                         "met_count": sum(r.passes(eps0) for r in part.results), "same_cost": None}
     cell = cell_at(part, eps0)  # the scan is this scene's: its own h and nu
     if not cell["feasible"]:
         return False
@@ -120,11 +121,16 @@ def _unfinished(rec: dict, sol: dict, folder) -> bool:
             cell = both
     c0 = cell["c0"] * U
     steps, limit = steps_here(sol, c0)
+    # on the viscous plateau no c0 costs fewer steps, whatever the rest of the search finds
+    least = costs_least(sol, cell["c0"])
+    tied = cell["same_cost"]
+    rec["unfinished"]["same_cost"] = [list(t) for t in tied] if least and (len(tied) > 1 or tied[0][0] < tied[0][1]) else None
     rec.update(c0_over_U=cell["c0"], c0=c0, measured=True, mach=U / c0, eps_max=cell["eps"], u_err_l2=cell["u_err"],
-               steps_vs_10U=steps, dt_limit=limit, failed_above=failed_above_all([part], cell["c0"], eps0),
+               steps_vs_10U=steps, dt_limit=limit, failed_above=failed_above_all([part], cell["c0"], eps0), reason=None,
                source=(f"this scene, measured in part: {part.source}, the cheapest of the {len(part.runs)} runs of its "
-                       "unfinished tune that met eps0 (its search has not finished: a cheaper c0 may meet it; the "
-                       "tune command resumes it)" + _both_words(rec)))
+                       "unfinished tune that met eps0 (its search has not finished: "
+                       + ("no c0 costs fewer steps here, the viscous limit binding up to c0x" if least
+                          else "a cheaper c0 may meet it") + "; the tune command resumes it)" + _both_words(rec)))
     rec["warnings"] = warnings_on(rec, sol, folder)
     return True
 
@@ -150,12 +156,20 @@ def _as_unfinished(rec: dict, sol: dict) -> None:
                case={"layers": sol["layers"], "re": sol["re"], "alpha": sol["alpha"], "k": sol["k"],
                      "scheme": sol.get("scheme", "summation"), "mass": sol.get("mass", "rho0")},
                source=f"this scene, measured in part: {part['file']}, whose tune has not finished",
-               reason=(f"none of the {part['runs']} runs of this scene's unfinished tune met eps0 = {sol['eps0']:g}"
-                       + (f" ({part['failed_count']} failed it, from {span(*part['failed'], ' U')}"
-                          + (f"; {unknown} stopped early before showing it" if (unknown := part["runs"]
-                             - part["failed_count"]) else "") + ")" if part["failed"] else
-                          " (each stopped early before showing it)" if part["runs"] else "")
-                       + ", and no prediction of the model between scenes lies above them"))
+               reason=_unfinished_reason(part, sol["eps0"]))
+
+
+def _unfinished_reason(part: dict, eps0: float) -> str:
+    """Why this scene's unfinished tune gives no c0 yet, its runs counted by what they showed:
+    failed eps0, met it only alone (between failures), or stopped early before showing either."""
+    unknown = part["runs"] - part["failed_count"] - part["met_count"]
+    counts = ([f"{part['failed_count']} failed it, from {span(*part['failed'], ' U')}"] if part["failed"] else []) + (
+        [f"{part['met_count']} met it only alone, between failures"] if part["met_count"] else []) + (
+        [f"{unknown} stopped early before showing it"] if unknown else [])
+    return (f"no run of the {part['runs']} of this scene's unfinished tune met eps0 = {eps0:g} but alone"
+            if part["met_count"] else
+            f"none of the {part['runs']} runs of this scene's unfinished tune met eps0 = {eps0:g}") + (
+        f" ({'; '.join(counts)})" if counts else "") + ", and no prediction of the model between scenes lies above them"
 
 
 def _contradicted(model: dict, rec: dict) -> bool:

@@ -35,7 +35,7 @@ from ..engine.search import margin
 from ..engine.spec import METRICS  # the metrics a tolerance may bound: the engine's, re-exported
 from .calibration import Study, scene_label
 
-__all__ = ["METRICS", "Cell", "SceneRow", "cell_at", "engine_table", "scene_physics", "steps_per_time", "table_markdown", "table_csv", "table_json"]
+__all__ = ["METRICS", "Cell", "SceneRow", "cell_at", "engine_table", "scene_physics", "steps_per_time", "tied_ranges", "table_markdown", "table_csv", "table_json"]
 
 
 @dataclass(frozen=True)
@@ -132,6 +132,19 @@ def bands_of(study: Study, eps_tol: float, u_err_tol: Optional[float] = None, me
             out.append((lo, hi))
             lo = None
     return out + ([(lo, hi)] if lo is not None else [])
+
+
+def tied_ranges(tied: list[float], ranges: list) -> list[tuple]:
+    """The c0 that cost the same steps as the cheapest (``tied``), as (lowest, highest) within each
+    feasible range or band of ``ranges``: runs that failed between two such ranges split them
+    (monaghan N 16, Re 1 at 0.5 %: 0.0514 to 0.0902 U and 0.379 to 25 U, failing from 0.103 to
+    0.367 U), and one sentence spanning both would hide it."""
+    out = []
+    for lo, hi in ranges:
+        inside = [c for c in tied if lo * (1 - 1e-9) <= c <= hi * (1 + 1e-9)]
+        if inside:
+            out.append((min(inside), max(inside)))
+    return out
 
 
 def u_err_span(results) -> Optional[list]:
@@ -243,7 +256,9 @@ def cell_at(study: Study, eps_tol: float, u_err_tol: Optional[float] = None, met
             physics: Optional[tuple[float, float]] = None, prefer: Optional[float] = None) -> dict:
     """The cell of one seed at any tolerance pair, from its runs: ``feasible``, and where it is,
     the cheapest run's ``c0`` (U), its ``cost_vs_10U``, the ``eps`` and ``u_err`` it measured,
-    the ``smallest`` feasible c0, ``failed_between`` and ``failed_above`` (:func:`failures_above`).
+    the ``smallest`` feasible c0, ``failed_between`` and ``failed_above`` (:func:`failures_above`),
+    and ``same_cost``, the c0 of the runs it was chosen among (as cheap: the viscous limit binds)
+    as :func:`tied_ranges` of the bands.
 
     The cost is that of the scene's own time step, or of ``physics`` = (h, nu) in units of d
     and U d: the run of this scan that is cheapest in another scene (a nearest case's runs,
@@ -277,7 +292,8 @@ def cell_at(study: Study, eps_tol: float, u_err_tol: Optional[float] = None, met
     return {"feasible": True, "c0": best.c0, "cost_vs_10U": least / ten,
             "eps": _num(best.compaction(reference, metric)), "u_err": _num(best.u_err_l2),
             "smallest": smallest, "failed_between": (min(failed), max(failed)) if failed else None,
-            "failed_above": above["failed"] if above else None, "alone": min(skipped) if skipped else None}
+            "failed_above": above["failed"] if above else None, "alone": min(skipped) if skipped else None,
+            "same_cost": tied_ranges([r.c0 for r in tied], bands_of(study, eps_tol, u_err_tol, metric))}
 
 
 def _median(values):
