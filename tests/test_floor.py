@@ -94,3 +94,19 @@ def test_a_tolerance_above_the_committed_ones_with_no_answer_gives_the_tune_comm
     stopped = [r for r in _runs("wendland-c2_summation_N16_re10_a0.1_k1_j0_mrho0.json") if r.get("stopped_early")]
     assert rec["c0"] is None and rec["eps_tol"] == 0.02 and stopped
     assert "stopped early once past 0.02" in rec["reason"] and "--eps 0.0296" in rec["tune_command"]
+
+
+def test_a_tolerance_no_committed_run_relaxed_to_says_so(run_cli):
+    """wendland-c4 at N 16, Re 10, 1 %: the engine runs no wendland-c4, the rule's 10 U is given, and
+    its lattice alone compresses 3.05 %. The study's best relaxation below a lattice, applied here,
+    still misses 1 %: the warning says so (and does not where it would not, at 2 %)."""
+    from c0tool.study.floor import floor_words
+
+    got = below_floor("wendland-c4", 1.0, "rho0")["least"]
+    floor = lattice_floor(TuneCase(kernel="wendland-c4", N=16, re=10.0))
+    assert got["ratio"] * floor > 0.01 and got["ratio"] * floor < 0.03  # the premise
+    rec = json.loads(run_cli("solve", "--kernel", "wendland-c4", "--eps", "0.01", "--layers", "16", "--re", "10",
+                             "--json")[1])["recommendation"]
+    (w,) = [w for w in rec["warnings"] if "at or below the lattice's own compaction" in w]
+    assert f"which here would leave {100 * got['ratio'] * floor:.3g} %, above eps0" in w
+    assert "which here would leave" not in floor_words(0.03, floor, "wendland-c4", 1.0, "the mass of (11)", "rho0")

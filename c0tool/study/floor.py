@@ -89,4 +89,7 @@ def floor_words(eps0: float, floor: float, kernel: str, k: float, mass_words: st
         text += (f"; over the study, in {got['below']} of the {got['scenes']} committed lattice-start summation scenes a "
                  f"run compressed less than its own lattice's compaction, the least {lo['ratio']:.3g} times it "
                  f"({lo['scene']}, {lo['c0_over_U']:.3g} U)")
+        if lo["ratio"] * floor > eps0:  # the study's best relaxation, applied here, would still miss eps0
+            text += (f", which here would leave {100 * lo['ratio'] * floor:.3g} %, above eps0: no committed run "
+                     "relaxed this far below its lattice")
     return text
