@@ -111,3 +111,13 @@ def test_readme_worked_example_is_real_output(run_cli):
     real = {ln.rstrip() for ln in out.splitlines()}
     missing = [ln for ln in pasted if ln != "..." and ln not in real and ln.strip() not in {r.strip() for r in real}]
     assert missing == []
+
+
+def test_the_quiet_numbers_docs_cli_quotes_are_what_q_prints(run_cli):
+    """docs/cli.md said `-q` prints 1.771 (and 3.54 with --U 2); it prints 6 significant digits."""
+    text = " ".join((ROOT / "docs" / "cli.md").read_text().split())
+    m = re.search(r'"c0 = ([0-9.]+) U" prints ([0-9.]+) with the default U = 1 and ([0-9.]+) with `--U 2`', text)
+    assert m, "docs/cli.md no longer quotes -q's numbers"
+    args = ("-q", "solve", "--kernel", "morris", "--eps", "0.01", "--layers", "16", "--re", "10")
+    assert run_cli(*args)[1].strip() == m.group(2) and run_cli(*args, "--U", "2")[1].strip() == m.group(3)
+    assert f"{float(m.group(2)):.4g}" == m.group(1)

@@ -1348,3 +1348,17 @@ def test_a_c0_that_failed_in_a_scene_close_in_re_is_warned(run_cli):
     assert abs(near.c0 / rec["c0_over_U"] - 1) <= 0.05 and near.fails(0.01)  # the premise
     (w,) = [w for w in rec["warnings"] if "close to this one" in w]
     assert f"N 24, Re 10 ({s.source}): its run at {near.c0:.4g} U measured {100 * near.eps_max:.3g} %" in w
+
+
+def test_the_papers_cost_names_the_rules_c0_where_it_is_not_10_U(run_cli):
+    """At eps0 = 5 % the paper's line said '0.506 x the steps of the 10 U rule' two lines after the
+    answer's '0.252 x the steps of c0 = 10 U': the first is against U/sqrt(0.05) = 4.47 U. It says so;
+    at 1 %, where the rule is 10 U, nothing is added."""
+    out = _solve(run_cli, "--kernel", "wendland-c2", "--eps", "0.05", "--layers", "16", "--re", "10")
+    rule = out["criteria"]["rule_10U"]["c0_over_U"]
+    assert rule == pytest.approx(0.05 ** -0.5)
+    code, human, _ = run_cli("solve", "--kernel", "wendland-c2", "--eps", "0.05", "--layers", "16", "--re", "10")
+    human = " ".join(human.split())
+    assert f"x the steps of the 10 U rule (U/sqrt(eps0) = {rule:.4g} U here)" in human
+    code, human, _ = run_cli("solve", "--kernel", "wendland-c2", "--eps", "0.01", "--layers", "16", "--re", "10")
+    assert "x the steps of the 10 U rule," in " ".join(human.split()) and "U/sqrt(eps0) =" not in human

@@ -358,8 +358,12 @@ def paper_line(sol: dict, verdict: dict | None, paper_engine: dict | None) -> st
     paper = sol["criteria"]["paper"]
     if paper["c0"] is None:
         return "The paper's criterion asks for no c0 > 0 here."
+    # the criteria's steps_vs_10U is against the rule's c0 = U/sqrt(eps0), which is 10 U at 1 % only;
+    # named, so that it does not read as the c0 = 10 U of the recommendation's cost
+    rule = sol["criteria"]["rule_10U"]["c0_over_U"]
     text = (f"The paper's c0 (34, Laplacian {sol['laplacian']}) = {paper['c0_over_U']:.4g} U would take "
-            f"{paper['steps_vs_10U']:.3g} x the steps of the 10 U rule")
+            f"{paper['steps_vs_10U']:.3g} x the steps of the 10 U rule"
+            + ("" if math.isclose(rule, 10.0, rel_tol=1e-9) else f" (U/sqrt(eps0) = {rule:.4g} U here)"))
     if paper["c0"] < sol["U"]:
         text += ", but it is below U (supersonic)"
     measured = (paper_engine or {}).get("verdict") if sol["laplacian"] == "morris" else None
