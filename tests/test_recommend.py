@@ -1362,3 +1362,19 @@ def test_the_papers_cost_names_the_rules_c0_where_it_is_not_10_U(run_cli):
     assert f"x the steps of the 10 U rule (U/sqrt(eps0) = {rule:.4g} U here)" in human
     code, human, _ = run_cli("solve", "--kernel", "wendland-c2", "--eps", "0.01", "--layers", "16", "--re", "10")
     assert "x the steps of the 10 U rule," in " ".join(human.split()) and "U/sqrt(eps0) =" not in human
+
+
+def test_a_c0_at_a_crossing_of_a_scene_next_door_is_not_called_failed(run_cli):
+    """morris N 12, Re 80, wcsph, 1 %: the quoted nearest case's 11.55 U was warned as 'failed' in
+    N 16, Re 100 by its run at 11.46 U (1.35 %), while its run at 11.75 U, also within 5 %, met 1 %.
+    c0 lies at a crossing there: no warning calls it failed in that scene."""
+    from c0tool.engine.spec import within_refinement
+
+    s = _committed("morris_wcsph_N16_re100_a0.1_k1_j0_mrho0")
+    rec = _solve(run_cli, "--kernel", "morris", "--eps", "0.01", "--layers", "12", "--re", "80",
+                 "--scheme", "wcsph")["recommendation"]
+    quoted = rec["nearest"]["c0_over_U"]
+    close = [r for r in s.results if within_refinement(r.c0, quoted)]
+    assert any(r.fails(0.01) for r in close) and any(r.passes(0.01) for r in close)  # the premise
+    assert not any(f"c0 = {quoted:.4g} U failed" in w and s.source in w for w in rec["warnings"])
+    assert rec["nearest"]["failed_nearby"] is None or s.source not in rec["nearest"]["failed_nearby"]

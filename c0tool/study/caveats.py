@@ -422,13 +422,19 @@ def _sides_in_n(sol: dict, folder, keep=lambda s: True) -> dict[bool, Study]:
 
 
 def _failed_at(s: Study, c0: float, eps0: float) -> str | None:
-    """How a committed scan says c0 fails eps0: its run at c0 failed for sure, or its runs on
+    """How a committed scan says c0 fails eps0: its run at c0 failed for sure (and no other run
+    within :func:`c0tool.engine.spec.within_refinement` of c0 met it), or its runs on
     either side of c0, each within a factor :data:`NEARBY` of it, both did (c0 lies in a stretch
     of its scan that failed), or both did and the nearer lies within :data:`EDGE_OF_FAILING` of
     it; else None."""
     runs = sorted(s.results, key=lambda r: r.c0)
-    # at c0: within the bracket to which tune refines a crossing (a run at 3.157 U says how 3.136 U does)
-    at = min((r for r in runs if within_refinement(r.c0, c0)), key=lambda r: abs(r.c0 - c0), default=None)
+    # at c0: within the bracket to which tune refines a crossing (a run at 3.157 U says how 3.136 U does);
+    # where runs within it disagree, c0 lies at a crossing and no run says it failed (morris N 13, Re 100,
+    # wcsph, 1 %: 11.46 U failed, 11.75 U met it, and 11.55 U was quoted as failed)
+    close = [r for r in runs if within_refinement(r.c0, c0)]
+    at = min(close, key=lambda r: abs(r.c0 - c0), default=None)
+    if at is not None and not all(r.fails(eps0) for r in close):
+        return None
 
     def got(r):
         return "unstable" if not r.stable or r.truncated else f"{pct(r.eps_max)}" + (
