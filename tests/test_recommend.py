@@ -1378,3 +1378,26 @@ def test_a_c0_at_a_crossing_of_a_scene_next_door_is_not_called_failed(run_cli):
     assert any(r.fails(0.01) for r in close) and any(r.passes(0.01) for r in close)  # the premise
     assert not any(f"c0 = {quoted:.4g} U failed" in w and s.source in w for w in rec["warnings"])
     assert rec["nearest"]["failed_nearby"] is None or s.source not in rec["nearest"]["failed_nearby"]
+
+
+def test_the_nearest_case_of_the_regime_says_a_nearer_one_lies_across_it(run_cli):
+    """monaghan N 12, Re 30 named N 10, Re 100 (1.39 away) 'the nearest committed case' while N 13,
+    Re 10 lay 1.18 away, in the other time-step regime (a c0 is never carried across it). The
+    nearer one is named, read here from the files; where the nearest of all answers, nothing is added."""
+    from c0tool.study.calibration import scene_distance
+
+    out = _solve(run_cli, "--kernel", "monaghan", "--eps", "0.01", "--layers", "12", "--re", "30")
+    v = out["engine"]
+    mine = [s for s in load_studies(TUNE_DIR) if s.summary["kernel"] == "monaghan" and s.ideal
+            and s.summary["alpha"] == 0.1 and s.summary["k"] == 1 and s.case.get("scheme", "summation") == "summation"]
+    nearest = min(mine, key=lambda s: scene_distance(12, 30.0, s.summary["layers"], s.re))
+    d = scene_distance(12, 30.0, nearest.summary["layers"], nearest.re)
+    assert nearest.source != v["source"] and d < v["scene_distance"]  # the premise: the nearest of all is not given
+    other = v["nearer_other_regime"]
+    assert other["source"] == nearest.source and other["scene_distance"] == pytest.approx(d)
+    text = " ".join(out["summary"].split())
+    assert (f"the nearest committed case in this scene's time-step regime (N = {v['case']['layers']}, Re = "
+            f"{v['case']['re']:.3g}; a nearer one, N = {nearest.summary['layers']}, Re = {nearest.re:.3g}, {d:.3g} away, "
+            "lies in the other regime)") in text
+    assert _solve(run_cli, "--kernel", "monaghan", "--eps", "0.01", "--layers", "12", "--re", "10")["engine"][
+        "nearer_other_regime"] is None

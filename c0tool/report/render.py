@@ -401,6 +401,7 @@ def c0x_lines(sol: dict, rec: dict | None = None) -> list[str]:
 def engine_lines(sol: dict, verdict: dict | None, paper_engine: dict | None) -> list[str]:
     """The committed engine verdict, each criterion's verdict beside the c0 it was measured at."""
     from ..core.criteria import LABELS
+    from ..study.scan import nearest_case_words
 
     if verdict is None:
         return []
@@ -412,8 +413,8 @@ def engine_lines(sol: dict, verdict: dict | None, paper_engine: dict | None) -> 
     if verdict["this_scene"]:
         head = f"Engine verdict, this scene ({verdict['source']}, {runs}):"
     else:
-        head = (f"Engine verdict of another scene, the nearest committed case N = {c['layers']}, Re = {c['re']:.3g} "
-                f"({verdict['source']}, {runs}); not this scene's:")
+        head = (f"Engine verdict of another scene, {nearest_case_words(verdict)}, {verdict['scene_distance']:.3g} "
+                f"away ({verdict['source']}, {runs}); not this scene's:")
     out = [head]
     best = verdict.get("cheapest")
     if best:

@@ -376,7 +376,9 @@ def committed_case(kernel: str, N: int, re: float, alpha: float, k: float, eps0:
         ``covers`` (the committed tolerance used is not above eps0, so its verdict holds for
         eps0: the largest such is used, else the smallest committed one), ``mass``, and
         ``closest`` (the run nearest to passing, as ``cheapest``), ``scan_top`` (the largest
-        c0/U run: a feasible range ending there means "and above").
+        c0/U run: a feasible range ending there means "and above"), and ``nearer_other_regime``
+        (``layers``, ``re``, ``source``, ``scene_distance`` of a case nearer than this one but in
+        the other time-step regime, else None).
     """
     studies = [s for s in load_studies(folder) if plain_setup(s, mass, scheme) and s.summary.get("kernel") == kernel
                and _close(s.summary.get("alpha"), alpha) and _close(s.summary.get("k"), k)]
@@ -387,6 +389,16 @@ def committed_case(kernel: str, N: int, re: float, alpha: float, k: float, eps0:
     plateau = _has_plateau(N, re, k)
     best = min(studies, key=lambda s: (_has_plateau(s.summary["layers"], s.re, float(s.summary["k"])) != plateau,
                                        scene_distance(N, re, s.summary["layers"], s.re), s.source))
+    # a case nearer than ``best`` but in the other regime: named beside it, so that "the nearest" is
+    # never read as the nearest of all (monaghan N 12, Re 30 got N 10, Re 100, 1.39 away, while N 13,
+    # Re 10 lay 1.18 away across the regime boundary)
+    across = [x for x in studies if _has_plateau(x.summary["layers"], x.re, float(x.summary["k"])) != plateau]
+    other = min(across, key=lambda x: (scene_distance(N, re, x.summary["layers"], x.re), x.source), default=None)
+    nearer = (None if other is None or _has_plateau(best.summary["layers"], best.re, float(best.summary["k"])) != plateau
+              or scene_distance(N, re, other.summary["layers"], other.re)
+              >= scene_distance(N, re, best.summary["layers"], best.re) else
+              {"layers": other.summary["layers"], "re": other.re, "source": other.source,
+               "scene_distance": scene_distance(N, re, other.summary["layers"], other.re)})
     v, covers = _tolerance(best, eps0)
     this_scene = best.summary["layers"] == N and _close(best.re, re)
     exact = this_scene and _close(v["eps_tol"], eps0)
@@ -406,7 +418,7 @@ def committed_case(kernel: str, N: int, re: float, alpha: float, k: float, eps0:
             "same_cost_c0_over_U": v.get("same_cost_c0_over_U", []),
             "runs": s.get("runs_used", len(s.get("runs", []))), "runs_in_file": len(best.runs), "criteria": criteria,
             "this_scene": bool(this_scene), "scene_distance": scene_distance(N, re, s["layers"], best.re),
-            "covers": bool(covers), "mass": mass, "closest": v.get("closest"),
+            "covers": bool(covers), "mass": mass, "closest": v.get("closest"), "nearer_other_regime": nearer,
             "scan_top": max((r["c0_over_U"] for r in s.get("runs", [])), default=None)}
 
 

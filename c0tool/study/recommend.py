@@ -46,7 +46,7 @@ from ..core.criteria import LABELS
 from .bands import in_shared_band
 from .calibration import SAME_SCENE_RTOL, load_studies
 from .caveats import disordered_starts, warnings_on
-from .scan import (case_c0x, costs_least, larger_failed, pct, runs_at, span, steps_here, study_of, tune_command,
+from .scan import (case_c0x, costs_least, larger_failed, nearest_case_words, pct, runs_at, span, steps_here, study_of, tune_command,
                    unjudged_cheaper, unjudged_words)
 from .walltime import expected_tune_time, setup_key
 
@@ -510,21 +510,20 @@ def _rule_answer(rec: dict, sol: dict, verdict: dict | None, case_ok: bool, same
         why = (f"the engine runs --scheme {scheme} at gamma = {SCHEME_GAMMA[scheme]:g} only, not at --gamma "
                f"{sol.get('gamma', 1.0):g}")
     if verdict is not None:
-        c = verdict["case"]
-        where = f"N = {c['layers']}, Re = {c['re']:.3g}"
+        nearest = nearest_case_words(verdict)
         if not case_ok:
             why = f"the committed tolerances are all above eps0 = {eps0:.4g}"
         elif verdict["cheapest"] is None:
-            why = f"the nearest committed case ({where}) has no feasible c0 at {verdict['eps_tol']:g}"
+            why = f"{nearest} has no feasible c0 at {verdict['eps_tol']:g}"
         elif rec.get("nearest") is not None:
             why = "no committed case of this scene"
         elif same_regime and not near_enough:
-            why = (f"the nearest committed case ({where}) lies {verdict['scene_distance']:.3g} away in |ln N ratio| + "
+            why = (f"{nearest} lies {verdict['scene_distance']:.3g} away in |ln N ratio| + "
                    f"|ln Re ratio|, beyond ln 2 = {NEAREST_WITHIN:.3g} (a factor 2 in N and Re together), the "
                    "farthest a nearest case's c0 is quoted")
         else:
             plateau = "a plateau of equal cost below c0x = 2 nu/h - U"
-            why = (f"the nearest committed case ({where}) is in another time-step regime ("
+            why = (f"{nearest} is in another time-step regime ("
                    + (f"that case has {plateau}; this scene has none" if sol.get("c0x") is None
                       else f"this scene has {plateau}; that case has none") + ")")
     c0 = rule["c0"]

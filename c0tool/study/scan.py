@@ -14,7 +14,7 @@ from ..core.timestep import binding, time_step, viscous_crossover
 from .calibration import Study, load_studies, scene_c0x
 
 __all__ = ["MASS_WORDS", "pct", "span", "tune_command", "steps_here", "case_c0x", "study_of", "runs_at",
-           "larger_failed", "met_both", "unjudged_cheaper", "unjudged_words", "costs_least"]
+           "larger_failed", "met_both", "unjudged_cheaper", "unjudged_words", "costs_least", "nearest_case_words"]
 
 
 #: each particle mass in words
@@ -130,6 +130,19 @@ def met_both(study: Study, eps_tol: float, u_err_tol: float) -> dict | None:
         return None
     best = min(ok, key=lambda r: (1.0 / r.dt, r.eps_max))
     return {"c0_over_U": best.c0, "eps_max": best.eps_max, "u_err_l2": best.u_err_l2}
+
+
+def nearest_case_words(verdict: dict) -> str:
+    """"the nearest committed case (N = 10, Re = 100)", or, where a nearer case lies in the other
+    time-step regime (``nearer_other_regime``: :func:`c0tool.study.calibration.engine_verdict`),
+    "the nearest committed case in this scene's time-step regime (N = 10, Re = 100; a nearer one, N = 13,
+    Re = 10, 1.18 away, lies in the other regime)": "the nearest" is never read as the nearest of all."""
+    c, other = verdict["case"], verdict.get("nearer_other_regime")
+    where = f"N = {c['layers']}, Re = {c['re']:.3g}"
+    if other is None:
+        return f"the nearest committed case ({where})"
+    return (f"the nearest committed case in this scene's time-step regime ({where}; a nearer one, N = {other['layers']}, "
+            f"Re = {other['re']:.3g}, {other['scene_distance']:.3g} away, lies in the other regime)")
 
 
 def span(lo: float, hi: float, unit: str = "") -> str:
