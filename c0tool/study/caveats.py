@@ -61,6 +61,11 @@ def _alpha_lever(case: dict, alpha: float, eps_tol: float, mass: str, folder,
             "mass": s.case.get("mass", "rho0"), "from_runs": bool(v.get("runs"))}
 
 
+#: alpha c0 h below this part of nu: the artificial viscosity adds a small part to the physical one
+#: (its shear viscosity is about alpha c0 h / 8 in 2-D, Monaghan 2005), so it does not set a velocity error
+SMALL_AV = 0.1
+
+
 def _alpha_words(lever: dict | None, sol: dict, u_err_tol: float) -> str:
     """What the committed study says alpha does: "the lever" only where its other alpha met the
     velocity tolerance; otherwise the measurement, and that it did not."""
@@ -294,7 +299,8 @@ def warnings_on(rec: dict, sol: dict, folder) -> list[str]:
         lever = None if sol.get("jitter") else _alpha_lever(  # only lattice starts are committed at another alpha
             dict(rec["case"], kernel=sol["kernel"]), sol["alpha"], rec["eps_tol"], sol.get("mass", "rho0"), folder,
             sol.get("scheme", "summation"))
-        study = study_of(rec["file"], folder) if rec.get("file") else None
+        # this scene's scan, finished or not (an unfinished tune's runs measured this scene too)
+        study = (study_of(rec["file"], folder) or _unfinished_of(rec["file"], folder)) if rec.get("file") else None
         both = met_both(study, rec["eps_tol"], tol) if study else None
         above = f"--u-err {tol:g}" if rec["u_err_tol_given"] else f"{pct(tol)} (the default without --u-err)"
         if both and both["c0_over_U"] * U > c0 * (1 + 1e-9):
@@ -311,10 +317,20 @@ def warnings_on(rec: dict, sol: dict, folder) -> list[str]:
                     f"{both['c0_over_U']:.4g} U (max eps {pct(both['eps_max'])}, velocity error "
                     f"{pct(both['u_err_l2'])})" if both else
                     f"no c0 of the committed scan met both eps {rec['eps_tol']:g} and u-err {tol:g}") if study else ""
+            small = av < SMALL_AV * nu
+            lowest = (min((r for r in study.results if r.passes(rec["eps_tol"])), key=lambda r: r.u_err_l2, default=None)
+                      if study is not None and small else None)
+            # where alpha c0 h is a small part of nu, the error is not the artificial viscosity's, and
+            # alpha is no lever to offer (monaghan N 24, Re 1: 0.048 x nu; a larger c0 lowered the error)
+            why = ("" if not small else
+                   f"; at so small a part of nu the artificial viscosity is not what sets this error, so a lower "
+                   "alpha is not the lever here" + (
+                       f" (the lowest velocity error of a run meeting eps {rec['eps_tol']:g} in the scan was "
+                       f"{pct(lowest.u_err_l2)}, at {lowest.c0:.4g} U)" if lowest is not None else ""))
             out.append(
                 f"the velocity error at the recommended c0 is {pct(u)}, above {above}: the artificial viscosity "
                 f"alpha c0 h = {av:.3g} is {av / nu:.3g} x nu = {nu:.3g} here"
-                + (f"; {scan}" if scan else "") + f". {_alpha_words(lever, sol, tol)}.")
+                + (f"; {scan}" if scan else "") + (f"{why}." if small else f". {_alpha_words(lever, sol, tol)}."))
     if (f := rec.get("failed_above")) is not None:
         lo, hi = f["c0_over_U"]
         seeds = len((rec.get("disordered") or {}).get("seeds", []))
