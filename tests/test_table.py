@@ -322,3 +322,29 @@ def test_engine_table_options_select_or_are_refused(run_cli):
         assert code == 2 and out == "" and err.startswith(f"c0tool: error: {opt} does not go with --engine"), args
     code, out, err = run_cli("table", "--engine", "--kernels", "foo")
     assert code == 2 and out == "" and "--kernels" in err
+
+
+def test_a_scene_whose_tune_has_not_finished_is_named_as_left_out(run_cli, tmp_path):
+    """The engine table holds finished tunes only, and left the two unfinished scenes of the study out
+    without a word: a note on stderr names them (stdout stays the table); none where all finished."""
+    import shutil
+
+    from c0tool.study.calibration import TUNE_DIR
+
+    folder = tmp_path / "tune"
+    folder.mkdir()
+    name = "morris_summation_N16_re10_a0.1_k1_j0_mrho0.json"
+    for f in ("monaghan_summation_N16_re10_a0.1_k1_j0_mrho0.json", name):
+        shutil.copy(TUNE_DIR / f, folder / f)
+    code, out, err = run_cli("table", "--engine", "--tune-dir", str(folder))
+    assert code == 0 and "not finished" not in err and "morris_summation_N16_re10" in out
+    doc = json.loads((folder / name).read_text())
+    doc.pop("summary")
+    (folder / name).write_text(json.dumps(doc))
+    code, out, err = run_cli("table", "--engine", "--tune-dir", str(folder))
+    assert code == 0 and "morris_summation_N16_re10" not in out
+    assert "note: 1 scene(s) whose tune has not finished are not in the table" in err and name in err
+    code, out, err = run_cli("table", "--engine", "--tune-dir", str(folder), "--kernels", "monaghan")
+    assert "not finished" not in err
+    code, out, err = run_cli("-q", "table", "--engine", "--tune-dir", str(folder))
+    assert err == ""

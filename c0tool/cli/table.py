@@ -110,6 +110,13 @@ def _engine_table(csv_out: bool, as_json: bool, metric: str, tune_dir: Optional[
     if bad and not quiet:  # skipped, said (a corrupt file is a scene missing from the table)
         print(f"note: {len(bad)} results file(s) could not be read as JSON and were skipped: {', '.join(bad)}",
               file=sys.stderr)
+    from ..study.calibration import unfinished_scans
+
+    part = [s.source for s in unfinished_scans(tune_dir)
+            if not kernels or s.case.get("kernel") in kernels]
+    if part and not quiet:  # left out, said: a scene being measured is not a scene missing from the study
+        print(f"note: {len(part)} scene(s) whose tune has not finished are not in the table (c0tool solve answers "
+              f"from their runs so far, marked so): {', '.join(part)}", file=sys.stderr)
     rows = engine_table(studies, plan.eps, (None, *plan.u_err), metric)
     if kernels:
         rows = [r for r in rows if r.kernel in kernels]
