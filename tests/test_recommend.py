@@ -1403,26 +1403,28 @@ def test_the_nearest_case_of_the_regime_says_a_nearer_one_lies_across_it(run_cli
         "nearer_other_regime"] is None
 
 
-def test_alpha_is_not_offered_as_the_lever_where_alpha_c0_h_is_a_small_part_of_nu(run_cli, tmp_path):
+def test_alpha_is_not_offered_as_the_lever_where_a_larger_c0_lowered_the_error(run_cli, tmp_path):
     """monaghan N 24, Re 1 (an unfinished tune) at --u-err 0.005: the warning pointed to a lower alpha,
-    while alpha c0 h was 0.048 x nu and a larger c0 lowered the error (25 U: 0.63 %), and it did not read
-    the unfinished scan. Below SMALL_AV x nu alpha is not offered; the scan's lowest error is quoted."""
+    while alpha c0 h was 0.048 x nu and the error fell as c0, so alpha c0 h, rose (25 U: 0.63 %), and
+    it did not read the unfinished scan. Where the scan's trend shows that, alpha is not offered; where
+    the error rises with c0 (one neighbour 1 % lower is scatter: monaghan N 10, Re 100) it is."""
     from c0tool.engine.spec import RunResult
-    from c0tool.study.caveats import SMALL_AV
 
     name = "monaghan_summation_N24_re1_a0.1_k1_j0_mrho0.json"
     folder, doc = _unfinished_folder(tmp_path, name, lambda r: True)
     out = json.loads(run_cli("solve", "--kernel", "monaghan", "--eps", "0.01", "--layers", "24", "--re", "1",
                              "--u-err", "0.005", "--json", env={"C0TOOL_TUNE_DIR": str(folder)})[1])
     rec = out["recommendation"]
-    av = out["alpha"] * rec["c0"] * out["k"] * out["d"]
-    assert rec["unfinished"] and av < SMALL_AV * out["nu"] and rec["u_err_l2"] > 0.005  # the premise
+    assert rec["unfinished"] and rec["u_err_l2"] > 0.005  # the premise
     (w,) = [" ".join(w.split()) for w in rec["warnings"] if w.startswith("the velocity error at the recommended c0")]
     runs = [RunResult.from_dict(r) for r in doc["runs"]]
-    low = min((r for r in runs if r.passes(0.01)), key=lambda r: r.u_err_l2)
-    assert "a lower alpha is not the lever here" in w and "the committed study at alpha" not in w
-    assert f"was {100 * low.u_err_l2:.3g} %, at {low.c0:.4g} U" in w
-    # where alpha c0 h is most of nu the lever stays (monaghan N 16, Re 100: 4.9 x nu)
+    up = sorted((r for r in runs if r.passes(0.01) and r.c0 >= rec["c0_over_U"]), key=lambda r: r.c0)
+    low = min(up, key=lambda r: r.u_err_l2)
+    assert len(up) >= 3 and up[-1].u_err_l2 < up[0].u_err_l2 and low.c0 > up[0].c0  # the premise: it falls
+    assert "a lower alpha is not the lever" in w and "the committed study at alpha" not in w
+    assert f"velocity error fell as c0, so alpha c0 h, rose ({len(up)} runs meeting eps 0.01 from this c0 up, to " \
+           f"{100 * low.u_err_l2:.3g} % at {low.c0:.4g} U)" in w
+    # where the error rises with c0, the lever stays (monaghan N 16, Re 100: 4.9 x nu)
     w = [w for w in _solve(run_cli, "--kernel", "monaghan", "--eps", "0.01", "--layers", "16", "--re", "100",
                            "--u-err", "0.05")["recommendation"]["warnings"] if "the committed study at alpha" in w]
     assert w and "Alpha is the lever" in w[0]

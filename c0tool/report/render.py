@@ -268,6 +268,9 @@ def nearest_words(rec: dict) -> str:
     return (f" Another scene's c0, not the answer: the nearest committed case, N = {c['layers']}, Re = {c['re']:.3g} "
             f"({near['file']}; {near['scene_distance']:.3g} away in |ln N ratio| + |ln Re ratio|"
             + (f", farther than the {got['farthest']:.3g} the record's cases lay within" if farther else "")
+            + ("" if not (o := near.get("nearer_other_regime")) else
+               f"; the nearest of this scene's time-step regime: a nearer one, N = {o['layers']}, Re = {o['re']:.3g}, "
+               f"{o['scene_distance']:.3g} away, lies in the other")
             + f"), met {near['eps_tol']:g} at {near['c0_over_U']:.4g} U ({how})."
             + ("" if got is None else
                f" Held out one scene at a time, such a c0 met the held-out scene's compaction tolerance in "

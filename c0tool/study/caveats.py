@@ -61,9 +61,22 @@ def _alpha_lever(case: dict, alpha: float, eps_tol: float, mass: str, folder,
             "mass": s.case.get("mass", "rho0"), "from_runs": bool(v.get("runs"))}
 
 
-#: alpha c0 h below this part of nu: the artificial viscosity adds a small part to the physical one
-#: (its shear viscosity is about alpha c0 h / 8 in 2-D, Monaghan 2005), so it does not set a velocity error
-SMALL_AV = 0.1
+def _error_falls_with_c0(study: Study, c0_over_U: float, eps_tol: float) -> dict | None:
+    """Where the velocity error falls as c0 rises over the scan's runs meeting ``eps_tol`` from
+    ``c0_over_U`` up (the least-squares slope of ln u_err on ln c0 is negative, over at least 3
+    runs): ``runs``, and the ``c0`` and ``u_err`` of the one with the lowest error; else None."""
+    runs = [r for r in study.results if r.c0 >= c0_over_U * (1 - 1e-9) and r.passes(eps_tol)
+            and math.isfinite(r.u_err_l2) and r.u_err_l2 > 0]
+    if len(runs) < 3:
+        return None
+    x = [math.log(r.c0) for r in runs]
+    y = [math.log(r.u_err_l2) for r in runs]
+    mx, my = sum(x) / len(x), sum(y) / len(y)
+    sxx = sum((a - mx) ** 2 for a in x)
+    if sxx <= 0 or sum((a - mx) * (b - my) for a, b in zip(x, y)) >= 0:
+        return None
+    best = min(runs, key=lambda r: r.u_err_l2)
+    return {"runs": len(runs), "c0": best.c0, "u_err": best.u_err_l2}
 
 
 def _alpha_words(lever: dict | None, sol: dict, u_err_tol: float) -> str:
@@ -317,20 +330,19 @@ def warnings_on(rec: dict, sol: dict, folder) -> list[str]:
                     f"{both['c0_over_U']:.4g} U (max eps {pct(both['eps_max'])}, velocity error "
                     f"{pct(both['u_err_l2'])})" if both else
                     f"no c0 of the committed scan met both eps {rec['eps_tol']:g} and u-err {tol:g}") if study else ""
-            small = av < SMALL_AV * nu
-            lowest = (min((r for r in study.results if r.passes(rec["eps_tol"])), key=lambda r: r.u_err_l2, default=None)
-                      if study is not None and small else None)
-            # where alpha c0 h is a small part of nu, the error is not the artificial viscosity's, and
-            # alpha is no lever to offer (monaghan N 24, Re 1: 0.048 x nu; a larger c0 lowered the error)
-            why = ("" if not small else
-                   f"; at so small a part of nu the artificial viscosity is not what sets this error, so a lower "
-                   "alpha is not the lever here" + (
-                       f" (the lowest velocity error of a run meeting eps {rec['eps_tol']:g} in the scan was "
-                       f"{pct(lowest.u_err_l2)}, at {lowest.c0:.4g} U)" if lowest is not None else ""))
+            # the error falling as c0, so alpha c0 h, rises over the scan's runs from this c0 up says the
+            # artificial viscosity is not what sets it, and alpha is no lever to offer (monaghan N 24, Re 1:
+            # 0.952 % at 10 U, alpha c0 h = 0.048 nu, 0.631 % at 25 U); a trend, not one lower run, as
+            # neighbouring runs scatter (monaghan N 10, Re 100: 37.4 % at 6.61 U, 36.5 % at 7.07 U, 56 % at 17.7 U)
+            lower = _error_falls_with_c0(study, c0 / U, rec["eps_tol"]) if study is not None else None
+            why = ("" if lower is None else
+                   f"; in this scan the velocity error fell as c0, so alpha c0 h, rose ({lower['runs']} runs meeting eps "
+                   f"{rec['eps_tol']:g} from this c0 up, to {pct(lower['u_err'])} at {lower['c0']:.4g} U): the "
+                   "artificial viscosity is not what sets the error here, and a lower alpha is not the lever")
             out.append(
                 f"the velocity error at the recommended c0 is {pct(u)}, above {above}: the artificial viscosity "
                 f"alpha c0 h = {av:.3g} is {av / nu:.3g} x nu = {nu:.3g} here"
-                + (f"; {scan}" if scan else "") + (f"{why}." if small else f". {_alpha_words(lever, sol, tol)}."))
+                + (f"; {scan}" if scan else "") + (f"{why}." if lower is not None else f". {_alpha_words(lever, sol, tol)}."))
     if (f := rec.get("failed_above")) is not None:
         lo, hi = f["c0_over_U"]
         seeds = len((rec.get("disordered") or {}).get("seeds", []))

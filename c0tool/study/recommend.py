@@ -164,7 +164,7 @@ def _unfinished_reason(part: dict, eps0: float) -> str:
     failed eps0, met it only alone (between failures), or stopped early before showing either."""
     unknown = part["runs"] - part["failed_count"] - part["met_count"]
     counts = ([f"{part['failed_count']} failed it, from {span(*part['failed'], ' U')}"] if part["failed"] else []) + (
-        [f"{part['met_count']} met it only alone, between failures"] if part["met_count"] else []) + (
+        [f"{part['met_count']} met it only alone, the runs next to it failing"] if part["met_count"] else []) + (
         [f"{unknown} stopped early before showing it"] if unknown else [])
     return (f"no run of the {part['runs']} of this scene's unfinished tune met eps0 = {eps0:g} but alone"
             if part["met_count"] else
@@ -184,7 +184,7 @@ def _unfinished_warning(rec: dict) -> list[str]:
     if not part:
         return []
     return [f"this scene's own tune has not finished ({part['file']}, {part['runs']} runs): none of its runs met "
-            f"eps0 yet" + (f"; {part['failed_count']} failed it, from {span(*part['failed'], ' U')}, below the "
+            "eps0 yet" + (" but alone, the runs next to it failing" if part.get("met_count") else "") + (f"; {part['failed_count']} failed it, from {span(*part['failed'], ' U')}, below the "
                            "c0 given" if part["failed"] else "") + ". Resume it: " + (rec["tune_command"] or "")]
 
 
@@ -227,6 +227,7 @@ def _borrowed(sol: dict, verdict: dict, folder) -> dict:
     U = sol["U"]
     best = verdict["cheapest"]
     out = {"file": verdict["source"], "case": verdict["case"], "scene_distance": verdict["scene_distance"],
+           "nearer_other_regime": verdict.get("nearer_other_regime"),
            "eps_tol": verdict["eps_tol"], "case_cheapest_c0_over_U": None, "shared_band": None, "chosen": []}
     study = study_of(verdict["source"], folder)
     here = runs_at(study, verdict["eps_tol"], sol) if study is not None else None
@@ -638,10 +639,8 @@ def _none_next_door(sol: dict, verdict: dict | None, rule_words: str, rule_c0_ov
     c0s = sorted(r.c0 for r in study.results)
     if rule_c0_over_U > c0s[-1] * (1 + 1e-9):
         return None  # the rule lies above that scan: not measured next door either
-    c = verdict["case"]
     closest = verdict.get("closest")
-    return (f"the nearest committed case of this set-up (N = {c['layers']}, Re = {c['re']:.3g}, "
-            f"{verdict['source']}) found no c0 meeting eps0 = {sol['eps0']:g} in its scan, "
+    return (f"{nearest_case_words(verdict, 'of this set-up', verdict['source'])} found no c0 meeting eps0 = {sol['eps0']:g} in its scan, "
             f"{span(c0s[0], c0s[-1], ' U')}"
             + (f" (closest: c0 = {closest['c0_over_U']:.4g} U, max eps "
                f"{'at least ' if _stopped(study, closest) else ''}{pct(closest['eps_max'])})" if closest else "")

@@ -132,16 +132,17 @@ def met_both(study: Study, eps_tol: float, u_err_tol: float) -> dict | None:
     return {"c0_over_U": best.c0, "eps_max": best.eps_max, "u_err_l2": best.u_err_l2}
 
 
-def nearest_case_words(verdict: dict) -> str:
+def nearest_case_words(verdict: dict, what: str = "", source: str | None = None) -> str:
     """"the nearest committed case (N = 10, Re = 100)", or, where a nearer case lies in the other
     time-step regime (``nearer_other_regime``: :func:`c0tool.study.calibration.engine_verdict`),
     "the nearest committed case in this scene's time-step regime (N = 10, Re = 100; a nearer one, N = 13,
     Re = 10, 1.18 away, lies in the other regime)": "the nearest" is never read as the nearest of all."""
     c, other = verdict["case"], verdict.get("nearer_other_regime")
-    where = f"N = {c['layers']}, Re = {c['re']:.3g}"
+    where = f"N = {c['layers']}, Re = {c['re']:.3g}" + (f", {source}" if source else "")
+    case = "the nearest committed case" + (f" {what}" if what else "")
     if other is None:
-        return f"the nearest committed case ({where})"
-    return (f"the nearest committed case in this scene's time-step regime ({where}; a nearer one, N = {other['layers']}, "
+        return f"{case} ({where})"
+    return (f"{case} in this scene's time-step regime ({where}; a nearer one, N = {other['layers']}, "
             f"Re = {other['re']:.3g}, {other['scene_distance']:.3g} away, lies in the other regime)")
 
 
