@@ -166,7 +166,7 @@ def _unfinished_reason(part: dict, eps0: float) -> str:
     counts = ([f"{part['failed_count']} failed it, from {span(*part['failed'], ' U')}"] if part["failed"] else []) + (
         [f"{part['met_count']} met it only alone, the runs next to it failing"] if part["met_count"] else []) + (
         [f"{unknown} stopped early before showing it"] if unknown else [])
-    return (f"no run of the {part['runs']} of this scene's unfinished tune met eps0 = {eps0:g} but alone"
+    return (f"every run of the {part['runs']} of this scene's unfinished tune that met eps0 = {eps0:g} met it alone"
             if part["met_count"] else
             f"none of the {part['runs']} runs of this scene's unfinished tune met eps0 = {eps0:g}") + (
         f" ({'; '.join(counts)})" if counts else "") + ", and no prediction of the model between scenes lies above them"
