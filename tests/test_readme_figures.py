@@ -137,9 +137,14 @@ def test_the_study_status_readme_gives_is_the_files():
     # an unfinished scene's time so far is taken off its expected time, as the report's is
     assert left["spent"] == len(unfinished_scans(TUNE))
     assert left["scenes"] == len(status) - sum(s["done"] for s in status)
-    if left["scenes"]:
+    if left["scenes"] and left["estimated"]:
         quoted(f"Of the {left['scenes']} left, the {left['timed']} at an N already timed would take about "
                f"{left['hours']:.2g} h on this machine's 2 cores")
+    elif left["timed"]:  # what is left already overran its expected time: no hours to quote
+        quoted(f"Of the {left['scenes']} left, the {left['overrun']} at an N already timed "
+               f"{'has' if left['overrun'] == 1 else 'have'} already run longer than expected")
+        assert "would take about" not in README
+    if left["scenes"]:
         if left["untimed"]:
             quoted(f"no tune at N = {', '.join(map(str, left['untimed_N']))} is committed yet")
         else:  # every N left is timed: README must not say one is not
@@ -419,3 +424,26 @@ def test_the_disordered_answer_carries_its_velocity_error_from_the_seed_files():
                f"{100 * max(errs):.3g} %")
         seen += 1
     assert seen >= 3
+
+
+@pytest.mark.parametrize("spent, words", [
+    (None, "; the 1 at an N already timed would take about 0.5 h"),
+    (1000.0, "; the 1 at an N already timed would take about 0.22 h"),
+    (5000.0, "; the 1 at an N already timed has already run longer than expected, on a machine shared with other "
+             "work, so its rest is not estimated."),
+])
+def test_the_plans_time_left_reads_right_when_what_is_left_overran(spent, words):
+    """With one scene left whose sessions already overran its expected time, the report said it
+    'would take about 0 h': its rest is not known, and it says so; otherwise the rest is given."""
+    import jinja2
+
+    from c0tool.report.build import _left
+
+    plan = [{"done": True, "expected_s": None, "N": 10},
+            {"done": False, "expected_s": 1800.0, "spent_s": spent, "N": 24, "expected_basis": "kernel",
+             "fit_error": None}]
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(ROOT / "templates")))
+    text = env.from_string('{% import "_prose.j2" as p %}{{ p.speed_plan(sp) }}').render(
+        sp={"done": 1, "plan": plan, "left": _left(plan)})
+    text = " ".join(text.split())
+    assert "Left: 1 scene;" in text and words in text and "about 0 h" not in text

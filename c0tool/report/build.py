@@ -404,6 +404,7 @@ def _left(plan: list[dict]) -> dict:
     timed = [max(0.0, p["expected_s"] - (p.get("spent_s") or 0.0)) for p in left if p["expected_s"] is not None]
     untimed = [p for p in left if p["expected_s"] is None]
     return {"scenes": len(left), "timed": len(timed), "hours": sum(timed) / 3600,
+            "estimated": len([t for t in timed if t > 0]),  # those with some expected time left
             "spent": len([p for p in left if p.get("spent_s")]),
             # an unfinished scene that already took longer than expected (its sessions may have shared
             # the machine): counted as nothing left, which is no estimate of its rest
