@@ -217,8 +217,30 @@ def test_what_the_study_teaches_in_readme_is_the_files():
     assert [g["scene"] for g in rising] == pl["paper_met"]  # every one of them still rising at the paper's c0
     (periods,) = {g["periods"] for g in rising}
     last = [g["peaks"][1] for g in rising]
-    quoted(f"except at Re = 1, where every c0 of the scan met 1 % over the window, though at the paper's c0 the "
-           f"compaction was still rising (to {span([min(last), max(last)], ' %', 100)} in the last of {periods} periods).")
+    quoted(f"except at Re = 1, where the paper's c0 met 1 % over the window, though its compaction was still rising "
+           f"(to {span([min(last), max(last)], ' %', 100)} in the last of {periods} periods).")
+    # whether every c0 of those scans met it, read from their runs (morris N 24, Re 1 failed from 7.07 U)
+    from c0tool.study.calibration import load_studies, scene_label
+
+    scans = {scene_label(s.summary["kernel"], s.summary["layers"], s.re, alpha=s.summary["alpha"], k=s.summary["k"],
+                         scheme=s.case.get("scheme", "summation"), jitter=s.case.get("jitter"),
+                         mass=s.case.get("mass", "rho0")): s for s in load_studies(TUNE)}
+    failing = {lab: sorted((r for r in scans[lab].results if r.fails(0.01)), key=lambda r: r.c0) for lab in pl["paper_met"]}
+    clean = [lab for lab, f in failing.items() if not f]
+    if len(clean) == len(failing):
+        quoted("Every c0 of those scans met 1 %.")
+    for lab, f in failing.items():
+        if f:
+            ten = next((r for r in scans[lab].results if abs(r.c0 - 10) < 1e-9), None)
+            quoted(f"Every c0 of {len(clean)} of those {len(failing)} scans met 1 %, but in {lab} the runs from "
+                   f"{f[0].c0:.3g} to {f[-1].c0:.3g} U failed it (up to {100 * max(r.eps_max for r in f):.3g} %"
+                   + (f"; the 10 U rule's 10 U: {100 * ten.eps_max:.3g} %" if ten is not None and ten in f else "")
+                   + ")")
+            below = [r.c0 for r in scans[lab].results if r.c0 < f[0].c0]
+            above = [r.c0 for r in scans[lab].results if r.c0 > f[-1].c0]
+            assert below and above and all(r in f for r in scans[lab].results if f[0].c0 <= r.c0 <= f[-1].c0)
+            quoted(f"the runs at {min(below):.3g} to {max(below):.3g} U and from {min(above):.3g} U meeting it "
+                   f"(none ran between {max(below):.3g} and {f[0].c0:.3g} U).")
     for g in pl["paper_gap"]:  # a band at the bottom of the scan, the paper's c0 above it failing
         quoted(gap_text(g))
     quoted(f"(c0x <= 0; {ac['scenes']} scenes, {ac['met']} met 1 %): the cheapest was {span(ac['cheapest'], ' U')}, at "

@@ -1059,13 +1059,27 @@ def test_the_plan_is_the_committed_one_wherever_the_tune_folder_points(run_cli, 
 def test_a_band_one_scene_alone_met_is_not_carried_to_its_neighbours(run_cli):
     """morris N30 Re10 borrowed morris N24 Re10's 0.0109 U (Mach 91), a band below that scene's
     c0_up that no other morris scene at alpha 0.1 met; the c0 quoted beside the rule is the case's
-    cheapest run inside what every scene of the regime that met 1 % shares."""
+    cheapest run inside what every scene of the regime that met 1 % shares; where they share no c0
+    the case ran (morris N 24, Re 1 met 1 % only up to 0.069 U and from 17.8 U, above N 24, Re 10's
+    scan), the case's cheapest run in its range reaching the top of its scan."""
+    from c0tool.study.bands import band_scenes, in_bands
+    from c0tool.study.table import bands_of
+
     out = _solve(run_cli, "--kernel", "morris", "--eps", "0.01", "--layers", "30", "--re", "10")
     near = out["recommendation"]["nearest"]  # quoted beside the rule
     assert near["file"].endswith("morris_summation_N24_re10_a0.1_k1_j0_mrho0.json")
     assert near["case_cheapest_c0_over_U"] < 0.02 < 1.0 < near["c0_over_U"]
-    lo, hi = near["shared_band"]["c0_over_U"][0]
-    assert lo <= near["c0_over_U"] <= hi and near["eps_max"] <= 0.01
+    sol = {"kernel": "morris", "alpha": 0.1, "k": 1.0, "mass": "rho0", "scheme": "summation", "c0x": 1.0}
+    _, shared = band_scenes(sol, 0.01, TUNE_DIR, every=True)
+    assert [list(x) for x in shared] == near["shared_band"]["c0_over_U"]
+    case = next(s for s in load_studies(TUNE_DIR) if s.source.endswith(near["file"].split("/")[-1]))
+    if any(in_bands(r.c0, shared) for r in case.results):  # the quoted run lies inside what they share
+        assert near["shared_band"]["top_range"] is None and in_bands(near["c0_over_U"], shared)
+    else:  # else in its top range, which holds the scan's top: the cheapest run there
+        lo, hi = near["shared_band"]["top_range"]
+        assert (lo, hi) == bands_of(case, 0.01)[-1] and hi == max(r.c0 for r in case.results)
+        assert near["c0_over_U"] == min(r.c0 for r in case.results if lo <= r.c0 <= hi)
+    assert near["eps_max"] <= 0.01
 
 
 def test_a_neighbours_band_below_its_upper_range_is_not_its_c0(run_cli):

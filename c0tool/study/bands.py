@@ -64,7 +64,10 @@ def in_shared_band(sol: dict, verdict: dict, best: dict, folder) -> dict | None:
     1 % from 0.019 U, N 10 not below 0.0349 U). Then the answer is the run of the case's scan,
     cheapest in this scene's time step, that lies in a band of every one of them: measured in the
     case named, and inside what every neighbour met. None where the case's cheapest already lies
-    there, or where the bands share nothing the case ran."""
+    there. Where the bands share nothing the case ran (morris at alpha 0.1, 1 %: N 24, Re 1 met it
+    from 17.8 U, above the top of N 24, Re 10's scan), the case's cheapest run in its range reaching
+    the top of its scan (``top_range``), the range every such scene has: a band below it is the
+    case's alone either way. None where the case's cheapest already lies in that range."""
     study = study_of(verdict["source"], folder)
     if study is None or larger_failed(study, best["c0_over_U"], verdict["eps_tol"]) is None:
         return None
@@ -79,8 +82,18 @@ def in_shared_band(sol: dict, verdict: dict, best: dict, folder) -> dict | None:
     reference, metric = study.case.get("reference", "rho0"), study.case.get("metric", "max")
     ok = [r for r in study.results if in_bands(r.c0, shared)
           and r.passes(verdict["eps_tol"], reference=reference, metric=metric)]
+    top_range = None
     if not ok:
-        return None
+        from .table import bands_of
+
+        own = bands_of(study, verdict["eps_tol"], metric=metric)
+        top = max(r.c0 for r in study.results)
+        if not own or own[-1][1] < top * (1 - 1e-9) or in_bands(best["c0_over_U"], own[-1:]):
+            return None
+        top_range = own[-1]
+        ok = [r for r in study.results if in_bands(r.c0, [top_range])
+              and r.passes(verdict["eps_tol"], reference=reference, metric=metric)]
     r = min(ok, key=lambda r: (steps_here(sol, r.c0 * sol["U"])[0], r.c0))
     return {"c0_over_U": r.c0, "eps_max": r.compaction(reference, metric), "u_err_l2": r.u_err_l2,
-            "shared": [[a, b] for a, b in shared], "scenes": [f"N {o[0]}, Re {o[1]:.3g}" for o in scenes]}
+            "shared": [[a, b] for a, b in shared], "top_range": None if top_range is None else list(top_range),
+            "scenes": [f"N {o[0]}, Re {o[1]:.3g}" for o in scenes]}

@@ -136,7 +136,8 @@ class Fit:
 
 
 def fit(pts: list[Point]) -> Fit:
-    """Least squares in log c0 over the points (scipy), from a few starts (the max() is kinked)."""
+    """Least squares in log c0 over the points (scipy), from a few starts (the max() is kinked),
+    with beta >= 0."""
     from scipy.optimize import least_squares
 
     if len({p.source for p in pts}) < 2:
@@ -160,9 +161,13 @@ def fit(pts: list[Point]) -> Fit:
         mach = np.where(acoustic, log_g[which] - 0.5 * np.log(margin), -np.inf)
         return np.maximum(sliding, mach) - y
 
+    # beta >= 0: the c0 meeting a tolerance meet every looser one, so c0_up never rises with
+    # eps. Unbounded, one scene whose threshold the sliding term cannot see (morris N 24,
+    # Re 1: c0_up 17.8 U at 1 %) turned beta to -0.37 and raised every plateau prediction
     best = None
+    lower = [-np.inf, 0.0] + [-np.inf] * len(loud)
     for start in ((0.0, 1.0, 0.0), (-3.0, 1.5, -1.0), (2.0, 0.5, 1.0)):
-        res = least_squares(residual, [start[0], start[1]] + [start[2]] * len(loud))
+        res = least_squares(residual, [start[0], start[1]] + [start[2]] * len(loud), bounds=(lower, np.inf))
         if best is None or res.cost < best.cost:
             best = res
     log_f, beta = best.x[0], best.x[1]
@@ -266,7 +271,7 @@ def _fitted(pts: list[Point]) -> tuple[Fit, dict]:
 def _fitted_memo(pts: tuple) -> tuple[Fit, dict]:
     from ..core import cache
 
-    key = {"formula": MODEL_FORMULA, "layout": 4, "points": [[p.source, p.kernel, p.N, p.Re_h, p.eps, p.eps_kin, p.c0_up]
+    key = {"formula": MODEL_FORMULA, "layout": 5, "points": [[p.source, p.kernel, p.N, p.Re_h, p.eps, p.eps_kin, p.c0_up]
                                                  for p in pts]}
     hit = cache.load("model", key)
     if hit is not None:

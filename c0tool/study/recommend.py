@@ -238,14 +238,20 @@ def _borrowed(sol: dict, verdict: dict, folder) -> dict:
         out["case_cheapest_c0_over_U"] = best["c0_over_U"]
         best = here
     if (band := in_shared_band(sol, verdict, best, folder)) is not None:
-        out["chosen"].append(f"the run of its scan cheapest in this scene's time step that lies in a band of every "
-                             f"committed scene of {sol['kernel']} at alpha {sol['alpha']:g} in this time-step regime "
-                             "that met it (" + "; ".join(band["scenes"]) + ": "
-                             + " and ".join(span(a, b, " U") for a, b in band["shared"])
-                             + f"; the run before, {best['c0_over_U']:.4g} U, lies outside a band of another of them)")
+        whose = (f"committed scene of {sol['kernel']} at alpha {sol['alpha']:g} in this time-step regime that met it "
+                 "(" + "; ".join(band["scenes"]))
+        if band["top_range"] is None:
+            out["chosen"].append(f"the run of its scan cheapest in this scene's time step that lies in a band of every "
+                                 + whose + ": " + " and ".join(span(a, b, " U") for a, b in band["shared"])
+                                 + f"; the run before, {best['c0_over_U']:.4g} U, lies outside a band of another of them)")
+        else:  # the bands share nothing it ran: no band below its top range is carried
+            out["chosen"].append(f"the run of its range reaching the top of its scan ({span(*band['top_range'], ' U')}) "
+                                 f"cheapest in this scene's time step, as the bands of every " + whose
+                                 + f") share no c0 it ran; the run before, {best['c0_over_U']:.4g} U, lies in a band "
+                                 "below that range)")
         if out["case_cheapest_c0_over_U"] is None:  # (the c0x rule above may have set it already)
             out["case_cheapest_c0_over_U"] = best["c0_over_U"]
-        out["shared_band"] = {"c0_over_U": band["shared"], "scenes": band["scenes"]}
+        out["shared_band"] = {"c0_over_U": band["shared"], "top_range": band["top_range"], "scenes": band["scenes"]}
         best = band
     steps, limit = steps_here(sol, best["c0_over_U"] * U)
     out.update(c0_over_U=best["c0_over_U"], mach=1.0 / best["c0_over_U"], eps_max=best["eps_max"],
