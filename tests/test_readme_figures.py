@@ -221,6 +221,7 @@ def test_what_the_study_teaches_in_readme_is_the_files():
            f"(to {span([min(last), max(last)], ' %', 100)} in the last of {periods} periods).")
     # whether every c0 of those scans met it, read from their runs (morris N 24, Re 1 failed from 7.07 U)
     from c0tool.study.calibration import load_studies, scene_label
+    from c0tool.study.table import cell_at
 
     scans = {scene_label(s.summary["kernel"], s.summary["layers"], s.re, alpha=s.summary["alpha"], k=s.summary["k"],
                          scheme=s.case.get("scheme", "summation"), jitter=s.case.get("jitter"),
@@ -241,6 +242,24 @@ def test_what_the_study_teaches_in_readme_is_the_files():
             assert below and above and all(r in f for r in scans[lab].results if f[0].c0 <= r.c0 <= f[-1].c0)
             quoted(f"the runs at {min(below):.3g} to {max(below):.3g} U and from {min(above):.3g} U meeting it "
                    f"(none ran between {max(below):.3g} and {f[0].c0:.3g} U).")
+            # the late jump from the failures up, against the steady rise below them
+            up = [r for r in scans[lab].results if r.c0 >= f[0].c0]
+            low = [r for r in scans[lab].results if r.c0 < f[0].c0]
+            (n,) = {len(r.eps_max_by_period) for r in scans[lab].results}
+            early = [e for r in up for e in r.eps_max_by_period[:-1]]
+            last = [r.eps_max_by_period[-1] for r in up]
+            assert min(last) > 3 * max(max(r.eps_max_by_period[:-1]) for r in up)  # each jumped past every earlier max
+            assert all(list(r.eps_max_by_period) == sorted(r.eps_max_by_period) for r in low)  # rising, no jump
+            assert all(r.eps_max_by_period[-1] < 2 * r.eps_max_by_period[-2] for r in low)
+            quoted(f"Every run there from {f[0].c0:.3g} U jumped in the last of the {n} periods, met or failed: its max "
+                   f"was {100 * min(early):.2g} to {100 * max(early):.3g} % over the first two and {100 * min(last):.2g} "
+                   f"to {100 * max(last):.3g} % in the last, its min fell to {100 * max(r.eps_min for r in up):.3g} to "
+                   f"{100 * min(r.eps_min for r in up):.3g} %, while the runs at {min(r.c0 for r in low):.3g} to "
+                   f"{max(r.c0 for r in low):.3g} U rose steadily (to {100 * min(r.eps_max for r in low):.3g} to "
+                   f"{100 * max(r.eps_max for r in low):.3g} %).")
+            ans = cell_at(scans[lab], 0.01)["c0"]
+            assert ans < 1 and ans == min(r.c0 for r in low)
+            quoted(f"So its answer, {ans:.3g} U, lies below the flow speed (Mach {1 / ans:.2g}, which solve warns of)")
     for g in pl["paper_gap"]:  # a band at the bottom of the scan, the paper's c0 above it failing
         quoted(gap_text(g))
     quoted(f"(c0x <= 0; {ac['scenes']} scenes, {ac['met']} met 1 %): the cheapest was {span(ac['cheapest'], ' U')}, at "
