@@ -1082,6 +1082,34 @@ def test_a_band_one_scene_alone_met_is_not_carried_to_its_neighbours(run_cli):
     assert near["eps_max"] <= 0.01
 
 
+def test_the_quoted_nearest_c0_says_where_its_window_had_not_settled(run_cli):
+    """morris N30 Re10 quotes N 24, Re 10's 6.83 U, whose compaction jumped in the last of its 3
+    periods (0.0234, 0.0229, 0.344 %): the quote says so, from that run's own periods, as a measured
+    answer's growth warning would; a quote whose run rose no more carries no such words."""
+    from c0tool.study.growth import growth
+
+    code, out, _ = run_cli("solve", "--kernel", "morris", "--eps", "0.01", "--layers", "30", "--re", "10", "--json")
+    near = json.loads(out)["recommendation"]["nearest"]
+    case = next(s for s in load_studies(TUNE_DIR) if s.source.endswith(near["file"].split("/")[-1]))
+    run = case.result_at(near["c0_over_U"])
+    got = growth(near["c0_over_U"], 0.01, [case])
+    assert got is not None and near["growth"]["peaks"] == pytest.approx(list(run.eps_max_by_period))
+    assert near["growth"]["jumped"] == (run.eps_max_by_period[-1] > 3 * max(run.eps_max_by_period[:-1]))
+    _, text, _ = run_cli("solve", "--kernel", "morris", "--eps", "0.01", "--layers", "30", "--re", "10")
+    assert "Its compaction there had not settled in that case's window" in " ".join(text.split())
+    # a quoted run that settled carries none (monaghan N 25, Re 19 quotes N 24, Re 10's 0.671 U); one
+    # whose next period passes eps0 says so (monaghan N 12, Re 100, wcsph, 0.5 %: N 16's 16.9 U)
+    for args, eps, settled in ((("--layers", "25", "--re", "19"), 0.01, True),
+                               (("--layers", "12", "--re", "100", "--scheme", "wcsph"), 0.005, False)):
+        code, out, _ = run_cli("solve", "--kernel", "monaghan", "--eps", str(eps), *args, "--json")
+        near = json.loads(out)["recommendation"]["nearest"]
+        case = next(s for s in load_studies(TUNE_DIR) if s.source.endswith(near["file"].split("/")[-1]))
+        got = growth(near["c0_over_U"], eps, [case])
+        assert (near["growth"] is None) == (got is None) == settled
+        if got is not None:
+            assert near["growth"]["next"] == pytest.approx(got["next"]) and got["next"] > eps
+
+
 def test_a_neighbours_band_below_its_upper_range_is_not_its_c0(run_cli):
     """morris N20 Re10 at 1 % was warned to lie above both neighbours, N 24's being 0.0109 U, a band
     below that scene's upper feasible range (6.83 U up); judged as the model is, it lies between."""

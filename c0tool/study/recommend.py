@@ -220,9 +220,11 @@ def _borrowed(sol: dict, verdict: dict, folder) -> dict:
     ``case_cheapest_c0_over_U``), and where that lies in a band another committed scene of the
     kernel and alpha does not share, the run inside what they all share (``shared_band``); how it
     was chosen in words (``chosen``, a list), how such c0s fared held out (``record``,
-    :func:`_borrowed_record`), and where the committed scenes next to this one failed it
-    (``failed_nearby``, the warning's words)."""
+    :func:`_borrowed_record`), where the committed scenes next to this one failed it
+    (``failed_nearby``, the warning's words), and where its compaction had not settled in the
+    case's window (``growth``: ``peaks`` per period, ``next``, ``jumped``, ``eps0``; :mod:`c0tool.study.growth`)."""
     from .caveats import WHOSE, failed_nearby
+    from .growth import growth
 
     U = sol["U"]
     best = verdict["cheapest"]
@@ -257,6 +259,10 @@ def _borrowed(sol: dict, verdict: dict, folder) -> dict:
     out.update(c0_over_U=best["c0_over_U"], mach=1.0 / best["c0_over_U"], eps_max=best["eps_max"],
                u_err_l2=best["u_err_l2"], steps_vs_10U=steps, dt_limit=limit, record=_borrowed_record(folder))
     out["failed_nearby"] = failed_nearby(best["c0_over_U"], WHOSE["nearest"], sol, folder)
+    # whether that c0's compaction had settled in the case's window, as said of a measured answer
+    got = growth(best["c0_over_U"], sol["eps0"], [study]) if study is not None else None
+    out["growth"] = None if got is None else {"peaks": got["peaks"], "next": got["next"], "jumped": got["jumped"],
+                                              "eps0": sol["eps0"]}
     return out
 
 
