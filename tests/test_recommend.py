@@ -1110,6 +1110,25 @@ def test_the_quoted_nearest_c0_says_where_its_window_had_not_settled(run_cli):
             assert near["growth"]["next"] == pytest.approx(got["next"]) and got["next"] > eps
 
 
+def test_the_quoted_nearest_c0_says_how_far_its_density_fell_below_rho0(run_cli):
+    """monaghan N13 Re100 alpha 0.02 quotes N 16's 11.4 U, whose density fell below rho0 by more than
+    the 1 % its compaction met: the quote gives that run's min, which the tolerance does not bound;
+    a quote whose run stayed within it (morris N 13, Re 100, alpha 0.02: N 16's 0.0566 U, min -0.539 %)
+    does not."""
+    from c0tool.report.render import _pc
+
+    for args, fell in ((("--kernel", "monaghan", "--layers", "13", "--re", "100", "--alpha", "0.02"), True),
+                       (("--kernel", "morris", "--layers", "13", "--re", "100", "--alpha", "0.02"), False)):
+        _, out, _ = run_cli("solve", "--eps", "0.01", *args, "--json")
+        near = json.loads(out)["recommendation"]["nearest"]
+        case = next(s for s in load_studies(TUNE_DIR) if s.source.endswith(near["file"].split("/")[-1]))
+        run = case.result_at(near["c0_over_U"])
+        assert near["eps_min"] == pytest.approx(run.eps_min) and (-run.eps_min > 0.01) == fell
+        _, text, _ = run_cli("solve", "--eps", "0.01", *args)
+        said = f"min (rho/rho0 - 1) {_pc(run.eps_min)}, below rho0 by more than the tolerance"
+        assert (said in " ".join(text.split())) == fell
+
+
 def test_a_neighbours_band_below_its_upper_range_is_not_its_c0(run_cli):
     """morris N20 Re10 at 1 % was warned to lie above both neighbours, N 24's being 0.0109 U, a band
     below that scene's upper feasible range (6.83 U up); judged as the model is, it lies between."""
