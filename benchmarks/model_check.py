@@ -86,7 +86,8 @@ def main() -> None:
         return
     m = model_summary()
     g = ", ".join(f"{v:.3g} for {k}" for k, v in sorted(m["g"].items()))
-    print(f"the fit on the committed study now: {m['formula']}; f = {m['f']:.3g}, beta = {m['beta']:.3g}, "
+    free = "" if m["beta_free"] is None else f" (at its bound beta >= 0; unbounded, {m['beta_free']:.3g})"
+    print(f"the fit on the committed study now: {m['formula']}; f = {m['f']:.3g}, beta = {m['beta']:.3g}{free}, "
           f"g_kernel = {g}; {m['scenes']} scenes; leave-one-scene-out error of the cheapest: "
           + "; ".join(f"{name} x{r['worst_factor']:.3g} (median x{r['median_factor']:.3g}, {r['scenes']} scenes)"
                       if r["worst_factor"] else f"{name}: too few scenes ({r['scenes']})"

@@ -251,7 +251,12 @@ def test_what_the_study_teaches_in_readme_is_the_files():
             assert min(last) > 3 * max(max(r.eps_max_by_period[:-1]) for r in up)  # each jumped past every earlier max
             assert all(list(r.eps_max_by_period) == sorted(r.eps_max_by_period) for r in low)  # rising, no jump
             assert all(r.eps_max_by_period[-1] < 2 * r.eps_max_by_period[-2] for r in low)
-            quoted(f"Every run there from {f[0].c0:.3g} U jumped in the last of the {n} periods, met or failed: its max "
+            stopped = [r for r in up if not r.complete]
+            top_tol = max(t["eps_tol"] for t in scans[lab].summary["by_tolerance"])
+            assert all(r.eps_max_by_period[-1] > top_tol for r in stopped)  # stopped once past the top tolerance
+            quoted(f"Every run there from {f[0].c0:.3g} U jumped in the last of the {n} periods, met or failed"
+                   + (f" ({len(stopped)} of them were stopped early once past {100 * top_tol:g} %, their last max a "
+                      "lower bound)" if stopped else "") + f": its max "
                    f"was {100 * min(early):.2g} to {100 * max(early):.3g} % over the first two and {100 * min(last):.2g} "
                    f"to {100 * max(last):.3g} % in the last, its min fell to {100 * max(r.eps_min for r in up):.3g} to "
                    f"{100 * min(r.eps_min for r in up):.3g} %, while the runs at {min(r.c0 for r in low):.3g} to "

@@ -1073,13 +1073,16 @@ def test_a_band_one_scene_alone_met_is_not_carried_to_its_neighbours(run_cli):
     _, shared = band_scenes(sol, 0.01, TUNE_DIR, every=True)
     assert [list(x) for x in shared] == near["shared_band"]["c0_over_U"]
     case = next(s for s in load_studies(TUNE_DIR) if s.source.endswith(near["file"].split("/")[-1]))
-    if any(in_bands(r.c0, shared) for r in case.results):  # the quoted run lies inside what they share
-        assert near["shared_band"]["top_range"] is None and in_bands(near["c0_over_U"], shared)
-    else:  # else in its top range, which holds the scan's top: the cheapest run there
-        lo, hi = near["shared_band"]["top_range"]
-        assert (lo, hi) == bands_of(case, 0.01)[-1] and hi == max(r.c0 for r in case.results)
-        assert near["c0_over_U"] == min(r.c0 for r in case.results if lo <= r.c0 <= hi)
-    assert near["eps_max"] <= 0.01
+    assert shared == [] and not any(in_bands(r.c0, shared) for r in case.results)  # they share nothing
+    # so the quoted run is the cheapest of its top range, which holds the scan's top
+    lo, hi = near["shared_band"]["top_range"]
+    assert (lo, hi) == bands_of(case, 0.01)[-1] and hi == max(r.c0 for r in case.results)
+    assert near["c0_over_U"] == min(r.c0 for r in case.results if lo <= r.c0 <= hi) and near["eps_max"] <= 0.01
+    # and the scenes whose bands leave it out are named with their bands (N 24, Re 1)
+    scenes, _ = band_scenes(sol, 0.01, TUNE_DIR, every=True)
+    outside = [o[3] for o in scenes if not in_bands(near["c0_over_U"], o[2])]
+    assert outside and near["shared_band"]["outside"] == outside and outside[0].startswith("N 24, Re 1:")
+    assert "this run too lies outside a band of " + "; ".join(outside) in near["chosen"][-1]
 
 
 def test_the_quoted_nearest_c0_says_where_its_window_had_not_settled(run_cli):
@@ -1094,13 +1097,15 @@ def test_the_quoted_nearest_c0_says_where_its_window_had_not_settled(run_cli):
     run = case.result_at(near["c0_over_U"])
     got = growth(near["c0_over_U"], 0.01, [case])
     assert got is not None and near["growth"]["peaks"] == pytest.approx(list(run.eps_max_by_period))
-    assert near["growth"]["jumped"] == (run.eps_max_by_period[-1] > 3 * max(run.eps_max_by_period[:-1]))
+    assert near["growth"]["jumped"] is True and near["growth"]["next"] < 0.01  # jumped, under eps0 still
     _, text, _ = run_cli("solve", "--kernel", "morris", "--eps", "0.01", "--layers", "30", "--re", "10")
     assert "Its compaction there had not settled in that case's window" in " ".join(text.split())
     # a quoted run that settled carries none (monaghan N 25, Re 19 quotes N 24, Re 10's 0.671 U); one
     # whose next period passes eps0 says so (monaghan N 12, Re 100, wcsph, 0.5 %: N 16's 16.9 U)
+    # and an eps0 between committed tolerances is judged as asked (0.7 %: the 0.5 % case's 16.9 U)
     for args, eps, settled in ((("--layers", "25", "--re", "19"), 0.01, True),
-                               (("--layers", "12", "--re", "100", "--scheme", "wcsph"), 0.005, False)):
+                               (("--layers", "12", "--re", "100", "--scheme", "wcsph"), 0.005, False),
+                               (("--layers", "12", "--re", "100", "--scheme", "wcsph"), 0.007, False)):
         code, out, _ = run_cli("solve", "--kernel", "monaghan", "--eps", str(eps), *args, "--json")
         near = json.loads(out)["recommendation"]["nearest"]
         case = next(s for s in load_studies(TUNE_DIR) if s.source.endswith(near["file"].split("/")[-1]))
@@ -1108,6 +1113,7 @@ def test_the_quoted_nearest_c0_says_where_its_window_had_not_settled(run_cli):
         assert (near["growth"] is None) == (got is None) == settled
         if got is not None:
             assert near["growth"]["next"] == pytest.approx(got["next"]) and got["next"] > eps
+            assert near["growth"]["eps0"] == eps  # judged at the tolerance asked
 
 
 def test_the_quoted_nearest_c0_says_how_far_its_density_fell_below_rho0(run_cli):
@@ -1125,8 +1131,16 @@ def test_the_quoted_nearest_c0_says_how_far_its_density_fell_below_rho0(run_cli)
         run = case.result_at(near["c0_over_U"])
         assert near["eps_min"] == pytest.approx(run.eps_min) and (-run.eps_min > 0.01) == fell
         _, text, _ = run_cli("solve", "--eps", "0.01", *args)
-        said = f"min (rho/rho0 - 1) {_pc(run.eps_min)}, below rho0 by more than the tolerance"
+        said = f"min (rho/rho0 - 1) {_pc(run.eps_min)} (below rho0 by more than eps0 = 0.01"
         assert (said in " ".join(text.split())) == fell
+    # judged against eps0, the tolerance asked, not the case's committed one: at 0.7 % monaghan N 12,
+    # Re 100, wcsph quotes a 0.5 % run whose min lies between -0.5 and -0.7 %
+    args = ("--kernel", "monaghan", "--eps", "0.007", "--layers", "12", "--re", "100", "--scheme", "wcsph")
+    _, out, _ = run_cli("solve", *args, "--json")
+    near = json.loads(out)["recommendation"]["nearest"]
+    assert near["eps_tol"] == 0.005 and near["eps0"] == 0.007 and 0.005 < -near["eps_min"] < 0.007
+    _, text, _ = run_cli("solve", *args)
+    assert "below rho0 by more than eps0" not in " ".join(text.split())
 
 
 def test_a_neighbours_band_below_its_upper_range_is_not_its_c0(run_cli):

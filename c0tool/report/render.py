@@ -264,8 +264,9 @@ def nearest_words(rec: dict) -> str:
     c, got = near["case"], near.get("record")
     farther = got is not None and near["scene_distance"] > got["farthest"] * (1 + 1e-9)
     low = near.get("eps_min")
-    fell = ("" if low is None or -low <= near["eps_tol"] else
-            f", min (rho/rho0 - 1) {_pc(low)}, below rho0 by more than the tolerance, which bounds the compression only")
+    fell = ("" if low is None or -low <= near["eps0"] else
+            f", min (rho/rho0 - 1) {_pc(low)} (below rho0 by more than eps0 = {near['eps0']:g}, which bounds the "
+            "compression only)")
     how = "; ".join([f"Mach {near['mach']:.3g}, max eps {_pc(near['eps_max'])}{fell}, velocity error {_pc(near['u_err_l2'])}",
                      f"{near['steps_vs_10U']:.3g} x the steps of 10 U in this scene"] + near["chosen"])
     return (f" Another scene's c0, not the answer: the nearest committed case, N = {c['layers']}, Re = {c['re']:.3g} "

@@ -66,8 +66,10 @@ def in_shared_band(sol: dict, verdict: dict, best: dict, folder) -> dict | None:
     case named, and inside what every neighbour met. None where the case's cheapest already lies
     there. Where the bands share nothing the case ran (morris at alpha 0.1, 1 %: N 24, Re 1 met it
     from 17.8 U, above the top of N 24, Re 10's scan), the case's cheapest run in its range reaching
-    the top of its scan (``top_range``), the range every such scene has: a band below it is the
-    case's alone either way. None where the case's cheapest already lies in that range."""
+    the top of its scan (``top_range``): a band below it is carried nowhere, and the scenes whose
+    bands leave out the run quoted are named (``outside``, their band words). None where the
+    case's cheapest already lies in that range, or where the case's last feasible range does not
+    reach the top of its scan (its top run failed): then the case's cheapest is quoted as it is."""
     study = study_of(verdict["source"], folder)
     if study is None or larger_failed(study, best["c0_over_U"], verdict["eps_tol"]) is None:
         return None
@@ -96,4 +98,5 @@ def in_shared_band(sol: dict, verdict: dict, best: dict, folder) -> dict | None:
     r = min(ok, key=lambda r: (steps_here(sol, r.c0 * sol["U"])[0], r.c0))
     return {"c0_over_U": r.c0, "eps_max": r.compaction(reference, metric), "u_err_l2": r.u_err_l2,
             "shared": [[a, b] for a, b in shared], "top_range": None if top_range is None else list(top_range),
-            "scenes": [f"N {o[0]}, Re {o[1]:.3g}" for o in scenes]}
+            "scenes": [f"N {o[0]}, Re {o[1]:.3g}" for o in scenes],
+            "outside": [o[3] for o in scenes if not in_bands(r.c0, o[2])]}

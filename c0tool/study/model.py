@@ -135,9 +135,9 @@ class Fit:
         return None if g is None else max(sliding, g / math.sqrt(margin))
 
 
-def fit(pts: list[Point]) -> Fit:
+def fit(pts: list[Point], beta_min: Optional[float] = 0.0) -> Fit:
     """Least squares in log c0 over the points (scipy), from a few starts (the max() is kinked),
-    with beta >= 0."""
+    with beta >= ``beta_min`` (0; None: unbounded, what the report quotes beside a fit at its bound)."""
     from scipy.optimize import least_squares
 
     if len({p.source for p in pts}) < 2:
@@ -165,7 +165,7 @@ def fit(pts: list[Point]) -> Fit:
     # eps. Unbounded, one scene whose threshold the sliding term cannot see (morris N 24,
     # Re 1: c0_up 17.8 U at 1 %) turned beta to -0.37 and raised every plateau prediction
     best = None
-    lower = [-np.inf, 0.0] + [-np.inf] * len(loud)
+    lower = [-np.inf, -np.inf if beta_min is None else beta_min] + [-np.inf] * len(loud)
     for start in ((0.0, 1.0, 0.0), (-3.0, 1.5, -1.0), (2.0, 0.5, 1.0)):
         res = least_squares(residual, [start[0], start[1]] + [start[2]] * len(loud), bounds=(lower, np.inf))
         if best is None or res.cost < best.cost:
@@ -375,7 +375,9 @@ def model_summary(folder=None) -> Optional[dict]:
     if len({p.source for p in pts}) < 2:
         return None
     m, loo = _fitted(pts)
-    return {"formula": MODEL_FORMULA, "f": m.f, "beta": m.beta, "g": dict(m.g), "scenes": len(m.sources),
+    # where beta sits at its bound, what the same points give unbounded (the report says both)
+    free = fit(pts, beta_min=None).beta if m.beta < 1e-9 else None
+    return {"formula": MODEL_FORMULA, "f": m.f, "beta": m.beta, "beta_free": free, "g": dict(m.g), "scenes": len(m.sources),
             "kernels": list(m.kernels), "N_range": list(m.N_range), "Re_h_range": list(m.Re_h_range),
             "eps_range": list(m.eps_range), "by_regime": loo["by_regime"],
             "c0_up_median_factor": loo["c0_up_median_factor"], "c0_up_worst_factor": loo["c0_up_worst_factor"]}

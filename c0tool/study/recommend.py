@@ -223,7 +223,8 @@ def _borrowed(sol: dict, verdict: dict, folder) -> dict:
     :func:`_borrowed_record`), where the committed scenes next to this one failed it
     (``failed_nearby``, the warning's words), and where its compaction had not settled in the
     case's window (``growth``: ``peaks`` per period, ``next``, ``jumped``, ``eps0``; :mod:`c0tool.study.growth`),
-    and the lowest rho/rho0 - 1 of that run (``eps_min``)."""
+    and the lowest rho/rho0 - 1 of that run (``eps_min``, said where it lies below -``eps0``, the
+    tolerance asked)."""
     from .caveats import WHOSE, failed_nearby
     from .growth import growth
 
@@ -250,11 +251,14 @@ def _borrowed(sol: dict, verdict: dict, folder) -> dict:
         else:  # the bands share nothing it ran: no band below its top range is carried
             out["chosen"].append(f"the run of its range reaching the top of its scan ({span(*band['top_range'], ' U')}) "
                                  f"cheapest in this scene's time step, as the bands of every " + whose
-                                 + f") share no c0 it ran; the run before, {best['c0_over_U']:.4g} U, lies in a band "
-                                 "below that range)")
+                                 + ") share no c0" + (" it ran" if band["shared"] else "")
+                                 + f"; the run before, {best['c0_over_U']:.4g} U, lies in a band below that range"
+                                 + ("" if not band["outside"] else
+                                    "; this run too lies outside a band of " + "; ".join(band["outside"])))
         if out["case_cheapest_c0_over_U"] is None:  # (the c0x rule above may have set it already)
             out["case_cheapest_c0_over_U"] = best["c0_over_U"]
-        out["shared_band"] = {"c0_over_U": band["shared"], "top_range": band["top_range"], "scenes": band["scenes"]}
+        out["shared_band"] = {"c0_over_U": band["shared"], "top_range": band["top_range"], "scenes": band["scenes"],
+                              "outside": band["outside"]}
         best = band
     steps, limit = steps_here(sol, best["c0_over_U"] * U)
     out.update(c0_over_U=best["c0_over_U"], mach=1.0 / best["c0_over_U"], eps_max=best["eps_max"],
@@ -267,6 +271,7 @@ def _borrowed(sol: dict, verdict: dict, folder) -> dict:
     # and how far its density fell below rho0, which eps0 does not bound (c0tool.study.rarefaction)
     run = study.result_at(best["c0_over_U"]) if study is not None else None
     out["eps_min"] = None if run is None or not math.isfinite(run.eps_min) else run.eps_min
+    out["eps0"] = sol["eps0"]  # what eps_min is judged against, as a measured answer's rarefaction is
     return out
 
 
