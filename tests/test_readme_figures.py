@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import statistics
 from pathlib import Path
 
 
@@ -265,6 +266,25 @@ def test_what_the_study_teaches_in_readme_is_the_files():
             ans = cell_at(scans[lab], 0.01)["c0"]
             assert ans < 1 and ans == min(r.c0 for r in low)
             quoted(f"So its answer, {ans:.3g} U, lies below the flow speed (Mach {1 / ans:.2g}, which solve warns of)")
+            # the two c0 run again over twice the window (reports/verify/long_window, c0tool verify --json)
+            long = ROOT / "reports" / "verify" / "long_window"
+            top, low_run = (json.loads((long / f"morris_N24_re1_c0_{c:g}.json").read_text(encoding="utf-8"))
+                            for c in (max(r.c0 for r in scans[lab].results), round(ans, 4)))
+            assert top["window"]["periods"] == low_run["window"]["periods"] == 2 * n
+            assert low_run["c0_over_U"] == ans and top["c0_over_U"] == max(r.c0 for r in scans[lab].results)
+            per = top["measured"]["eps_max_by_period"]
+            committed = scans[lab].result_at(top["c0_over_U"]).eps_max_by_period
+            assert not top["within_eps0"] and low_run["within_eps0"] and top["eps0"] == low_run["eps0"] == 0.01
+            lp = low_run["measured"]["eps_max_by_period"]
+            assert lp[:n] == pytest.approx(list(scans[lab].result_at(ans).eps_max_by_period), rel=1e-4)  # reproduced, to 1.3e-5
+            rises = [b - a for a, b in zip(lp, lp[1:])]
+            assert all(r > 0 for r in rises) and max(rises) < 1.5 * min(rises)  # a steady rise
+            quoted(f"Run over {2 * n:g} periods (`reports/verify/long_window/`), {top['c0_over_U']:.3g} U failed 1 %: "
+                   + ", ".join(f"{100 * e:.2g}" if e < 1e-3 else f"{100 * e:.3g}" for e in per[:-1])
+                   + f" and {100 * per[-1]:.3g} % per period (the committed run's third: {100 * committed[-1]:.2g} %), "
+                   f"min {100 * top['measured']['eps_min']:.3g} %; {ans:.3g} U met it, rising by about "
+                   f"{100 * statistics.median(rises):.1g} % a period, to {100 * lp[-1]:.3g} % in the sixth (min "
+                   f"{100 * low_run['measured']['eps_min']:.3g} %).")
     for g in pl["paper_gap"]:  # a band at the bottom of the scan, the paper's c0 above it failing
         quoted(gap_text(g))
     quoted(f"(c0x <= 0; {ac['scenes']} scenes, {ac['met']} met 1 %): the cheapest was {span(ac['cheapest'], ' U')}, at "
