@@ -1113,7 +1113,7 @@ def test_the_quoted_nearest_c0_says_where_its_window_had_not_settled(run_cli):
         assert (near["growth"] is None) == (got is None) == settled
         if got is not None:
             assert near["growth"]["next"] == pytest.approx(got["next"]) and got["next"] > eps
-            assert near["growth"]["eps0"] == eps  # judged at the tolerance asked
+            assert near["eps0"] == eps  # judged at the tolerance asked
 
 
 def test_the_quoted_nearest_c0_says_how_far_its_density_fell_below_rho0(run_cli):

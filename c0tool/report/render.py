@@ -261,6 +261,8 @@ def nearest_words(rec: dict) -> str:
     near = rec.get("nearest")
     if not near:
         return ""
+    from ..study.caveats import growth_clause
+
     c, got = near["case"], near.get("record")
     farther = got is not None and near["scene_distance"] > got["farthest"] * (1 + 1e-9)
     low = near.get("eps_min")
@@ -277,10 +279,7 @@ def nearest_words(rec: dict) -> str:
                f"{o['scene_distance']:.3g} away, lies in the other")
             + f"), met {near['eps_tol']:g} at {near['c0_over_U']:.4g} U ({how})."
             + ("" if not (g := near.get("growth")) else
-               f" Its compaction there had not settled in that case's window: its max per period was "
-               f"{', '.join(_pc(p) for p in g['peaks'])}, and one more period at the last rise would reach "
-               f"{_pc(g['next'])}" + (f", past eps0 = {g['eps0']:g}." if g["next"] > g["eps0"] else
-                                      f" (under eps0 = {g['eps0']:g}), but its last period compressed more than three times the earlier ones."))
+               f" Its compaction there had not settled in that case's window: {growth_clause(g, near['eps0'])}.")
             + ("" if got is None else
                f" Held out one scene at a time, such a c0 met the held-out scene's compaction tolerance in "
                f"{got['borrowed_met']} of {got['answers']} answers, the rule's in {got['rule_met']} of the same "

@@ -82,9 +82,12 @@ def in_shared_band(sol: dict, verdict: dict, best: dict, folder) -> dict | None:
     if in_bands(best["c0_over_U"], shared):
         return None
     reference, metric = study.case.get("reference", "rho0"), study.case.get("metric", "max")
-    ok = [r for r in study.results if in_bands(r.c0, shared)
-          and r.passes(verdict["eps_tol"], reference=reference, metric=metric)]
-    top_range = None
+
+    def passing_in(bands):
+        return [r for r in study.results if in_bands(r.c0, bands)
+                and r.passes(verdict["eps_tol"], reference=reference, metric=metric)]
+
+    ok, top_range = passing_in(shared), None
     if not ok:
         from .table import bands_of
 
@@ -93,8 +96,7 @@ def in_shared_band(sol: dict, verdict: dict, best: dict, folder) -> dict | None:
         if not own or own[-1][1] < top * (1 - 1e-9) or in_bands(best["c0_over_U"], own[-1:]):
             return None
         top_range = own[-1]
-        ok = [r for r in study.results if in_bands(r.c0, [top_range])
-              and r.passes(verdict["eps_tol"], reference=reference, metric=metric)]
+        ok = passing_in([top_range])
     r = min(ok, key=lambda r: (steps_here(sol, r.c0 * sol["U"])[0], r.c0))
     return {"c0_over_U": r.c0, "eps_max": r.compaction(reference, metric), "u_err_l2": r.u_err_l2,
             "shared": [[a, b] for a, b in shared], "top_range": None if top_range is None else list(top_range),

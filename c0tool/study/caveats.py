@@ -17,7 +17,7 @@ from ..engine.spec import below_lattice_floor, lattice_bounds, within_refinement
 from .calibration import Study, committed_case, load_studies, plain_setup, scene_label
 from .scan import MASS_WORDS, case_c0x, met_both, pct, span, steps_here, study_of, tune_command
 
-__all__ = ["warnings_on", "disordered_starts", "failed_nearby", "WHOSE"]
+__all__ = ["warnings_on", "disordered_starts", "failed_nearby", "growth_clause", "WHOSE"]
 
 
 def _alpha_lever(case: dict, alpha: float, eps_tol: float, mass: str, folder,
@@ -588,18 +588,24 @@ def _growth_words(rec: dict, sol: dict, folder) -> str | None:
     rec["growth"] = got
     seeds = len(scans)
     where = f" (in {got['seeds']} of {seeds} seeds; the one closest to it shown)" if seeds > 1 else ""
-    peaks = ", ".join(pct(p) for p in got["peaks"])
     j = got["jumps"]
     jumps = ("" if j is None else
              f" In {'these scans' if seeds > 1 else 'this scan'}, {j['count']} run{'s' if j['count'] != 1 else ''} "
              f"that went to the end ({_span_u(j['c0_over_U'])}) compressed {_span_pct(j['before'])} in the earlier "
              f"periods and {_span_pct(j['after'])} in the last: the window had not settled there either.")
-    return (f"the compaction at the recommended c0{where} had not settled in the window it met eps0 over: its max per "
-            f"period was {peaks}, and one more period at the last rise would reach {pct(got['next'])}"
-            + (f", past eps0 = {sol['eps0']:g}" if got["next"] > sol["eps0"] else
-               f" (under eps0 = {sol['eps0']:g}, but its last period compressed more than three times the earlier ones)")
-            + f". The verdict holds for the simulated time measured; a longer simulation may need a larger "
-            f"c0 (c0tool tune --window P measures P periods).{jumps}")
+    return (f"the compaction at the recommended c0{where} had not settled in the window it met eps0 over: "
+            f"{growth_clause(got, sol['eps0'])}. The verdict holds for the simulated time measured; a longer "
+            f"simulation may need a larger c0 (c0tool tune --window P measures P periods).{jumps}")
+
+
+def growth_clause(got: dict, eps0: float) -> str:
+    """"its max per period was 0.0234 %, 0.0229 %, 0.344 %, and one more period at the last rise
+    would reach 0.664 % (under eps0 = 0.01, but ...)": a run's growth (:func:`c0tool.study.growth.growth`'s
+    ``peaks`` and ``next``) against eps0, as a measured answer's warning and a quoted c0 say it."""
+    return (f"its max per period was {', '.join(pct(p) for p in got['peaks'])}, and one more period at the last "
+            f"rise would reach {pct(got['next'])}"
+            + (f", past eps0 = {eps0:g}" if got["next"] > eps0 else
+               f" (under eps0 = {eps0:g}, but its last period compressed more than three times the earlier ones)"))
 
 
 def _measured_scans(rec: dict, folder) -> list[Study] | None:

@@ -222,7 +222,7 @@ def _borrowed(sol: dict, verdict: dict, folder) -> dict:
     was chosen in words (``chosen``, a list), how such c0s fared held out (``record``,
     :func:`_borrowed_record`), where the committed scenes next to this one failed it
     (``failed_nearby``, the warning's words), and where its compaction had not settled in the
-    case's window (``growth``: ``peaks`` per period, ``next``, ``jumped``, ``eps0``; :mod:`c0tool.study.growth`),
+    case's window (``growth``: ``peaks`` per period, ``next``, ``jumped``, against ``eps0``; :mod:`c0tool.study.growth`),
     and the lowest rho/rho0 - 1 of that run (``eps_min``, said where it lies below -``eps0``, the
     tolerance asked)."""
     from .caveats import WHOSE, failed_nearby
@@ -266,12 +266,11 @@ def _borrowed(sol: dict, verdict: dict, folder) -> dict:
     out["failed_nearby"] = failed_nearby(best["c0_over_U"], WHOSE["nearest"], sol, folder)
     # whether that c0's compaction had settled in the case's window, as said of a measured answer
     got = growth(best["c0_over_U"], sol["eps0"], [study]) if study is not None else None
-    out["growth"] = None if got is None else {"peaks": got["peaks"], "next": got["next"], "jumped": got["jumped"],
-                                              "eps0": sol["eps0"]}
+    out["growth"] = None if got is None else {"peaks": got["peaks"], "next": got["next"], "jumped": got["jumped"]}
     # and how far its density fell below rho0, which eps0 does not bound (c0tool.study.rarefaction)
     run = study.result_at(best["c0_over_U"]) if study is not None else None
     out["eps_min"] = None if run is None or not math.isfinite(run.eps_min) else run.eps_min
-    out["eps0"] = sol["eps0"]  # what eps_min is judged against, as a measured answer's rarefaction is
+    out["eps0"] = sol["eps0"]  # what growth and eps_min are judged against, as a measured answer's are
     return out
 
 
